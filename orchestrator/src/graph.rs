@@ -1,0 +1,338 @@
+//! Graph files: which nodes to launch, at which rates, with which parameters. TOML, unknown
+//! keys are errors, and every error names the file and the field.
+
+use kennel_runtime::{ClockMode, WaitMode};
+use serde::Deserialize;
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+
+/// The graph `kennel run` uses when no file is given.
+pub const DEFAULT_GRAPH: &str = include_str!("../../graphs/default.toml");
+/// Name shown for the embedded default graph.
+pub const DEFAULT_GRAPH_NAME: &str = "<embedded graphs/default.toml>";
+
+/// Built-in node kinds and the executable each runs.
+pub const KINDS: &[(&str, &str)] = &[("sim_plant", "sim_plant"), ("controller", "controller")];
+/// The kind whose node is the run's clock.
+pub const PLANT_KIND: &str = "sim_plant";
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Graph {
+    /// Human-readable name.
+    #[serde(default)]
+    pub name: String,
+    pub clock: ClockMode,
+    /// Run length in simulated (lockstep) or wall (realtime) seconds; 0 runs until Ctrl-C.
+    pub duration_s: f64,
+    #[serde(default)]
+    pub seed: u64,
+    /// The run's tick rate; defaults to the plant node's rate.
+    pub tick_rate_hz: Option<f64>,
+    #[serde(default = "default_wait")]
+    pub wait: WaitMode,
+    #[serde(default = "default_ready_timeout")]
+    pub ready_timeout_s: f64,
+    #[serde(default = "default_stall_timeout")]
+    pub stall_timeout_s: f64,
+    #[serde(default = "default_heartbeat")]
+    pub heartbeat_s: f64,
+    #[serde(rename = "node")]
+    pub nodes: Vec<GraphNode>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraphNode {
+    pub name: String,
+    /// A built-in kind (see [`KINDS`]) ...
+    pub kind: Option<String>,
+    /// ... or an external command: program and arguments.
+    pub command: Option<Vec<String>>,
+    pub rate_hz: f64,
+    #[serde(default)]
+    pub params: toml::Table,
+}
+
+fn default_wait() -> WaitMode {
+    WaitMode::Spin { spin_us: 20 }
+}
+fn default_ready_timeout() -> f64 {
+    10.0
+}
+fn default_stall_timeout() -> f64 {
+    10.0
+}
+fn default_heartbeat() -> f64 {
+    0.1
+}
+
+/// A graph error, already naming the file and the field.
+#[derive(Debug, thiserror::Error)]
+#[error("{file}: {message}")]
+pub struct GraphError {
+    pub file: String,
+    pub message: String,
+}
+
+/// A node ready to launch.
+#[derive(Debug, Clone)]
+pub struct ResolvedNode {
+    pub index: u32,
+    pub spec: GraphNode,
+    pub program: PathBuf,
+    pub args: Vec<String>,
+    pub is_plant: bool,
+}
+
+/// A validated graph.
+#[derive(Debug, Clone)]
+pub struct ResolvedGraph {
+    pub source: String,
+    pub text: String,
+    pub graph: Graph,
+    pub tick_rate_hz: f64,
+    pub nodes: Vec<ResolvedNode>,
+}
+
+impl ResolvedGraph {
+    /// Plant ticks of the run (0: unbounded).
+    pub fn ticks(&self) -> u64 {
+        (self.graph.duration_s * self.tick_rate_hz).round() as u64
+    }
+}
+
+/// Reads and validates a graph file, or the embedded default.
+pub fn load(path: Option<&Path>) -> Result<ResolvedGraph, GraphError> {
+    let (source, text) = match path {
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| GraphError {
+                file: p.display().to_string(),
+                message: format!("cannot read: {e}"),
+            })?;
+            (p.display().to_string(), text)
+        }
+        None => (DEFAULT_GRAPH_NAME.to_string(), DEFAULT_GRAPH.to_string()),
+    };
+    parse(&source, &text)
+}
+
+/// Parses and validates graph text; `source` names it in errors.
+pub fn parse(source: &str, text: &str) -> Result<ResolvedGraph, GraphError> {
+    let err = |message: String| GraphError {
+        file: source.to_string(),
+        message,
+    };
+    let graph: Graph =
+        toml::from_str(text).map_err(|e| err(e.to_string().trim_end().to_string()))?;
+    validate(graph, source, text)
+}
+
+/// Validates a graph changed after parsing (e.g. a command-line override).
+pub fn revalidate(source: &str, text: &str, graph: Graph) -> Result<ResolvedGraph, GraphError> {
+    validate(graph, source, text)
+}
+
+fn validate(graph: Graph, source: &str, text: &str) -> Result<ResolvedGraph, GraphError> {
+    let err = |message: String| GraphError {
+        file: source.to_string(),
+        message,
+    };
+    if graph.nodes.is_empty() {
+        return Err(err("the graph has no [[node]]".into()));
+    }
+    if !(graph.duration_s >= 0.0 && graph.duration_s.is_finite()) {
+        return Err(err(format!(
+            "duration_s = {}: must be zero or positive",
+            graph.duration_s
+        )));
+    }
+    for (field, value) in [
+        ("ready_timeout_s", graph.ready_timeout_s),
+        ("stall_timeout_s", graph.stall_timeout_s),
+        ("heartbeat_s", graph.heartbeat_s),
+    ] {
+        if !(value > 0.0 && value.is_finite()) {
+            return Err(err(format!("{field} = {value}: must be positive")));
+        }
+    }
+    let mut names = HashSet::new();
+    for (i, node) in graph.nodes.iter().enumerate() {
+        let at = format!("node[{i}] (name = \"{}\")", node.name);
+        if node.name.is_empty()
+            || !node
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        {
+            return Err(err(format!(
+                "{at}: field name must be non-empty letters, digits, '-' or '_'"
+            )));
+        }
+        if !names.insert(node.name.as_str()) {
+            return Err(err(format!("{at}: duplicate node name \"{}\"", node.name)));
+        }
+        if !(node.rate_hz > 0.0 && node.rate_hz.is_finite()) {
+            return Err(err(format!(
+                "{at}: field rate_hz = {}: must be positive",
+                node.rate_hz
+            )));
+        }
+    }
+    let plants: Vec<&GraphNode> = graph
+        .nodes
+        .iter()
+        .filter(|n| n.kind.as_deref() == Some(PLANT_KIND))
+        .collect();
+    if plants.len() > 1 {
+        return Err(err(format!(
+            "{} nodes of kind \"{PLANT_KIND}\": a run has one plant",
+            plants.len()
+        )));
+    }
+    let tick_rate_hz = match (graph.tick_rate_hz, plants.first()) {
+        (Some(rate), Some(plant)) if rate != plant.rate_hz => {
+            return Err(err(format!(
+                "tick_rate_hz = {rate} differs from the plant's rate_hz = {}",
+                plant.rate_hz
+            )));
+        }
+        (Some(rate), _) if !(rate > 0.0 && rate.is_finite()) => {
+            return Err(err(format!("tick_rate_hz = {rate}: must be positive")));
+        }
+        (Some(rate), _) => rate,
+        (None, Some(plant)) => plant.rate_hz,
+        (None, None) => {
+            return Err(err(format!(
+                "no node of kind \"{PLANT_KIND}\" and no tick_rate_hz: the run has no clock"
+            )));
+        }
+    };
+    let ticks = graph.duration_s * tick_rate_hz;
+    if (ticks - ticks.round()).abs() > 1e-6 {
+        return Err(err(format!(
+            "duration_s = {}: must be a whole number of ticks at {tick_rate_hz} Hz",
+            graph.duration_s
+        )));
+    }
+    let mut nodes = Vec::new();
+    for (i, node) in graph.nodes.iter().enumerate() {
+        let at = format!("node[{i}] (name = \"{}\")", node.name);
+        let divisor = tick_rate_hz / node.rate_hz;
+        if (divisor - divisor.round()).abs() > 1e-9 || divisor < 1.0 - 1e-9 {
+            return Err(err(format!(
+                "{at}: field rate_hz = {}: must divide the plant's rate {tick_rate_hz} Hz (e.g. {} or {})",
+                node.rate_hz,
+                tick_rate_hz,
+                tick_rate_hz / 2.0
+            )));
+        }
+        let (program, args) = match (&node.kind, &node.command) {
+            (Some(_), Some(_)) => {
+                return Err(err(format!("{at}: give either kind or command, not both")));
+            }
+            (None, None) => return Err(err(format!("{at}: needs a kind or a command"))),
+            (Some(kind), None) => {
+                let Some((_, exe)) = KINDS.iter().find(|(k, _)| k == kind) else {
+                    let known: Vec<&str> = KINDS.iter().map(|(k, _)| *k).collect();
+                    return Err(err(format!(
+                        "{at}: unknown kind \"{kind}\" (known kinds: {})",
+                        known.join(", ")
+                    )));
+                };
+                let program = find_builtin(exe).ok_or_else(|| {
+                    err(format!("{at}: executable \"{exe}\" of kind \"{kind}\" not found beside kennel or on PATH; build the workspace (cargo build --workspace)"))
+                })?;
+                (program, Vec::new())
+            }
+            (None, Some(command)) => {
+                let Some((program, args)) = command.split_first() else {
+                    return Err(err(format!("{at}: field command is empty")));
+                };
+                let path = find_program(program).ok_or_else(|| {
+                    err(format!(
+                        "{at}: field command: executable \"{program}\" not found"
+                    ))
+                })?;
+                (path, args.to_vec())
+            }
+        };
+        nodes.push(ResolvedNode {
+            index: i as u32,
+            spec: node.clone(),
+            program,
+            args,
+            is_plant: node.kind.as_deref() == Some(PLANT_KIND),
+        });
+    }
+    Ok(ResolvedGraph {
+        source: source.to_string(),
+        text: text.to_string(),
+        graph,
+        tick_rate_hz,
+        nodes,
+    })
+}
+
+/// Built-in node executables live beside the `kennel` binary (one cargo target dir), else on PATH.
+fn find_builtin(exe: &str) -> Option<PathBuf> {
+    let beside = std::env::current_exe().ok()?.parent()?.join(exe);
+    if is_executable(&beside) {
+        return Some(beside);
+    }
+    find_program(exe)
+}
+
+fn find_program(program: &str) -> Option<PathBuf> {
+    let path = Path::new(program);
+    if program.contains('/') {
+        return is_executable(path).then(|| path.to_path_buf());
+    }
+    std::env::var_os("PATH")?
+        .to_str()?
+        .split(':')
+        .map(|dir| Path::new(dir).join(program))
+        .find(|p| is_executable(p))
+}
+
+fn is_executable(path: &Path) -> bool {
+    use std::os::unix::fs::PermissionsExt;
+    path.metadata()
+        .map(|m| m.is_file() && m.permissions().mode() & 0o111 != 0)
+        .unwrap_or(false)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn graph_with(node_lines: &str) -> String {
+        format!("clock = \"lockstep\"\nduration_s = 1.0\ntick_rate_hz = 100.0\n{node_lines}")
+    }
+
+    #[test]
+    fn rejects_a_rate_that_does_not_divide_the_tick_rate() {
+        let text =
+            graph_with("[[node]]\nname = \"a\"\ncommand = [\"/bin/true\"]\nrate_hz = 30.0\n");
+        let e = parse("g.toml", &text).unwrap_err().to_string();
+        assert!(
+            e.contains("g.toml") && e.contains("rate_hz = 30") && e.contains("must divide"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn unknown_keys_name_the_line() {
+        let text = graph_with(
+            "[[node]]\nname = \"a\"\ncommand = [\"/bin/true\"]\nrate_hz = 10.0\nrat_hz = 1\n",
+        );
+        let e = parse("g.toml", &text).unwrap_err().to_string();
+        assert!(e.contains("rat_hz") && e.contains("line 8"), "{e}");
+    }
+
+    #[test]
+    fn the_default_graph_parses() {
+        let graph: Graph = toml::from_str(DEFAULT_GRAPH).expect("embedded default graph");
+        assert!(!graph.nodes.is_empty());
+    }
+}

@@ -1,0 +1,238 @@
+//! `kennel latency`: one-way transport latency between two OS processes, iceoryx2 in two wait
+//! modes beside a Unix-domain-socket baseline, at several payload sizes, in one run.
+//!
+//! Each case is a ping-pong: the measuring process writes a whole payload (its first bytes:
+//! sequence and send time) and the peer process stamps the receive time on the shared
+//! `CLOCK_MONOTONIC` and answers with a 24-byte pong. The latency is peer receive time minus
+//! send time, so it is one-way and includes writing the payload (iceoryx2: into the loaned
+//! shared-memory sample; UDS: the kernel copies).
+
+mod iox;
+mod uds;
+
+use anyhow::{Result, bail};
+use hdrhistogram::Histogram;
+use serde::Serialize;
+use std::time::Duration;
+
+/// A pong that does not come within this is counted as lost.
+pub(crate) const PONG_TIMEOUT: Duration = Duration::from_millis(200);
+/// Round trips before measuring, to fault in pages and settle caches.
+pub(crate) const WARMUP: u64 = 200;
+/// Sequence number that tells the peer to exit.
+pub(crate) const STOP_SEQ: u64 = u64::MAX;
+/// Pong size: sequence, send time, peer receive time.
+pub(crate) const PONG_BYTES: usize = 24;
+
+#[derive(clap::Args, Debug)]
+pub struct LatencyArgs {
+    /// Measuring time per case, s.
+    #[arg(long, default_value_t = 0.3)]
+    duration: f64,
+    /// Payload sizes in bytes (default: 64, the sensor sample, 4 KiB, 64 KiB, 1 MiB).
+    #[arg(long, value_delimiter = ',')]
+    sizes: Option<Vec<usize>>,
+    /// Print one JSON document instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct PeerArgs {
+    #[arg(long)]
+    transport: String,
+    #[arg(long, default_value = "event")]
+    wait: String,
+    #[arg(long)]
+    size: usize,
+    /// iceoryx2 run id, or the Unix socket path.
+    #[arg(long)]
+    endpoint: String,
+}
+
+/// Wait strategy on both sides of a case.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Wait {
+    Busy,
+    Event,
+}
+
+impl Wait {
+    fn name(self) -> &'static str {
+        match self {
+            Wait::Busy => "busy",
+            Wait::Event => "event",
+        }
+    }
+    fn parse(s: &str) -> Result<Self> {
+        match s {
+            "busy" => Ok(Wait::Busy),
+            "event" => Ok(Wait::Event),
+            other => bail!("unknown wait mode '{other}' (busy, event)"),
+        }
+    }
+}
+
+#[derive(Debug, Serialize)]
+pub struct CaseResult {
+    pub transport: &'static str,
+    pub wait: &'static str,
+    pub payload_bytes: usize,
+    pub samples: u64,
+    pub lost: u64,
+    pub p50_ns: u64,
+    pub p90_ns: u64,
+    pub p99_ns: u64,
+    pub p999_ns: u64,
+    pub max_ns: u64,
+}
+
+#[derive(Debug, Serialize)]
+struct Report {
+    results: Vec<CaseResult>,
+}
+
+/// Latencies of one case.
+pub(crate) struct Measured {
+    pub(crate) histogram: Histogram<u64>,
+    pub(crate) lost: u64,
+}
+
+impl Measured {
+    pub(crate) fn new() -> Self {
+        let histogram = Histogram::new_with_bounds(1, 10_000_000_000, 3)
+            .unwrap_or_else(|_| unreachable!("static bounds are valid"));
+        Self { histogram, lost: 0 }
+    }
+
+    fn into_result(self, transport: &'static str, wait: Wait, payload_bytes: usize) -> CaseResult {
+        let h = &self.histogram;
+        CaseResult {
+            transport,
+            wait: wait.name(),
+            payload_bytes,
+            samples: h.len(),
+            lost: self.lost,
+            p50_ns: h.value_at_quantile(0.5),
+            p90_ns: h.value_at_quantile(0.9),
+            p99_ns: h.value_at_quantile(0.99),
+            p999_ns: h.value_at_quantile(0.999),
+            max_ns: h.max(),
+        }
+    }
+}
+
+/// Writes `seq` and the send time into the first 16 bytes of a payload.
+pub(crate) fn stamp_ping(payload: &mut [u8], seq: u64) {
+    payload[..8].copy_from_slice(&seq.to_le_bytes());
+    payload[8..16].copy_from_slice(&kennel_runtime::monotonic_ns().to_le_bytes());
+}
+
+/// The pong for a received ping: its sequence and send time, and the receive time now.
+pub(crate) fn pong_for(ping: &[u8], received_ns: u64) -> [u8; PONG_BYTES] {
+    let mut pong = [0_u8; PONG_BYTES];
+    pong[..16].copy_from_slice(&ping[..16]);
+    pong[16..24].copy_from_slice(&received_ns.to_le_bytes());
+    pong
+}
+
+/// Decodes a pong: (sequence, one-way latency in ns).
+pub(crate) fn read_pong(pong: &[u8]) -> (u64, u64) {
+    let word = |i: usize| u64::from_le_bytes(pong[i..i + 8].try_into().unwrap_or([0; 8]));
+    (word(0), word(16).saturating_sub(word(8)))
+}
+
+pub fn run(args: LatencyArgs) -> Result<()> {
+    if !(args.duration > 0.0 && args.duration <= 60.0) {
+        bail!("--duration {}: must be in (0, 60] seconds", args.duration);
+    }
+    let sizes = args.sizes.clone().unwrap_or_else(|| {
+        vec![
+            64,
+            size_of::<shared_types::SensorSample>(),
+            4096,
+            65536,
+            1 << 20,
+        ]
+    });
+    if let Some(bad) = sizes.iter().find(|&&s| !(16..=64 << 20).contains(&s)) {
+        bail!("--sizes: {bad} bytes is outside 16 B .. 64 MiB");
+    }
+    let duration = Duration::from_secs_f64(args.duration);
+    let mut results = Vec::new();
+    for &size in &sizes {
+        for wait in [Wait::Busy, Wait::Event] {
+            let measured = iox::measure(size, wait, duration)?;
+            results.push(measured.into_result("iceoryx2", wait, size));
+        }
+        let measured = uds::measure(size, duration)?;
+        results.push(measured.into_result("uds", Wait::Event, size));
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&Report { results })?);
+    } else {
+        print_table(&results);
+    }
+    Ok(())
+}
+
+fn print_table(results: &[CaseResult]) {
+    println!(
+        "{:<9} {:<6} {:>9} {:>8} {:>5} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "transport",
+        "wait",
+        "bytes",
+        "samples",
+        "lost",
+        "p50 us",
+        "p90 us",
+        "p99 us",
+        "p99.9 us",
+        "max us"
+    );
+    for r in results {
+        let us = |ns: u64| ns as f64 / 1e3;
+        println!(
+            "{:<9} {:<6} {:>9} {:>8} {:>5} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.1}",
+            r.transport,
+            r.wait,
+            r.payload_bytes,
+            r.samples,
+            r.lost,
+            us(r.p50_ns),
+            us(r.p90_ns),
+            us(r.p99_ns),
+            us(r.p999_ns),
+            us(r.max_ns)
+        );
+    }
+}
+
+pub fn peer(args: PeerArgs) -> Result<()> {
+    match args.transport.as_str() {
+        "iceoryx2" => iox::peer(&args.endpoint, args.size, Wait::parse(&args.wait)?),
+        "uds" => uds::peer(&args.endpoint, args.size),
+        other => bail!("unknown transport '{other}'"),
+    }
+}
+
+/// Starts `kennel latency-peer` for one case.
+pub(crate) fn spawn_peer(
+    transport: &str,
+    wait: Wait,
+    size: usize,
+    endpoint: &str,
+) -> Result<std::process::Child> {
+    let exe = std::env::current_exe()?;
+    Ok(std::process::Command::new(exe)
+        .args([
+            "latency-peer",
+            "--transport",
+            transport,
+            "--wait",
+            wait.name(),
+        ])
+        .args(["--size", &size.to_string(), "--endpoint", endpoint])
+        .stdin(std::process::Stdio::null())
+        .spawn()?)
+}

@@ -1,0 +1,127 @@
+//! Starting node processes: each gets its config file, its own process group (so Ctrl-C
+//! reaches only the orchestrator, which stops the nodes in order), and forwarded output.
+
+use crate::graph::{ResolvedGraph, ResolvedNode};
+use anyhow::{Context, Result};
+use kennel_runtime::{CONFIG_ENV, NodeConfig};
+use std::collections::VecDeque;
+use std::io::{BufRead, BufReader};
+use std::os::unix::process::CommandExt;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, Mutex};
+
+/// Lines of a node's output kept for error reports.
+const TAIL_LINES: usize = 8;
+
+/// A launched node process.
+pub struct NodeProcess {
+    pub node: ResolvedNode,
+    pub child: Child,
+    pub tail: Arc<Mutex<VecDeque<String>>>,
+    pub exit: Option<std::process::ExitStatus>,
+}
+
+impl NodeProcess {
+    pub fn name(&self) -> &str {
+        &self.node.spec.name
+    }
+
+    /// The last lines the node printed, for error messages.
+    pub fn last_output(&self) -> String {
+        let tail = self
+            .tail
+            .lock()
+            .map(|t| t.iter().cloned().collect::<Vec<_>>().join("\n  "))
+            .unwrap_or_default();
+        if tail.is_empty() {
+            "(no output)".into()
+        } else {
+            tail
+        }
+    }
+
+    /// Polls for exit without blocking.
+    pub fn poll_exit(&mut self) -> Option<std::process::ExitStatus> {
+        if self.exit.is_none() {
+            self.exit = self.child.try_wait().ok().flatten();
+        }
+        self.exit
+    }
+}
+
+/// Writes the node's config and starts its process.
+pub fn spawn(
+    graph: &ResolvedGraph,
+    node: &ResolvedNode,
+    run_id: &str,
+    run_dir: &Path,
+) -> Result<NodeProcess> {
+    let g = &graph.graph;
+    let config = NodeConfig {
+        run_id: run_id.to_string(),
+        node_name: node.spec.name.clone(),
+        node_index: node.index,
+        clock: g.clock,
+        rate_hz: node.spec.rate_hz,
+        plant_rate_hz: graph.tick_rate_hz,
+        ticks: graph.ticks(),
+        seed: g.seed,
+        wait: g.wait,
+        heartbeat_s: g.heartbeat_s,
+        stall_timeout_s: g.stall_timeout_s,
+        params: node.spec.params.clone(),
+    };
+    let config_path = run_dir.join(format!("{}.toml", node.spec.name));
+    let text = toml::to_string(&config)
+        .with_context(|| format!("serializing the config of node '{}'", node.spec.name))?;
+    std::fs::write(&config_path, text)
+        .with_context(|| format!("writing {}", config_path.display()))?;
+    let mut child = Command::new(&node.program)
+        .args(&node.args)
+        .env(CONFIG_ENV, &config_path)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .process_group(0)
+        .spawn()
+        .with_context(|| {
+            format!(
+                "node '{}': starting {}",
+                node.spec.name,
+                node.program.display()
+            )
+        })?;
+    let tail = Arc::new(Mutex::new(VecDeque::new()));
+    if let Some(out) = child.stdout.take() {
+        forward(out, node.spec.name.clone(), Arc::clone(&tail));
+    }
+    if let Some(err) = child.stderr.take() {
+        forward(err, node.spec.name.clone(), Arc::clone(&tail));
+    }
+    Ok(NodeProcess {
+        node: node.clone(),
+        child,
+        tail,
+        exit: None,
+    })
+}
+
+fn forward(
+    stream: impl std::io::Read + Send + 'static,
+    name: String,
+    tail: Arc<Mutex<VecDeque<String>>>,
+) {
+    std::thread::spawn(move || {
+        for line in BufReader::new(stream).lines() {
+            let Ok(line) = line else { break };
+            eprintln!("[{name}] {line}");
+            if let Ok(mut t) = tail.lock() {
+                if t.len() == TAIL_LINES {
+                    t.pop_front();
+                }
+                t.push_back(line);
+            }
+        }
+    });
+}

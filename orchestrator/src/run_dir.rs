@@ -1,0 +1,138 @@
+//! Each run has an id, a directory with the nodes' config files and the owner's pid, and an
+//! iceoryx2 file prefix of its own. A run whose owner died is found here and cleaned up.
+
+use anyhow::{Context, Result};
+use iceoryx2::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// Directory holding one subdirectory per live (or crashed) run.
+pub fn runs_root() -> PathBuf {
+    std::env::temp_dir().join("kennel-runs")
+}
+
+/// A run's directory; removed when dropped.
+pub struct RunDir {
+    pub id: String,
+    pub path: PathBuf,
+}
+
+impl RunDir {
+    pub fn create() -> Result<Self> {
+        let id = new_run_id();
+        let path = runs_root().join(&id);
+        std::fs::create_dir_all(&path)
+            .with_context(|| format!("creating run directory {}", path.display()))?;
+        restrict_to_user(&path)?;
+        std::fs::write(path.join("owner.pid"), std::process::id().to_string())
+            .with_context(|| format!("writing {}", path.join("owner.pid").display()))?;
+        Ok(Self { id, path })
+    }
+}
+
+impl Drop for RunDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.path);
+    }
+}
+
+fn restrict_to_user(path: &Path) -> Result<()> {
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o700))
+        .with_context(|| format!("restricting {}", path.display()))
+}
+
+/// Short, unique among live runs: pid and a time-derived suffix.
+fn new_run_id() -> String {
+    let nanos = kennel_runtime::monotonic_ns();
+    format!("{:x}{:04x}", std::process::id(), (nanos >> 10) & 0xffff)
+}
+
+/// Whether a process exists.
+pub fn pid_alive(pid: i32) -> bool {
+    // SAFETY: signal 0 only checks for existence and permission.
+    unsafe { libc::kill(pid, 0) == 0 || *libc::__errno_location() == libc::EPERM }
+}
+
+/// Cleans every run whose owner is dead: its dead iceoryx2 nodes' resources, leftover files
+/// with its prefix, and its directory. Returns the ids cleaned.
+pub fn clean_stale_runs() -> Vec<String> {
+    let mut cleaned = Vec::new();
+    let Ok(entries) = std::fs::read_dir(runs_root()) else {
+        return cleaned;
+    };
+    for entry in entries.flatten() {
+        let dir = entry.path();
+        let Some(id) = dir.file_name().and_then(|n| n.to_str()).map(str::to_string) else {
+            continue;
+        };
+        let owner = std::fs::read_to_string(dir.join("owner.pid"))
+            .ok()
+            .and_then(|s| s.trim().parse::<i32>().ok());
+        if owner.is_some_and(pid_alive) {
+            continue;
+        }
+        remove_run_resources(&id);
+        remove_persistent_segment(&id);
+        let _ = std::fs::remove_dir_all(&dir);
+        cleaned.push(id);
+    }
+    cleaned
+}
+
+/// Removes what dead nodes of a run left behind, through iceoryx2's own cleanup first.
+pub fn remove_run_resources(run_id: &str) {
+    if let Ok(config) = kennel_runtime::run_config(run_id) {
+        let _ = iceoryx2::node::Node::<ipc::Service>::list(&config, |state| {
+            if let NodeState::Dead(view) = state {
+                let _ = view.try_remove_stale_resources();
+            }
+            CallbackProgression::Continue
+        });
+    }
+}
+
+/// iceoryx2 keeps one small management segment per file prefix alive by design; with a
+/// prefix per run it is ours to remove once every process of the run is gone.
+const PERSISTENT_SUFFIX: &str = ".global_mgmt";
+
+/// Removes the run's persistent iceoryx2 management segment (call after every node exited).
+pub fn remove_persistent_segment(run_id: &str) {
+    for path in leftover_files(run_id) {
+        if path.to_string_lossy().ends_with(PERSISTENT_SUFFIX) {
+            let _ = std::fs::remove_file(path);
+        }
+    }
+}
+
+/// Files of a run still present: iceoryx2 files carry the run's prefix in their names.
+pub fn leftover_files(run_id: &str) -> Vec<PathBuf> {
+    let prefix = format!("kennel_{run_id}_");
+    let mut found = Vec::new();
+    let Ok(config) = kennel_runtime::run_config(run_id) else {
+        return found;
+    };
+    let root = PathBuf::from(config.global.root_path().to_string());
+    for dir in [PathBuf::from("/dev/shm"), root] {
+        collect_with_prefix(&dir, &prefix, &mut found, 3);
+    }
+    found
+}
+
+fn collect_with_prefix(dir: &Path, prefix: &str, found: &mut Vec<PathBuf>, depth: u32) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        let named = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .is_some_and(|n| n.starts_with(prefix));
+        if named {
+            found.push(path.clone());
+        }
+        if depth > 0 && path.is_dir() {
+            collect_with_prefix(&path, prefix, found, depth - 1);
+        }
+    }
+}

@@ -1,0 +1,316 @@
+//! One run of a graph: launch, wait for ready, start, watch, stop in order, reap, clean up.
+
+use crate::graph::ResolvedGraph;
+use crate::launch::{self, NodeProcess};
+use crate::run_dir::{self, RunDir};
+use crate::summary::{NodeSummary, RunSummary, state_name};
+use anyhow::{Context, Result, anyhow, bail};
+use kennel_runtime::{ClockMode, TopicPublisher, TopicService, TopicSubscriber};
+use shared_types::{ALL_NODES, Control, ControlCommand, NodeState, NodeStatus, topics};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// How long a node gets to exit after its stop command, then after SIGTERM.
+const STOP_GRACE: Duration = Duration::from_secs(3);
+const POLL: Duration = Duration::from_millis(10);
+
+pub struct Supervisor {
+    graph: ResolvedGraph,
+    run: RunDir,
+    processes: Vec<NodeProcess>,
+    statuses: Vec<Option<NodeStatus>>,
+    status_rx: TopicSubscriber<NodeStatus>,
+    control_tx: TopicPublisher<Control>,
+    interrupted: Arc<AtomicBool>,
+    // Dropped last: the orchestrator's own iceoryx2 node.
+    _iceoryx: iceoryx2::node::Node<iceoryx2::prelude::ipc::Service>,
+}
+
+impl Supervisor {
+    /// Cleans stale runs, creates this run's resources. Nothing is launched yet.
+    pub fn new(graph: ResolvedGraph) -> Result<Self> {
+        for id in run_dir::clean_stale_runs() {
+            eprintln!("kennel: cleaned resources left by crashed run {id}");
+        }
+        let run = RunDir::create()?;
+        let iceoryx = kennel_runtime::open_iceoryx_node(&run.id, "kennel")?;
+        let clock = graph.graph.clock;
+        let status_rx = TopicService::open(&iceoryx, topics::NODE_STATUS, clock)?.subscriber()?;
+        let control_tx = TopicService::open(&iceoryx, topics::CONTROL, clock)?.publisher()?;
+        let interrupted = Arc::new(AtomicBool::new(false));
+        signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&interrupted))?;
+        signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&interrupted))?;
+        let statuses = vec![None; graph.nodes.len()];
+        Ok(Self {
+            graph,
+            run,
+            processes: Vec::new(),
+            statuses,
+            status_rx,
+            control_tx,
+            interrupted,
+            _iceoryx: iceoryx,
+        })
+    }
+
+    pub fn run_id(&self) -> &str {
+        &self.run.id
+    }
+
+    /// Runs the graph to its end. Whatever happens, every node is stopped and reaped.
+    pub fn run(&mut self) -> Result<RunSummary> {
+        let started = Instant::now();
+        let outcome = self.launch_and_watch();
+        let stop = self.stop_all();
+        let summary = self.summary(started.elapsed().as_secs_f64());
+        outcome?;
+        stop?;
+        Ok(summary)
+    }
+
+    fn launch_and_watch(&mut self) -> Result<()> {
+        for node in self.graph.nodes.clone() {
+            let process = launch::spawn(&self.graph, &node, &self.run.id, &self.run.path)?;
+            self.processes.push(process);
+        }
+        self.wait_ready()?;
+        self.send(ControlCommand::Start, ALL_NODES)?;
+        self.watch()
+    }
+
+    fn wait_ready(&mut self) -> Result<()> {
+        let deadline = Instant::now() + Duration::from_secs_f64(self.graph.graph.ready_timeout_s);
+        loop {
+            self.drain_statuses()?;
+            self.check_exits("before becoming ready")?;
+            if self.statuses.iter().all(Option::is_some) {
+                return Ok(());
+            }
+            if self.interrupted.load(Ordering::Relaxed) {
+                bail!("interrupted while waiting for the nodes to become ready");
+            }
+            if Instant::now() > deadline {
+                let missing: Vec<&str> = self
+                    .processes
+                    .iter()
+                    .zip(&self.statuses)
+                    .filter(|(_, s)| s.is_none())
+                    .map(|(p, _)| p.name())
+                    .collect();
+                bail!(
+                    "node(s) {} did not become ready within ready_timeout_s = {} s",
+                    missing.join(", "),
+                    self.graph.graph.ready_timeout_s
+                );
+            }
+            self.status_rx.wait(POLL)?;
+        }
+    }
+
+    fn watch(&mut self) -> Result<()> {
+        let wall_deadline = match (self.graph.graph.clock, self.graph.graph.duration_s) {
+            (ClockMode::Realtime, d) if d > 0.0 => {
+                Some(Instant::now() + Duration::from_secs_f64(d))
+            }
+            _ => None,
+        };
+        let lockstep_bounded =
+            self.graph.graph.clock == ClockMode::Lockstep && self.graph.ticks() > 0;
+        loop {
+            self.drain_statuses()?;
+            self.check_exits("during the run")?;
+            if let Some((i, _)) = self
+                .statuses
+                .iter()
+                .enumerate()
+                .find(|(_, s)| s.is_some_and(|s| s.state == NodeState::Failed as u32))
+            {
+                bail!(
+                    "node '{}' failed: {}",
+                    self.processes[i].name(),
+                    self.processes[i].last_output()
+                );
+            }
+            if lockstep_bounded && self.all_in(&[NodeState::Finished, NodeState::Stopped]) {
+                return Ok(());
+            }
+            if wall_deadline.is_some_and(|d| Instant::now() >= d) {
+                return Ok(());
+            }
+            if self.interrupted.load(Ordering::Relaxed) {
+                eprintln!("kennel: interrupted; stopping the nodes");
+                return Ok(());
+            }
+            self.status_rx.wait(POLL)?;
+        }
+    }
+
+    fn all_in(&self, states: &[NodeState]) -> bool {
+        self.statuses.iter().all(|s| {
+            s.and_then(|s| NodeState::from_wire(s.state))
+                .is_some_and(|state| states.contains(&state))
+        })
+    }
+
+    fn drain_statuses(&mut self) -> Result<()> {
+        while let Some(status) = self.status_rx.try_receive()? {
+            if let Some(slot) = self.statuses.get_mut(status.node_index as usize) {
+                *slot = Some(status);
+            }
+        }
+        Ok(())
+    }
+
+    fn check_exits(&mut self, when: &str) -> Result<()> {
+        for i in 0..self.processes.len() {
+            if let Some(exit) = self.processes[i].poll_exit() {
+                let stopped =
+                    self.statuses[i].is_some_and(|s| s.state == NodeState::Stopped as u32);
+                if !stopped || !exit.success() {
+                    let p = &self.processes[i];
+                    return Err(anyhow!(
+                        "node '{}' exited {when} ({exit}):\n  {}",
+                        p.name(),
+                        p.last_output()
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn send(&mut self, command: ControlCommand, target: u32) -> Result<()> {
+        let control = Control {
+            command: command as u32,
+            target,
+            ..Control::default()
+        };
+        self.control_tx
+            .publish(control)
+            .map_err(|e| anyhow!("sending {command:?}: {e}"))?;
+        Ok(())
+    }
+
+    /// Stop order: the plant (the clock) first, then the others in reverse launch order.
+    fn stop_order(&self) -> Vec<usize> {
+        let mut order: Vec<usize> = (0..self.processes.len()).rev().collect();
+        order.sort_by_key(|&i| !self.processes[i].node.is_plant);
+        order
+    }
+
+    fn stop_all(&mut self) -> Result<()> {
+        let mut unclean = Vec::new();
+        for i in self.stop_order() {
+            if self.processes[i].poll_exit().is_some() {
+                continue;
+            }
+            let index = self.processes[i].node.index;
+            let _ = self.send(ControlCommand::Stop, index);
+            if !self.wait_exit(i, STOP_GRACE) {
+                // SAFETY: plain kill(2) on our own child's pid.
+                unsafe { libc::kill(self.processes[i].child.id() as i32, libc::SIGTERM) };
+                if !self.wait_exit(i, STOP_GRACE) {
+                    let _ = self.processes[i].child.kill();
+                    let _ = self.processes[i].child.wait();
+                    unclean.push(self.processes[i].name().to_string());
+                }
+            }
+        }
+        let _ = self.drain_statuses();
+        // Nodes that died without cleaning up (killed, crashed) leave files: iceoryx2 removes them.
+        run_dir::remove_run_resources(&self.run.id);
+        if !unclean.is_empty() {
+            bail!(
+                "node(s) {} did not stop and were killed",
+                unclean.join(", ")
+            );
+        }
+        Ok(())
+    }
+
+    fn wait_exit(&mut self, i: usize, grace: Duration) -> bool {
+        let deadline = Instant::now() + grace;
+        while Instant::now() < deadline {
+            if self.processes[i].poll_exit().is_some() {
+                return true;
+            }
+            let _ = self.drain_statuses();
+            std::thread::sleep(POLL);
+        }
+        false
+    }
+
+    fn summary(&self, wall_s: f64) -> RunSummary {
+        let ticks = self.graph.ticks();
+        let nodes = self
+            .graph
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(i, node)| {
+                let status = self.statuses[i].as_ref();
+                let divisor = (self.graph.tick_rate_hz / node.spec.rate_hz).round() as u64;
+                NodeSummary {
+                    name: node.spec.name.clone(),
+                    pid: self.processes.get(i).map(|p| p.child.id()).unwrap_or(0),
+                    rate_hz: node.spec.rate_hz,
+                    steps: status.map_or(0, |s| s.steps),
+                    expected_steps: ticks.div_ceil(divisor),
+                    achieved_rate_hz: status.map_or(0.0, |s| s.achieved_rate_hz),
+                    loop_p50_ns: status.map_or(0, |s| s.loop_p50_ns),
+                    loop_p99_ns: status.map_or(0, |s| s.loop_p99_ns),
+                    loop_max_ns: status.map_or(0, |s| s.loop_max_ns),
+                    deadline_misses: status.map_or(0, |s| s.deadline_misses),
+                    step_allocations: status.map_or(0, |s| s.step_allocations),
+                    ipc_allocations: status.map_or(0, |s| s.ipc_allocations),
+                    rejected_inputs: status.map_or(0, |s| s.rejected_inputs),
+                    fault_events: status.map_or(0, |s| s.fault_events),
+                    final_state: state_name(status),
+                    exit_code: self
+                        .processes
+                        .get(i)
+                        .and_then(|p| p.exit)
+                        .and_then(|e| e.code()),
+                }
+            })
+            .collect();
+        RunSummary {
+            run_id: self.run.id.clone(),
+            graph: if self.graph.graph.name.is_empty() {
+                self.graph.source.clone()
+            } else {
+                format!("{} ({})", self.graph.graph.name, self.graph.source)
+            },
+            clock: format!("{:?}", self.graph.graph.clock).to_lowercase(),
+            ticks,
+            wall_s,
+            nodes,
+        }
+    }
+}
+
+impl Drop for Supervisor {
+    fn drop(&mut self) {
+        for p in &mut self.processes {
+            if p.poll_exit().is_none() {
+                let _ = p.child.kill();
+                let _ = p.child.wait();
+            }
+        }
+    }
+}
+
+/// Context helper for errors about a run's leftover files.
+pub fn check_clean(run_id: &str) -> Result<()> {
+    let left = run_dir::leftover_files(run_id);
+    if !left.is_empty() {
+        let names: Vec<String> = left.iter().map(|p| p.display().to_string()).collect();
+        return Err(anyhow!(
+            "shared-memory files of run {run_id} were left behind: {}",
+            names.join(", ")
+        ))
+        .context("cleanup");
+    }
+    Ok(())
+}

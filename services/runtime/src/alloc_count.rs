@@ -1,0 +1,62 @@
+//! Counts heap allocations, so a node can prove its step allocates nothing. A binary opts in
+//! with [`count_allocations!`](crate::count_allocations); without it the count stays 0 and
+//! [`enabled`] says so.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+static ENABLED: AtomicBool = AtomicBool::new(false);
+static IPC_ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+/// The system allocator plus a relaxed counter (one uncontended atomic add per allocation).
+pub struct CountingAllocator;
+
+// SAFETY: forwards every call to the system allocator unchanged.
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        ENABLED.store(true, Ordering::Relaxed);
+        // SAFETY: same contract as ours.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as ours.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as ours.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+/// Allocations so far in this process.
+pub fn allocations() -> u64 {
+    ALLOCATIONS.load(Ordering::Relaxed)
+}
+
+/// Records allocations made inside iceoryx2 calls (not the task's own).
+pub(crate) fn attribute_to_ipc(count: u64) {
+    IPC_ALLOCATIONS.fetch_add(count, Ordering::Relaxed);
+}
+
+/// Allocations so far that happened inside iceoryx2 publish calls.
+pub fn ipc_allocations() -> u64 {
+    IPC_ALLOCATIONS.load(Ordering::Relaxed)
+}
+
+/// Whether the counting allocator is installed (it has seen at least one allocation).
+pub fn enabled() -> bool {
+    ENABLED.load(Ordering::Relaxed)
+}
+
+/// Installs [`CountingAllocator`] as the binary's global allocator.
+#[macro_export]
+macro_rules! count_allocations {
+    () => {
+        #[global_allocator]
+        static KENNEL_ALLOCATOR: $crate::alloc_count::CountingAllocator =
+            $crate::alloc_count::CountingAllocator;
+    };
+}

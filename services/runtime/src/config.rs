@@ -1,0 +1,124 @@
+use crate::RuntimeError;
+use serde::{Deserialize, Serialize};
+
+/// Environment variable through which the orchestrator hands a node its config file.
+pub const CONFIG_ENV: &str = "KENNEL_NODE_CONFIG";
+
+/// How simulated time relates to wall time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ClockMode {
+    /// Simulated time; a node steps when its inputs for the tick have arrived.
+    Lockstep,
+    /// Wall-clock paced; a node uses the newest input it has.
+    Realtime,
+}
+
+/// How a node waits for an input in lockstep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase", tag = "mode")]
+pub enum WaitMode {
+    /// Block on the input's iceoryx2 event at once.
+    Event,
+    /// Poll the subscriber for up to `spin_us`, then block on the event.
+    Spin { spin_us: u64 },
+    /// Poll without ever blocking (needs a free core per node).
+    Busy,
+}
+
+/// Everything the orchestrator tells a node, written as TOML to the file named by
+/// [`CONFIG_ENV`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NodeConfig {
+    /// Unique id of the run; every service name and iceoryx2 file carries it.
+    pub run_id: String,
+    /// Node name in the graph.
+    pub node_name: String,
+    /// Index of the node in the graph (used in status and control samples).
+    pub node_index: u32,
+    /// Clock mode of the whole run.
+    pub clock: ClockMode,
+    /// The node's own rate, Hz.
+    pub rate_hz: f64,
+    /// The plant's rate (the run's tick rate), Hz; a multiple of `rate_hz`.
+    pub plant_rate_hz: f64,
+    /// Plant ticks in the run (0: until stopped).
+    pub ticks: u64,
+    /// Seed of the run.
+    pub seed: u64,
+    /// Lockstep waiting strategy.
+    pub wait: WaitMode,
+    /// Heartbeat period, s.
+    pub heartbeat_s: f64,
+    /// Lockstep: how long an input may be missing before the node fails, s.
+    pub stall_timeout_s: f64,
+    /// Node-specific parameters from the graph.
+    #[serde(default)]
+    pub params: toml::Table,
+}
+
+impl NodeConfig {
+    /// Reads the config named by [`CONFIG_ENV`].
+    pub fn from_env() -> Result<Self, RuntimeError> {
+        let path = std::env::var(CONFIG_ENV)
+            .map_err(|_| RuntimeError::MissingConfig { var: CONFIG_ENV })?;
+        Self::from_file(&path)
+    }
+
+    /// Reads a config file.
+    pub fn from_file(path: &str) -> Result<Self, RuntimeError> {
+        let text = std::fs::read_to_string(path).map_err(|source| RuntimeError::ReadConfig {
+            path: path.into(),
+            source,
+        })?;
+        let config: Self = toml::from_str(&text).map_err(|e| RuntimeError::InvalidConfig {
+            path: path.into(),
+            message: e.to_string(),
+        })?;
+        config
+            .validate()
+            .map_err(|message| RuntimeError::InvalidConfig {
+                path: path.into(),
+                message,
+            })?;
+        Ok(config)
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        if !(self.rate_hz > 0.0 && self.plant_rate_hz > 0.0) {
+            return Err("rate_hz and plant_rate_hz must be positive".into());
+        }
+        let divisor = self.plant_rate_hz / self.rate_hz;
+        if (divisor - divisor.round()).abs() > 1e-9 || divisor.round() < 1.0 {
+            return Err(format!(
+                "rate_hz {} does not divide plant_rate_hz {}",
+                self.rate_hz, self.plant_rate_hz
+            ));
+        }
+        Ok(())
+    }
+
+    /// Plant ticks per step of this node.
+    pub fn divisor(&self) -> u64 {
+        (self.plant_rate_hz / self.rate_hz).round() as u64
+    }
+
+    /// Duration of one plant tick, ns.
+    pub fn tick_ns(&self) -> u64 {
+        (1e9 / self.plant_rate_hz).round() as u64
+    }
+
+    /// Steps this node takes in the run (0: unbounded).
+    pub fn steps(&self) -> u64 {
+        self.ticks.div_ceil(self.divisor())
+    }
+
+    /// Deserializes the node-specific parameters; unknown keys are errors if `P` says so.
+    pub fn params<P: serde::de::DeserializeOwned>(&self) -> Result<P, RuntimeError> {
+        P::deserialize(self.params.clone()).map_err(|e| RuntimeError::InvalidParams {
+            node: self.node_name.clone(),
+            message: e.to_string(),
+        })
+    }
+}

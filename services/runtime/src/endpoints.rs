@@ -1,0 +1,129 @@
+//! Plain typed endpoints of a topic, for tools that are not step-driven nodes (the
+//! orchestrator, the recorder, tests): receive and publish with wake-ups.
+
+use crate::{RuntimeError, TaskError, TopicService, monotonic_ns};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use shared_types::WireSample;
+use std::time::Duration;
+
+/// Receives samples of one topic.
+pub struct TopicSubscriber<T: WireSample + ZeroCopySend> {
+    topic: &'static str,
+    subscriber: Subscriber<ipc::Service, T, ()>,
+    listener: Listener<ipc::Service>,
+}
+
+impl<T: WireSample + ZeroCopySend> TopicSubscriber<T> {
+    pub(crate) fn open(service: &TopicService<T>) -> Result<Self, RuntimeError> {
+        let subscriber = service
+            .pubsub
+            .subscriber_builder()
+            .create()
+            .map_err(|e| RuntimeError::ipc(format!("subscriber on '{}'", service.name), e))?;
+        let listener = service
+            .event
+            .listener_builder()
+            .create()
+            .map_err(|e| RuntimeError::ipc(format!("listener on '{}'", service.name), e))?;
+        Ok(Self {
+            topic: service.name,
+            subscriber,
+            listener,
+        })
+    }
+
+    /// Topic name.
+    pub fn topic(&self) -> &'static str {
+        self.topic
+    }
+
+    /// The oldest unread sample, copied out of shared memory.
+    pub fn try_receive(&self) -> Result<Option<T>, RuntimeError> {
+        match self.subscriber.receive() {
+            Ok(Some(sample)) => Ok(Some(*sample)),
+            Ok(None) => Ok(None),
+            Err(e) => Err(RuntimeError::ipc(
+                format!("receiving on '{}'", self.topic),
+                e,
+            )),
+        }
+    }
+
+    /// Blocks until a publisher notifies or `timeout` passes, and clears the notifications.
+    pub fn wait(&self, timeout: Duration) -> Result<(), RuntimeError> {
+        self.listener
+            .timed_wait(|_| {}, timeout)
+            .map(|_| ())
+            .map_err(|e| RuntimeError::ipc(format!("waiting on '{}'", self.topic), e))
+    }
+}
+
+/// Publishes samples of one topic and wakes its subscribers.
+pub struct TopicPublisher<T: WireSample + ZeroCopySend> {
+    topic: &'static str,
+    publisher: Publisher<ipc::Service, T, ()>,
+    notifier: Notifier<ipc::Service>,
+    seq: u64,
+}
+
+impl<T: WireSample + ZeroCopySend> TopicPublisher<T> {
+    pub(crate) fn open(service: &TopicService<T>) -> Result<Self, RuntimeError> {
+        // Lossless topics keep every sample: a slow subscriber holds the publisher back.
+        let backpressure = if service.lossless {
+            BackpressureStrategy::RetryUntilDelivered
+        } else {
+            BackpressureStrategy::DiscardData
+        };
+        let publisher = service
+            .pubsub
+            .publisher_builder()
+            .backpressure_strategy(backpressure)
+            .create()
+            .map_err(|e| RuntimeError::ipc(format!("publisher on '{}'", service.name), e))?;
+        let notifier = service
+            .event
+            .notifier_builder()
+            .create()
+            .map_err(|e| RuntimeError::ipc(format!("notifier on '{}'", service.name), e))?;
+        Ok(Self {
+            topic: service.name,
+            publisher,
+            notifier,
+            seq: 0,
+        })
+    }
+
+    /// Topic name.
+    pub fn topic(&self) -> &'static str {
+        self.topic
+    }
+
+    /// Sends `sample` with its header's `seq` and `publish_wall_ns` stamped; the other header
+    /// fields are the caller's. Returns the number of subscribers reached.
+    pub fn publish(&mut self, mut sample: T) -> Result<usize, TaskError> {
+        let header = sample.header_mut();
+        header.seq = self.seq;
+        header.publish_wall_ns = monotonic_ns();
+        let topic = self.topic;
+        let publish_err = |e: &dyn std::fmt::Debug| TaskError::Publish {
+            topic,
+            detail: format!("{e:?}"),
+        };
+        // iceoryx2 0.10 heap-allocates one small shared-state `Arc` per loan; counted apart so
+        // a task's own allocations stay visible.
+        let before = crate::alloc_count::allocations();
+        let loaned = self.publisher.loan_uninit().map_err(|e| publish_err(&e))?;
+        let reached = loaned
+            .write_payload(sample)
+            .send()
+            .map_err(|e| publish_err(&e))?;
+        self.notifier.notify().map_err(|e| publish_err(&e))?;
+        crate::alloc_count::attribute_to_ipc(crate::alloc_count::allocations() - before);
+        self.seq += 1;
+        Ok(reached)
+    }
+}

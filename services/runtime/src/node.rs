@@ -1,0 +1,449 @@
+use crate::alloc_count;
+use crate::ports::{Coverage, ErasedInput, ErasedOutput, InputPort, OutputPort, Stamp};
+use crate::signals::Termination;
+use crate::stats::LoopStats;
+use crate::task::StepContext;
+use crate::{
+    ClockMode, InputHandle, Lag, NodeConfig, OutputHandle, RuntimeError, Task, TopicService,
+    WaitMode, monotonic_ns,
+};
+use iceoryx2::prelude::*;
+use shared_types::{ALL_NODES, Control, ControlCommand, NodeState, NodeStatus, WireSample, topics};
+use std::time::Duration;
+
+/// Longest single block on an event, so termination and heartbeats are never starved.
+const WAIT_SLICE: Duration = Duration::from_millis(20);
+
+/// A running kennel node: its config, its iceoryx2 node and ports, and the step loop.
+pub struct Node {
+    config: NodeConfig,
+    iceoryx: iceoryx2::node::Node<ipc::Service>,
+    inputs: Vec<Box<dyn ErasedInput>>,
+    outputs: Vec<Box<dyn ErasedOutput>>,
+    status: OutputPort<NodeStatus>,
+    control: InputPort<Control>,
+    termination: Termination,
+}
+
+/// Why a wait ended without its input.
+enum Interrupted {
+    Stop,
+}
+
+impl Node {
+    /// Reads the config the orchestrator passed and opens the node's iceoryx2 node.
+    pub fn from_env() -> Result<Self, RuntimeError> {
+        Self::new(NodeConfig::from_env()?)
+    }
+
+    /// Opens a node from an explicit config.
+    pub fn new(config: NodeConfig) -> Result<Self, RuntimeError> {
+        let termination = Termination::install()
+            .map_err(|e| RuntimeError::ipc("installing signal handlers", e))?;
+        let iceoryx = crate::open_iceoryx_node(&config.run_id, &config.node_name)?;
+        let status_service = TopicService::open(&iceoryx, topics::NODE_STATUS, config.clock)?;
+        let status = OutputPort::open(&status_service)?;
+        let control_service = TopicService::open(&iceoryx, topics::CONTROL, config.clock)?;
+        let control = InputPort::open(&control_service, Lag::Newest)?;
+        Ok(Self {
+            config,
+            iceoryx,
+            inputs: Vec::new(),
+            outputs: Vec::new(),
+            status,
+            control,
+            termination,
+        })
+    }
+
+    /// The node's config.
+    pub fn config(&self) -> &NodeConfig {
+        &self.config
+    }
+
+    /// The node-specific parameters from the graph.
+    pub fn params<P: serde::de::DeserializeOwned>(&self) -> Result<P, RuntimeError> {
+        self.config.params()
+    }
+
+    /// Subscribes to `topic`; in lockstep the node waits for it per `lag`.
+    pub fn input<T: WireSample + ZeroCopySend>(
+        &mut self,
+        topic: topics::Topic<T>,
+        lag: Lag,
+    ) -> Result<InputHandle<T>, RuntimeError> {
+        let service = TopicService::open(&self.iceoryx, topic, self.config.clock)?;
+        self.inputs.push(Box::new(InputPort::open(&service, lag)?));
+        Ok(InputHandle::new(self.inputs.len() - 1))
+    }
+
+    /// Publishes on `topic`.
+    pub fn output<T: WireSample + ZeroCopySend>(
+        &mut self,
+        topic: topics::Topic<T>,
+    ) -> Result<OutputHandle<T>, RuntimeError> {
+        let service = TopicService::open(&self.iceoryx, topic, self.config.clock)?;
+        self.outputs.push(Box::new(OutputPort::open(&service)?));
+        Ok(OutputHandle::new(self.outputs.len() - 1))
+    }
+
+    /// Reports ready, waits for the start, steps the task for the run, then waits to be
+    /// stopped. Returns when the node should exit.
+    pub fn run<T: Task>(mut self, mut task: T) -> Result<(), RuntimeError> {
+        let mut runner = Runner::new(&self.config);
+        runner.publish_status(&mut self.status, NodeState::Ready, &task, 0);
+        if self.wait_for_start(&mut runner, &task)? {
+            let result = self.step_loop(&mut runner, &mut task);
+            if let Err(e) = result {
+                runner.publish_status(&mut self.status, NodeState::Failed, &task, 0);
+                return Err(e);
+            }
+        }
+        task.finish().map_err(|source| RuntimeError::Task {
+            tick: runner.last_tick,
+            source,
+        })?;
+        runner.publish_status(
+            &mut self.status,
+            NodeState::Stopped,
+            &task,
+            runner.last_tick,
+        );
+        Ok(())
+    }
+
+    /// Returns `false` when stopped before the start.
+    fn wait_for_start<T: Task>(
+        &mut self,
+        runner: &mut Runner,
+        task: &T,
+    ) -> Result<bool, RuntimeError> {
+        loop {
+            match self.poll_control()? {
+                Some(ControlCommand::Start) => return Ok(true),
+                Some(ControlCommand::Stop) => return Ok(false),
+                None => {}
+            }
+            if self.termination.requested() {
+                return Ok(false);
+            }
+            runner.heartbeat_if_due(&mut self.status, NodeState::Ready, task, 0);
+            self.control.wait_event(WAIT_SLICE)?;
+        }
+    }
+
+    fn step_loop<T: Task>(
+        &mut self,
+        runner: &mut Runner,
+        task: &mut T,
+    ) -> Result<(), RuntimeError> {
+        let config = self.config.clone();
+        let period_ns = config.divisor() * config.tick_ns();
+        let steps = config.steps();
+        runner.start_wall_ns = monotonic_ns();
+        // Realtime pacing: an iceoryx2 WaitSet interval (deadline-only wake-ups do not allocate).
+        let waitset = WaitSetBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| RuntimeError::ipc("creating the WaitSet", e))?;
+        let _interval = match config.clock {
+            ClockMode::Realtime => Some(
+                waitset
+                    .attach_interval(Duration::from_nanos(period_ns))
+                    .map_err(|e| RuntimeError::ipc("attaching the interval", e))?,
+            ),
+            ClockMode::Lockstep => None,
+        };
+        let mut step_index = 0_u64;
+        let mut allocations_before_loop = (0_u64, 0_u64);
+        loop {
+            if steps != 0 && step_index >= steps {
+                break;
+            }
+            let tick = step_index * config.divisor();
+            let ready = match config.clock {
+                ClockMode::Lockstep => self.wait_inputs_lockstep(runner, task, tick)?,
+                ClockMode::Realtime => {
+                    self.wait_period_realtime(&waitset, runner, task, period_ns)?
+                }
+            };
+            if !ready {
+                break;
+            }
+            if step_index == 1 {
+                allocations_before_loop =
+                    (alloc_count::allocations(), alloc_count::ipc_allocations());
+            }
+            let work_start = monotonic_ns();
+            let stamp = self.stamp(tick, work_start, &config);
+            runner.last_tick = stamp.origin_seq;
+            let mut ctx = StepContext {
+                inputs: &self.inputs,
+                outputs: &mut self.outputs,
+                stamp,
+                step_index,
+            };
+            task.step(&mut ctx).map_err(|source| RuntimeError::Task {
+                tick: stamp.origin_seq,
+                source,
+            })?;
+            let work_end = monotonic_ns();
+            runner.stats.record(work_end - work_start);
+            if work_end - work_start > period_ns
+                || (config.clock == ClockMode::Realtime && runner.late_start(work_start, period_ns))
+            {
+                runner.stats.deadline_misses += 1;
+            }
+            step_index += 1;
+            runner.steps = step_index;
+            if step_index > 1 {
+                let ipc = alloc_count::ipc_allocations() - allocations_before_loop.1;
+                runner.ipc_allocations = ipc;
+                runner.allocations = alloc_count::allocations() - allocations_before_loop.0 - ipc;
+            }
+            runner.heartbeat_if_due(&mut self.status, NodeState::Running, task, stamp.origin_seq);
+            if matches!(self.poll_control()?, Some(ControlCommand::Stop))
+                || self.termination.requested()
+            {
+                return Ok(());
+            }
+        }
+        // Every tick done (or stopped): report and wait to be stopped.
+        runner.publish_status(
+            &mut self.status,
+            NodeState::Finished,
+            task,
+            runner.last_tick,
+        );
+        loop {
+            if matches!(self.poll_control()?, Some(ControlCommand::Stop))
+                || self.termination.requested()
+            {
+                return Ok(());
+            }
+            runner.heartbeat_if_due(
+                &mut self.status,
+                NodeState::Finished,
+                task,
+                runner.last_tick,
+            );
+            self.control.wait_event(WAIT_SLICE)?;
+        }
+    }
+
+    /// Header stamp of this step: the plant tick and wall time it descends from.
+    fn stamp(&self, tick: u64, now: u64, config: &NodeConfig) -> Stamp {
+        let primary = self
+            .inputs
+            .iter()
+            .filter(|input| input.lag() == Lag::SameTick)
+            .filter_map(|input| input.origin())
+            .max_by_key(|(seq, _)| *seq);
+        let (origin_seq, origin_wall_ns) = match (config.clock, primary) {
+            (ClockMode::Lockstep, Some((seq, wall))) if seq == tick => (tick, wall),
+            (ClockMode::Lockstep, _) => (tick, now),
+            (ClockMode::Realtime, Some(origin)) => origin,
+            (ClockMode::Realtime, None) => (tick, now),
+        };
+        Stamp {
+            origin_seq,
+            origin_wall_ns,
+            tick_period: config.divisor(),
+            sim_time_ns: origin_seq * config.tick_ns(),
+        }
+    }
+
+    /// Lockstep: returns `false` when stopped while waiting.
+    fn wait_inputs_lockstep<T: Task>(
+        &mut self,
+        runner: &mut Runner,
+        task: &T,
+        tick: u64,
+    ) -> Result<bool, RuntimeError> {
+        for index in 0..self.inputs.len() {
+            let target = match self.inputs[index].lag() {
+                Lag::SameTick => tick,
+                Lag::Ticks(n) if tick >= n => tick - n,
+                Lag::Ticks(_) => continue,
+                Lag::Newest => {
+                    self.inputs[index].take_newest()?;
+                    continue;
+                }
+            };
+            if let Err(Interrupted::Stop) = self.wait_covered(index, target, runner, task)? {
+                return Ok(false);
+            }
+        }
+        Ok(true)
+    }
+
+    fn wait_covered<T: Task>(
+        &mut self,
+        index: usize,
+        target: u64,
+        runner: &mut Runner,
+        task: &T,
+    ) -> Result<Result<(), Interrupted>, RuntimeError> {
+        let started = monotonic_ns();
+        loop {
+            if self.inputs[index].advance_to(target)? == Coverage::Covered {
+                return Ok(Ok(()));
+            }
+            let waited = monotonic_ns() - started;
+            match self.config.wait {
+                WaitMode::Busy => std::hint::spin_loop(),
+                WaitMode::Spin { spin_us } if waited < spin_us * 1000 => std::hint::spin_loop(),
+                _ => self.inputs[index].wait_event(WAIT_SLICE)?,
+            }
+            if waited as f64 > self.config.stall_timeout_s * 1e9 {
+                return Err(RuntimeError::Stall {
+                    topic: self.inputs[index].topic().into(),
+                    tick: target,
+                    waited_s: waited as f64 * 1e-9,
+                });
+            }
+            if waited > WAIT_SLICE.as_nanos() as u64 {
+                runner.heartbeat_if_due(
+                    &mut self.status,
+                    NodeState::Running,
+                    task,
+                    runner.last_tick,
+                );
+                if matches!(self.poll_control()?, Some(ControlCommand::Stop))
+                    || self.termination.requested()
+                {
+                    return Ok(Err(Interrupted::Stop));
+                }
+            }
+        }
+    }
+
+    /// Realtime: waits for the next period; returns `false` when stopped.
+    fn wait_period_realtime<T: Task>(
+        &mut self,
+        waitset: &WaitSet<ipc::Service>,
+        runner: &mut Runner,
+        task: &T,
+        period_ns: u64,
+    ) -> Result<bool, RuntimeError> {
+        if runner.steps > 0 {
+            waitset
+                .wait_and_process_once_with_timeout(
+                    |_| CallbackProgression::Continue,
+                    Duration::from_nanos(2 * period_ns),
+                )
+                .map_err(|e| RuntimeError::ipc("waiting on the WaitSet", e))?;
+        }
+        runner.scheduled_ns = monotonic_ns();
+        if self.termination.requested() {
+            return Ok(false);
+        }
+        let _ = task;
+        for input in &mut self.inputs {
+            input.take_newest()?;
+        }
+        Ok(true)
+    }
+
+    /// The newest control command addressed to this node, if any arrived.
+    fn poll_control(&mut self) -> Result<Option<ControlCommand>, RuntimeError> {
+        let mut command = None;
+        while let Some(control) = self.control.take_one()? {
+            if control.target == self.config.node_index || control.target == ALL_NODES {
+                command = ControlCommand::from_wire(control.command).or(command);
+            }
+        }
+        Ok(command)
+    }
+}
+
+/// Loop bookkeeping: statistics, heartbeat timing.
+struct Runner {
+    stats: LoopStats,
+    node_index: u32,
+    heartbeat_ns: u64,
+    next_heartbeat_ns: u64,
+    start_wall_ns: u64,
+    scheduled_ns: u64,
+    steps: u64,
+    allocations: u64,
+    ipc_allocations: u64,
+    last_tick: u64,
+    tick_period: u64,
+    tick_ns: u64,
+}
+
+impl Runner {
+    fn new(config: &NodeConfig) -> Self {
+        Self {
+            stats: LoopStats::new(),
+            node_index: config.node_index,
+            heartbeat_ns: (config.heartbeat_s * 1e9) as u64,
+            next_heartbeat_ns: 0,
+            start_wall_ns: monotonic_ns(),
+            scheduled_ns: 0,
+            steps: 0,
+            allocations: 0,
+            ipc_allocations: 0,
+            last_tick: 0,
+            tick_period: config.divisor(),
+            tick_ns: config.tick_ns(),
+        }
+    }
+
+    fn late_start(&self, work_start: u64, period_ns: u64) -> bool {
+        self.steps > 0 && work_start > self.scheduled_ns + period_ns
+    }
+
+    fn heartbeat_if_due<T: Task>(
+        &mut self,
+        port: &mut OutputPort<NodeStatus>,
+        state: NodeState,
+        task: &T,
+        tick: u64,
+    ) {
+        if monotonic_ns() >= self.next_heartbeat_ns {
+            self.publish_status(port, state, task, tick);
+        }
+    }
+
+    fn publish_status<T: Task>(
+        &mut self,
+        port: &mut OutputPort<NodeStatus>,
+        state: NodeState,
+        task: &T,
+        tick: u64,
+    ) {
+        let now = monotonic_ns();
+        self.next_heartbeat_ns = now + self.heartbeat_ns;
+        let elapsed_s = (now.saturating_sub(self.start_wall_ns)) as f64 * 1e-9;
+        let status = NodeStatus {
+            steps: self.steps,
+            loop_p50_ns: self.stats.p50(),
+            loop_p99_ns: self.stats.p99(),
+            loop_max_ns: self.stats.max(),
+            deadline_misses: self.stats.deadline_misses,
+            achieved_rate_hz: if elapsed_s > 0.0 {
+                self.steps as f64 / elapsed_s
+            } else {
+                0.0
+            },
+            step_allocations: self.allocations,
+            ipc_allocations: self.ipc_allocations,
+            rejected_inputs: task.rejected_inputs(),
+            fault_events: task.fault_events(),
+            node_index: self.node_index,
+            state: state as u32,
+            pid: std::process::id(),
+            ..NodeStatus::default()
+        };
+        let stamp = Stamp {
+            origin_seq: tick,
+            origin_wall_ns: now,
+            tick_period: self.tick_period,
+            sim_time_ns: tick * self.tick_ns,
+        };
+        // A lost heartbeat is not fatal; the orchestrator notices missing ones.
+        let _ = port.send(status, stamp);
+    }
+}

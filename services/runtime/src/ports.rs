@@ -1,0 +1,201 @@
+//! Input and output ports. The runtime owns them; a task holds typed handles.
+
+use crate::endpoints::{TopicPublisher, TopicSubscriber};
+use crate::{RuntimeError, TaskError, TopicService};
+use iceoryx2::prelude::*;
+use shared_types::WireSample;
+use std::any::Any;
+use std::marker::PhantomData;
+use std::time::Duration;
+
+/// Which tick of a producer an input must cover in lockstep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Lag {
+    /// The same tick: the node waits for the producer's sample of tick `k` (critical path).
+    SameTick,
+    /// `n` ticks earlier: keeps a slower producer off the critical path while staying
+    /// deterministic (e.g. the plant consumes the command of tick `k - 1`).
+    Ticks(u64),
+    /// Never waited for: the newest sample received (also in lockstep, so not deterministic
+    /// unless the producer is otherwise synchronised; meant for monitoring).
+    Newest,
+}
+
+/// Typed handle to an input port of the running node.
+pub struct InputHandle<T> {
+    pub(crate) index: usize,
+    _t: PhantomData<fn() -> T>,
+}
+
+/// Typed handle to an output port of the running node.
+pub struct OutputHandle<T> {
+    pub(crate) index: usize,
+    _t: PhantomData<fn() -> T>,
+}
+
+impl<T> InputHandle<T> {
+    pub(crate) fn new(index: usize) -> Self {
+        Self {
+            index,
+            _t: PhantomData,
+        }
+    }
+}
+impl<T> OutputHandle<T> {
+    pub(crate) fn new(index: usize) -> Self {
+        Self {
+            index,
+            _t: PhantomData,
+        }
+    }
+}
+
+/// Result of trying to bring an input up to a tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Coverage {
+    Covered,
+    Missing,
+}
+
+pub(crate) struct InputPort<T: WireSample + ZeroCopySend> {
+    pub(crate) topic: &'static str,
+    pub(crate) lag: Lag,
+    endpoint: TopicSubscriber<T>,
+    current: Option<T>,
+    /// A sample already taken from iceoryx2 that belongs to a later tick than the one in use.
+    ahead: Option<T>,
+}
+
+impl<T: WireSample + ZeroCopySend> InputPort<T> {
+    pub(crate) fn open(service: &TopicService<T>, lag: Lag) -> Result<Self, RuntimeError> {
+        let endpoint = TopicSubscriber::open(service)?;
+        Ok(Self {
+            topic: service.name,
+            lag,
+            endpoint,
+            current: None,
+            ahead: None,
+        })
+    }
+
+    pub(crate) fn latest(&self) -> Option<&T> {
+        self.current.as_ref()
+    }
+
+    pub(crate) fn take_one(&mut self) -> Result<Option<T>, RuntimeError> {
+        self.endpoint.try_receive()
+    }
+}
+
+/// The runtime's view of an input, independent of its payload type.
+pub(crate) trait ErasedInput {
+    fn as_any(&self) -> &dyn Any;
+    fn topic(&self) -> &'static str;
+    fn lag(&self) -> Lag;
+    /// Lockstep: consumes samples up to the one covering `tick`.
+    fn advance_to(&mut self, tick: u64) -> Result<Coverage, RuntimeError>;
+    /// Realtime: consumes everything, keeping the newest.
+    fn take_newest(&mut self) -> Result<(), RuntimeError>;
+    /// Blocks until the producer notifies or `timeout` passes; drains the notifications.
+    fn wait_event(&self, timeout: Duration) -> Result<(), RuntimeError>;
+    /// Origin (plant tick, plant wall time) of the sample in use.
+    fn origin(&self) -> Option<(u64, u64)>;
+}
+
+impl<T: WireSample + ZeroCopySend> ErasedInput for InputPort<T> {
+    fn as_any(&self) -> &dyn Any {
+        self
+    }
+    fn topic(&self) -> &'static str {
+        self.topic
+    }
+    fn lag(&self) -> Lag {
+        self.lag
+    }
+
+    fn advance_to(&mut self, tick: u64) -> Result<Coverage, RuntimeError> {
+        loop {
+            if let Some(next) = self.ahead {
+                if next.header().origin_seq <= tick {
+                    self.current = self.ahead.take();
+                } else {
+                    break;
+                }
+            }
+            match self.take_one()? {
+                Some(sample) => self.ahead = Some(sample),
+                None => break,
+            }
+        }
+        let covered = self.current.as_ref().is_some_and(|s| {
+            let h = s.header();
+            h.origin_seq <= tick && tick < h.origin_seq + h.tick_period.max(1)
+        });
+        Ok(if covered {
+            Coverage::Covered
+        } else {
+            Coverage::Missing
+        })
+    }
+
+    fn take_newest(&mut self) -> Result<(), RuntimeError> {
+        if let Some(a) = self.ahead.take() {
+            self.current = Some(a);
+        }
+        while let Some(sample) = self.take_one()? {
+            self.current = Some(sample);
+        }
+        Ok(())
+    }
+
+    fn wait_event(&self, timeout: Duration) -> Result<(), RuntimeError> {
+        self.endpoint.wait(timeout)
+    }
+
+    fn origin(&self) -> Option<(u64, u64)> {
+        self.current
+            .as_ref()
+            .map(|s| (s.header().origin_seq, s.header().origin_wall_ns))
+    }
+}
+
+pub(crate) struct OutputPort<T: WireSample + ZeroCopySend> {
+    endpoint: TopicPublisher<T>,
+}
+
+impl<T: WireSample + ZeroCopySend> OutputPort<T> {
+    pub(crate) fn open(service: &TopicService<T>) -> Result<Self, RuntimeError> {
+        Ok(Self {
+            endpoint: TopicPublisher::open(service)?,
+        })
+    }
+
+    /// Stamps the header from the step, sends, and wakes the subscribers.
+    pub(crate) fn send(&mut self, mut sample: T, stamp: Stamp) -> Result<(), TaskError> {
+        let header = sample.header_mut();
+        header.origin_seq = stamp.origin_seq;
+        header.origin_wall_ns = stamp.origin_wall_ns;
+        header.tick_period = stamp.tick_period;
+        header.sim_time_ns = stamp.sim_time_ns;
+        self.endpoint.publish(sample).map(|_| ())
+    }
+}
+
+/// Header fields the runtime fills for every output of a step.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Stamp {
+    pub(crate) origin_seq: u64,
+    pub(crate) origin_wall_ns: u64,
+    pub(crate) tick_period: u64,
+    pub(crate) sim_time_ns: u64,
+}
+
+pub(crate) trait ErasedOutput {
+    fn as_any_mut(&mut self) -> &mut dyn Any;
+}
+
+impl<T: WireSample + ZeroCopySend> ErasedOutput for OutputPort<T> {
+    fn as_any_mut(&mut self) -> &mut dyn Any {
+        self
+    }
+}

@@ -1,0 +1,135 @@
+//! Compile-time layout descriptions: every wire sample is padding-free (asserted when the crate
+//! compiles) and carries a layout version, a hash of its field names, types and offsets, so two
+//! processes built from different definitions refuse to talk instead of misreading bytes.
+
+/// A type whose byte layout is described by a stable hash. Implemented only for plain numbers,
+/// fixed arrays of them and the structs built by [`wire_sample!`], so an all-zero bit pattern is
+/// always a valid value.
+pub trait WireLayout: Copy + 'static {
+    /// Hash of the layout: changes when a field is renamed, reordered, retyped or resized.
+    const LAYOUT_HASH: u64;
+}
+
+/// A sample that crosses a process boundary.
+pub trait WireSample: WireLayout + core::fmt::Debug + Default {
+    /// Human-readable type name, also the iceoryx2 / MCAP type name.
+    const TYPE_NAME: &'static str;
+    /// The common header every sample starts with.
+    fn header(&self) -> &crate::Header;
+    /// Mutable access to the header, for the runtime to stamp it.
+    fn header_mut(&mut self) -> &mut crate::Header;
+}
+
+/// FNV-1a, usable in `const` context.
+pub const fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut hash = 0xcbf2_9ce4_8422_2325_u64;
+    let mut i = 0;
+    while i < bytes.len() {
+        hash ^= bytes[i] as u64;
+        hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
+        i += 1;
+    }
+    hash
+}
+
+/// Mixes `value` into `hash` (FNV-1a over its little-endian bytes).
+pub const fn mix(hash: u64, value: u64) -> u64 {
+    let bytes = value.to_le_bytes();
+    let mut h = hash;
+    let mut i = 0;
+    while i < 8 {
+        h ^= bytes[i] as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        i += 1;
+    }
+    h
+}
+
+macro_rules! primitive_layout {
+    ($($t:ty),*) => { $(
+        impl WireLayout for $t {
+            const LAYOUT_HASH: u64 = fnv1a(stringify!($t).as_bytes());
+        }
+    )* };
+}
+primitive_layout!(u8, u16, u32, u64, i8, i16, i32, i64, f32, f64);
+
+impl<T: WireLayout, const N: usize> WireLayout for [T; N] {
+    const LAYOUT_HASH: u64 = mix(mix(fnv1a(b"array"), T::LAYOUT_HASH), N as u64);
+}
+
+/// Defines a `#[repr(C)]`, `ZeroCopySend`, padding-free struct with its layout hash.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! wire_struct {
+    (
+        $(#[$meta:meta])*
+        pub struct $name:ident {
+            $( $(#[$field_meta:meta])* pub $field:ident : $ty:ty ),* $(,)?
+        }
+    ) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+        #[repr(C)]
+        pub struct $name {
+            $( $(#[$field_meta])* pub $field: $ty ),*
+        }
+
+        // Padding-free: the struct is exactly the sum of its fields.
+        const _: () = assert!(
+            core::mem::size_of::<$name>() == 0 $(+ core::mem::size_of::<$ty>())*,
+            concat!(stringify!($name), " has padding; reorder or add explicit reserved fields"),
+        );
+
+        impl $crate::WireLayout for $name {
+            const LAYOUT_HASH: u64 = {
+                let mut h = $crate::fnv1a(stringify!($name).as_bytes());
+                $(
+                    h = $crate::layout::mix(h, $crate::fnv1a(stringify!($field).as_bytes()));
+                    h = $crate::layout::mix(h, <$ty as $crate::WireLayout>::LAYOUT_HASH);
+                    h = $crate::layout::mix(h, core::mem::offset_of!($name, $field) as u64);
+                )*
+                $crate::layout::mix(h, core::mem::size_of::<$name>() as u64)
+            };
+        }
+
+        impl Default for $name {
+            fn default() -> Self {
+                // SAFETY: every field is a number or a fixed array of numbers (enforced by the
+                // `WireLayout` bound above), for which all-zero bytes are a valid value.
+                unsafe { core::mem::zeroed() }
+            }
+        }
+    };
+}
+
+/// Defines a wire sample: a [`wire_struct!`] whose first field is `header: Header`.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! wire_sample {
+    (
+        $(#[$meta:meta])*
+        pub struct $name:ident {
+            $( $(#[$field_meta:meta])* pub $field:ident : $ty:ty ),* $(,)?
+        }
+    ) => {
+        $crate::wire_struct! {
+            $(#[$meta])*
+            pub struct $name {
+                /// Sequence, tick and timing of this sample.
+                pub header: $crate::Header,
+                $( $(#[$field_meta])* pub $field: $ty ),*
+            }
+        }
+
+        impl $crate::WireSample for $name {
+            const TYPE_NAME: &'static str = concat!("kennel::", stringify!($name));
+            fn header(&self) -> &$crate::Header {
+                &self.header
+            }
+            fn header_mut(&mut self) -> &mut $crate::Header {
+                &mut self.header
+            }
+        }
+    };
+}

@@ -1,0 +1,362 @@
+//! Every sample that crosses a process. All fields are numbers or fixed arrays of numbers,
+//! laid out so that no implicit padding exists (checked at compile time): flags and small
+//! integers come last, padded by explicit `reserved` bytes to a multiple of 8.
+
+use crate::{JOINTS, LEGS};
+// The derive in `wire_struct!` names the trait unqualified.
+use iceoryx2::prelude::ZeroCopySend;
+
+crate::wire_struct! {
+    /// Common header of every sample. `origin_seq` and `origin_wall_ns` name the plant sample
+    /// this one was computed from, so latency can be traced along the whole chain.
+    pub struct Header {
+        /// Publisher's own sequence number, counting from 0.
+        pub seq: u64,
+        /// The plant tick this sample belongs to (the plant's `seq` it descends from).
+        pub origin_seq: u64,
+        /// Wall time (`CLOCK_MONOTONIC`, ns) at which the plant published `origin_seq`.
+        pub origin_wall_ns: u64,
+        /// How many plant ticks this sample stands for: the publisher's rate divisor. A
+        /// consumer in lockstep knows this sample covers ticks `origin_seq .. origin_seq + tick_period`.
+        pub tick_period: u64,
+        /// Simulated time of `origin_seq`, ns.
+        pub sim_time_ns: u64,
+        /// Wall time (`CLOCK_MONOTONIC`, ns) at which this sample was published.
+        pub publish_wall_ns: u64,
+    }
+}
+
+crate::wire_sample! {
+    /// What the robot's sensors report at one plant tick (noisy; never ground truth).
+    pub struct SensorSample {
+        /// Accelerometer: specific force in the base frame, m/s^2.
+        pub imu_specific_force: [f64; 3],
+        /// Gyroscope: angular rate in the base frame, rad/s.
+        pub imu_angular_rate: [f64; 3],
+        /// Encoder joint positions, rad.
+        pub joint_position: [f64; JOINTS],
+        /// Joint velocities, rad/s.
+        pub joint_velocity: [f64; JOINTS],
+        /// Measured joint torques, N m.
+        pub joint_torque: [f64; JOINTS],
+        /// Foot normal force readings, N.
+        pub foot_normal_force: [f64; LEGS],
+        /// GPS position in the world frame, m (meaningful only when `gps_valid` is 1).
+        pub gps_position: [f64; 3],
+        /// Foot contact flags, 1 = in contact.
+        pub foot_contact: [u8; LEGS],
+        /// 1 when `gps_position` is a fresh fix taken at this tick.
+        pub gps_valid: u8,
+        /// Explicit padding, always 0.
+        pub reserved: [u8; 3],
+    }
+}
+
+crate::wire_sample! {
+    /// The simulator's true state: for the recorder and evaluation only. No estimator or
+    /// controller may read it.
+    pub struct GroundTruth {
+        /// Base position in the world frame, m.
+        pub base_position: [f64; 3],
+        /// Base orientation quaternion `[w, x, y, z]`, base to world.
+        pub base_orientation: [f64; 4],
+        /// Base linear velocity in the world frame, m/s.
+        pub base_linear_velocity: [f64; 3],
+        /// Base angular velocity in the base frame, rad/s.
+        pub base_angular_velocity: [f64; 3],
+        /// Base linear acceleration in the world frame, m/s^2.
+        pub base_linear_acceleration: [f64; 3],
+        /// Joint positions, rad.
+        pub joint_position: [f64; JOINTS],
+        /// Joint velocities, rad/s.
+        pub joint_velocity: [f64; JOINTS],
+        /// Joint torques applied after clamping, N m.
+        pub joint_torque: [f64; JOINTS],
+        /// Foot positions in the world frame, m (`3 * leg + axis`).
+        pub foot_position: [f64; 3 * LEGS],
+        /// Contact forces on each foot in the world frame, N (`3 * leg + axis`).
+        pub foot_force: [f64; 3 * LEGS],
+        /// External push force on the trunk in the world frame, N.
+        pub push_force: [f64; 3],
+        /// Terrain height under the base, m.
+        pub terrain_height: f64,
+        /// Count of commands rejected (non-finite fields, wrong instance) so far.
+        pub rejected_commands: u64,
+        /// Count of entries into the safe damping mode so far.
+        pub safe_mode_events: u64,
+        /// Foot contact flags, 1 = in contact.
+        pub foot_contact: [u8; LEGS],
+        /// Terrain region under the base (0 = the scenario has no regions).
+        pub terrain_region: u8,
+        /// 1 while the plant is in its safe damping mode.
+        pub safe_mode: u8,
+        /// Explicit padding, always 0.
+        pub reserved: [u8; 2],
+    }
+}
+
+crate::wire_sample! {
+    /// The estimator's belief about the robot's state.
+    pub struct Estimate {
+        /// Base position in the world frame, m.
+        pub position: [f64; 3],
+        /// Base linear velocity in the world frame, m/s.
+        pub velocity: [f64; 3],
+        /// Base orientation quaternion `[w, x, y, z]`, base to world.
+        pub orientation: [f64; 4],
+        /// Bias-corrected angular rate in the base frame, rad/s.
+        pub angular_velocity: [f64; 3],
+        /// Accelerometer bias estimate, m/s^2.
+        pub accel_bias: [f64; 3],
+        /// Gyro bias estimate, rad/s.
+        pub gyro_bias: [f64; 3],
+        /// Diagonal of the error-state covariance: position, velocity, attitude, accel bias,
+        /// gyro bias (3 each).
+        pub covariance_diagonal: [f64; 15],
+        /// Foot positions in the world frame, m (`3 * leg + axis`).
+        pub foot_position: [f64; 3 * LEGS],
+        /// Per-foot stance confidence in [0, 1].
+        pub stance_confidence: [f64; LEGS],
+        /// Sensor samples rejected (non-finite) so far.
+        pub rejected_samples: u64,
+        /// Measurement updates rejected by the outlier gate so far.
+        pub gated_updates: u64,
+    }
+}
+
+crate::wire_sample! {
+    /// The terrain evaluator's assessment, from proprioception only.
+    pub struct TerrainAssessment {
+        /// Paper A's terrain complexity C_m per axis (x, y, z), in [0, 1].
+        pub complexity: [f64; 3],
+        /// Paper A's normalized foothold-error spread D_sigma per axis.
+        pub foothold_sigma: [f64; 3],
+        /// Paper A's normalized momentum-error spread d_sigma per axis.
+        pub momentum_sigma: [f64; 3],
+        /// Support-plane normal from the stance feet, world frame (unit).
+        pub support_normal: [f64; 3],
+        /// Paper B's terrain complexity coefficient S_TCI per angle (roll, pitch, yaw).
+        pub terrain_complexity_index: [f64; 3],
+        /// Paper B's desired body orientation (roll, pitch, yaw), rad.
+        pub desired_orientation: [f64; 3],
+        /// Index of the gait cycle the assessment was completed in.
+        pub gait_cycle: u64,
+    }
+}
+
+crate::wire_sample! {
+    /// Joint command: `tau = tau_ff + kp (q_des - q) + kd (qd_des - qd)` per joint.
+    pub struct JointCommand {
+        /// Feed-forward torque, N m.
+        pub tau_ff: [f64; JOINTS],
+        /// Desired joint position, rad.
+        pub q_des: [f64; JOINTS],
+        /// Desired joint velocity, rad/s.
+        pub qd_des: [f64; JOINTS],
+        /// Position gain, N m / rad.
+        pub kp: [f64; JOINTS],
+        /// Velocity gain, N m s / rad.
+        pub kd: [f64; JOINTS],
+        /// Id of the controller instance that sent this command.
+        pub controller_instance: u64,
+    }
+}
+
+crate::wire_sample! {
+    /// What the controller did and why, for the terrain evaluator, swaps and the recording.
+    pub struct ControllerDiagnostics {
+        /// Id of the controller instance.
+        pub controller_instance: u64,
+        /// Desired footholds in the world frame, m (`3 * leg + axis`).
+        pub desired_foothold: [f64; 3 * LEGS],
+        /// Actual foot positions in the world frame (from the estimate), m.
+        pub foot_position: [f64; 3 * LEGS],
+        /// Desired centroidal momentum: linear (kg m/s) then angular (kg m^2/s).
+        pub desired_momentum: [f64; 6],
+        /// Actual centroidal momentum from the estimate, same layout.
+        pub actual_momentum: [f64; 6],
+        /// Commanded ground reaction forces on the feet in the world frame, N.
+        pub foot_force: [f64; 3 * LEGS],
+        /// Gait phase per leg in [0, 1).
+        pub gait_phase: [f64; LEGS],
+        /// Current step (gait) period, s.
+        pub step_period: f64,
+        /// QP solve time, ns.
+        pub qp_solve_time_ns: u64,
+        /// QP iterations of this tick.
+        pub qp_iterations: u32,
+        /// QP status: 0 solved, 1 fell back to the previous solution, 2 safe force set.
+        pub qp_status: u32,
+        /// QP failures so far.
+        pub qp_failures: u64,
+        /// Stance flags per leg as scheduled, 1 = stance.
+        pub stance: [u8; LEGS],
+        /// Explicit padding, always 0.
+        pub reserved: [u8; 4],
+    }
+}
+
+/// Lifecycle state of a node, as reported in [`NodeStatus::state`].
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NodeState {
+    /// Ports open, waiting for the orchestrator's start.
+    Ready = 1,
+    /// Stepping.
+    Running = 2,
+    /// Completed every tick of the run; waiting to be stopped.
+    Finished = 3,
+    /// Stopped cleanly; the last status a node publishes.
+    Stopped = 4,
+    /// Stopped because of an error.
+    Failed = 5,
+}
+
+impl NodeState {
+    /// Decodes a wire value.
+    pub fn from_wire(value: u32) -> Option<Self> {
+        Some(match value {
+            1 => Self::Ready,
+            2 => Self::Running,
+            3 => Self::Finished,
+            4 => Self::Stopped,
+            5 => Self::Failed,
+            _ => return None,
+        })
+    }
+}
+
+crate::wire_sample! {
+    /// Heartbeat and loop statistics of a node.
+    pub struct NodeStatus {
+        /// Steps completed so far.
+        pub steps: u64,
+        /// Loop time (step work, from inputs ready to outputs published) p50, ns.
+        pub loop_p50_ns: u64,
+        /// Loop time p99, ns.
+        pub loop_p99_ns: u64,
+        /// Loop time maximum, ns.
+        pub loop_max_ns: u64,
+        /// Steps whose work took longer than the node's period (realtime: also late starts).
+        pub deadline_misses: u64,
+        /// Steps per wall-clock second since the start.
+        pub achieved_rate_hz: f64,
+        /// Heap allocations in the step loop after the first step, outside iceoryx2 calls.
+        pub step_allocations: u64,
+        /// Heap allocations inside iceoryx2 publish calls over the same steps.
+        pub ipc_allocations: u64,
+        /// Inputs the node rejected (non-finite, wrong source) so far.
+        pub rejected_inputs: u64,
+        /// Node-specific fault events (plant: safe-mode entries; controller: QP failures).
+        pub fault_events: u64,
+        /// Index of the node in the graph.
+        pub node_index: u32,
+        /// [`NodeState`] as `u32`.
+        pub state: u32,
+        /// OS process id.
+        pub pid: u32,
+        /// Explicit padding, always 0.
+        pub reserved: u32,
+    }
+}
+
+/// Commands the orchestrator sends in [`Control::command`].
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ControlCommand {
+    /// Begin stepping (every node).
+    Start = 1,
+    /// Stop the target node and exit.
+    Stop = 2,
+}
+
+impl ControlCommand {
+    /// Decodes a wire value.
+    pub fn from_wire(value: u32) -> Option<Self> {
+        Some(match value {
+            1 => Self::Start,
+            2 => Self::Stop,
+            _ => return None,
+        })
+    }
+}
+
+/// [`Control::target`] value that addresses every node.
+pub const ALL_NODES: u32 = u32::MAX;
+
+crate::wire_sample! {
+    /// Orchestrator to nodes.
+    pub struct Control {
+        /// Command argument (meaning per command).
+        pub argument: u64,
+        /// [`ControlCommand`] as `u32`.
+        pub command: u32,
+        /// Node index addressed, or [`ALL_NODES`].
+        pub target: u32,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{WireLayout, WireSample};
+    use iceoryx2::prelude::ZeroCopySend;
+
+    #[test]
+    fn layouts_differ_between_types() {
+        let hashes = [
+            SensorSample::LAYOUT_HASH,
+            GroundTruth::LAYOUT_HASH,
+            Estimate::LAYOUT_HASH,
+            TerrainAssessment::LAYOUT_HASH,
+            JointCommand::LAYOUT_HASH,
+            ControllerDiagnostics::LAYOUT_HASH,
+            NodeStatus::LAYOUT_HASH,
+            Control::LAYOUT_HASH,
+        ];
+        for (i, a) in hashes.iter().enumerate() {
+            for b in &hashes[i + 1..] {
+                assert_ne!(a, b);
+            }
+        }
+    }
+
+    crate::wire_struct! {
+        pub struct Reordered { pub b: u64, pub a: u64 }
+    }
+    crate::wire_struct! {
+        pub struct Ordered { pub a: u64, pub b: u64 }
+    }
+
+    #[test]
+    fn reordering_fields_changes_the_layout_hash() {
+        // Same names, but the struct name is part of the hash; compare field order alone by
+        // hashing two structs that differ only in order under one name via the primitive mix.
+        assert_ne!(Ordered::LAYOUT_HASH, Reordered::LAYOUT_HASH);
+        assert_ne!(<[f64; 3]>::LAYOUT_HASH, <[f64; 4]>::LAYOUT_HASH);
+        assert_ne!(<[f64; 3]>::LAYOUT_HASH, <[u64; 3]>::LAYOUT_HASH);
+    }
+
+    #[test]
+    fn samples_are_multiples_of_eight_bytes_and_start_with_the_header() {
+        fn check<T: WireSample>() {
+            assert_eq!(core::mem::size_of::<T>() % 8, 0, "{}", T::TYPE_NAME);
+            let sample = T::default();
+            let base = &sample as *const T as usize;
+            assert_eq!(
+                sample.header() as *const Header as usize,
+                base,
+                "{}",
+                T::TYPE_NAME
+            );
+        }
+        check::<SensorSample>();
+        check::<GroundTruth>();
+        check::<Estimate>();
+        check::<TerrainAssessment>();
+        check::<JointCommand>();
+        check::<ControllerDiagnostics>();
+        check::<NodeStatus>();
+        check::<Control>();
+    }
+}

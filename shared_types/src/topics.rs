@@ -1,0 +1,61 @@
+//! Every topic of a run, with its payload type. No process spells a service name by hand: the
+//! runtime turns a [`Topic`] into the run's service name `kennel/<run id>/<topic>`.
+
+use crate::{
+    Control, ControllerDiagnostics, Estimate, GroundTruth, JointCommand, NodeStatus, SensorSample,
+    TerrainAssessment, WireSample,
+};
+use core::marker::PhantomData;
+
+/// A named topic carrying samples of type `T`.
+pub struct Topic<T: WireSample> {
+    /// Topic name, unique within a run.
+    pub name: &'static str,
+    _payload: PhantomData<fn() -> T>,
+}
+
+impl<T: WireSample> Topic<T> {
+    const fn new(name: &'static str) -> Self {
+        Self {
+            name,
+            _payload: PhantomData,
+        }
+    }
+}
+
+impl<T: WireSample> Clone for Topic<T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<T: WireSample> Copy for Topic<T> {}
+
+/// Plant to estimator, terrain evaluator, recorder.
+pub const SENSOR: Topic<SensorSample> = Topic::new("sensor");
+/// Plant to recorder and evaluation only.
+pub const GROUND_TRUTH: Topic<GroundTruth> = Topic::new("ground_truth");
+/// Estimator to controller, terrain evaluator.
+pub const ESTIMATE: Topic<Estimate> = Topic::new("estimate");
+/// Terrain evaluator to controller.
+pub const TERRAIN: Topic<TerrainAssessment> = Topic::new("terrain");
+/// Controller to plant.
+pub const JOINT_COMMAND: Topic<JointCommand> = Topic::new("joint_command");
+/// Controller to terrain evaluator, orchestrator, recorder.
+pub const CONTROLLER_DIAGNOSTICS: Topic<ControllerDiagnostics> =
+    Topic::new("controller_diagnostics");
+/// Every node to the orchestrator: heartbeats and loop statistics.
+pub const NODE_STATUS: Topic<NodeStatus> = Topic::new("node_status");
+/// Orchestrator to every node.
+pub const CONTROL: Topic<Control> = Topic::new("control");
+
+/// Names of every topic, for tools that enumerate a run (recorder, cleanup, inspection).
+pub const ALL: [&str; 8] = [
+    SENSOR.name,
+    GROUND_TRUTH.name,
+    ESTIMATE.name,
+    TERRAIN.name,
+    JOINT_COMMAND.name,
+    CONTROLLER_DIAGNOSTICS.name,
+    NODE_STATUS.name,
+    CONTROL.name,
+];

@@ -1,0 +1,106 @@
+//! The plant node: steps the simulated robot once per tick under the active controller's
+//! command and publishes what its sensors see (and, for evaluation only, the ground truth).
+
+mod params;
+mod wire;
+
+use anyhow::{Context, Result};
+use kennel_runtime::{
+    ClockMode, InputHandle, Lag, Node, OutputHandle, StepContext, Task, TaskError,
+};
+use shared_types::{GroundTruth, JointCommand, SensorSample, topics};
+use sim_plant::Plant;
+
+kennel_runtime::count_allocations!();
+
+struct PlantTask {
+    plant: Plant,
+    clock: ClockMode,
+    active_instance: u64,
+    /// Realtime: a command older than this (wall time since publication) is stale, ns.
+    command_deadline_ns: u64,
+    command: Option<InputHandle<JointCommand>>,
+    sensor: OutputHandle<SensorSample>,
+    ground_truth: OutputHandle<GroundTruth>,
+}
+
+impl PlantTask {
+    /// The command to apply over the tick that ends now, if there is a valid one.
+    fn command(&self, ctx: &StepContext<'_>) -> Option<sim_plant::Actuation> {
+        let handle = self.command.as_ref()?;
+        let command = ctx.input(handle)?;
+        if command.controller_instance != self.active_instance {
+            return None;
+        }
+        match self.clock {
+            // Lockstep: the runtime delivered the command of the previous tick.
+            ClockMode::Lockstep => {}
+            ClockMode::Realtime => {
+                let age =
+                    kennel_runtime::monotonic_ns().saturating_sub(command.header.publish_wall_ns);
+                if age > self.command_deadline_ns {
+                    return None;
+                }
+            }
+        }
+        Some(wire::actuation(command))
+    }
+}
+
+impl Task for PlantTask {
+    fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), TaskError> {
+        // Tick 0 publishes the initial state; every later tick first integrates the last one.
+        if ctx.step_index() > 0 {
+            let command = self.command(ctx);
+            self.plant.advance(command.as_ref());
+        }
+        let output = self.plant.sense();
+        ctx.publish(&self.sensor, wire::sensor_sample(&output))?;
+        ctx.publish(&self.ground_truth, wire::ground_truth(&self.plant))
+    }
+
+    fn rejected_inputs(&self) -> u64 {
+        self.plant.rejected_commands()
+    }
+
+    fn fault_events(&self) -> u64 {
+        self.plant.safe_mode_events()
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    kennel_runtime::exit_code(run())
+}
+
+fn run() -> Result<()> {
+    let mut node = Node::from_env()?;
+    let params: params::PlantParams = node.params()?;
+    let config = node.config().clone();
+    let model = params.load_robot().context("loading the robot model")?;
+    let tick_dt = 1.0 / config.plant_rate_hz;
+    let world = params.world_config(config.seed);
+    let plant = Plant::new(
+        model,
+        &world,
+        params.physics.clone(),
+        &params.initial,
+        tick_dt,
+    )
+    .with_context(|| format!("node '{}': invalid plant parameters", config.node_name))?;
+    let command = if params.expect_command {
+        Some(node.input(topics::JOINT_COMMAND, Lag::Ticks(1))?)
+    } else {
+        None
+    };
+    let task = PlantTask {
+        plant,
+        clock: config.clock,
+        active_instance: params.active_instance,
+        command_deadline_ns: (params.command_deadline_s * 1e9) as u64,
+        command,
+        sensor: node.output(topics::SENSOR)?,
+        ground_truth: node.output(topics::GROUND_TRUTH)?,
+    };
+    node.run(task)?;
+    Ok(())
+}

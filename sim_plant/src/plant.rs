@@ -1,0 +1,342 @@
+//! The simulated robot: rigid-body dynamics (robot_model's ABA) plus foot contact, joint
+//! PD-plus-feed-forward actuation, passive joint friction, pushes and sensors, stepped at a
+//! fixed physics substep. IPC-free: the `sim_plant` binary drives it tick by tick.
+
+use crate::contact::ContactOutput;
+use crate::error::ConfigError;
+use crate::sensors::{EncoderSample, FootContactSample, GpsSample, ImuSample};
+use crate::{N_FEET, N_JOINTS, PlantWorld, PlantWorldConfig};
+use nalgebra::{SVector, UnitQuaternion, Vector3};
+use robot_model::{BodyId, ExternalForces, Leg, PassiveOptions, RobotModel, RobotState};
+use serde::{Deserialize, Serialize};
+
+type Vec12 = SVector<f64, N_JOINTS>;
+
+/// A joint command: `tau = tau_ff + kp (q_des - q) + kd (qd_des - qd)` per joint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Actuation {
+    pub tau_ff: [f64; N_JOINTS],
+    pub q_des: [f64; N_JOINTS],
+    pub qd_des: [f64; N_JOINTS],
+    pub kp: [f64; N_JOINTS],
+    pub kd: [f64; N_JOINTS],
+}
+
+impl Actuation {
+    /// Whether every field is finite (a NaN or infinite command is never applied).
+    pub fn is_finite(&self) -> bool {
+        [&self.tau_ff, &self.q_des, &self.qd_des, &self.kp, &self.kd]
+            .iter()
+            .all(|a| a.iter().all(|v| v.is_finite()))
+    }
+}
+
+/// Where and how the robot starts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct InitialState {
+    /// Base position in the plane, m.
+    pub x: f64,
+    pub y: f64,
+    /// Heading, rad.
+    pub yaw: f64,
+    /// Joint angles per leg (hip, thigh, calf), rad.
+    pub leg_pose: [f64; 3],
+    /// Height of the feet above the terrain at the start, m (0: touching).
+    pub drop_height: f64,
+}
+
+impl Default for InitialState {
+    fn default() -> Self {
+        Self {
+            x: 0.0,
+            y: 0.0,
+            yaw: 0.0,
+            leg_pose: [0.0, 0.8, -1.6],
+            drop_height: 0.0,
+        }
+    }
+}
+
+/// Physics settings of the plant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PhysicsConfig {
+    /// Fixed physics substep, s. The tick must be a whole number of substeps.
+    pub dt: f64,
+    /// Joint damping of the safe mode, N m s / rad (tau = -kd qd).
+    pub safe_mode_damping: f64,
+    /// Apply the URDF's joint damping and friction.
+    pub passive_joints: bool,
+}
+
+impl Default for PhysicsConfig {
+    fn default() -> Self {
+        // 0.5 ms: stable for the contact stiffness (see docs/plant.md), 2 substeps per 1 kHz tick.
+        Self {
+            dt: 0.0005,
+            safe_mode_damping: 4.0,
+            passive_joints: true,
+        }
+    }
+}
+
+/// Everything one tick produced, in the project's conventions.
+#[derive(Debug, Clone, Copy)]
+pub struct TickOutput {
+    pub imu: ImuSample,
+    pub encoders: EncoderSample,
+    pub measured_torque: [f64; N_JOINTS],
+    pub foot_contact: FootContactSample,
+    pub gps: GpsSample,
+}
+
+/// The simulated robot and its world.
+pub struct Plant {
+    model: RobotModel,
+    world: PlantWorld,
+    physics: PhysicsConfig,
+    passive: PassiveOptions,
+    state: RobotState,
+    time: f64,
+    substeps: u32,
+    effort_limit: [f64; N_JOINTS],
+    /// Last applied joint torque (after clamping), N m.
+    applied_torque: Vec12,
+    /// World-frame base acceleration of the last substep (for the IMU and ground truth).
+    base_acc_world: Vector3<f64>,
+    contacts: [ContactOutput; N_FEET],
+    push_force: Vector3<f64>,
+    safe_mode: bool,
+    safe_mode_events: u64,
+    rejected_commands: u64,
+}
+
+impl Plant {
+    /// Builds the plant for a tick of `tick_dt` seconds.
+    pub fn new(
+        model: RobotModel,
+        world_config: &PlantWorldConfig,
+        physics: PhysicsConfig,
+        initial: &InitialState,
+        tick_dt: f64,
+    ) -> Result<Self, ConfigError> {
+        if !(physics.dt > 0.0 && physics.dt.is_finite()) {
+            return Err(ConfigError::Invalid {
+                field: "physics.dt".into(),
+                reason: "must be positive".into(),
+            });
+        }
+        let substeps = (tick_dt / physics.dt).round();
+        if substeps < 1.0 || (substeps * physics.dt - tick_dt).abs() > 1e-9 {
+            return Err(ConfigError::Invalid {
+                field: "physics.dt".into(),
+                reason: format!(
+                    "the tick ({tick_dt} s) must be a whole number of substeps of {} s",
+                    physics.dt
+                ),
+            });
+        }
+        let mut world_config = world_config.clone();
+        // The foot sphere is the robot's, not a world setting.
+        world_config.contact.foot_radius = model.foot_radius(Leg::FR);
+        let world = PlantWorld::new(&world_config, tick_dt)?;
+        let state = initial_state(&model, &world, initial);
+        let effort_limit = model.effort_limits();
+        let mut plant = Self {
+            model,
+            world,
+            passive: PassiveOptions {
+                damping: physics.passive_joints,
+                friction: physics.passive_joints,
+                ..PassiveOptions::default()
+            },
+            physics,
+            state,
+            time: 0.0,
+            substeps: substeps as u32,
+            effort_limit,
+            applied_torque: Vec12::zeros(),
+            base_acc_world: Vector3::zeros(),
+            contacts: [ContactOutput::default(); N_FEET],
+            push_force: Vector3::zeros(),
+            safe_mode: false,
+            safe_mode_events: 0,
+            rejected_commands: 0,
+        };
+        plant.update_contacts_only();
+        Ok(plant)
+    }
+
+    /// Advances one tick under `command` (`None`: no valid command for this tick, so the plant
+    /// is in its safe damping mode).
+    pub fn advance(&mut self, command: Option<&Actuation>) {
+        let command = match command {
+            Some(c) if c.is_finite() => Some(c),
+            Some(_) => {
+                self.rejected_commands += 1;
+                None
+            }
+            None => None,
+        };
+        let entering_safe = command.is_none() && !self.safe_mode;
+        if entering_safe {
+            self.safe_mode_events += 1;
+        }
+        self.safe_mode = command.is_none();
+        for _ in 0..self.substeps {
+            self.substep(command);
+        }
+    }
+
+    fn substep(&mut self, command: Option<&Actuation>) {
+        let dt = self.physics.dt;
+        // Actuation is recomputed every substep, as a motor driver's PD loop runs faster than
+        // the command rate.
+        let mut tau = Vec12::zeros();
+        for j in 0..N_JOINTS {
+            let q = self.state.q[j];
+            let qd = self.state.qd[j];
+            let t = match command {
+                Some(c) => c.tau_ff[j] + c.kp[j] * (c.q_des[j] - q) + c.kd[j] * (c.qd_des[j] - qd),
+                None => -self.physics.safe_mode_damping * qd,
+            };
+            tau[j] = t.clamp(-self.effort_limit[j], self.effort_limit[j]);
+        }
+        self.applied_torque = tau;
+        let mut ext = ExternalForces::NONE;
+        for leg in Leg::ALL {
+            let p = self.model.foot_position_world(&self.state, leg);
+            let v = self.model.foot_velocity_world(&self.state, leg);
+            let out =
+                self.world.feet[leg.index()].step(&self.world.contact, &self.world.terrain, &p, &v);
+            if out.in_contact {
+                ext.add_point_force(BodyId::foot(leg), out.force, p);
+            }
+            self.contacts[leg.index()] = out;
+        }
+        let (push_force, push_moment) = self
+            .world
+            .pushes
+            .wrench_at(self.time, &self.state.base_quat);
+        self.push_force = push_force;
+        if push_force != Vector3::zeros() {
+            ext.add_wrench(BodyId::BASE, push_force, push_moment);
+        }
+        let total = tau + self.model.passive_torques(&self.state.qd, &self.passive);
+        let acc = self.model.forward_dynamics(&self.state, &total, &ext);
+        self.base_acc_world = acc.base_lin_acc;
+        self.state = semi_implicit_euler(&self.state, &acc, dt);
+        self.time += dt;
+    }
+
+    /// Contact outputs for the current state without stepping (for the first tick's sensors).
+    fn update_contacts_only(&mut self) {
+        for leg in Leg::ALL {
+            let p = self.model.foot_position_world(&self.state, leg);
+            let mut probe = self.world.feet[leg.index()];
+            self.contacts[leg.index()] = probe.step(
+                &self.world.contact,
+                &self.world.terrain,
+                &p,
+                &Vector3::zeros(),
+            );
+        }
+    }
+
+    /// Samples every sensor at the current time.
+    pub fn sense(&mut self) -> TickOutput {
+        let q: [f64; N_JOINTS] = self.state.q.into();
+        let tau: [f64; N_JOINTS] = self.applied_torque.into();
+        let normal: [f64; N_FEET] = std::array::from_fn(|i| self.contacts[i].normal_force);
+        let sensors = &mut self.world.sensors;
+        TickOutput {
+            imu: sensors.imu.sample(
+                &self.state.base_quat,
+                &self.base_acc_world,
+                &self.state.base_ang_vel,
+            ),
+            encoders: sensors.encoders.sample(&q),
+            measured_torque: sensors.joint_torque.sample(&tau),
+            foot_contact: sensors.foot_contact.sample(&normal),
+            gps: sensors.gps.sample(self.time, &self.state.base_pos),
+        }
+    }
+
+    pub fn state(&self) -> &RobotState {
+        &self.state
+    }
+    pub fn model(&self) -> &RobotModel {
+        &self.model
+    }
+    pub fn world(&self) -> &PlantWorld {
+        &self.world
+    }
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    pub fn applied_torque(&self) -> &Vec12 {
+        &self.applied_torque
+    }
+    pub fn base_acceleration(&self) -> &Vector3<f64> {
+        &self.base_acc_world
+    }
+    pub fn contacts(&self) -> &[ContactOutput; N_FEET] {
+        &self.contacts
+    }
+    pub fn push_force(&self) -> &Vector3<f64> {
+        &self.push_force
+    }
+    pub fn safe_mode(&self) -> bool {
+        self.safe_mode
+    }
+    pub fn safe_mode_events(&self) -> u64 {
+        self.safe_mode_events
+    }
+    pub fn rejected_commands(&self) -> u64 {
+        self.rejected_commands
+    }
+}
+
+/// The start pose: legs in `leg_pose`, the lowest foot `drop_height` above the terrain.
+fn initial_state(model: &RobotModel, world: &PlantWorld, initial: &InitialState) -> RobotState {
+    let mut q = Vec12::zeros();
+    for j in 0..N_JOINTS {
+        q[j] = initial.leg_pose[j % 3];
+    }
+    let base_quat = UnitQuaternion::from_euler_angles(0.0, 0.0, initial.yaw);
+    let mut state = RobotState {
+        base_quat,
+        q,
+        ..RobotState::default()
+    };
+    state.base_pos = Vector3::new(initial.x, initial.y, 0.0);
+    // Lift the base until every foot sphere clears the terrain under it by drop_height.
+    let radius = model.foot_radius(Leg::FR);
+    let lift = Leg::ALL
+        .iter()
+        .map(|&leg| {
+            let p = model.foot_position_world(&state, leg);
+            world.terrain.height(p.x, p.y) + radius + initial.drop_height - p.z
+        })
+        .fold(f64::NEG_INFINITY, f64::max);
+    state.base_pos.z = lift;
+    state
+}
+
+/// Semi-implicit (symplectic) Euler from an already computed acceleration: velocities first,
+/// then positions with the new velocities; the body-frame angular velocity rotates the
+/// quaternion on the right.
+fn semi_implicit_euler(state: &RobotState, acc: &robot_model::Acceleration, dt: f64) -> RobotState {
+    let lin = state.base_lin_vel + acc.base_lin_acc * dt;
+    let ang = state.base_ang_vel + acc.base_ang_acc * dt;
+    let qd = state.qd + acc.qdd * dt;
+    RobotState {
+        base_pos: state.base_pos + lin * dt,
+        base_quat: state.base_quat * UnitQuaternion::from_scaled_axis(ang * dt),
+        base_lin_vel: lin,
+        base_ang_vel: ang,
+        q: state.q + qd * dt,
+        qd,
+    }
+}

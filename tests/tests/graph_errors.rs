@@ -1,0 +1,156 @@
+//! Every bad-graph case: a clear message naming the problem, a non-zero exit, and nothing left
+//! running.
+
+use kennel_tests::{Scratch, kennel, processes_with, text};
+
+const HEADER: &str =
+    "clock = \"lockstep\"\nduration_s = 0.1\ntick_rate_hz = 100.0\nready_timeout_s = 2.0\n";
+
+fn run_graph(tag: &str, body: &str) -> (bool, String) {
+    let scratch = Scratch::new(tag);
+    let path = scratch.write("graph.toml", &format!("{HEADER}{body}"));
+    let out = kennel(&["run", path.to_str().expect("utf-8 path")]);
+    (out.status.success(), text(&out))
+}
+
+fn assert_fails_with(tag: &str, body: &str, needles: &[&str]) {
+    let (ok, message) = run_graph(tag, body);
+    assert!(!ok, "expected failure for {tag}, got success:\n{message}");
+    for needle in needles {
+        assert!(
+            message.contains(needle),
+            "{tag}: message lacks {needle:?}:\n{message}"
+        );
+    }
+    assert!(message.contains("graph.toml") || !needles.iter().any(|n| n.contains("graph.toml")));
+}
+
+#[test]
+fn unknown_kind() {
+    assert_fails_with(
+        "unknown-kind",
+        "[[node]]\nname = \"x\"\nkind = \"teleporter\"\nrate_hz = 100.0\n",
+        &["graph.toml", "unknown kind \"teleporter\"", "known kinds"],
+    );
+}
+
+#[test]
+fn missing_executable() {
+    assert_fails_with(
+        "missing-exe",
+        "[[node]]\nname = \"x\"\ncommand = [\"/nonexistent/kennel-node\"]\nrate_hz = 100.0\n",
+        &[
+            "graph.toml",
+            "executable \"/nonexistent/kennel-node\" not found",
+        ],
+    );
+}
+
+#[test]
+fn duplicate_names() {
+    let node = "[[node]]\nname = \"twin\"\ncommand = [\"/bin/true\"]\nrate_hz = 100.0\n";
+    assert_fails_with(
+        "duplicate",
+        &format!("{node}{node}"),
+        &["duplicate node name \"twin\""],
+    );
+}
+
+#[test]
+fn zero_rate() {
+    assert_fails_with(
+        "zero-rate",
+        "[[node]]\nname = \"x\"\ncommand = [\"/bin/true\"]\nrate_hz = 0.0\n",
+        &["rate_hz = 0", "must be positive"],
+    );
+}
+
+#[test]
+fn negative_rate() {
+    assert_fails_with(
+        "negative-rate",
+        "[[node]]\nname = \"x\"\ncommand = [\"/bin/true\"]\nrate_hz = -50.0\n",
+        &["rate_hz = -50", "must be positive"],
+    );
+}
+
+#[test]
+fn rate_incompatible_with_the_plant() {
+    assert_fails_with(
+        "odd-rate",
+        "[[node]]\nname = \"x\"\ncommand = [\"/bin/true\"]\nrate_hz = 30.0\n",
+        &[
+            "node[0] (name = \"x\")",
+            "rate_hz = 30",
+            "must divide the plant's rate 100 Hz",
+        ],
+    );
+}
+
+#[test]
+fn unknown_key_names_its_line() {
+    assert_fails_with(
+        "unknown-key",
+        "[[node]]\nname = \"x\"\ncommand = [\"/bin/true\"]\nrate_hz = 100.0\nrate = 5\n",
+        &["graph.toml", "unknown field `rate`", "line 9"],
+    );
+}
+
+#[test]
+fn node_that_never_becomes_ready_is_reported_and_reaped() {
+    // A program that is not a kennel node: it never reports ready.
+    let marker = "31.4159";
+    let body = format!(
+        "[[node]]\nname = \"sleeper\"\ncommand = [\"sleep\", \"{marker}\"]\nrate_hz = 100.0\n"
+    );
+    let (ok, message) = run_graph("never-ready", &body);
+    assert!(!ok, "{message}");
+    assert!(
+        message.contains("sleeper")
+            && message.contains("did not become ready within ready_timeout_s = 2"),
+        "{message}"
+    );
+    assert!(
+        processes_with(&format!("sleep {marker}")).is_empty(),
+        "the sleeper was left running"
+    );
+}
+
+#[test]
+fn node_that_exits_early_is_reported_with_its_output() {
+    let body = "[[node]]\nname = \"quitter\"\ncommand = [\"sh\", \"-c\", \"echo bad sensor config >&2; exit 3\"]\nrate_hz = 100.0\n";
+    let (ok, message) = run_graph("exits-early", body);
+    assert!(!ok, "{message}");
+    assert!(
+        message.contains("node 'quitter' exited before becoming ready"),
+        "{message}"
+    );
+    assert!(
+        message.contains("exit status: 3") && message.contains("bad sensor config"),
+        "{message}"
+    );
+}
+
+#[test]
+fn node_with_bad_parameters_names_the_parameter() {
+    let body = "[[node]]\nname = \"ctl\"\nkind = \"controller\"\nrate_hz = 100.0\n[node.params]\nvariant = \"teleport\"\n";
+    let (ok, message) = run_graph("bad-params", body);
+    assert!(!ok, "{message}");
+    assert!(
+        message.contains("ctl") && message.contains("teleport") && message.contains("stand"),
+        "{message}"
+    );
+}
+
+#[test]
+fn graph_without_a_clock() {
+    let body = "[[node]]\nname = \"x\"\ncommand = [\"/bin/true\"]\nrate_hz = 100.0\n";
+    let scratch = Scratch::new("no-clock");
+    let path = scratch.write(
+        "graph.toml",
+        &format!("clock = \"lockstep\"\nduration_s = 1.0\n{body}"),
+    );
+    let out = kennel(&["run", path.to_str().expect("utf-8 path")]);
+    assert!(!out.status.success());
+    assert!(text(&out).contains("no clock"), "{}", text(&out));
+}

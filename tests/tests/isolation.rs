@@ -1,0 +1,122 @@
+//! Runs do not see each other, and a crashed run's shared memory is cleaned by the next one.
+
+use kennel_tests::{
+    Scratch, binary, example, leftover_ipc_files, pid_alive, processes_with, read_summary, text,
+};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// A realtime graph of one user node (no plant needed): it steps at its rate without input.
+fn realtime_graph(duration_s: f64) -> String {
+    format!(
+        "clock = \"realtime\"\nduration_s = {duration_s}\ntick_rate_hz = 100.0\n\
+         [[node]]\nname = \"imu\"\ncommand = [\"{}\"]\nrate_hz = 50.0\n",
+        example("imu_average").display()
+    )
+}
+
+#[test]
+fn two_runs_at_once_do_not_see_each_other() {
+    let scratch = Scratch::new("two-runs");
+    let graph = scratch.write("g.toml", &realtime_graph(1.0));
+    let spawn = |summary: &str| {
+        Command::new(binary("kennel"))
+            .args([
+                "run",
+                graph.to_str().expect("utf-8"),
+                "--summary-json",
+                summary,
+            ])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn kennel")
+    };
+    let a_path = scratch.0.join("a.json");
+    let b_path = scratch.0.join("b.json");
+    let a = spawn(a_path.to_str().expect("utf-8"));
+    let b = spawn(b_path.to_str().expect("utf-8"));
+    let a = a.wait_with_output().expect("run a");
+    let b = b.wait_with_output().expect("run b");
+    assert!(a.status.success(), "{}", text(&a));
+    assert!(b.status.success(), "{}", text(&b));
+    let (a, b) = (read_summary(&a_path), read_summary(&b_path));
+    assert_ne!(a["run_id"], b["run_id"]);
+    for s in [&a, &b] {
+        // Each run's node saw only its own orchestrator: it ran the whole second and stopped.
+        let node = &s["nodes"][0];
+        assert_eq!(node["final_state"], "stopped", "{s}");
+        let steps = node["steps"].as_u64().expect("steps");
+        assert!(
+            (40..=51).contains(&steps),
+            "realtime 50 Hz for 1 s took {steps} steps"
+        );
+        assert!(leftover_ipc_files(s["run_id"].as_str().expect("id")).is_empty());
+    }
+}
+
+#[test]
+fn a_crashed_run_is_cleaned_by_the_next_run() {
+    let scratch = Scratch::new("crash");
+    let long = scratch.write("long.toml", &realtime_graph(60.0));
+    let runs_root = std::env::temp_dir().join("kennel-runs");
+    let before: Vec<_> = std::fs::read_dir(&runs_root)
+        .map(|d| d.flatten().map(|e| e.file_name()).collect())
+        .unwrap_or_default();
+    let mut victim = Command::new(binary("kennel"))
+        .args(["run", long.to_str().expect("utf-8")])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("spawn kennel");
+    // Wait until its node runs, then kill the orchestrator and its node as a crash would.
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let run_id = loop {
+        let now: Vec<_> = std::fs::read_dir(&runs_root)
+            .map(|d| d.flatten().map(|e| e.file_name()).collect())
+            .unwrap_or_default();
+        let new: Vec<_> = now.iter().filter(|n| !before.contains(n)).collect();
+        let node_up = !processes_with(&example("imu_average").display().to_string()).is_empty();
+        if let (Some(id), true) = (new.first(), node_up) {
+            std::thread::sleep(Duration::from_millis(300));
+            break id.to_string_lossy().to_string();
+        }
+        assert!(Instant::now() < deadline, "the run did not start");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    victim.kill().expect("kill kennel");
+    victim.wait().expect("reap kennel");
+    let marker = format!("kennel-runs/{run_id}/imu.toml");
+    let _ = marker;
+    for pid in processes_with(&example("imu_average").display().to_string()) {
+        let environ = std::fs::read(format!("/proc/{pid}/environ")).unwrap_or_default();
+        if String::from_utf8_lossy(&environ).contains(&run_id) {
+            // SAFETY: SIGKILL to a test-owned process.
+            unsafe { libc::kill(pid as i32, libc::SIGKILL) };
+            while pid_alive(pid) {
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        }
+    }
+    assert!(
+        !leftover_ipc_files(&run_id).is_empty(),
+        "a SIGKILLed run should leave files to clean"
+    );
+
+    let short = scratch.write("short.toml", &realtime_graph(0.2));
+    let out = Command::new(binary("kennel"))
+        .args(["run", short.to_str().expect("utf-8")])
+        .output()
+        .expect("run");
+    assert!(out.status.success(), "{}", text(&out));
+    assert!(
+        text(&out).contains(&format!("cleaned resources left by crashed run {run_id}")),
+        "{}",
+        text(&out)
+    );
+    assert!(
+        leftover_ipc_files(&run_id).is_empty(),
+        "left: {:?}",
+        leftover_ipc_files(&run_id)
+    );
+}
