@@ -1,5 +1,6 @@
 //! `kennel`: launches a graph of node processes, records, swaps, and measures latency.
 
+mod dynamics;
 mod graph;
 mod latency;
 mod launch;
@@ -42,6 +43,12 @@ enum Commands {
     Check {
         /// Graph file (TOML).
         graph: Option<PathBuf>,
+    },
+    /// Forward/inverse dynamics and mass matrix of a robot for JSON Lines states on stdin.
+    Dynamics {
+        /// URDF file of the robot.
+        #[arg(long)]
+        robot: PathBuf,
     },
     /// Transport latency test between two processes: iceoryx2 (busy, event) and a Unix socket.
     Latency(latency::LatencyArgs),
@@ -102,6 +109,7 @@ fn real_main() -> Result<()> {
             );
             Ok(())
         }
+        Commands::Dynamics { robot } => dynamics::run(&robot),
         Commands::Latency(args) => latency::run(args),
         Commands::LatencyPeer(args) => latency::peer(args),
     }

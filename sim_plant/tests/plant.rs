@@ -1,0 +1,183 @@
+//! The plant as a whole: a dropped A1 settles under a joint PD stand on every scenario, the
+//! same seed gives identical outputs, and a bad command puts it in its safe damping mode.
+
+use robot_model::RobotModel;
+use sim_plant::terrain::{Scenario, TerrainConfig};
+use sim_plant::{Actuation, InitialState, PhysicsConfig, Plant, PlantWorldConfig};
+
+const A1: &str = include_str!("../../robots/a1.urdf");
+const TICK: f64 = 0.001;
+
+fn model() -> RobotModel {
+    RobotModel::from_urdf_str(A1).expect("robots/a1.urdf loads")
+}
+
+fn world(scenario: Scenario, seed: u64) -> PlantWorldConfig {
+    PlantWorldConfig {
+        terrain: TerrainConfig::named(scenario, 0),
+        sensors: sim_plant::SensorsConfig {
+            seed,
+            ..Default::default()
+        },
+        ..Default::default()
+    }
+}
+
+/// unitree_guide's simulated FixedStand gains at the stand pose.
+fn stand() -> Actuation {
+    let pose = InitialState::default().leg_pose;
+    let kp = [180.0, 180.0, 300.0];
+    let kd = [8.0, 8.0, 15.0];
+    Actuation {
+        tau_ff: [0.0; 12],
+        q_des: std::array::from_fn(|j| pose[j % 3]),
+        qd_des: [0.0; 12],
+        kp: std::array::from_fn(|j| kp[j % 3]),
+        kd: std::array::from_fn(|j| kd[j % 3]),
+    }
+}
+
+fn plant(scenario: Scenario, drop_height: f64, seed: u64) -> Plant {
+    let initial = InitialState {
+        drop_height,
+        ..InitialState::default()
+    };
+    Plant::new(
+        model(),
+        &world(scenario, seed),
+        PhysicsConfig::default(),
+        &initial,
+        TICK,
+    )
+    .expect("plant builds")
+}
+
+#[test]
+fn a_dropped_a1_settles_within_a_centimetre_in_one_second_on_every_scenario() {
+    for scenario in Scenario::ALL {
+        // Nominal: the trunk height with the feet just touching in the stand pose.
+        let nominal = plant(scenario, 0.0, 1).state().base_pos.z;
+        let mut p = plant(scenario, 0.1, 1);
+        assert!((p.state().base_pos.z - nominal - 0.1).abs() < 1e-9);
+        let command = stand();
+        let mut max_sink: f64 = 0.0;
+        for tick in 0..1500 {
+            p.advance(Some(&command));
+            let z = p.state().base_pos.z;
+            if tick >= 1000 {
+                assert!(
+                    (z - nominal).abs() < 0.01,
+                    "{scenario:?}: trunk at {z:.4} m, nominal {nominal:.4} m, t = {:.3} s",
+                    p.time()
+                );
+                for c in p.contacts() {
+                    max_sink = max_sink.max(c.penetration);
+                }
+            }
+        }
+        eprintln!(
+            "{scenario:?}: nominal {nominal:.4} m, settled {:.4} m, max stance sinkage {:.2} mm",
+            p.state().base_pos.z,
+            max_sink * 1e3
+        );
+        assert!(
+            max_sink < 0.003,
+            "{scenario:?}: stance sinkage {max_sink:.4} m"
+        );
+        let (roll, pitch, _) = p.state().base_quat.euler_angles();
+        assert!(
+            roll.abs() < 0.05 && pitch.abs() < 0.05,
+            "{scenario:?}: roll {roll}, pitch {pitch}"
+        );
+        assert!(
+            p.contacts().iter().all(|c| c.in_contact),
+            "{scenario:?}: a foot is in the air"
+        );
+    }
+}
+
+#[test]
+fn same_seed_same_outputs_other_seed_other_noise() {
+    let run = |seed: u64| {
+        let mut p = plant(Scenario::Flat, 0.05, seed);
+        let mut outputs = Vec::new();
+        for _ in 0..300 {
+            p.advance(Some(&stand()));
+            let out = p.sense();
+            outputs.push((
+                out.imu.accel,
+                out.encoders.position,
+                out.gps.position,
+                p.state().base_pos,
+            ));
+        }
+        outputs
+    };
+    let a = run(5);
+    let b = run(5);
+    let c = run(6);
+    assert!(
+        a.iter()
+            .zip(&b)
+            .all(|(x, y)| x.0 == y.0 && x.1 == y.1 && x.2 == y.2 && x.3 == y.3),
+        "not bit-identical"
+    );
+    assert!(
+        a.iter().zip(&c).any(|(x, y)| x.0 != y.0),
+        "the seed must change the noise"
+    );
+    // The physics does not depend on the sensor seed.
+    assert!(a.iter().zip(&c).all(|(x, y)| x.3 == y.3));
+}
+
+#[test]
+fn a_non_finite_command_is_rejected_and_the_plant_goes_safe() {
+    let mut p = plant(Scenario::Flat, 0.0, 1);
+    for _ in 0..200 {
+        p.advance(Some(&stand()));
+    }
+    assert!(!p.safe_mode());
+    let mut bad = stand();
+    bad.tau_ff[4] = f64::NAN;
+    p.advance(Some(&bad));
+    assert!(p.safe_mode());
+    assert_eq!(p.rejected_commands(), 1);
+    assert_eq!(p.safe_mode_events(), 1);
+    assert!(p.applied_torque().iter().all(|t| t.is_finite()));
+    // Still safe while commands are missing; one event per entry, not per tick.
+    p.advance(None);
+    p.advance(None);
+    assert_eq!(p.safe_mode_events(), 1);
+    // A valid command brings it back; the next loss is a new event.
+    p.advance(Some(&stand()));
+    assert!(!p.safe_mode());
+    p.advance(None);
+    assert_eq!(p.safe_mode_events(), 2);
+    assert!(p.state().base_pos.iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn commanded_torque_is_clamped_to_the_effort_limit() {
+    let mut p = plant(Scenario::Flat, 0.0, 1);
+    let mut huge = stand();
+    huge.tau_ff = [1e4; 12];
+    p.advance(Some(&huge));
+    let limits = p.model().effort_limits();
+    for (t, l) in p.applied_torque().iter().zip(limits) {
+        assert!(t.abs() <= l + 1e-12, "{t} exceeds {l}");
+    }
+}
+
+#[test]
+fn a_tick_that_is_not_a_whole_number_of_substeps_is_an_error() {
+    let e = Plant::new(
+        model(),
+        &world(Scenario::Flat, 0),
+        PhysicsConfig::default(),
+        &InitialState::default(),
+        0.00125,
+    )
+    .err()
+    .expect("1.25 ms is 2.5 substeps");
+    assert!(e.to_string().contains("physics.dt"), "{e}");
+}

@@ -1,0 +1,104 @@
+//! A real graph of three processes in lockstep: each node steps exactly as often as its rate
+//! says, shutdown leaves no child process and no shared memory of the run, and two runs with
+//! the same seed publish bit-identical samples.
+
+use kennel_tests::{Scratch, example, kennel, leftover_ipc_files, pid_alive, read_summary, text};
+
+fn graph(duration_s: f64, seed: u64) -> String {
+    format!(
+        r#"name = "three-nodes"
+clock = "lockstep"
+duration_s = {duration_s}
+seed = {seed}
+
+[[node]]
+name = "plant"
+kind = "sim_plant"
+rate_hz = 1000.0
+
+[[node]]
+name = "controller"
+kind = "controller"
+rate_hz = 500.0
+[node.params]
+variant = "stand"
+
+[[node]]
+name = "imu"
+command = ["{imu}"]
+rate_hz = 100.0
+
+[[node]]
+name = "digest"
+command = ["{digest}"]
+rate_hz = 1000.0
+"#,
+        imu = example("imu_average").display(),
+        digest = example("topic_digest").display(),
+    )
+}
+
+fn run(scratch: &Scratch, tag: &str, duration_s: f64, seed: u64) -> (serde_json::Value, String) {
+    let path = scratch.write(&format!("{tag}.toml"), &graph(duration_s, seed));
+    let summary = scratch.0.join(format!("{tag}.json"));
+    let out = kennel(&[
+        "run",
+        path.to_str().expect("utf-8"),
+        "--summary-json",
+        summary.to_str().expect("utf-8"),
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+    (read_summary(&summary), text(&out))
+}
+
+#[test]
+fn every_node_steps_as_its_rate_says_and_nothing_is_left_behind() {
+    let scratch = Scratch::new("lockstep");
+    let (summary, _) = run(&scratch, "a", 2.0, 7);
+    let nodes = summary["nodes"].as_array().expect("nodes");
+    let expected = [
+        ("plant", 2000),
+        ("controller", 1000),
+        ("imu", 200),
+        ("digest", 2000),
+    ];
+    assert_eq!(nodes.len(), expected.len());
+    for (node, (name, steps)) in nodes.iter().zip(expected) {
+        assert_eq!(node["name"], name);
+        assert_eq!(node["steps"], steps, "{node}");
+        assert_eq!(node["final_state"], "stopped", "{node}");
+        assert_eq!(node["exit_code"], 0, "{node}");
+        let pid = node["pid"].as_u64().expect("pid") as u32;
+        assert!(!pid_alive(pid), "{name} (pid {pid}) is still running");
+    }
+    let run_id = summary["run_id"].as_str().expect("run id");
+    assert!(
+        leftover_ipc_files(run_id).is_empty(),
+        "left: {:?}",
+        leftover_ipc_files(run_id)
+    );
+}
+
+#[test]
+fn same_graph_and_seed_give_bit_identical_samples() {
+    let scratch = Scratch::new("determinism");
+    let digests = |out: &str| -> Vec<String> {
+        out.lines()
+            .filter(|l| l.contains("digest ") && l.contains("hash="))
+            .map(|l| l.to_string())
+            .collect()
+    };
+    let (_, a) = run(&scratch, "a", 1.0, 3);
+    let (_, b) = run(&scratch, "b", 1.0, 3);
+    let (_, c) = run(&scratch, "c", 1.0, 4);
+    let (a, b, c) = (digests(&a), digests(&b), digests(&c));
+    assert_eq!(a.len(), 3, "{a:?}");
+    assert!(a.iter().any(|l| l.contains("sensor samples=1000")), "{a:?}");
+    assert!(
+        a.iter().any(|l| l.contains("joint_command samples=500")),
+        "{a:?}"
+    );
+    assert_eq!(a, b, "same seed must give identical samples");
+    // A different seed changes the sensor noise (and so the controller's commands).
+    assert_ne!(a[0], c[0], "the seed must reach the sensor noise");
+}
