@@ -87,7 +87,7 @@ fn real_main() -> Result<()> {
             let run_id = supervisor.run_id().to_string();
             let result = supervisor.run();
             drop(supervisor);
-            run_dir::remove_persistent_segment(&run_id);
+            kennel_runtime::remove_persistent_segment(&run_id);
             let clean = supervisor::check_clean(&run_id);
             let summary = result?;
             summary::print_table(&summary);

@@ -219,7 +219,7 @@ impl Supervisor {
         }
         let _ = self.drain_statuses();
         // Nodes that died without cleaning up (killed, crashed) leave files: iceoryx2 removes them.
-        run_dir::remove_run_resources(&self.run.id);
+        kennel_runtime::remove_run_resources(&self.run.id);
         if !unclean.is_empty() {
             bail!(
                 "node(s) {} did not stop and were killed",
@@ -303,7 +303,7 @@ impl Drop for Supervisor {
 
 /// Context helper for errors about a run's leftover files.
 pub fn check_clean(run_id: &str) -> Result<()> {
-    let left = run_dir::leftover_files(run_id);
+    let left = kennel_runtime::leftover_files(run_id);
     if !left.is_empty() {
         let names: Vec<String> = left.iter().map(|p| p.display().to_string()).collect();
         return Err(anyhow!(

@@ -15,7 +15,9 @@ pub struct Topic<T: WireSample> {
 }
 
 impl<T: WireSample> Topic<T> {
-    const fn new(name: &'static str) -> Self {
+    /// A topic by name. Nodes use the constants below; this is for tools and tests that probe
+    /// what happens when a process brings another layout to a topic.
+    pub const fn new(name: &'static str) -> Self {
         Self {
             name,
             _payload: PhantomData,

@@ -154,3 +154,20 @@ fn graph_without_a_clock() {
     assert!(!out.status.success());
     assert!(text(&out).contains("no clock"), "{}", text(&out));
 }
+
+#[test]
+fn a_lockstep_input_nobody_publishes_is_reported_as_a_stall() {
+    // The IMU averager waits for sensor samples, but the graph has no plant.
+    let body = format!(
+        "stall_timeout_s = 1.0\n[[node]]\nname = \"imu\"\ncommand = [\"{}\"]\nrate_hz = 100.0\n",
+        kennel_tests::example("imu_average").display()
+    );
+    let (ok, message) = run_graph("stall", &body);
+    assert!(!ok, "{message}");
+    assert!(
+        message.contains("imu")
+            && message.contains("'sensor'")
+            && message.contains("lockstep stall"),
+        "{message}"
+    );
+}

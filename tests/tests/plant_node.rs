@@ -14,12 +14,20 @@ fn without_a_controller_the_realtime_plant_goes_safe_and_counts_it() {
     let scratch = Scratch::new("plant-safe");
     let graph = scratch.write("g.toml", &plant_graph("realtime", ""));
     let summary = scratch.0.join("s.json");
-    let out = kennel(&["run", graph.to_str().expect("utf-8"), "--summary-json", summary.to_str().expect("utf-8")]);
+    let out = kennel(&[
+        "run",
+        graph.to_str().expect("utf-8"),
+        "--summary-json",
+        summary.to_str().expect("utf-8"),
+    ]);
     assert!(out.status.success(), "{}", text(&out));
     let s = read_summary(&summary);
     let plant = &s["nodes"][0];
     assert_eq!(plant["final_state"], "stopped");
-    assert_eq!(plant["fault_events"], 1, "one entry into safe mode: {plant}");
+    assert_eq!(
+        plant["fault_events"], 1,
+        "one entry into safe mode: {plant}"
+    );
     assert!(plant["steps"].as_u64().expect("steps") > 100, "{plant}");
 }
 
@@ -28,7 +36,12 @@ fn an_unactuated_lockstep_plant_runs_without_waiting_for_commands() {
     let scratch = Scratch::new("plant-free");
     let graph = scratch.write("g.toml", &plant_graph("lockstep", "expect_command = false"));
     let summary = scratch.0.join("s.json");
-    let out = kennel(&["run", graph.to_str().expect("utf-8"), "--summary-json", summary.to_str().expect("utf-8")]);
+    let out = kennel(&[
+        "run",
+        graph.to_str().expect("utf-8"),
+        "--summary-json",
+        summary.to_str().expect("utf-8"),
+    ]);
     assert!(out.status.success(), "{}", text(&out));
     assert_eq!(read_summary(&summary)["nodes"][0]["steps"], 250);
 }
@@ -36,17 +49,26 @@ fn an_unactuated_lockstep_plant_runs_without_waiting_for_commands() {
 #[test]
 fn an_unknown_terrain_scenario_is_named() {
     let scratch = Scratch::new("plant-terrain");
-    let graph = scratch.write("g.toml", &plant_graph("lockstep", "[node.params.terrain]\nscenario = \"moon\""));
+    let graph = scratch.write(
+        "g.toml",
+        &plant_graph("lockstep", "[node.params.terrain]\nscenario = \"moon\""),
+    );
     let out = kennel(&["run", graph.to_str().expect("utf-8")]);
     assert!(!out.status.success());
     let t = text(&out);
-    assert!(t.contains("plant") && t.contains("moon") && t.contains("paper-b-slope"), "{t}");
+    assert!(
+        t.contains("plant") && t.contains("moon") && t.contains("paper-b-slope"),
+        "{t}"
+    );
 }
 
 #[test]
 fn a_missing_urdf_is_named() {
     let scratch = Scratch::new("plant-urdf");
-    let graph = scratch.write("g.toml", &plant_graph("lockstep", "robot = \"/nonexistent/dog.urdf\""));
+    let graph = scratch.write(
+        "g.toml",
+        &plant_graph("lockstep", "robot = \"/nonexistent/dog.urdf\""),
+    );
     let out = kennel(&["run", graph.to_str().expect("utf-8")]);
     assert!(!out.status.success());
     let t = text(&out);

@@ -136,8 +136,8 @@ pub(super) fn measure(size: usize, wait: Wait, duration: Duration) -> Result<Mea
     let _ = child.wait();
     drop(ends);
     drop(node);
-    crate::run_dir::remove_run_resources(&run_id);
-    crate::run_dir::remove_persistent_segment(&run_id);
+    kennel_runtime::remove_run_resources(&run_id);
+    kennel_runtime::remove_persistent_segment(&run_id);
     result
 }
 

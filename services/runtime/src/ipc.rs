@@ -23,7 +23,7 @@ const MONITORING: [&str; 2] = [topics::NODE_STATUS.name, topics::CONTROL.name];
 pub fn run_config(run_id: &str) -> Result<Config, RuntimeError> {
     // Defaults, not a config file: every process of a run must agree on the settings.
     let mut config = Config::default();
-    let prefix = format!("kennel_{run_id}_");
+    let prefix = crate::run_file_prefix(run_id);
     config.global.prefix = FileName::new(prefix.as_bytes()).map_err(|e| {
         RuntimeError::ipc(format!("run id '{run_id}' is not a valid file prefix"), e)
     })?;

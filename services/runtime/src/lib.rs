@@ -10,6 +10,7 @@
 //!   input it has, and overwritten samples are dropped.
 
 pub mod alloc_count;
+mod cleanup;
 mod clock;
 mod config;
 mod endpoints;
@@ -21,6 +22,9 @@ mod signals;
 mod stats;
 mod task;
 
+pub use cleanup::{
+    leftover_files, remove_persistent_segment, remove_run_resources, run_file_prefix,
+};
 pub use clock::monotonic_ns;
 pub use config::{CONFIG_ENV, ClockMode, NodeConfig, WaitMode};
 pub use endpoints::{TopicPublisher, TopicSubscriber};
