@@ -50,8 +50,25 @@ pub struct GraphNode {
     /// ... or an external command: program and arguments.
     pub command: Option<Vec<String>>,
     pub rate_hz: f64,
+    /// Restart the node when it dies (realtime runs only).
+    pub restart: Option<RestartPolicy>,
     #[serde(default)]
     pub params: toml::Table,
+}
+
+/// What the orchestrator does when a node dies during a run.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RestartPolicy {
+    /// Restarts allowed over the run; one more death ends the run with an error.
+    pub limit: u32,
+    /// Wait before each restart, s.
+    #[serde(default = "default_backoff")]
+    pub backoff_s: f64,
+}
+
+fn default_backoff() -> f64 {
+    0.05
 }
 
 fn default_wait() -> WaitMode {
@@ -178,6 +195,10 @@ fn validate(graph: Graph, source: &str, text: &str) -> Result<ResolvedGraph, Gra
                 node.rate_hz
             )));
         }
+        if let Some(policy) = node.restart {
+            check_restart(&policy, node, graph.clock)
+                .map_err(|m| err(format!("{at}: field restart: {m}")))?;
+        }
     }
     let plants: Vec<&GraphNode> = graph
         .nodes
@@ -272,6 +293,27 @@ fn validate(graph: Graph, source: &str, text: &str) -> Result<ResolvedGraph, Gra
         tick_rate_hz,
         nodes,
     })
+}
+
+fn check_restart(policy: &RestartPolicy, node: &GraphNode, clock: ClockMode) -> Result<(), String> {
+    if node.kind.as_deref() == Some(PLANT_KIND) {
+        return Err(
+            "the plant cannot be restarted: the robot's physical state would be lost".into(),
+        );
+    }
+    if clock == ClockMode::Lockstep {
+        return Err("needs clock = \"realtime\": in lockstep a restarted node cannot rejoin the tick it died in".into());
+    }
+    if policy.limit == 0 {
+        return Err("limit must be at least 1 (omit restart for none)".into());
+    }
+    if !(policy.backoff_s >= 0.0 && policy.backoff_s.is_finite()) {
+        return Err(format!(
+            "backoff_s = {}: must be zero or positive",
+            policy.backoff_s
+        ));
+    }
+    Ok(())
 }
 
 /// Built-in node executables live beside the `kennel` binary (one cargo target dir), else on PATH.

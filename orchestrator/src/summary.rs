@@ -19,6 +19,8 @@ pub struct NodeSummary {
     pub ipc_allocations: u64,
     pub rejected_inputs: u64,
     pub fault_events: u64,
+    /// Times the orchestrator restarted the node after it died.
+    pub restarts: u32,
     pub final_state: String,
     pub exit_code: Option<i32>,
 }

@@ -14,12 +14,15 @@ use std::time::{Duration, Instant};
 /// How long a node gets to exit after its stop command, then after SIGTERM.
 const STOP_GRACE: Duration = Duration::from_secs(3);
 const POLL: Duration = Duration::from_millis(10);
+/// While running, how often child exits are checked: bounds the time to detect a dead node.
+const WATCH_POLL: Duration = Duration::from_millis(1);
 
 pub struct Supervisor {
     graph: ResolvedGraph,
     run: RunDir,
     processes: Vec<NodeProcess>,
     statuses: Vec<Option<NodeStatus>>,
+    restarts: Vec<u32>,
     status_rx: TopicSubscriber<NodeStatus>,
     control_tx: TopicPublisher<Control>,
     interrupted: Arc<AtomicBool>,
@@ -42,11 +45,13 @@ impl Supervisor {
         signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&interrupted))?;
         signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&interrupted))?;
         let statuses = vec![None; graph.nodes.len()];
+        let restarts = vec![0; graph.nodes.len()];
         Ok(Self {
             graph,
             run,
             processes: Vec::new(),
             statuses,
+            restarts,
             status_rx,
             control_tx,
             interrupted,
@@ -119,6 +124,7 @@ impl Supervisor {
             self.graph.graph.clock == ClockMode::Lockstep && self.graph.ticks() > 0;
         loop {
             self.drain_statuses()?;
+            self.restart_dead_nodes()?;
             self.check_exits("during the run")?;
             if let Some((i, _)) = self
                 .statuses
@@ -142,8 +148,69 @@ impl Supervisor {
                 eprintln!("kennel: interrupted; stopping the nodes");
                 return Ok(());
             }
-            self.status_rx.wait(POLL)?;
+            self.status_rx.wait(WATCH_POLL)?;
         }
+    }
+
+    /// Restarts every dead node whose policy allows it; the others are left to `check_exits`.
+    fn restart_dead_nodes(&mut self) -> Result<()> {
+        for i in 0..self.processes.len() {
+            let Some(exit) = self.processes[i].poll_exit() else {
+                continue;
+            };
+            let Some(policy) = self.processes[i].node.spec.restart else {
+                continue;
+            };
+            let detected_ns = kennel_runtime::monotonic_ns();
+            let name = self.processes[i].name().to_string();
+            if self.restarts[i] >= policy.limit {
+                bail!(
+                    "node '{name}' died ({exit}) after {} restarts (restart.limit = {})",
+                    self.restarts[i],
+                    policy.limit
+                );
+            }
+            self.restarts[i] += 1;
+            eprintln!(
+                "kennel: node '{name}' died ({exit}); detected at {detected_ns} ns (CLOCK_MONOTONIC); restarting ({}/{})",
+                self.restarts[i], policy.limit
+            );
+            // The dead process's ports still count against the services' limits: remove them.
+            kennel_runtime::remove_run_resources(&self.run.id);
+            std::thread::sleep(Duration::from_secs_f64(policy.backoff_s));
+            let node = self.processes[i].node.clone();
+            self.statuses[i] = None;
+            self.processes[i] = launch::spawn(&self.graph, &node, &self.run.id, &self.run.path)?;
+            self.wait_node_ready(i)?;
+            self.send(ControlCommand::Start, node.index)?;
+            eprintln!(
+                "kennel: node '{name}' restarted and running {:.1} ms after its death was detected",
+                (kennel_runtime::monotonic_ns() - detected_ns) as f64 * 1e-6
+            );
+        }
+        Ok(())
+    }
+
+    fn wait_node_ready(&mut self, i: usize) -> Result<()> {
+        let deadline = Instant::now() + Duration::from_secs_f64(self.graph.graph.ready_timeout_s);
+        while self.statuses[i].is_none() {
+            if let Some(exit) = self.processes[i].poll_exit() {
+                bail!(
+                    "node '{}' exited while restarting ({exit}):\n  {}",
+                    self.processes[i].name(),
+                    self.processes[i].last_output()
+                );
+            }
+            if Instant::now() > deadline {
+                bail!(
+                    "restarted node '{}' did not become ready within ready_timeout_s",
+                    self.processes[i].name()
+                );
+            }
+            self.status_rx.wait(WATCH_POLL)?;
+            self.drain_statuses()?;
+        }
+        Ok(())
     }
 
     fn all_in(&self, states: &[NodeState]) -> bool {
@@ -155,7 +222,13 @@ impl Supervisor {
 
     fn drain_statuses(&mut self) -> Result<()> {
         while let Some(status) = self.status_rx.try_receive()? {
-            if let Some(slot) = self.statuses.get_mut(status.node_index as usize) {
+            let i = status.node_index as usize;
+            // A restarted node's predecessor may still have statuses in flight: ignore them.
+            let current = self
+                .processes
+                .get(i)
+                .is_none_or(|p| p.child.id() == status.pid);
+            if let (Some(slot), true) = (self.statuses.get_mut(i), current) {
                 *slot = Some(status);
             }
         }
@@ -266,6 +339,7 @@ impl Supervisor {
                     ipc_allocations: status.map_or(0, |s| s.ipc_allocations),
                     rejected_inputs: status.map_or(0, |s| s.rejected_inputs),
                     fault_events: status.map_or(0, |s| s.fault_events),
+                    restarts: self.restarts[i],
                     final_state: state_name(status),
                     exit_code: self
                         .processes

@@ -171,3 +171,15 @@ fn a_lockstep_input_nobody_publishes_is_reported_as_a_stall() {
         "{message}"
     );
 }
+
+#[test]
+fn restart_policies_are_checked() {
+    let plant = "[[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 100.0\nrestart = { limit = 1 }\n";
+    assert_fails_with(
+        "restart-plant",
+        plant,
+        &["field restart", "the plant cannot be restarted"],
+    );
+    let lockstep = "[[node]]\nname = \"x\"\ncommand = [\"/bin/true\"]\nrate_hz = 100.0\nrestart = { limit = 1 }\n";
+    assert_fails_with("restart-lockstep", lockstep, &["field restart", "realtime"]);
+}
