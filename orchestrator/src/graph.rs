@@ -12,7 +12,13 @@ pub const DEFAULT_GRAPH: &str = include_str!("../../graphs/default.toml");
 pub const DEFAULT_GRAPH_NAME: &str = "<embedded graphs/default.toml>";
 
 /// Built-in node kinds and the executable each runs.
-pub const KINDS: &[(&str, &str)] = &[("sim_plant", "sim_plant"), ("controller", "controller")];
+pub const KINDS: &[(&str, &str)] = &[
+    ("sim_plant", "sim_plant"),
+    ("controller", "controller"),
+    ("recorder", "recorder"),
+];
+/// The kind that records the run; it is stopped last so it keeps every sample.
+pub const RECORDER_KIND: &str = "recorder";
 /// The kind whose node is the run's clock.
 pub const PLANT_KIND: &str = "sim_plant";
 
@@ -100,6 +106,7 @@ pub struct ResolvedNode {
     pub program: PathBuf,
     pub args: Vec<String>,
     pub is_plant: bool,
+    pub is_recorder: bool,
 }
 
 /// A validated graph.
@@ -284,6 +291,7 @@ fn validate(graph: Graph, source: &str, text: &str) -> Result<ResolvedGraph, Gra
             program,
             args,
             is_plant: node.kind.as_deref() == Some(PLANT_KIND),
+            is_recorder: node.kind.as_deref() == Some(RECORDER_KIND),
         });
     }
     Ok(ResolvedGraph {

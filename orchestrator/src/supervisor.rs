@@ -148,7 +148,13 @@ impl Supervisor {
                 eprintln!("kennel: interrupted; stopping the nodes");
                 return Ok(());
             }
-            self.status_rx.wait(WATCH_POLL)?;
+            // SIGINT interrupts the wait itself (iceoryx2 reports InterruptSignal): the flag
+            // checked above then ends the run in order instead of failing it.
+            if let Err(e) = self.status_rx.wait(WATCH_POLL)
+                && !self.interrupted.load(Ordering::Relaxed)
+            {
+                return Err(e.into());
+            }
         }
     }
 
@@ -265,10 +271,14 @@ impl Supervisor {
         Ok(())
     }
 
-    /// Stop order: the plant (the clock) first, then the others in reverse launch order.
+    /// Stop order: the plant (the clock) first, then the others in reverse launch order, and
+    /// recorders last, so they keep everything the others publish until they exit.
     fn stop_order(&self) -> Vec<usize> {
         let mut order: Vec<usize> = (0..self.processes.len()).rev().collect();
-        order.sort_by_key(|&i| !self.processes[i].node.is_plant);
+        order.sort_by_key(|&i| {
+            let node = &self.processes[i].node;
+            (!node.is_plant, node.is_recorder)
+        });
         order
     }
 
@@ -387,4 +397,31 @@ pub fn check_clean(run_id: &str) -> Result<()> {
         .context("cleanup");
     }
     Ok(())
+}
+
+/// Runs a graph to its end and cleans up after it. `attach` runs once the run exists (its id
+/// known, nothing launched yet), e.g. to subscribe an observer to the run's topics; `detach`
+/// gets what it returned after the nodes stopped and before the run's files are checked, so
+/// the observer's own iceoryx2 resources are gone by then.
+pub fn run_graph<T, R>(
+    graph: ResolvedGraph,
+    attach: impl FnOnce(&str) -> Result<T>,
+    detach: impl FnOnce(T) -> R,
+) -> Result<(RunSummary, R)> {
+    let mut supervisor = Supervisor::new(graph)?;
+    let run_id = supervisor.run_id().to_string();
+    let result = match attach(&run_id) {
+        Ok(attached) => {
+            let summary = supervisor.run();
+            let detached = detach(attached);
+            summary.map(|summary| (summary, detached))
+        }
+        Err(e) => Err(e),
+    };
+    drop(supervisor);
+    kennel_runtime::remove_persistent_segment(&run_id);
+    let clean = check_clean(&run_id);
+    let out = result?;
+    clean?;
+    Ok(out)
 }

@@ -80,7 +80,12 @@ crate::wire_sample! {
         pub push_force: [f64; 3],
         /// Terrain height under the base, m.
         pub terrain_height: f64,
-        /// Count of commands rejected (non-finite fields, wrong instance) so far.
+        /// Controller's `seq` of the joint command applied over the last tick (`u64::MAX`: none).
+        pub applied_command_seq: u64,
+        /// Wall time (`CLOCK_MONOTONIC`, ns) at which the plant took that command from shared
+        /// memory: the end of the closed loop, for latency tracing.
+        pub applied_command_received_wall_ns: u64,
+        /// Count of commands rejected (non-finite fields) so far.
         pub rejected_commands: u64,
         /// Count of entries into the safe damping mode so far.
         pub safe_mode_events: u64,

@@ -46,3 +46,55 @@ fn transport_latency_json_has_every_case() {
         }
     }
 }
+
+#[test]
+fn closed_loop_latency_json_has_every_hop() {
+    let scratch = kennel_tests::Scratch::new("closed-loop");
+    let graph = scratch.write(
+        "g.toml",
+        "clock = \"lockstep\"\nduration_s = 5.0\n\
+         [[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 1000.0\n\
+         [[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 500.0\n[node.params]\nvariant = \"stand\"\n",
+    );
+    // The graph says lockstep: the test runs it in realtime regardless.
+    let out = kennel(&[
+        "latency",
+        "--graph",
+        graph.to_str().expect("utf-8"),
+        "--duration",
+        "0.5",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON document");
+    let results = report["results"].as_array().expect("results");
+    for hop in ["plant->controller", "controller->plant", "end-to-end"] {
+        let r = results
+            .iter()
+            .find(|r| r["hop"] == hop)
+            .unwrap_or_else(|| panic!("no {hop} in {report}"));
+        assert!(r["samples"].as_u64().expect("samples") > 100, "{r}");
+        let p = |k: &str| r[k].as_u64().unwrap_or_else(|| panic!("{k} in {r}"));
+        assert!(
+            p("p50_ns") > 0 && p("p50_ns") <= p("p90_ns") && p("p99_ns") <= p("max_ns"),
+            "{r}"
+        );
+        assert_eq!(r["transport"], "iceoryx2");
+    }
+    // The end of the loop cannot come before its parts.
+    let p50 = |hop: &str| {
+        results
+            .iter()
+            .find(|r| r["hop"] == hop)
+            .and_then(|r| r["p50_ns"].as_u64())
+            .expect("p50")
+    };
+    assert!(p50("end-to-end") >= p50("controller->plant"));
+    let nodes = report["nodes"].as_array().expect("nodes");
+    assert_eq!(nodes.len(), 2);
+    assert!(
+        nodes
+            .iter()
+            .all(|n| n["deadline_misses"].as_u64().is_some())
+    );
+}

@@ -7,6 +7,7 @@
 //! send time, so it is one-way and includes writing the payload (iceoryx2: into the loaned
 //! shared-memory sample; UDS: the kernel copies).
 
+mod closed_loop;
 mod iox;
 mod uds;
 
@@ -26,9 +27,13 @@ pub(crate) const PONG_BYTES: usize = 24;
 
 #[derive(clap::Args, Debug)]
 pub struct LatencyArgs {
-    /// Measuring time per case, s.
-    #[arg(long, default_value_t = 0.3)]
-    duration: f64,
+    /// Transport test: measuring time per case, s (default 0.3). With --graph: the run's
+    /// length (default: the graph's duration).
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Measure the closed loop of this graph in realtime instead of the transport.
+    #[arg(long)]
+    graph: Option<std::path::PathBuf>,
     /// Payload sizes in bytes (default: 64, the sensor sample, 4 KiB, 64 KiB, 1 MiB).
     #[arg(long, value_delimiter = ',')]
     sizes: Option<Vec<usize>>,
@@ -75,6 +80,9 @@ impl Wait {
 
 #[derive(Debug, Serialize)]
 pub struct CaseResult {
+    /// Closed-loop test only: which hop of the loop.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hop: Option<&'static str>,
     pub transport: &'static str,
     pub wait: &'static str,
     pub payload_bytes: usize,
@@ -108,6 +116,7 @@ impl Measured {
     fn into_result(self, transport: &'static str, wait: Wait, payload_bytes: usize) -> CaseResult {
         let h = &self.histogram;
         CaseResult {
+            hop: None,
             transport,
             wait: wait.name(),
             payload_bytes,
@@ -143,8 +152,12 @@ pub(crate) fn read_pong(pong: &[u8]) -> (u64, u64) {
 }
 
 pub fn run(args: LatencyArgs) -> Result<()> {
-    if !(args.duration > 0.0 && args.duration <= 60.0) {
-        bail!("--duration {}: must be in (0, 60] seconds", args.duration);
+    if let Some(graph) = &args.graph {
+        return closed_loop::run(graph, args.duration, args.json);
+    }
+    let per_case = args.duration.unwrap_or(0.3);
+    if !(per_case > 0.0 && per_case <= 60.0) {
+        bail!("--duration {per_case}: must be in (0, 60] seconds");
     }
     let sizes = args.sizes.clone().unwrap_or_else(|| {
         vec![
@@ -158,7 +171,7 @@ pub fn run(args: LatencyArgs) -> Result<()> {
     if let Some(bad) = sizes.iter().find(|&&s| !(16..=64 << 20).contains(&s)) {
         bail!("--sizes: {bad} bytes is outside 16 B .. 64 MiB");
     }
-    let duration = Duration::from_secs_f64(args.duration);
+    let duration = Duration::from_secs_f64(per_case);
     let mut results = Vec::new();
     for &size in &sizes {
         for wait in [Wait::Busy, Wait::Event] {
@@ -193,7 +206,8 @@ fn print_table(results: &[CaseResult]) {
     for r in results {
         let us = |ns: u64| ns as f64 / 1e3;
         println!(
-            "{:<9} {:<6} {:>9} {:>8} {:>5} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.1}",
+            "{:<22} {:<9} {:<6} {:>9} {:>8} {:>5} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.1}",
+            r.hop.unwrap_or("-"),
             r.transport,
             r.wait,
             r.payload_bytes,

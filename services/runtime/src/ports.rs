@@ -62,8 +62,10 @@ pub(crate) struct InputPort<T: WireSample + ZeroCopySend> {
     pub(crate) lag: Lag,
     endpoint: TopicSubscriber<T>,
     current: Option<T>,
+    /// Wall time (`CLOCK_MONOTONIC`, ns) at which `current` was taken from iceoryx2.
+    received_wall_ns: u64,
     /// A sample already taken from iceoryx2 that belongs to a later tick than the one in use.
-    ahead: Option<T>,
+    ahead: Option<(T, u64)>,
 }
 
 impl<T: WireSample + ZeroCopySend> InputPort<T> {
@@ -74,12 +76,24 @@ impl<T: WireSample + ZeroCopySend> InputPort<T> {
             lag,
             endpoint,
             current: None,
+            received_wall_ns: 0,
             ahead: None,
         })
     }
 
     pub(crate) fn latest(&self) -> Option<&T> {
         self.current.as_ref()
+    }
+
+    pub(crate) fn received_wall_ns(&self) -> u64 {
+        self.received_wall_ns
+    }
+
+    /// Takes the next sample with the wall time it was taken at.
+    fn take_one_timed(&mut self) -> Result<Option<(T, u64)>, RuntimeError> {
+        Ok(self
+            .take_one()?
+            .map(|sample| (sample, crate::monotonic_ns())))
     }
 
     pub(crate) fn take_one(&mut self) -> Result<Option<T>, RuntimeError> {
@@ -115,15 +129,17 @@ impl<T: WireSample + ZeroCopySend> ErasedInput for InputPort<T> {
 
     fn advance_to(&mut self, tick: u64) -> Result<Coverage, RuntimeError> {
         loop {
-            if let Some(next) = self.ahead {
+            if let Some((next, received)) = self.ahead {
                 if next.header().origin_seq <= tick {
-                    self.current = self.ahead.take();
+                    self.current = Some(next);
+                    self.received_wall_ns = received;
+                    self.ahead = None;
                 } else {
                     break;
                 }
             }
-            match self.take_one()? {
-                Some(sample) => self.ahead = Some(sample),
+            match self.take_one_timed()? {
+                Some(timed) => self.ahead = Some(timed),
                 None => break,
             }
         }
@@ -139,11 +155,13 @@ impl<T: WireSample + ZeroCopySend> ErasedInput for InputPort<T> {
     }
 
     fn take_newest(&mut self) -> Result<(), RuntimeError> {
-        if let Some(a) = self.ahead.take() {
-            self.current = Some(a);
-        }
-        while let Some(sample) = self.take_one()? {
+        if let Some((sample, received)) = self.ahead.take() {
             self.current = Some(sample);
+            self.received_wall_ns = received;
+        }
+        while let Some((sample, received)) = self.take_one_timed()? {
+            self.current = Some(sample);
+            self.received_wall_ns = received;
         }
         Ok(())
     }

@@ -63,6 +63,18 @@ impl StepContext<'_> {
             .and_then(|port| port.latest())
     }
 
+    /// Wall time (`CLOCK_MONOTONIC`, ns) at which this node took the input's current sample
+    /// from shared memory (0 before the first), for latency tracing.
+    pub fn input_received_wall_ns<T: WireSample + ZeroCopySend>(
+        &self,
+        handle: &InputHandle<T>,
+    ) -> u64 {
+        self.inputs[handle.index]
+            .as_any()
+            .downcast_ref::<InputPort<T>>()
+            .map_or(0, |port| port.received_wall_ns())
+    }
+
     /// Publishes `sample`; the runtime stamps its header.
     pub fn publish<T: WireSample + ZeroCopySend>(
         &mut self,

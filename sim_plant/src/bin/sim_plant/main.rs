@@ -25,8 +25,12 @@ struct PlantTask {
 }
 
 impl PlantTask {
-    /// The command to apply over the tick that ends now, if there is a valid one.
-    fn command(&self, ctx: &StepContext<'_>) -> Option<sim_plant::Actuation> {
+    /// The command to apply over the tick that ends now, if there is a valid one, with its
+    /// trace (controller seq, wall time the plant took it).
+    fn command(
+        &self,
+        ctx: &StepContext<'_>,
+    ) -> Option<(sim_plant::Actuation, wire::AppliedCommand)> {
         let handle = self.command.as_ref()?;
         let command = ctx.input(handle)?;
         if command.controller_instance != self.active_instance {
@@ -43,20 +47,29 @@ impl PlantTask {
                 }
             }
         }
-        Some(wire::actuation(command))
+        let trace = wire::AppliedCommand {
+            seq: command.header.seq,
+            received_wall_ns: ctx.input_received_wall_ns(handle),
+        };
+        Some((wire::actuation(command), trace))
     }
 }
 
 impl Task for PlantTask {
     fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), TaskError> {
         // Tick 0 publishes the initial state; every later tick first integrates the last one.
+        let mut applied = wire::AppliedCommand::NONE;
         if ctx.step_index() > 0 {
             let command = self.command(ctx);
-            self.plant.advance(command.as_ref());
+            self.plant
+                .advance(command.as_ref().map(|(actuation, _)| actuation));
+            if let Some((_, trace)) = command {
+                applied = trace;
+            }
         }
         let output = self.plant.sense();
         ctx.publish(&self.sensor, wire::sensor_sample(&output))?;
-        ctx.publish(&self.ground_truth, wire::ground_truth(&self.plant))
+        ctx.publish(&self.ground_truth, wire::ground_truth(&self.plant, applied))
     }
 
     fn rejected_inputs(&self) -> u64 {

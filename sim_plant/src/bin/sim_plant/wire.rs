@@ -3,6 +3,20 @@
 use shared_types::{GroundTruth, JointCommand, SensorSample};
 use sim_plant::{Actuation, Plant, TickOutput};
 
+/// Which command the plant applied over the last tick, for latency tracing.
+#[derive(Debug, Clone, Copy)]
+pub struct AppliedCommand {
+    pub seq: u64,
+    pub received_wall_ns: u64,
+}
+
+impl AppliedCommand {
+    pub const NONE: Self = Self {
+        seq: u64::MAX,
+        received_wall_ns: 0,
+    };
+}
+
 pub fn actuation(c: &JointCommand) -> Actuation {
     Actuation {
         tau_ff: c.tau_ff,
@@ -31,7 +45,7 @@ pub fn sensor_sample(out: &TickOutput) -> SensorSample {
     s
 }
 
-pub fn ground_truth(plant: &Plant) -> GroundTruth {
+pub fn ground_truth(plant: &Plant, applied: AppliedCommand) -> GroundTruth {
     let state = plant.state();
     let q = state.base_quat.quaternion();
     let mut g = GroundTruth {
@@ -48,6 +62,8 @@ pub fn ground_truth(plant: &Plant) -> GroundTruth {
             .world()
             .terrain
             .height(state.base_pos.x, state.base_pos.y),
+        applied_command_seq: applied.seq,
+        applied_command_received_wall_ns: applied.received_wall_ns,
         rejected_commands: plant.rejected_commands(),
         safe_mode_events: plant.safe_mode_events(),
         terrain_region: plant
