@@ -68,6 +68,10 @@ pub struct PhysicsConfig {
     pub safe_mode_damping: f64,
     /// Apply the URDF's joint damping and friction.
     pub passive_joints: bool,
+    /// Reflected rotor inertia per joint, kg m^2 (URDF has no field for it). The A1's motors
+    /// (gear ratio about 9) add about 0.01, the Menagerie's value; without it the light calf
+    /// makes the explicit PD and friction terms unstable at millisecond substeps.
+    pub armature: f64,
 }
 
 impl Default for PhysicsConfig {
@@ -77,6 +81,7 @@ impl Default for PhysicsConfig {
             dt: 0.0005,
             safe_mode_damping: 4.0,
             passive_joints: true,
+            armature: 0.01,
         }
     }
 }
@@ -103,7 +108,9 @@ pub struct Plant {
     effort_limit: [f64; N_JOINTS],
     /// Last applied joint torque (after clamping), N m.
     applied_torque: Vec12,
-    /// World-frame base acceleration of the last substep (for the IMU and ground truth).
+    /// World-frame base acceleration averaged over the last tick (velocity change / tick), as
+    /// an IMU integrating over its sample period measures it; a single substep's value would
+    /// alias the contact and actuator dynamics into the accelerometer.
     base_acc_world: Vector3<f64>,
     contacts: [ContactOutput; N_FEET],
     push_force: Vector3<f64>,
@@ -137,6 +144,14 @@ impl Plant {
                 ),
             });
         }
+        if !(physics.armature >= 0.0 && physics.armature.is_finite()) {
+            return Err(ConfigError::Invalid {
+                field: "physics.armature".into(),
+                reason: "must be zero or positive".into(),
+            });
+        }
+        let mut model = model;
+        model.set_armature([physics.armature; N_JOINTS]);
         let mut world_config = world_config.clone();
         // The foot sphere is the robot's, not a world setting.
         world_config.contact.foot_radius = model.foot_radius(Leg::FR);
@@ -184,12 +199,18 @@ impl Plant {
             self.safe_mode_events += 1;
         }
         self.safe_mode = command.is_none();
+        let v_start = self.state.base_lin_vel;
+        let mut torque_sum = Vec12::zeros();
         for _ in 0..self.substeps {
-            self.substep(command);
+            torque_sum += self.substep(command);
         }
+        let tick = self.physics.dt * f64::from(self.substeps);
+        self.base_acc_world = (self.state.base_lin_vel - v_start) / tick;
+        self.applied_torque = torque_sum / f64::from(self.substeps);
     }
 
-    fn substep(&mut self, command: Option<&Actuation>) {
+    /// One physics substep; returns the joint torque it applied.
+    fn substep(&mut self, command: Option<&Actuation>) -> Vec12 {
         let dt = self.physics.dt;
         // Actuation is recomputed every substep, as a motor driver's PD loop runs faster than
         // the command rate.
@@ -203,7 +224,6 @@ impl Plant {
             };
             tau[j] = t.clamp(-self.effort_limit[j], self.effort_limit[j]);
         }
-        self.applied_torque = tau;
         let mut ext = ExternalForces::NONE;
         for leg in Leg::ALL {
             let p = self.model.foot_position_world(&self.state, leg);
@@ -225,9 +245,9 @@ impl Plant {
         }
         let total = tau + self.model.passive_torques(&self.state.qd, &self.passive);
         let acc = self.model.forward_dynamics(&self.state, &total, &ext);
-        self.base_acc_world = acc.base_lin_acc;
         self.state = semi_implicit_euler(&self.state, &acc, dt);
         self.time += dt;
+        tau
     }
 
     /// Contact outputs for the current state without stepping (for the first tick's sensors).

@@ -181,3 +181,32 @@ fn a_tick_that_is_not_a_whole_number_of_substeps_is_an_error() {
     .expect("1.25 ms is 2.5 substeps");
     assert!(e.to_string().contains("physics.dt"), "{e}");
 }
+
+#[test]
+fn a_standing_robot_reads_gravity_on_its_accelerometer_and_its_joints_are_still() {
+    let mut p = plant(Scenario::Flat, 0.0, 1);
+    let command = stand();
+    for _ in 0..1000 {
+        p.advance(Some(&command));
+    }
+    // Over the next second: mean specific force is the gravity reaction (plus the configured
+    // accelerometer bias); the joints do not chatter from substep to substep.
+    let mut sum = nalgebra::Vector3::zeros();
+    let mut max_joint_speed: f64 = 0.0;
+    let n = 1000;
+    for _ in 0..n {
+        p.advance(Some(&command));
+        sum += p.sense().imu.accel;
+        max_joint_speed = max_joint_speed.max(p.state().qd.amax());
+    }
+    let mean = sum / n as f64;
+    let bias = nalgebra::Vector3::new(0.05, -0.04, 0.08);
+    assert!(
+        (mean - bias - nalgebra::Vector3::new(0.0, 0.0, 9.81)).norm() < 0.05,
+        "mean specific force {mean:?}"
+    );
+    assert!(
+        max_joint_speed < 0.05,
+        "joints move at {max_joint_speed} rad/s while standing"
+    );
+}
