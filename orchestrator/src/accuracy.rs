@@ -1,0 +1,171 @@
+//! `kennel accuracy [GRAPH]`: paper B's Table 1 for a run. The graph runs in lockstep while an
+//! observer in this process pairs every estimate with the ground truth of the same tick and
+//! accumulates the errors of X, Y, Z, roll, pitch and yaw (estimator::accuracy).
+
+use crate::graph;
+use crate::supervisor;
+use anyhow::{Result, anyhow, bail};
+use estimator::accuracy::{PoseSample, Table1, Table1Accumulator};
+use kennel_runtime::{ClockMode, TopicService};
+use shared_types::topics;
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+/// Ground-truth poses kept for pairing, by tick (the estimate of a tick follows its truth by
+/// one hop, so a short ring suffices).
+const RING: usize = 1024;
+
+/// Paper B's Table 1 (RMSE column) for comparison: X, Y, Z (m), roll, pitch, yaw (rad).
+const PAPER_B_RMSE: [f64; 6] = [0.0083, 0.0075, 0.0127, 0.0043, 0.0067, 0.0019];
+
+pub struct AccuracyArgs<'a> {
+    pub graph: Option<&'a Path>,
+    pub duration: Option<f64>,
+    pub seed: Option<u64>,
+    /// Errors before this simulated time are not counted, s.
+    pub from_s: f64,
+    pub json: bool,
+}
+
+pub fn run(args: AccuracyArgs<'_>) -> Result<()> {
+    let mut resolved = graph::load(args.graph)?;
+    let mut g = resolved.graph.clone();
+    g.clock = ClockMode::Lockstep;
+    if let Some(d) = args.duration {
+        g.duration_s = d;
+    }
+    if let Some(s) = args.seed {
+        g.seed = s;
+    }
+    if g.duration_s <= 0.0 {
+        bail!(
+            "{}: the accuracy report needs a bounded run: give duration_s or --duration",
+            resolved.source
+        );
+    }
+    if !g
+        .nodes
+        .iter()
+        .any(|n| n.kind.as_deref() == Some("estimator"))
+    {
+        bail!(
+            "{}: the graph has no node of kind \"estimator\"",
+            resolved.source
+        );
+    }
+    resolved = graph::revalidate(&resolved.source, &resolved.text, g)?;
+    let tick_ns = (1e9 / resolved.tick_rate_hz).round() as u64;
+    let from_tick = (args.from_s * 1e9) as u64 / tick_ns.max(1);
+    let stop = Arc::new(AtomicBool::new(false));
+    let observer_stop = Arc::clone(&stop);
+    let attach = move |run_id: &str| {
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+        let run_id = run_id.to_string();
+        let handle =
+            std::thread::spawn(move || observe(&run_id, from_tick, &observer_stop, &ready_tx));
+        match ready_rx.recv() {
+            Ok(Ok(())) => Ok(handle),
+            Ok(Err(e)) => Err(e),
+            Err(_) => bail!("the accuracy observer did not start"),
+        }
+    };
+    let detach = |handle: std::thread::JoinHandle<Result<Table1Accumulator>>| {
+        stop.store(true, Ordering::Relaxed);
+        handle.join()
+    };
+    let (_summary, observed) = supervisor::run_graph(resolved, attach, detach)?;
+    let accumulator = observed.map_err(|_| anyhow!("the accuracy observer panicked"))??;
+    let table = accumulator.table()?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&json(&table))?);
+    } else {
+        print(&table);
+    }
+    Ok(())
+}
+
+fn observe(
+    run_id: &str,
+    from_tick: u64,
+    stop: &AtomicBool,
+    ready: &std::sync::mpsc::Sender<Result<()>>,
+) -> Result<Table1Accumulator> {
+    let setup = || -> Result<_> {
+        let node = kennel_runtime::open_iceoryx_node(run_id, "kennel-accuracy")?;
+        let truth =
+            TopicService::open(&node, topics::GROUND_TRUTH, ClockMode::Lockstep)?.subscriber()?;
+        let estimate =
+            TopicService::open(&node, topics::ESTIMATE, ClockMode::Lockstep)?.subscriber()?;
+        Ok((node, truth, estimate))
+    };
+    let (_node, truth_rx, estimate_rx) = match setup() {
+        Ok(v) => {
+            let _ = ready.send(Ok(()));
+            v
+        }
+        Err(e) => {
+            let _ = ready.send(Err(anyhow!("accuracy observer: {e:#}")));
+            bail!("observer setup failed");
+        }
+    };
+    let mut ticks = vec![u64::MAX; RING];
+    let mut poses = vec![
+        PoseSample {
+            position: [0.0; 3],
+            orientation: [1.0, 0.0, 0.0, 0.0]
+        };
+        RING
+    ];
+    let mut accumulator = Table1Accumulator::default();
+    // Lockstep topics are lossless: this loop must keep draining or it holds the plant back.
+    while !stop.load(Ordering::Relaxed) {
+        estimate_rx.wait(Duration::from_millis(1))?;
+        while let Some(t) = truth_rx.try_receive()? {
+            let i = (t.header.origin_seq % RING as u64) as usize;
+            ticks[i] = t.header.origin_seq;
+            poses[i] = PoseSample {
+                position: t.base_position,
+                orientation: t.base_orientation,
+            };
+        }
+        while let Some(e) = estimate_rx.try_receive()? {
+            let tick = e.header.origin_seq;
+            let i = (tick % RING as u64) as usize;
+            if tick >= from_tick && ticks[i] == tick {
+                let estimate = PoseSample {
+                    position: e.position,
+                    orientation: e.orientation,
+                };
+                accumulator.add(&estimate, &poses[i])?;
+            }
+        }
+    }
+    Ok(accumulator)
+}
+
+fn print(table: &Table1) {
+    println!(
+        "{:<8} {:<4} {:>10} {:>10} {:>10} {:>10} {:>13}",
+        "error", "unit", "max", "min", "mean", "RMSE", "paper B RMSE"
+    );
+    for ((name, unit, s), paper) in table.rows().iter().zip(PAPER_B_RMSE) {
+        println!(
+            "{:<8} {:<4} {:>10.4} {:>10.4} {:>10.4} {:>10.4} {:>13.4}",
+            name, unit, s.max, s.min, s.mean, s.rmse, paper
+        );
+    }
+}
+
+fn json(table: &Table1) -> serde_json::Value {
+    let rows: Vec<serde_json::Value> = table
+        .rows()
+        .iter()
+        .zip(PAPER_B_RMSE)
+        .map(|((name, unit, s), paper)| {
+            serde_json::json!({"error": name, "unit": unit, "max": s.max, "min": s.min, "mean": s.mean, "rmse": s.rmse, "paper_b_rmse": paper})
+        })
+        .collect();
+    serde_json::json!({ "rows": rows })
+}

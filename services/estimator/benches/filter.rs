@@ -1,0 +1,122 @@
+//! One filter step (IMU propagation + one velocity update per stance foot + the GPS update on
+//! fix ticks) timed per call over a recorded 20 s run of the simulated A1 swaying on
+//! paper-b-slope. Run: `cargo bench -p estimator --bench filter` (release).
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use estimator::{EstimatorConfig, Filter};
+use shared_types::SensorSample;
+use sim_plant::{Actuation, InitialState, PhysicsConfig, Plant, PlantWorldConfig, TickOutput};
+
+const DT: f64 = 0.001;
+
+fn sample(out: &TickOutput) -> SensorSample {
+    let mut s = SensorSample {
+        imu_specific_force: out.imu.accel.into(),
+        imu_angular_rate: out.imu.gyro.into(),
+        joint_position: out.encoders.position,
+        joint_velocity: out.encoders.velocity,
+        joint_torque: out.measured_torque,
+        foot_normal_force: out.foot_contact.force,
+        gps_position: out.gps.position.into(),
+        gps_valid: out.gps.valid as u8,
+        ..SensorSample::default()
+    };
+    for (flag, c) in s.foot_contact.iter_mut().zip(out.foot_contact.contact) {
+        *flag = c as u8;
+    }
+    s
+}
+
+fn sway(t: f64) -> Actuation {
+    let tau = std::f64::consts::TAU;
+    let ramp = ((t - 1.0) / 2.0).clamp(0.0, 1.0);
+    let mut a = Actuation {
+        tau_ff: [0.0; 12],
+        q_des: [0.0; 12],
+        qd_des: [0.0; 12],
+        kp: [0.0; 12],
+        kd: [0.0; 12],
+    };
+    for leg in 0..4 {
+        let phase = if leg < 2 { 0.0 } else { tau / 4.0 };
+        let bob = ramp * 0.15 * (tau * 0.5 * t + phase).sin();
+        let hip = ramp * 0.08 * (tau * 0.35 * t).sin();
+        let q = [hip, 0.8 + bob, -1.6 - 2.0 * bob];
+        for k in 0..3 {
+            a.q_des[3 * leg + k] = q[k];
+            a.kp[3 * leg + k] = [180.0, 180.0, 300.0][k];
+            a.kd[3 * leg + k] = [8.0, 8.0, 15.0][k];
+        }
+    }
+    a
+}
+
+fn record(seconds: f64) -> Vec<SensorSample> {
+    let world: PlantWorldConfig =
+        toml::from_str("[terrain]\nscenario = \"paper-b-slope\"\n").expect("world");
+    let model = estimator::load_robot("a1").expect("a1");
+    let physics = PhysicsConfig {
+        dt: 0.0001,
+        ..PhysicsConfig::default()
+    };
+    let initial = InitialState {
+        x: 9.0,
+        ..InitialState::default()
+    };
+    let mut plant = Plant::new(model, &world, physics, &initial, DT).expect("plant");
+    let n = (seconds / DT) as usize;
+    let mut out = Vec::with_capacity(n + 1);
+    out.push(sample(&plant.sense()));
+    for _ in 0..n {
+        plant.advance(Some(&sway(plant.time())));
+        out.push(sample(&plant.sense()));
+    }
+    out
+}
+
+fn percentile(sorted: &[u64], p: f64) -> u64 {
+    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
+}
+
+fn main() {
+    let samples = record(20.0);
+    let model = estimator::load_robot("a1").expect("a1");
+    let mut all = Vec::with_capacity(samples.len() * 3);
+    let mut gps = Vec::new();
+    let mut feet = 0u64;
+    // Three passes over the run, a fresh filter each, for enough samples in the tail.
+    for _ in 0..3 {
+        let mut f = Filter::new(EstimatorConfig::default(), model.clone()).expect("filter");
+        for s in &samples {
+            let t0 = Instant::now();
+            black_box(f.step(black_box(s), DT));
+            let ns = t0.elapsed().as_nanos() as u64;
+            all.push(ns);
+            if s.gps_valid == 1 {
+                gps.push(ns);
+            }
+            feet += f.stance_confidence().iter().filter(|&&c| c > 0.0).count() as u64;
+        }
+    }
+    all.sort_unstable();
+    gps.sort_unstable();
+    println!(
+        "filter step over {} steps (mean {:.2} stance-foot updates per step):",
+        all.len(),
+        feet as f64 / all.len() as f64
+    );
+    println!(
+        "  all steps: p50 {:.2} us, p99 {:.2} us, max {:.2} us",
+        percentile(&all, 0.5) as f64 * 1e-3,
+        percentile(&all, 0.99) as f64 * 1e-3,
+        all[all.len() - 1] as f64 * 1e-3
+    );
+    println!(
+        "  GPS-fix steps ({}): p50 {:.2} us, p99 {:.2} us",
+        gps.len(),
+        percentile(&gps, 0.5) as f64 * 1e-3,
+        percentile(&gps, 0.99) as f64 * 1e-3
+    );
+}

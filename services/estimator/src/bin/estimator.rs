@@ -1,0 +1,111 @@
+//! The estimator node: reads the plant's sensor samples (never ground truth), runs paper B's
+//! ErKF and publishes an estimate every step.
+//!
+//! ```toml
+//! [[node]]
+//! name = "estimator"
+//! kind = "estimator"
+//! rate_hz = 1000.0
+//! [node.params]
+//! robot = "a1"            # a1 | paper-b | path to a URDF
+//! [node.params.filter]    # estimator::EstimatorConfig, every field optional
+//! gps = { gate_chi2 = 16.27 }
+//! ```
+
+use anyhow::{Context, Result};
+use estimator::{EstimatorConfig, Filter};
+use kennel_runtime::{InputHandle, Lag, Node, OutputHandle, StepContext, Task, TaskError};
+use serde::Deserialize;
+use shared_types::{Estimate, SensorSample, topics};
+
+kennel_runtime::count_allocations!();
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Params {
+    #[serde(default = "default_robot")]
+    robot: String,
+    #[serde(default)]
+    filter: EstimatorConfig,
+}
+
+fn default_robot() -> String {
+    "a1".into()
+}
+
+struct EstimatorTask {
+    filter: Filter,
+    sensor: InputHandle<SensorSample>,
+    estimate: OutputHandle<Estimate>,
+    /// Sim time of the previous step, ns (None before the first).
+    last_ns: Option<u64>,
+    /// Step length before the first pair of steps exists, s.
+    nominal_dt: f64,
+}
+
+impl Task for EstimatorTask {
+    fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), TaskError> {
+        let now = ctx.sim_time_ns();
+        // Lockstep: dt from sim time, so the run is deterministic whatever the wall clock.
+        let dt = match self.last_ns {
+            Some(last) => now.saturating_sub(last) as f64 * 1e-9,
+            None => self.nominal_dt,
+        };
+        if let Some(sample) = ctx.input(&self.sensor).copied() {
+            self.filter.step(&sample, dt);
+            self.last_ns = Some(now);
+        }
+        ctx.publish(&self.estimate, self.filter.estimate())
+    }
+
+    fn rejected_inputs(&self) -> u64 {
+        self.filter.stats().rejected_samples
+    }
+
+    fn fault_events(&self) -> u64 {
+        self.filter.stats().gated_updates()
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    kennel_runtime::exit_code(run())
+}
+
+fn run() -> Result<()> {
+    let mut node = Node::from_env()?;
+    let params: Params = node.params()?;
+    let model = estimator::load_robot(&params.robot)
+        .with_context(|| format!("params.robot = \"{}\"", params.robot))?;
+    let filter = Filter::new(params.filter, model).context("params.filter")?;
+    let rate = node.config().rate_hz;
+    let sensor = node.input(topics::SENSOR, Lag::SameTick)?;
+    let estimate = node.output(topics::ESTIMATE)?;
+    node.run(EstimatorTask {
+        filter,
+        sensor,
+        estimate,
+        last_ns: None,
+        nominal_dt: if rate > 0.0 { 1.0 / rate } else { 1e-3 },
+    })?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn params_parse_with_defaults_and_reject_unknown_fields() {
+        let p: Params = toml::from_str("").expect("empty params");
+        assert_eq!(p.robot, "a1");
+        assert_eq!(p.filter, EstimatorConfig::default());
+        let p: Params = toml::from_str(
+            "robot = \"paper-b\"\n[filter.gps]\ngate_chi2 = 11.34\n[filter.leg]\nforce_full = 40.0\n",
+        )
+        .expect("params");
+        assert_eq!(p.filter.gps.gate_chi2, 11.34);
+        assert_eq!(p.filter.leg.force_full, 40.0);
+        assert!(estimator::load_robot(&p.robot).is_ok());
+        assert!(toml::from_str::<Params>("robt = \"a1\"\n").is_err());
+    }
+}

@@ -1,0 +1,307 @@
+//! The error-state Kalman filter of paper B: IMU propagation every sample, then one velocity
+//! update per trusted stance foot and a position update per GPS fix, each gated, injected
+//! and followed by the covariance reset.
+
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use robot_model::{Leg, RobotModel};
+use shared_types::{Estimate, LEGS, SensorSample};
+
+use crate::config::EstimatorConfig;
+use crate::error::EstimatorError;
+use crate::leg_odometry::{Vec12, leg_measurement};
+use crate::propagate::propagate;
+use crate::stance::force_weight;
+use crate::state::{BA, BG, Cov, NominalState, P, TH, V};
+use crate::stats::Stats;
+use crate::update::{Jac3, UpdateOutcome, update3};
+
+/// What one call of [`Filter::step`] did with its sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepOutcome {
+    /// The sample had a non-finite field and was dropped (its time is carried over).
+    Rejected,
+    /// The first good sample set the initial state.
+    Initialized,
+    /// Propagated and updated.
+    Updated,
+}
+
+/// Paper B's ErKF with its nominal state, covariance and counters.
+#[derive(Debug, Clone)]
+pub struct Filter {
+    cfg: EstimatorConfig,
+    model: RobotModel,
+    gravity: Vector3<f64>,
+    x: NominalState,
+    cov: Cov,
+    initialized: bool,
+    /// Time of rejected samples not yet propagated over, s.
+    pending_dt: f64,
+    stats: Stats,
+    stance_confidence: [f64; LEGS],
+    foot_world: [Vector3<f64>; LEGS],
+    omega: Vector3<f64>,
+    gps_rejections_in_row: u32,
+}
+
+impl Filter {
+    /// A filter that initializes itself from its first good sample.
+    pub fn new(cfg: EstimatorConfig, model: RobotModel) -> Result<Self, EstimatorError> {
+        cfg.validate()?;
+        let gravity = Vector3::new(0.0, 0.0, -cfg.gravity);
+        Ok(Self {
+            cfg,
+            model,
+            gravity,
+            x: NominalState::default(),
+            cov: Cov::identity(),
+            initialized: false,
+            pending_dt: 0.0,
+            stats: Stats::default(),
+            stance_confidence: [0.0; LEGS],
+            foot_world: [Vector3::zeros(); LEGS],
+            omega: Vector3::zeros(),
+            gps_rejections_in_row: 0,
+        })
+    }
+
+    /// A filter started from a known state and covariance (tests, or a warm restart).
+    pub fn with_initial_state(
+        cfg: EstimatorConfig,
+        model: RobotModel,
+        state: NominalState,
+        cov: Cov,
+    ) -> Result<Self, EstimatorError> {
+        let mut f = Self::new(cfg, model)?;
+        f.x = state;
+        f.cov = cov;
+        f.initialized = true;
+        Ok(f)
+    }
+
+    pub fn state(&self) -> &NominalState {
+        &self.x
+    }
+    pub fn covariance(&self) -> &Cov {
+        &self.cov
+    }
+    pub fn stats(&self) -> &Stats {
+        &self.stats
+    }
+    pub fn is_initialized(&self) -> bool {
+        self.initialized
+    }
+    pub fn stance_confidence(&self) -> &[f64; LEGS] {
+        &self.stance_confidence
+    }
+    pub fn foot_positions_world(&self) -> &[Vector3<f64>; LEGS] {
+        &self.foot_world
+    }
+    /// Bias-corrected angular rate of the last sample, base frame.
+    pub fn angular_velocity(&self) -> &Vector3<f64> {
+        &self.omega
+    }
+
+    /// Processes one sensor sample taken `dt` seconds after the previous one. Never
+    /// allocates.
+    pub fn step(&mut self, s: &SensorSample, dt: f64) -> StepOutcome {
+        let dt = if dt.is_finite() { dt.max(0.0) } else { 0.0 };
+        if !sample_is_finite(s) {
+            self.stats.rejected_samples += 1;
+            self.pending_dt += dt;
+            return StepOutcome::Rejected;
+        }
+        let f_m = Vector3::from(s.imu_specific_force);
+        let w_m = Vector3::from(s.imu_angular_rate);
+        let q = Vec12::from(s.joint_position);
+        let qd = Vec12::from(s.joint_velocity);
+        if !self.initialized {
+            self.initialize(s, &f_m);
+            self.finish_tick(&q, &w_m);
+            return StepOutcome::Initialized;
+        }
+        let dt = dt + std::mem::take(&mut self.pending_dt);
+        if dt > 0.0 {
+            propagate(
+                &mut self.x,
+                &mut self.cov,
+                &f_m,
+                &w_m,
+                dt,
+                &self.gravity,
+                &self.cfg.imu,
+            );
+        }
+        self.leg_updates(s, &q, &qd, &w_m, dt);
+        if s.gps_valid == 1 {
+            self.gps_update(&Vector3::from(s.gps_position));
+        }
+        self.finish_tick(&q, &w_m);
+        StepOutcome::Updated
+    }
+
+    fn leg_updates(
+        &mut self,
+        s: &SensorSample,
+        q: &Vec12,
+        qd: &Vec12,
+        w_m: &Vector3<f64>,
+        dt: f64,
+    ) {
+        let nd = self.cfg.imu.gyro_noise_density;
+        // Per-sample gyro variance; a zero dt (repeated sample) is treated as a 1 ms sample.
+        let gyro_var = nd * nd / dt.max(1e-3);
+        for leg in Leg::ALL {
+            let i = leg.index();
+            let weight = force_weight(
+                s.foot_contact[i] == 1,
+                s.foot_normal_force[i],
+                &self.cfg.leg,
+            );
+            self.stance_confidence[i] = 0.0;
+            if weight <= 0.0 {
+                continue;
+            }
+            let m = leg_measurement(
+                &self.model,
+                &self.x,
+                q,
+                qd,
+                w_m,
+                leg,
+                &self.cfg.leg,
+                gyro_var,
+                weight,
+            );
+            match update3(
+                &mut self.x,
+                &mut self.cov,
+                &m.innovation,
+                &m.jacobian,
+                &m.noise,
+                Some(self.cfg.leg.gate_chi2),
+            ) {
+                UpdateOutcome::Applied { .. } => self.stance_confidence[i] = weight,
+                UpdateOutcome::Gated { .. } => self.stats.gated_leg_updates += 1,
+                UpdateOutcome::Singular => {}
+            }
+        }
+    }
+
+    fn gps_update(&mut self, z: &Vector3<f64>) {
+        let g = &self.cfg.gps;
+        let mut h = Jac3::zeros();
+        h.fixed_view_mut::<3, 3>(0, P)
+            .copy_from(&Matrix3::identity());
+        let r = Matrix3::from_diagonal(&Vector3::new(
+            g.horizontal_std * g.horizontal_std,
+            g.horizontal_std * g.horizontal_std,
+            g.vertical_std * g.vertical_std,
+        ));
+        let forced = self.gps_rejections_in_row >= g.max_consecutive_rejections;
+        let gate = if forced { None } else { Some(g.gate_chi2) };
+        let y = z - self.x.position;
+        match update3(&mut self.x, &mut self.cov, &y, &h, &r, gate) {
+            UpdateOutcome::Applied { .. } => {
+                self.gps_rejections_in_row = 0;
+                self.stats.gps_updates += 1;
+                if forced {
+                    self.stats.forced_gps_updates += 1;
+                }
+            }
+            UpdateOutcome::Gated { .. } => {
+                self.gps_rejections_in_row += 1;
+                self.stats.gated_gps_updates += 1;
+            }
+            UpdateOutcome::Singular => {}
+        }
+    }
+
+    /// Levels the base from the accelerometer (roll, pitch), takes the configured heading,
+    /// the GPS fix if this sample has one (else the configured start) and zero velocity.
+    fn initialize(&mut self, s: &SensorSample, f_m: &Vector3<f64>) {
+        let n = self.cfg.init;
+        // At rest the specific force is R^T (0, 0, g): the world z axis seen in the base frame.
+        let (roll, pitch) = if f_m.norm() > 1e-6 {
+            (f_m.y.atan2(f_m.z), (-f_m.x).atan2(f_m.y.hypot(f_m.z)))
+        } else {
+            (0.0, 0.0)
+        };
+        let gps = s.gps_valid == 1;
+        self.x = NominalState {
+            position: if gps {
+                Vector3::from(s.gps_position)
+            } else {
+                Vector3::from(n.position)
+            },
+            orientation: UnitQuaternion::from_euler_angles(roll, pitch, n.yaw),
+            ..NominalState::default()
+        };
+        let g = &self.cfg.gps;
+        let pos_var = if gps {
+            [
+                g.horizontal_std.powi(2),
+                g.horizontal_std.powi(2),
+                g.vertical_std.powi(2),
+            ]
+        } else {
+            [n.position_std.powi(2); 3]
+        };
+        let mut cov = Cov::zeros();
+        for k in 0..3 {
+            cov[(P + k, P + k)] = pos_var[k];
+            cov[(V + k, V + k)] = n.velocity_std.powi(2);
+            cov[(TH + k, TH + k)] = if k == 2 { n.yaw_std } else { n.tilt_std }.powi(2);
+            cov[(BA + k, BA + k)] = n.accel_bias_std.powi(2);
+            cov[(BG + k, BG + k)] = n.gyro_bias_std.powi(2);
+        }
+        self.cov = cov;
+        self.initialized = true;
+        self.pending_dt = 0.0;
+    }
+
+    /// Foot positions in the world and the bias-corrected rate, for the estimate.
+    fn finish_tick(&mut self, q: &Vec12, w_m: &Vector3<f64>) {
+        for leg in Leg::ALL {
+            self.foot_world[leg.index()] =
+                self.x.position + self.x.orientation * self.model.foot_position_base(q, leg);
+        }
+        self.omega = w_m - self.x.gyro_bias;
+    }
+
+    /// The wire estimate of the current state (header left for the runtime to stamp).
+    pub fn estimate(&self) -> Estimate {
+        let q = self.x.orientation.quaternion();
+        let mut e = Estimate {
+            position: self.x.position.into(),
+            velocity: self.x.velocity.into(),
+            orientation: [q.w, q.i, q.j, q.k],
+            angular_velocity: self.omega.into(),
+            accel_bias: self.x.accel_bias.into(),
+            gyro_bias: self.x.gyro_bias.into(),
+            stance_confidence: self.stance_confidence,
+            rejected_samples: self.stats.rejected_samples,
+            gated_updates: self.stats.gated_updates(),
+            ..Estimate::default()
+        };
+        for (k, d) in e.covariance_diagonal.iter_mut().enumerate() {
+            *d = self.cov[(k, k)];
+        }
+        for (leg, p) in self.foot_world.iter().enumerate() {
+            e.foot_position[3 * leg..3 * leg + 3].copy_from_slice(p.as_slice());
+        }
+        e
+    }
+}
+
+/// Every field the filter reads is finite (the GPS position only on a fix).
+pub fn sample_is_finite(s: &SensorSample) -> bool {
+    let all = |a: &[f64]| a.iter().all(|v| v.is_finite());
+    all(&s.imu_specific_force)
+        && all(&s.imu_angular_rate)
+        && all(&s.joint_position)
+        && all(&s.joint_velocity)
+        && all(&s.joint_torque)
+        && all(&s.foot_normal_force)
+        && (s.gps_valid != 1 || all(&s.gps_position))
+}

@@ -1,0 +1,23 @@
+//! Counters of what the filter refused.
+
+/// Rejected inputs and gated updates since the start.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Sensor samples with a non-finite field, dropped whole.
+    pub rejected_samples: u64,
+    /// Foot velocity updates refused by the chi-square gate (slipping feet).
+    pub gated_leg_updates: u64,
+    /// GPS fixes refused by the chi-square gate (glitches).
+    pub gated_gps_updates: u64,
+    /// GPS fixes accepted despite the gate after too many rejections in a row.
+    pub forced_gps_updates: u64,
+    /// GPS fixes applied.
+    pub gps_updates: u64,
+}
+
+impl Stats {
+    /// All gated updates (the `Estimate::gated_updates` field).
+    pub fn gated_updates(&self) -> u64 {
+        self.gated_leg_updates + self.gated_gps_updates
+    }
+}

@@ -1,0 +1,55 @@
+//! One 3-dof measurement update: chi-square gate on the innovation, Kalman gain, Joseph-form
+//! covariance update, error injection and covariance reset (Sola sec. 6).
+
+use nalgebra::{Matrix3, SMatrix, Vector3};
+
+use crate::state::{Cov, ErrVec, NominalState, TH, reset_covariance, symmetrize};
+
+/// 3 x 15 measurement Jacobian w.r.t. the error state.
+pub type Jac3 = SMatrix<f64, 3, 15>;
+
+/// What an update did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum UpdateOutcome {
+    /// Applied; `nis` is the normalized innovation squared `y^T S^-1 y`.
+    Applied { nis: f64 },
+    /// Rejected by the gate.
+    Gated { nis: f64 },
+    /// `S` was not invertible (cannot happen with a positive `R`; kept as a guard).
+    Singular,
+}
+
+/// Innovation `y = z - h(x)` with Jacobian `h` and noise `r`; `gate` is the chi-square bound
+/// on the NIS (`None`: always apply).
+pub fn update3(
+    x: &mut NominalState,
+    cov: &mut Cov,
+    y: &Vector3<f64>,
+    h: &Jac3,
+    r: &Matrix3<f64>,
+    gate: Option<f64>,
+) -> UpdateOutcome {
+    let ph: SMatrix<f64, 15, 3> = *cov * h.transpose();
+    let s = h * ph + r;
+    let Some(s_inv) = s.try_inverse() else {
+        return UpdateOutcome::Singular;
+    };
+    let nis = (y.transpose() * s_inv * y)[(0, 0)];
+    if !nis.is_finite() {
+        return UpdateOutcome::Singular;
+    }
+    if gate.is_some_and(|g| nis > g) {
+        return UpdateOutcome::Gated { nis };
+    }
+    let k = ph * s_inv;
+    let dx: ErrVec = k * y;
+    // Joseph form (I - KH) P (I - KH)^T + K R K^T, factored so no 15x15x15 product is needed:
+    // M = P - K (H P) with H P = (P H^T)^T, then M - (M H^T) K^T.
+    let m = *cov - k * ph.transpose();
+    *cov = m - (m * h.transpose()) * k.transpose() + k * r * k.transpose();
+    symmetrize(cov);
+    x.inject(&dx);
+    let dtheta: Vector3<f64> = dx.fixed_rows::<3>(TH).into();
+    reset_covariance(cov, &dtheta);
+    UpdateOutcome::Applied { nis }
+}

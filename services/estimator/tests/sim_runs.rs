@@ -1,0 +1,266 @@
+//! Closed-loop runs of the filter on the simulated A1 (motion: common::sway, feet planted).
+
+mod common;
+
+use common::*;
+use estimator::{StepOutcome, Table1, Table1Accumulator};
+
+/// 20 s of sway on paper-b-slope's 0.2 rad section (x = 9 m); Table 1 after 2 s of settling.
+fn slope_table(extra: &str) -> Table1 {
+    let mut plant = plant("paper-b-slope", 9.0, extra);
+    let mut f = filter();
+    let mut acc = Table1Accumulator::default();
+    run(
+        &mut plant,
+        &mut f,
+        20.0,
+        |_, _| {},
+        |t, o, f, p| {
+            if o == StepOutcome::Updated && t > 2.0 {
+                acc.add(&estimate_pose(f), &truth_pose(p))
+                    .expect("finite pose");
+            }
+        },
+    );
+    acc.table().expect("table")
+}
+
+#[test]
+fn slope_rmse_within_bounds() {
+    for seed in [0, 7, 123] {
+        let t = slope_table(&format!("[sensors]\nseed = {seed}\n"));
+        println!("seed {seed}\n{t}");
+        // Position: GPS at 10 Hz (2-3 cm) fused with leg odometry; bounds at paper B's Table 1.
+        assert!(t.x.rmse < 0.0083, "seed {seed}: X {}", t.x.rmse);
+        assert!(t.y.rmse < 0.0075, "seed {seed}: Y {}", t.y.rmse);
+        assert!(t.z.rmse < 0.0127, "seed {seed}: Z {}", t.z.rmse);
+        // Attitude over these seeds: roll <= 0.005, pitch <= 0.0072, yaw <= 0.0046 rad. The
+        // bounds leave about 1.7x for other seeds; tilt is only weakly separable from the
+        // horizontal accel bias under this sway (docs/papers-estimator.md).
+        assert!(t.roll.rmse < 0.0085, "seed {seed}: roll {}", t.roll.rmse);
+        assert!(t.pitch.rmse < 0.012, "seed {seed}: pitch {}", t.pitch.rmse);
+        assert!(t.yaw.rmse < 0.008, "seed {seed}: yaw {}", t.yaw.rmse);
+    }
+}
+
+#[test]
+fn nees_is_not_overconfident() {
+    let mut plant = plant("paper-b-slope", 9.0, "");
+    let mut f = filter();
+    let (mut sum_p, mut n) = (0.0, 0.0);
+    let mut sum_full = 0.0;
+    run(
+        &mut plant,
+        &mut f,
+        20.0,
+        |_, _| {},
+        |t, o, f, p| {
+            let tick = (t * 1000.0).round() as u64;
+            // Every 100 ms after settling: about one GPS fix apart.
+            if o == StepOutcome::Updated && t > 2.0 && tick % 100 == 50 {
+                let e = error_state(f, p);
+                let cov = f.covariance();
+                let ep = e.fixed_rows::<3>(0);
+                let pp = cov.fixed_view::<3, 3>(0, 0).try_inverse().expect("pos cov");
+                sum_p += (ep.transpose() * pp * ep)[(0, 0)];
+                sum_full += (e.transpose() * cov.try_inverse().expect("cov") * e)[(0, 0)];
+                n += 1.0;
+            }
+        },
+    );
+    let mean_p = sum_p / n;
+    println!(
+        "samples {n}, mean position NEES {mean_p}, mean full NEES {}",
+        sum_full / n
+    );
+    // Upper bounds: the mean of n independent chi2(k) samples is below k + 1.96 sqrt(2k/n) at
+    // 97.5 %; the samples are correlated in time, so the bound is doubled (6 and 30): the filter
+    // must not be overconfident. Lower bounds: the default tuning is deliberately conservative
+    // (vibration allowance; measured mean NEES 1.2 of 3 and 4.1 of 15), so they only catch a
+    // covariance blown up by an order of magnitude.
+    assert!((0.75..6.0).contains(&mean_p), "mean position NEES {mean_p}");
+    let mean_full = sum_full / n;
+    assert!(
+        (2.0..30.0).contains(&mean_full),
+        "mean full NEES {mean_full}"
+    );
+}
+
+#[test]
+fn gps_dropout_grows_uncertainty_and_recovers() {
+    let extra = "[sensors.gps]\ndropouts = [{ start = 8.0, duration = 5.0 }]\n";
+    let mut plant = plant("paper-b-slope", 9.0, extra);
+    let mut f = filter();
+    let (mut sd_before, mut sd_end, mut sd_after) = (0.0, 0.0, 0.0);
+    let (mut err_after, mut max_err_dropout) = (0.0, 0.0f64);
+    let mut last_sd = 0.0;
+    run(
+        &mut plant,
+        &mut f,
+        16.0,
+        |_, _| {},
+        |t, _, f, p| {
+            let sd = f.covariance()[(0, 0)].sqrt();
+            let e = error_state(f, p);
+            let err = norm3(&e.as_slice()[0..3]);
+            let tick = (t * 1000.0).round() as u64;
+            if tick == 7950 {
+                sd_before = sd;
+            }
+            if (8000..13000).contains(&tick) {
+                max_err_dropout = max_err_dropout.max(err);
+                // Without fixes the position variance only grows.
+                if tick.is_multiple_of(1000) {
+                    assert!(sd > last_sd, "sd {sd} at {t} s not above {last_sd}");
+                    last_sd = sd;
+                }
+            }
+            if tick == 12990 {
+                sd_end = sd;
+            }
+            if tick == 15950 {
+                sd_after = sd;
+                err_after = err;
+            }
+        },
+    );
+    println!(
+        "sd x before {sd_before} end of dropout {sd_end} after {sd_after}; max err in dropout {max_err_dropout}, err after {err_after}"
+    );
+    assert!(sd_end > 1.1 * sd_before, "uncertainty must grow");
+    assert!(sd_after < 1.05 * sd_before, "uncertainty must come back");
+    assert!(err_after < 0.01, "estimate must recover: {err_after}");
+}
+
+#[test]
+fn nan_samples_are_rejected_and_counted() {
+    let mut plant = plant("paper-b-slope", 9.0, "");
+    let mut f = filter();
+    let mut last_err = 0.0;
+    run(
+        &mut plant,
+        &mut f,
+        8.0,
+        |t, s| {
+            let tick = (t * 1000.0).round() as u64;
+            // Ten poisoned samples, NaN in a different field each time.
+            if (5000..6000).contains(&tick) && tick.is_multiple_of(100) {
+                match (tick / 100) % 3 {
+                    0 => s.imu_specific_force[1] = f64::NAN,
+                    1 => s.joint_velocity[4] = f64::INFINITY,
+                    _ => s.foot_normal_force[2] = f64::NAN,
+                }
+            }
+        },
+        |_, _, f, p| {
+            let e = f.estimate();
+            assert!(
+                e.position
+                    .iter()
+                    .chain(&e.covariance_diagonal)
+                    .all(|v| v.is_finite())
+            );
+            last_err = norm3(&error_state(f, p).as_slice()[0..3]);
+        },
+    );
+    assert_eq!(f.stats().rejected_samples, 10);
+    assert_eq!(f.estimate().rejected_samples, 10);
+    assert!(last_err < 0.03, "filter must go on: {last_err}");
+}
+
+#[test]
+fn accel_bias_step_is_tracked() {
+    let mut plant = plant("paper-b-slope", 9.0, "");
+    let mut f = filter();
+    let step = 0.3;
+    let mut errs = Vec::new();
+    run(
+        &mut plant,
+        &mut f,
+        20.0,
+        |t, s| {
+            if t >= 4.0 {
+                s.imu_specific_force[2] += step;
+            }
+        },
+        |t, _, f, p| {
+            let tick = (t * 1000.0).round() as u64;
+            if tick >= 4000 && tick.is_multiple_of(2000) {
+                let truth = p.world().sensors.imu.accel_bias().z + step;
+                errs.push(f.state().accel_bias.z - truth);
+            }
+        },
+    );
+    println!("accel bias z error every 2 s after a {step} m/s^2 step at 4 s: {errs:?}");
+    // The filter models the bias as a slow random walk (the sim's 3e-3 m/s^3/sqrt(Hz)) under
+    // 0.05 m/s^2/sqrt(Hz) of vibration, so a step is followed with a time constant of about
+    // sqrt(q_v / q_ba) = 17 s: the error must shrink every 2 s and be below half the step
+    // 16 s after it.
+    for w in errs[1..].windows(2) {
+        assert!(w[1].abs() < w[0].abs(), "not converging: {errs:?}");
+    }
+    let last = errs.last().copied().unwrap_or(f64::NAN);
+    assert!(last.abs() < 0.5 * step, "{errs:?}");
+}
+
+#[test]
+fn gps_glitch_is_gated() {
+    let mut plant = plant("paper-b-slope", 9.0, "");
+    let mut f = filter();
+    let mut max_err: f64 = 0.0;
+    run(
+        &mut plant,
+        &mut f,
+        8.0,
+        |t, s| {
+            // One fix 1 m off at t = 5 s.
+            if (t * 1000.0).round() as u64 == 5000 {
+                assert_eq!(s.gps_valid, 1);
+                s.gps_position[0] += 1.0;
+            }
+        },
+        |t, _, f, p| {
+            if t > 4.0 {
+                max_err = max_err.max(norm3(&error_state(f, p).as_slice()[0..3]));
+            }
+        },
+    );
+    assert_eq!(f.stats().gated_gps_updates, 1);
+    assert!(max_err < 0.02, "glitch leaked into the estimate: {max_err}");
+}
+
+#[test]
+fn slipping_foot_is_gated() {
+    let mut plant = plant("paper-b-slope", 9.0, "");
+    let mut f = filter();
+    let mut fl_confidence_in_slip: f64 = 0.0;
+    let mut max_err: f64 = 0.0;
+    let before = std::cell::Cell::new(0);
+    run(
+        &mut plant,
+        &mut f,
+        8.0,
+        |t, s| {
+            // The FL foot "slides": its knee reports 3 rad/s more for 50 ms from t = 5 s.
+            if (5.0..5.05).contains(&t) {
+                s.joint_velocity[5] += 3.0;
+            }
+        },
+        |t, _, f, p| {
+            if (t * 1000.0).round() as u64 == 4999 {
+                before.set(f.stats().gated_leg_updates);
+            }
+            if (5.0..5.05).contains(&t) {
+                fl_confidence_in_slip = fl_confidence_in_slip.max(f.stance_confidence()[1]);
+            }
+            if t > 4.0 {
+                max_err = max_err.max(norm3(&error_state(f, p).as_slice()[3..6]));
+            }
+        },
+    );
+    let gated = f.stats().gated_leg_updates - before.get();
+    println!("gated leg updates in the slip: {gated}, max velocity error {max_err}");
+    assert!(gated >= 45, "only {gated} of 50 slipping updates gated");
+    assert_eq!(fl_confidence_in_slip, 0.0);
+    assert!(max_err < 0.05, "{max_err}");
+}
