@@ -1,5 +1,20 @@
 //! Control variants as plain libraries (testable without IPC), and the registry the
 //! `controller` node picks from. A variant is registered only once it is really implemented.
+//!
+//! The whole-body core (issue 6): [`gait`] scheduler, [`swing`] trajectory and foothold,
+//! [`qp`] force distribution (clarabel), and the [`vmc`] controller that combines them.
 
+pub mod error;
+pub mod gait;
+pub mod input;
+pub mod qp;
 pub mod stand;
+pub mod swing;
 pub mod variant;
+pub mod vmc;
+pub mod vmc_params;
+
+pub use error::ControllerError;
+pub use input::ControlInput;
+pub use vmc::{Vmc, VmcOutput};
+pub use vmc_params::VmcParams;

@@ -7,4 +7,7 @@ use serde::Deserialize;
 pub enum Variant {
     /// Joint-space PD to a standing pose, ramped from the measured pose (no balance control).
     Stand,
+    /// Paper A's baseline: trot with virtual model control and the force-distribution QP
+    /// (walks >= 10 m on `flat` in tests/walk.rs).
+    Vmc,
 }

@@ -57,10 +57,7 @@ fn record(seconds: f64) -> Vec<SensorSample> {
     let world: PlantWorldConfig =
         toml::from_str("[terrain]\nscenario = \"paper-b-slope\"\n").expect("world");
     let model = estimator::load_robot("a1").expect("a1");
-    let physics = PhysicsConfig {
-        dt: 0.0001,
-        ..PhysicsConfig::default()
-    };
+    let physics = PhysicsConfig::default();
     let initial = InitialState {
         x: 9.0,
         ..InitialState::default()

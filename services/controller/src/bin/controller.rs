@@ -1,11 +1,13 @@
 //! The controller node: subscribes to what its variant needs and publishes joint commands.
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use controller::stand::{Stand, StandParams};
 use controller::variant::Variant;
+use controller::{ControlInput, Vmc, VmcParams};
 use kennel_runtime::{InputHandle, Lag, Node, OutputHandle, StepContext, Task, TaskError};
+use robot_model::RobotModel;
 use serde::Deserialize;
-use shared_types::{JointCommand, SensorSample, topics};
+use shared_types::{ControllerDiagnostics, Estimate, JointCommand, SensorSample, topics};
 
 kennel_runtime::count_allocations!();
 
@@ -17,12 +19,30 @@ struct Params {
     /// Id this instance stamps on its commands (the plant accepts only the active one).
     #[serde(default = "default_instance")]
     instance: u64,
+    /// Robot model: "a1" (embedded URDF) or a URDF path. Must match the plant's.
+    #[serde(default = "default_robot")]
+    robot: String,
     #[serde(default)]
     stand: StandParams,
+    #[serde(default)]
+    vmc: VmcParams,
 }
 
 fn default_instance() -> u64 {
     1
+}
+fn default_robot() -> String {
+    "a1".into()
+}
+
+const A1_URDF: &str = include_str!("../../../../robots/a1.urdf");
+
+fn load_robot(robot: &str) -> Result<RobotModel> {
+    match robot {
+        "a1" => RobotModel::from_urdf_str(A1_URDF).context("robots/a1.urdf (embedded)"),
+        path => RobotModel::from_urdf_file(std::path::Path::new(path))
+            .with_context(|| format!("params.robot = \"{path}\"")),
+    }
 }
 
 struct StandTask {
@@ -39,6 +59,44 @@ impl Task for StandTask {
         };
         let command = self.stand.command(ctx.sim_time(), &sensor, self.instance);
         ctx.publish(&self.command, command)
+    }
+}
+
+/// The `vmc` variant on the estimator's output and the joint encoders / contact switches.
+struct VmcTask {
+    vmc: Vmc,
+    instance: u64,
+    estimate: InputHandle<Estimate>,
+    sensor: InputHandle<SensorSample>,
+    command: OutputHandle<JointCommand>,
+    diagnostics: OutputHandle<ControllerDiagnostics>,
+    rejected: u64,
+}
+
+impl Task for VmcTask {
+    fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), TaskError> {
+        let (Some(estimate), Some(sensor)) = (
+            ctx.input(&self.estimate).copied(),
+            ctx.input(&self.sensor).copied(),
+        ) else {
+            return Ok(());
+        };
+        // A non-finite estimate is not acted on: no command, so the plant damps safely.
+        let Some(input) = ControlInput::from_estimate(&estimate, &sensor) else {
+            self.rejected += 1;
+            return Ok(());
+        };
+        let out = self.vmc.tick(ctx.sim_time(), &input, self.instance);
+        ctx.publish(&self.command, out.command)?;
+        ctx.publish(&self.diagnostics, out.diagnostics)
+    }
+
+    fn rejected_inputs(&self) -> u64 {
+        self.rejected
+    }
+
+    fn fault_events(&self) -> u64 {
+        self.vmc.qp_failures()
     }
 }
 
@@ -61,6 +119,49 @@ fn run() -> Result<()> {
             };
             node.run(task)?;
         }
+        Variant::Vmc => {
+            let model = load_robot(&params.robot)?;
+            let vmc = Vmc::new(model, params.vmc).context("params.vmc")?;
+            let estimate = node.input(topics::ESTIMATE, Lag::SameTick)?;
+            let sensor = node.input(topics::SENSOR, Lag::SameTick)?;
+            let command = node.output(topics::JOINT_COMMAND)?;
+            let diagnostics = node.output(topics::CONTROLLER_DIAGNOSTICS)?;
+            let task = VmcTask {
+                vmc,
+                instance: params.instance,
+                estimate,
+                sensor,
+                command,
+                diagnostics,
+                rejected: 0,
+            };
+            node.run(task)?;
+        }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn vmc_params_parse_with_defaults_and_reject_unknown_fields() {
+        let text = "variant = \"vmc\"\n[vmc]\nvelocity = [0.3, 0.0]\n[vmc.qp]\nmu = 0.5\n";
+        let params: Params = toml::from_str(text).expect("parses");
+        assert_eq!(params.variant, Variant::Vmc);
+        assert_eq!(params.vmc.velocity, [0.3, 0.0]);
+        assert_eq!(params.vmc.qp.mu, 0.5);
+        assert_eq!(
+            params.vmc.gait_period, 0.45,
+            "unset fields keep unitree_guide's values"
+        );
+        assert_eq!(params.robot, "a1");
+        assert!(load_robot(&params.robot).is_ok());
+        let typo = "variant = \"vmc\"\n[vmc]\ngait_perid = 0.4\n";
+        let err = toml::from_str::<Params>(typo).err().map(|e| e.to_string());
+        assert!(err.is_some_and(|e| e.contains("gait_perid")));
+        let stand: Params = toml::from_str("variant = \"stand\"").expect("stand still parses");
+        assert_eq!(stand.variant, Variant::Stand);
+    }
 }

@@ -19,12 +19,9 @@ pub fn plant(scenario: &str, x0: f64, extra_toml: &str) -> Plant {
         x: x0,
         ..InitialState::default()
     };
-    let physics = PhysicsConfig {
-        // 0.1 ms, not the default 0.5 ms: see docs/papers-estimator.md (IMU aliasing).
-        dt: 0.0001,
-        ..PhysicsConfig::default()
-    };
-    Plant::new(model, &world, physics, &initial, DT).expect("plant")
+    // The plant's own physics: armature and a tick-averaged IMU keep the accelerometer honest
+    // at the default 0.5 ms substep (the aliasing found here is fixed in sim_plant).
+    Plant::new(model, &world, PhysicsConfig::default(), &initial, DT).expect("plant")
 }
 
 /// Same conversion as the plant node's (sim_plant/src/bin/sim_plant/wire.rs).

@@ -1,0 +1,142 @@
+//! Periodic gait scheduler: one cycle phase, per-leg offsets, stance while the leg phase is
+//! below the duty factor. Period and duty can change at run time without a phase jump.
+
+use crate::error::ControllerError;
+use shared_types::LEGS;
+
+/// A periodic gait.
+#[derive(Debug, Clone, Copy)]
+pub struct Gait {
+    period: f64,
+    duty: f64,
+    offsets: [f64; LEGS],
+    /// Cycle phase in [0, 1).
+    phase: f64,
+    /// Before the first `start`, every leg stands.
+    running: bool,
+}
+
+impl Gait {
+    /// `period` s, `duty` = stance fraction, `offsets` = per-leg phase shift (FR, FL, RR, RL).
+    pub fn new(period: f64, duty: f64, offsets: [f64; LEGS]) -> Result<Self, ControllerError> {
+        let mut gait = Self {
+            period: 1.0,
+            duty: 0.5,
+            offsets,
+            phase: 0.0,
+            running: false,
+        };
+        gait.set_timing(period, duty)?;
+        Ok(gait)
+    }
+
+    /// The A1 trot of unitree_guide: 0.45 s, 50 % stance, diagonal pairs.
+    pub fn trot() -> Self {
+        Self {
+            period: 0.45,
+            duty: 0.5,
+            offsets: [0.0, 0.5, 0.5, 0.0],
+            phase: 0.0,
+            running: false,
+        }
+    }
+
+    /// Changes period and duty; the cycle phase is kept, so legs do not jump.
+    pub fn set_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError> {
+        if !(period.is_finite() && period > 0.05) {
+            return Err(ControllerError::Param {
+                field: "gait_period",
+                reason: format!("{period} s must be > 0.05"),
+            });
+        }
+        if !(duty > 0.05 && duty < 1.0) {
+            return Err(ControllerError::Param {
+                field: "duty_factor",
+                reason: format!("{duty} must be in (0.05, 1)"),
+            });
+        }
+        self.period = period;
+        self.duty = duty;
+        Ok(())
+    }
+
+    pub fn start(&mut self) {
+        self.running = true;
+    }
+
+    pub fn running(&self) -> bool {
+        self.running
+    }
+
+    /// Advances the cycle by `dt` seconds (no-op while standing).
+    pub fn advance(&mut self, dt: f64) {
+        if self.running {
+            self.phase = (self.phase + dt / self.period).rem_euclid(1.0);
+        }
+    }
+
+    pub fn period(&self) -> f64 {
+        self.period
+    }
+    pub fn duty(&self) -> f64 {
+        self.duty
+    }
+    pub fn stance_time(&self) -> f64 {
+        self.duty * self.period
+    }
+    pub fn swing_time(&self) -> f64 {
+        (1.0 - self.duty) * self.period
+    }
+
+    /// Phase of `leg` in its own cycle, [0, 1): stance first, then swing.
+    pub fn leg_phase(&self, leg: usize) -> f64 {
+        (self.phase + self.offsets[leg]).rem_euclid(1.0)
+    }
+
+    pub fn is_stance(&self, leg: usize) -> bool {
+        !self.running || self.leg_phase(leg) < self.duty
+    }
+
+    /// Progress through the current swing in [0, 1] (0 while in stance).
+    pub fn swing_progress(&self, leg: usize) -> f64 {
+        if self.is_stance(leg) {
+            0.0
+        } else {
+            ((self.leg_phase(leg) - self.duty) / (1.0 - self.duty)).clamp(0.0, 1.0)
+        }
+    }
+
+    /// Stance flags of all legs.
+    pub fn stance(&self) -> [bool; LEGS] {
+        std::array::from_fn(|leg| self.is_stance(leg))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn trot_alternates_diagonal_pairs() {
+        let mut gait = Gait::trot();
+        assert_eq!(gait.stance(), [true; 4], "stands before start");
+        gait.start();
+        gait.advance(0.1);
+        assert_eq!(gait.stance(), [true, false, false, true]);
+        gait.advance(0.225);
+        assert_eq!(gait.stance(), [false, true, true, false]);
+        assert!((gait.swing_progress(0) - 0.1 / 0.225).abs() < 1e-9);
+    }
+
+    #[test]
+    fn timing_change_keeps_phase_and_rejects_bad_values() {
+        let mut gait = Gait::trot();
+        gait.start();
+        gait.advance(0.1);
+        let before = gait.leg_phase(0);
+        assert!(gait.set_timing(0.3, 0.6).is_ok());
+        assert_eq!(gait.leg_phase(0), before);
+        assert!(gait.set_timing(0.0, 0.5).is_err());
+        assert!(gait.set_timing(0.4, 1.0).is_err());
+    }
+}

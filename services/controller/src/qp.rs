@@ -1,0 +1,408 @@
+//! Paper A's force-distribution QP, solved with clarabel:
+//!
+//! min (A x - b)' S (A x - b) + (x - x_pre)' G (x - x_pre) + x' W x
+//! s.t. |f_x|, |f_y| <= mu f_z, f_min <= f_z <= f_max        (stance legs only)
+//!
+//! x holds the ground reaction forces on the robot (world frame) of the stance legs; swing
+//! legs are exactly zero. One clarabel solver per stance pattern is built up front: the
+//! constraint matrix of a pattern never changes, so a tick only overwrites the values of P and
+//! q through clarabel's data-update interface (no allocation, no symbolic refactorisation).
+
+use std::iter::zip;
+use std::time::Instant;
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use nalgebra::{Matrix3, Vector3, Vector6};
+use serde::Deserialize;
+use shared_types::LEGS;
+
+use crate::error::ControllerError;
+
+/// Weights and limits of the QP (defaults: unitree_guide's A1 BalanceCtrl, see the docs).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct QpParams {
+    /// S diagonal: force rows (x, y, z) then moment rows.
+    pub s: [f64; 6],
+    /// W diagonal per foot (x, y, z): force magnitude penalty.
+    pub w: [f64; 3],
+    /// G = g I: smoothing towards the previous solution.
+    pub g: f64,
+    /// Friction coefficient of the pyramid.
+    pub mu: f64,
+    /// Normal force bounds of a stance foot, N.
+    pub f_min: f64,
+    pub f_max: f64,
+}
+
+impl Default for QpParams {
+    fn default() -> Self {
+        Self {
+            s: [20.0, 20.0, 50.0, 450.0, 450.0, 450.0],
+            w: [0.01, 0.01, 0.004],
+            g: 0.3,
+            mu: 0.4,
+            f_min: 0.0,
+            f_max: 150.0,
+        }
+    }
+}
+
+impl QpParams {
+    pub fn validate(&self) -> Result<(), ControllerError> {
+        let bad = |field, reason: &str| {
+            Err(ControllerError::Param {
+                field,
+                reason: reason.into(),
+            })
+        };
+        if self
+            .s
+            .iter()
+            .chain(&self.w)
+            .any(|v| !(v.is_finite() && *v >= 0.0))
+        {
+            return bad("qp.s / qp.w", "weights must be finite and >= 0");
+        }
+        if !(self.g.is_finite() && self.g >= 0.0) {
+            return bad("qp.g", "must be finite and >= 0");
+        }
+        if self.w.iter().all(|&w| w + self.g <= 0.0) {
+            return bad("qp.w", "w + g must be > 0 so the QP is strictly convex");
+        }
+        if !(self.mu > 0.0 && self.mu.is_finite()) {
+            return bad("qp.mu", "must be > 0");
+        }
+        if !(self.f_min >= 0.0 && self.f_max > self.f_min && self.f_max.is_finite()) {
+            return bad("qp.f_min / qp.f_max", "need 0 <= f_min < f_max");
+        }
+        Ok(())
+    }
+}
+
+/// How the forces of a tick were obtained (`ControllerDiagnostics::qp_status`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum QpStatus {
+    Solved = 0,
+    /// Solver failed: the previous solution was reused.
+    Previous = 1,
+    /// Solver failed and no usable previous solution: weight shared over the stance feet.
+    Safe = 2,
+}
+
+/// One tick's force distribution.
+#[derive(Debug, Clone, Copy)]
+pub struct QpOutput {
+    /// Ground reaction force on each foot, world frame, N (zero for swing legs).
+    pub forces: [Vector3<f64>; LEGS],
+    pub status: QpStatus,
+    pub iterations: u32,
+    pub solve_time_ns: u64,
+}
+
+/// clarabel settings tuned for this 12-variable problem (benches/qp.rs measures each step):
+/// no equilibration (the problem is well scaled), no presolve and structural zeros kept (both
+/// required for data updates of a fixed sparsity), no iterative refinement (the KKT solves of a
+/// 12x12 regularised system are already accurate: same answer, ~30 % faster), and tolerances of
+/// 1e-5 relative, i.e. about 2 interior-point iterations and forces within ~0.03 N of the
+/// tight-tolerance optimum, far below what a joint-torque loop resolves.
+pub fn tuned_settings() -> DefaultSettings<f64> {
+    DefaultSettings {
+        verbose: false,
+        equilibrate_enable: false,
+        presolve_enable: false,
+        input_sparse_dropzeros: false,
+        iterative_refinement_enable: false,
+        tol_gap_abs: 1e-5,
+        tol_gap_rel: 1e-5,
+        tol_feas: 1e-5,
+        tol_ktratio: 1e-4,
+        max_iter: 50,
+        ..DefaultSettings::default()
+    }
+}
+
+/// clarabel's defaults with only printing turned off and data updates allowed.
+pub fn default_settings() -> DefaultSettings<f64> {
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .presolve_enable(false)
+        .input_sparse_dropzeros(false)
+        .build()
+        .unwrap_or_default()
+}
+
+/// The stance legs of `mask` (bit `leg` set = stance), in leg order.
+fn legs_of(mask: usize) -> ([usize; LEGS], usize) {
+    let mut legs = [0; LEGS];
+    let mut n = 0;
+    for leg in 0..LEGS {
+        if mask & (1 << leg) != 0 {
+            legs[n] = leg;
+            n += 1;
+        }
+    }
+    (legs, n)
+}
+
+/// Upper triangle of a dense n x n matrix, column by column (clarabel's CSC for P).
+fn dense_upper_csc(n: usize) -> CscMatrix<f64> {
+    let mut colptr = Vec::with_capacity(n + 1);
+    let mut rowval = Vec::new();
+    colptr.push(0);
+    for c in 0..n {
+        rowval.extend(0..=c);
+        colptr.push(rowval.len());
+    }
+    let nzval = (0..rowval.len()).map(|_| 0.0).collect();
+    CscMatrix::new(n, n, colptr, rowval, nzval)
+}
+
+/// Friction pyramid and normal bounds for `k` stance feet: 6 rows `a' f <= b` per foot.
+pub fn constraint_rows(k: usize, mu: f64, f_min: f64, f_max: f64) -> (CscMatrix<f64>, Vec<f64>) {
+    let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
+    let mut b = Vec::with_capacity(6 * k);
+    for foot in 0..k {
+        let (r, c) = (6 * foot, 3 * foot);
+        // (row offset, column offset, value): fx - mu fz, -fx - mu fz, fy - mu fz, -fy - mu fz,
+        // -fz <= -f_min, fz <= f_max.
+        let entries = [
+            (0, 0, 1.0),
+            (0, 2, -mu),
+            (1, 0, -1.0),
+            (1, 2, -mu),
+            (2, 1, 1.0),
+            (2, 2, -mu),
+            (3, 1, -1.0),
+            (3, 2, -mu),
+            (4, 2, -1.0),
+            (5, 2, 1.0),
+        ];
+        for (dr, dc, v) in entries {
+            rows.push(r + dr);
+            cols.push(c + dc);
+            vals.push(v);
+        }
+        b.extend([0.0, 0.0, 0.0, 0.0, -f_min, f_max]);
+    }
+    (
+        CscMatrix::new_from_triplets(6 * k, 3 * k, rows, cols, vals),
+        b,
+    )
+}
+
+fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+/// The dense cost of one stance pattern: `P` (upper triangle, CSC order) and `q` such that
+/// 1/2 x'Px + q'x equals paper A's cost up to a constant (P = 2(A'SA + G + W)).
+pub fn cost_terms(
+    params: &QpParams,
+    legs: &[usize],
+    r: &[Vector3<f64>; LEGS],
+    b: &Vector6<f64>,
+    x_pre: &[Vector3<f64>; LEGS],
+    p_out: &mut [f64],
+    q_out: &mut [f64],
+) {
+    let sf = Matrix3::from_diagonal(&Vector3::new(params.s[0], params.s[1], params.s[2]));
+    let st = Matrix3::from_diagonal(&Vector3::new(params.s[3], params.s[4], params.s[5]));
+    let bf = b.fixed_rows::<3>(0).into_owned();
+    let bt = b.fixed_rows::<3>(3).into_owned();
+    let reg = Matrix3::from_diagonal(&Vector3::new(
+        params.w[0] + params.g,
+        params.w[1] + params.g,
+        params.w[2] + params.g,
+    ));
+    for (cj, &lj) in legs.iter().enumerate() {
+        let rj = skew(&r[lj]);
+        for (ci, &li) in legs.iter().enumerate().take(cj + 1) {
+            let ri = skew(&r[li]);
+            let mut block = sf + ri.transpose() * st * rj;
+            if ci == cj {
+                block += reg;
+            }
+            block *= 2.0;
+            // Column 3cj+c of P, rows 3ci+r <= that column.
+            for c in 0..3 {
+                let col = 3 * cj + c;
+                for rr in 0..3 {
+                    let row = 3 * ci + rr;
+                    if row <= col {
+                        p_out[col * (col + 1) / 2 + row] = block[(rr, c)];
+                    }
+                }
+            }
+        }
+        let qj = -2.0 * (sf * bf + rj.transpose() * st * bt + params.g * x_pre[lj]);
+        q_out[3 * cj..3 * cj + 3].copy_from_slice(qj.as_slice());
+    }
+}
+
+/// 0, 1, 2, ...: the positions of P's and q's entries for a full update.
+const INDEX: [usize; 78] = {
+    let mut idx = [0; 78];
+    let mut i = 0;
+    while i < 78 {
+        idx[i] = i;
+        i += 1;
+    }
+    idx
+};
+
+/// The preallocated QP of every stance pattern, and the previous solution.
+pub struct ForceQp {
+    params: QpParams,
+    /// Indexed by stance mask; `None` for the empty pattern.
+    solvers: Vec<Option<DefaultSolver<f64>>>,
+    p_buf: [f64; 78],
+    q_buf: [f64; 12],
+    previous: [Vector3<f64>; LEGS],
+    failures: u64,
+}
+
+impl ForceQp {
+    /// Builds the 15 solvers (allocates; call once, not in the tick).
+    pub fn new(params: QpParams, settings: &DefaultSettings<f64>) -> Result<Self, ControllerError> {
+        params.validate()?;
+        let mut solvers = Vec::with_capacity(1 << LEGS);
+        solvers.push(None);
+        for mask in 1..(1usize << LEGS) {
+            let (_, k) = legs_of(mask);
+            let n = 3 * k;
+            let mut p = dense_upper_csc(n);
+            for c in 0..n {
+                p.nzval[c * (c + 1) / 2 + c] = 1.0;
+            }
+            let q = vec![0.0; n];
+            let (a, b) = constraint_rows(k, params.mu, params.f_min, params.f_max);
+            let cones = [SupportedConeT::NonnegativeConeT(6 * k)];
+            let solver =
+                DefaultSolver::new(&p, &q, &a, &b, &cones, settings.clone()).map_err(|e| {
+                    ControllerError::QpSetup {
+                        mask,
+                        reason: e.to_string(),
+                    }
+                })?;
+            if !solver.is_data_update_allowed() {
+                return Err(ControllerError::QpSetup {
+                    mask,
+                    reason: "settings do not allow data updates".into(),
+                });
+            }
+            solvers.push(Some(solver));
+        }
+        Ok(Self {
+            params,
+            solvers,
+            p_buf: [0.0; 78],
+            q_buf: [0.0; 12],
+            previous: [Vector3::zeros(); LEGS],
+            failures: 0,
+        })
+    }
+
+    pub fn params(&self) -> &QpParams {
+        &self.params
+    }
+
+    /// Solver failures so far.
+    pub fn failures(&self) -> u64 {
+        self.failures
+    }
+
+    /// Forces for the wrench `b` (world frame, about the COM) with feet at `r` (COM to foot,
+    /// world frame) and the given stance flags.
+    pub fn solve(
+        &mut self,
+        stance: &[bool; LEGS],
+        r: &[Vector3<f64>; LEGS],
+        b: &Vector6<f64>,
+    ) -> QpOutput {
+        let start = Instant::now();
+        let mask = (0..LEGS)
+            .filter(|&l| stance[l])
+            .fold(0usize, |m, l| m | (1 << l));
+        let (legs, k) = legs_of(mask);
+        let legs = &legs[..k];
+        let mut out = QpOutput {
+            forces: [Vector3::zeros(); LEGS],
+            status: QpStatus::Solved,
+            iterations: 0,
+            solve_time_ns: 0,
+        };
+        let finite =
+            b.iter().all(|v| v.is_finite()) && r.iter().all(|v| v.iter().all(|x| x.is_finite()));
+        let Some(Some(solver)) = self.solvers.get_mut(mask) else {
+            self.previous = out.forces;
+            return out;
+        };
+        let n = 3 * k;
+        let mut solved = false;
+        if finite {
+            let np = n * (n + 1) / 2;
+            cost_terms(
+                &self.params,
+                legs,
+                r,
+                b,
+                &self.previous,
+                &mut self.p_buf[..np],
+                &mut self.q_buf[..n],
+            );
+            // clarabel takes (index, value) iterators without copying them into a Vec.
+            let updated = solver
+                .update_P(&zip(INDEX[..np].iter(), self.p_buf[..np].iter()))
+                .is_ok()
+                && solver
+                    .update_q(&zip(INDEX[..n].iter(), self.q_buf[..n].iter()))
+                    .is_ok();
+            if updated {
+                solver.solve();
+                let sol = &solver.solution;
+                out.iterations = sol.iterations;
+                solved = matches!(
+                    sol.status,
+                    SolverStatus::Solved | SolverStatus::AlmostSolved
+                ) && sol.x.iter().all(|v| v.is_finite());
+                if solved {
+                    for (i, &leg) in legs.iter().enumerate() {
+                        out.forces[leg] =
+                            Vector3::new(sol.x[3 * i], sol.x[3 * i + 1], sol.x[3 * i + 2]);
+                    }
+                }
+            }
+        }
+        if !solved {
+            self.failures += 1;
+            let f_min = self.params.f_min;
+            let usable = legs
+                .iter()
+                .all(|&l| self.previous[l].z >= f_min && self.previous[l].z > 0.0);
+            if usable {
+                out.status = QpStatus::Previous;
+                for &leg in legs {
+                    out.forces[leg] = self.previous[leg];
+                }
+            } else {
+                out.status = QpStatus::Safe;
+                let fz = if b[2].is_finite() {
+                    b[2] / k as f64
+                } else {
+                    0.0
+                };
+                let fz = fz.clamp(self.params.f_min, self.params.f_max);
+                for &leg in legs {
+                    out.forces[leg] = Vector3::new(0.0, 0.0, fz);
+                }
+            }
+        }
+        self.previous = out.forces;
+        out.solve_time_ns = start.elapsed().as_nanos() as u64;
+        out
+    }
+}

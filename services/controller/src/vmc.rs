@@ -1,0 +1,322 @@
+//! Paper A's baseline whole-body controller: virtual model control on the trunk, foot forces
+//! from the QP ([`crate::qp`]), stance torques by Jacobian transpose, swing feet on the
+//! spline to a Raibert-style foothold ([`crate::swing`]), all on a periodic gait.
+
+use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
+use robot_model::{Leg, RobotModel};
+use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS};
+
+use crate::error::ControllerError;
+use crate::gait::Gait;
+use crate::input::ControlInput;
+use crate::qp::{ForceQp, QpOutput, tuned_settings};
+use crate::swing::{SwingProfile, foothold};
+use crate::vmc_params::VmcParams;
+
+const GRAVITY_Z: f64 = 9.81;
+
+/// What one tick produced.
+#[derive(Debug, Clone, Copy)]
+pub struct VmcOutput {
+    pub command: JointCommand,
+    pub diagnostics: ControllerDiagnostics,
+}
+
+/// References fixed at the first tick.
+#[derive(Debug, Clone, Copy)]
+struct Anchor {
+    t_start: f64,
+    t_last: f64,
+    height: f64,
+    /// Nominal (standing) foot positions in the base frame.
+    nominal_foot: [Vector3<f64>; LEGS],
+    inertia: Matrix3<f64>,
+}
+
+/// The controller's state.
+pub struct Vmc {
+    model: RobotModel,
+    params: VmcParams,
+    mass: f64,
+    gait: Gait,
+    qp: ForceQp,
+    profile: SwingProfile,
+    anchor: Option<Anchor>,
+    /// Desired base position (x, y tracked, z from the height) and heading.
+    p_des: Vector3<f64>,
+    yaw_des: f64,
+    /// Ramped velocity command, heading frame.
+    v_cmd: [f64; 2],
+    swing_start: [Vector3<f64>; LEGS],
+    foothold: [Vector3<f64>; LEGS],
+    /// Height of each foot at its last stance (the ground under it).
+    ground_z: [f64; LEGS],
+}
+
+fn clamp3(v: Vector3<f64>, limit: &[f64; 3]) -> Vector3<f64> {
+    Vector3::from_fn(|i, _| v[i].clamp(-limit[i], limit[i]))
+}
+
+fn diag(v: &[f64; 3]) -> Matrix3<f64> {
+    Matrix3::from_diagonal(&Vector3::from(*v))
+}
+
+impl Vmc {
+    pub fn new(model: RobotModel, params: VmcParams) -> Result<Self, ControllerError> {
+        params.validate()?;
+        let gait = Gait::new(params.gait_period, params.duty_factor, params.phase_offset)?;
+        let qp = ForceQp::new(params.qp, &tuned_settings())?;
+        let mass = params.mass.unwrap_or(model.total_mass());
+        Ok(Self {
+            model,
+            mass,
+            gait,
+            qp,
+            profile: SwingProfile::new(),
+            anchor: None,
+            p_des: Vector3::zeros(),
+            yaw_des: 0.0,
+            v_cmd: [0.0; 2],
+            swing_start: [Vector3::zeros(); LEGS],
+            foothold: [Vector3::zeros(); LEGS],
+            ground_z: [0.0; LEGS],
+            params,
+        })
+    }
+
+    pub fn params(&self) -> &VmcParams {
+        &self.params
+    }
+
+    /// Run-time command: body velocity (forward, left; m/s) and yaw rate (rad/s).
+    pub fn set_command(&mut self, velocity: [f64; 2], yaw_rate: f64) {
+        if velocity.iter().all(|v| v.is_finite()) && yaw_rate.is_finite() {
+            self.params.velocity = velocity;
+            self.params.yaw_rate = yaw_rate;
+        }
+    }
+
+    /// Run-time gait timing change (kept phase).
+    pub fn set_gait_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError> {
+        self.gait.set_timing(period, duty)
+    }
+
+    pub fn qp_failures(&self) -> u64 {
+        self.qp.failures()
+    }
+
+    fn anchor(&mut self, t: f64, input: &ControlInput, r_wb: &Matrix3<f64>) -> Anchor {
+        if let Some(a) = self.anchor {
+            return a;
+        }
+        let nominal_foot = Leg::ALL.map(|leg| self.model.foot_position_base(&input.q, leg));
+        let mut ground = 0.0;
+        for leg in Leg::ALL {
+            let foot = input.position + r_wb * nominal_foot[leg.index()];
+            self.swing_start[leg.index()] = foot;
+            self.foothold[leg.index()] = foot;
+            self.ground_z[leg.index()] = foot.z;
+            ground += foot.z / LEGS as f64;
+        }
+        let inertia = match self.params.inertia {
+            Some(d) => diag(&d),
+            None => self.model.composite_inertia(&input.q).inertia_com,
+        };
+        let (_, _, yaw) = input.orientation.euler_angles();
+        self.p_des = input.position;
+        self.yaw_des = yaw;
+        let anchor = Anchor {
+            t_start: t,
+            t_last: t,
+            height: self.params.body_height.unwrap_or(input.position.z - ground),
+            nominal_foot,
+            inertia,
+        };
+        self.anchor = Some(anchor);
+        anchor
+    }
+
+    /// One control tick at time `t` (s). Never allocates; never fails (a non-finite input
+    /// gives a damping-only command).
+    pub fn tick(&mut self, t: f64, input: &ControlInput, instance: u64) -> VmcOutput {
+        let mut command = JointCommand {
+            controller_instance: instance,
+            ..JointCommand::default()
+        };
+        let mut diagnostics = ControllerDiagnostics {
+            controller_instance: instance,
+            ..ControllerDiagnostics::default()
+        };
+        if !input.is_finite() {
+            command.kd = [self.params.swing_joint_kd; JOINTS];
+            return VmcOutput {
+                command,
+                diagnostics,
+            };
+        }
+        let r_wb = input.orientation.to_rotation_matrix().into_inner();
+        let mut anchor = self.anchor(t, input, &r_wb);
+        // A copy (plain numbers, no heap): the tick below mutates other fields of self.
+        let p = self.params;
+        let dt = (t - anchor.t_last).clamp(0.0, 0.02);
+        anchor.t_last = t;
+        self.anchor = Some(anchor);
+
+        if !self.gait.running() && t - anchor.t_start >= p.stand_time {
+            self.gait.start();
+        }
+        self.gait.advance(dt);
+        let running = self.gait.running();
+
+        // Command ramp and the desired trajectory of the base.
+        let yaw_rate = if running { p.yaw_rate } else { 0.0 };
+        for axis in 0..2 {
+            let target = if running { p.velocity[axis] } else { 0.0 };
+            let step = p.max_accel * dt;
+            self.v_cmd[axis] += (target - self.v_cmd[axis]).clamp(-step, step);
+        }
+        self.yaw_des += yaw_rate * dt;
+        let r_des = Rotation3::from_axis_angle(&Vector3::z_axis(), self.yaw_des);
+        let v_des = r_des * Vector3::new(self.v_cmd[0], self.v_cmd[1], 0.0);
+        let w_des = Vector3::new(0.0, 0.0, yaw_rate);
+        self.p_des += v_des * dt;
+        for axis in 0..2 {
+            let e = (self.p_des[axis] - input.position[axis])
+                .clamp(-p.pos_error_limit, p.pos_error_limit);
+            self.p_des[axis] = input.position[axis] + e;
+        }
+
+        let stance = self.gait.stance();
+        let mut foot_b = [Vector3::zeros(); LEGS];
+        let mut foot_w = [Vector3::zeros(); LEGS];
+        for leg in Leg::ALL {
+            let i = leg.index();
+            foot_b[i] = self.model.foot_position_base(&input.q, leg);
+            foot_w[i] = input.position + r_wb * foot_b[i];
+            if stance[i] {
+                self.ground_z[i] = foot_w[i].z;
+            }
+        }
+        let ground = self.ground_z.iter().sum::<f64>() / LEGS as f64;
+        self.p_des.z = ground + anchor.height;
+
+        // Virtual model: spring-dampers on the base pose give the desired trunk accelerations.
+        let e_p = self.p_des - input.position;
+        let w_world = r_wb * input.angular_velocity;
+        let acc_des = clamp3(
+            diag(&p.kp_pos) * e_p + diag(&p.kd_pos) * (v_des - input.velocity),
+            &p.acc_limit,
+        );
+        let e_r = (r_des * input.orientation.to_rotation_matrix().inverse()).scaled_axis();
+        let ang_acc_des = clamp3(
+            diag(&p.kp_ori) * e_r + diag(&p.kd_ori) * (w_des - w_world),
+            &p.ang_acc_limit,
+        );
+        let inertia_w = r_wb * anchor.inertia * r_wb.transpose();
+        let com = input.position + r_wb * self.model.center_of_mass_base(&input.q);
+        let force_des = self.mass * (acc_des + Vector3::new(0.0, 0.0, GRAVITY_Z));
+        let torque_des = inertia_w * ang_acc_des;
+        let b = Vector6::new(
+            force_des.x,
+            force_des.y,
+            force_des.z,
+            torque_des.x,
+            torque_des.y,
+            torque_des.z,
+        );
+        let r: [Vector3<f64>; LEGS] = std::array::from_fn(|i| foot_w[i] - com);
+        let qp: QpOutput = self.qp.solve(&stance, &r, &b);
+
+        let r_bw = r_wb.transpose();
+        let (t_sw, t_st) = (self.gait.swing_time(), self.gait.stance_time());
+        for leg in Leg::ALL {
+            let i = leg.index();
+            let j0 = leg.first_joint();
+            let jac = self.model.leg_jacobian(&input.q, leg);
+            let q_leg = Vector3::new(input.q[j0], input.q[j0 + 1], input.q[j0 + 2]);
+            let qd_leg = Vector3::new(input.qd[j0], input.qd[j0 + 1], input.qd[j0 + 2]);
+            let (tau, q_des, qd_des, kp, kd);
+            if stance[i] {
+                // The QP force acts on the robot; the foot pushes the ground with its opposite.
+                tau = jac.transpose() * (r_bw * -qp.forces[i]);
+                // A planted foot moves relative to the base opposite to the desired body
+                // motion: damp only deviations from that, not the walking itself.
+                let rel_v = -(r_bw * v_des + (r_bw * w_des).cross(&foot_b[i]));
+                let qd_walk = jac.try_inverse().map_or(Vector3::zeros(), |ji| ji * rel_v);
+                (q_des, qd_des, kp, kd) = (q_leg, qd_walk, 0.0, p.stance_joint_kd);
+                self.swing_start[i] = foot_w[i];
+                self.foothold[i] = foot_w[i];
+            } else {
+                let s = self.gait.swing_progress(i);
+                let remaining = (1.0 - s) * t_sw;
+                // Hip's nominal foot point at touch-down: base carried on at its velocity and
+                // yaw rate for the rest of the swing and half the next stance.
+                let yaw_td = Rotation3::from_axis_angle(
+                    &Vector3::z_axis(),
+                    input.orientation.euler_angles().2 + w_world.z * (remaining + t_st / 2.0),
+                );
+                let nominal = anchor.nominal_foot[i];
+                let hip_td = input.position
+                    + input.velocity * remaining
+                    + yaw_td * Vector3::new(nominal.x, nominal.y, 0.0);
+                let target = foothold(
+                    &hip_td,
+                    &input.velocity,
+                    &v_des,
+                    t_st,
+                    &p.foothold_gain,
+                    self.swing_start[i].z,
+                );
+                self.foothold[i] = target;
+                let (p_t, v_t) =
+                    self.profile
+                        .point(&self.swing_start[i], &target, p.swing_height, s, t_sw);
+                let v_foot = input.velocity
+                    + r_wb * (input.angular_velocity.cross(&foot_b[i]) + jac * qd_leg);
+                let f = diag(&p.swing_kp) * (p_t - foot_w[i]) + diag(&p.swing_kd) * (v_t - v_foot);
+                tau = jac.transpose() * (r_bw * f);
+                let target_b = r_bw * (p_t - input.position);
+                let rel_v = r_bw * (v_t - input.velocity) - input.angular_velocity.cross(&target_b);
+                match self.model.inverse_kinematics_near(leg, &target_b, &q_leg) {
+                    Ok(q_ik) => {
+                        q_des = q_ik;
+                        qd_des = jac.try_inverse().map_or(Vector3::zeros(), |ji| ji * rel_v);
+                        (kp, kd) = (p.swing_joint_kp, p.swing_joint_kd);
+                    }
+                    Err(_) => {
+                        (q_des, qd_des, kp, kd) = (q_leg, Vector3::zeros(), 0.0, p.swing_joint_kd);
+                    }
+                }
+            }
+            for k in 0..3 {
+                command.tau_ff[j0 + k] = tau[k];
+                command.q_des[j0 + k] = q_des[k];
+                command.qd_des[j0 + k] = qd_des[k];
+                command.kp[j0 + k] = kp;
+                command.kd[j0 + k] = kd;
+            }
+            let slot = 3 * i..3 * i + 3;
+            diagnostics.desired_foothold[slot.clone()].copy_from_slice(self.foothold[i].as_slice());
+            diagnostics.foot_position[slot.clone()].copy_from_slice(foot_w[i].as_slice());
+            diagnostics.foot_force[slot].copy_from_slice(qp.forces[i].as_slice());
+            diagnostics.gait_phase[i] = self.gait.leg_phase(i);
+            diagnostics.stance[i] = u8::from(stance[i]);
+        }
+        let (h_des, h_act) = (inertia_w * w_des, inertia_w * w_world);
+        for axis in 0..3 {
+            diagnostics.desired_momentum[axis] = self.mass * v_des[axis];
+            diagnostics.desired_momentum[3 + axis] = h_des[axis];
+            diagnostics.actual_momentum[axis] = self.mass * input.velocity[axis];
+            diagnostics.actual_momentum[3 + axis] = h_act[axis];
+        }
+        diagnostics.step_period = self.gait.period();
+        diagnostics.qp_solve_time_ns = qp.solve_time_ns;
+        diagnostics.qp_iterations = qp.iterations;
+        diagnostics.qp_status = qp.status as u32;
+        diagnostics.qp_failures = self.qp.failures();
+        VmcOutput {
+            command,
+            diagnostics,
+        }
+    }
+}

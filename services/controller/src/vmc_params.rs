@@ -1,0 +1,132 @@
+//! Parameters of the `vmc` variant (`[node.params.vmc]`). Defaults are unitree_guide's A1
+//! trotting values (docs/papers-controller.md gives the source of each).
+
+use serde::Deserialize;
+
+use crate::error::ControllerError;
+use crate::qp::QpParams;
+
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct VmcParams {
+    /// Gait period, s.
+    pub gait_period: f64,
+    /// Stance fraction of the period.
+    pub duty_factor: f64,
+    /// Per-leg phase offsets (FR, FL, RR, RL); the default is a trot.
+    pub phase_offset: [f64; 4],
+    /// Commanded body velocity (forward, left) in the heading frame, m/s.
+    pub velocity: [f64; 2],
+    /// Commanded yaw rate, rad/s.
+    pub yaw_rate: f64,
+    /// Rate at which the velocity command ramps to `velocity`, m/s^2.
+    pub max_accel: f64,
+    /// Balance on four feet this long before the gait starts, s.
+    pub stand_time: f64,
+    /// Base height above the mean stance-foot height, m; `None`: as measured at the first tick.
+    pub body_height: Option<f64>,
+    /// VMC position / velocity gains (x, y, z), 1/s^2 and 1/s.
+    pub kp_pos: [f64; 3],
+    pub kd_pos: [f64; 3],
+    /// VMC orientation / angular-rate gains (x, y, z).
+    pub kp_ori: [f64; 3],
+    pub kd_ori: [f64; 3],
+    /// Saturation of the desired linear (m/s^2) and angular (rad/s^2) accelerations.
+    pub acc_limit: [f64; 3],
+    pub ang_acc_limit: [f64; 3],
+    /// Clamp of the horizontal position error, m.
+    pub pos_error_limit: f64,
+    /// Mass, kg; `None`: the URDF's total mass.
+    pub mass: Option<f64>,
+    /// Body inertia diagonal, kg m^2; `None`: the URDF's composite inertia at the first tick.
+    pub inertia: Option<[f64; 3]>,
+    pub qp: QpParams,
+    /// Swing lift height z_h, m.
+    pub swing_height: f64,
+    /// Cartesian swing PD gains (x, y, z).
+    pub swing_kp: [f64; 3],
+    pub swing_kd: [f64; 3],
+    /// Foothold velocity-error gain K (x, y), s.
+    pub foothold_gain: [f64; 2],
+    /// Joint PD of a swing leg towards the IK of the swing point.
+    pub swing_joint_kp: f64,
+    pub swing_joint_kd: f64,
+    /// Joint damping of a stance leg.
+    pub stance_joint_kd: f64,
+}
+
+impl Default for VmcParams {
+    fn default() -> Self {
+        Self {
+            gait_period: 0.45,
+            duty_factor: 0.5,
+            phase_offset: [0.0, 0.5, 0.5, 0.0],
+            velocity: [0.4, 0.0],
+            yaw_rate: 0.0,
+            max_accel: 0.5,
+            stand_time: 0.5,
+            body_height: None,
+            kp_pos: [20.0, 20.0, 100.0],
+            kd_pos: [20.0, 20.0, 20.0],
+            kp_ori: [400.0, 400.0, 400.0],
+            kd_ori: [50.0, 50.0, 50.0],
+            acc_limit: [3.0, 3.0, 5.0],
+            ang_acc_limit: [40.0, 40.0, 10.0],
+            pos_error_limit: 0.05,
+            mass: None,
+            inertia: None,
+            qp: QpParams::default(),
+            swing_height: 0.08,
+            swing_kp: [400.0, 400.0, 400.0],
+            swing_kd: [10.0, 10.0, 10.0],
+            foothold_gain: [0.005, 0.005],
+            swing_joint_kp: 3.0,
+            swing_joint_kd: 2.0,
+            stance_joint_kd: 0.8,
+        }
+    }
+}
+
+impl VmcParams {
+    pub fn validate(&self) -> Result<(), ControllerError> {
+        self.qp.validate()?;
+        let all = [
+            self.velocity.as_slice(),
+            &self.kp_pos,
+            &self.kd_pos,
+            &self.kp_ori,
+            &self.kd_ori,
+            &self.acc_limit,
+            &self.ang_acc_limit,
+            &self.swing_kp,
+            &self.swing_kd,
+            &self.foothold_gain,
+            &self.phase_offset,
+            &[
+                self.yaw_rate,
+                self.max_accel,
+                self.stand_time,
+                self.pos_error_limit,
+                self.swing_height,
+                self.swing_joint_kp,
+                self.swing_joint_kd,
+                self.stance_joint_kd,
+            ],
+        ];
+        if all.iter().any(|s| s.iter().any(|v| !v.is_finite())) {
+            return Err(ControllerError::Param {
+                field: "vmc",
+                reason: "every value must be finite".into(),
+            });
+        }
+        if let Some(m) = self.mass
+            && !(m > 0.0 && m.is_finite())
+        {
+            return Err(ControllerError::Param {
+                field: "mass",
+                reason: format!("{m} must be > 0"),
+            });
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,88 @@
+//! Heap use of the control tick, counted with a wrapping global allocator over every stance
+//! pattern of a trot. Our code allocates nothing; clarabel 0.11's `solve` makes exactly one
+//! small allocation per call (its timer tree: resetting the "solve" timer drops the child
+//! timers' HashMaps, which are re-created on the next solve), freed again on the next solve.
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use controller::qp::{ForceQp, QpParams, tuned_settings};
+use controller::{Vmc, VmcParams};
+use nalgebra::{Vector3, Vector6};
+use sim_plant::{Actuation, Scenario};
+
+struct Counting;
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Allocations of one call of `f`.
+fn count<R>(f: impl FnOnce() -> R) -> (usize, R) {
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let r = f();
+    (ALLOCATIONS.load(Ordering::SeqCst) - before, r)
+}
+
+// One test in this binary, so the counter only sees this thread's work.
+#[test]
+fn tick_allocates_only_inside_clarabel_solve() {
+    // The QP alone: exactly one allocation per solve, whatever the stance pattern.
+    let mut qp = ForceQp::new(QpParams::default(), &tuned_settings()).expect("builds");
+    let r = [(0.18, -0.13), (0.18, 0.13), (-0.18, -0.13), (-0.18, 0.13)]
+        .map(|(x, y)| Vector3::new(x, y, -0.28));
+    let b = Vector6::new(0.0, 0.0, 130.0, 0.0, 0.0, 0.0);
+    let patterns = [
+        [true; 4],
+        [true, false, false, true],
+        [false, true, true, false],
+    ];
+    for stance in patterns.iter().cycle().take(6) {
+        qp.solve(stance, &r, &b);
+    }
+    for stance in &patterns {
+        let (n, out) = count(|| qp.solve(stance, &r, &b));
+        assert_eq!(n, 1, "clarabel solve allocations for {stance:?}");
+        assert_eq!(out.status as u32, 0);
+    }
+
+    let mut plant = common::plant(Scenario::Flat);
+    let mut vmc = Vmc::new(common::a1(), VmcParams::default()).expect("builds");
+    let mut in_tick = 0;
+    let mut ticks = 0;
+    for tick in 0..3000 {
+        let state = *plant.state();
+        let input = common::input_of(&plant, &state);
+        let (n, out) = count(|| vmc.tick(plant.time(), &input, 1));
+        // The first ticks warm clarabel's solvers of each pattern up.
+        if tick > 1000 {
+            in_tick += n;
+            ticks += 1;
+        }
+        let c = out.command;
+        let act = Actuation {
+            tau_ff: c.tau_ff,
+            q_des: c.q_des,
+            qd_des: c.qd_des,
+            kp: c.kp,
+            kd: c.kd,
+        };
+        plant.advance(Some(&act));
+        plant.advance(Some(&act));
+    }
+    assert!(ticks > 1900);
+    // Everything but clarabel's one per solve (one solve per tick): zero.
+    assert_eq!(in_tick, ticks, "allocations in {ticks} trot ticks");
+}

@@ -1,0 +1,69 @@
+//! The `vmc` variant really trots: >= 10 m at 0.3-0.5 m/s without falling (trunk above 60 %
+//! of its standing height, |roll|, |pitch| < 0.6 rad), controller on the plant's true state.
+//! Run in release: `cargo test --release -p controller --test walk`.
+
+mod common;
+
+use controller::VmcParams;
+use sim_plant::Scenario;
+
+fn check(scenario: Scenario, seconds: f64, encoders: bool) {
+    let params = VmcParams {
+        velocity: [0.5, 0.0],
+        ..VmcParams::default()
+    };
+    let r = common::walk_with(scenario, params, seconds, encoders);
+    println!("{scenario} (encoders: {encoders}): {r:?}");
+    assert!(r.fell_at.is_none(), "fell: {r:?}");
+    assert!(r.distance >= 10.0, "walked only {:.2} m", r.distance);
+    assert!(r.min_height_ratio > 0.6 && r.max_roll < 0.6 && r.max_pitch < 0.6);
+    assert_eq!(r.qp_failures, 0, "QP fell back");
+    // Really stepping, not sliding: every foot lifted off about once per gait cycle.
+    let cycles = (seconds / 0.45) as u32;
+    assert!(
+        r.liftoffs
+            .iter()
+            .all(|&n| n + 5 >= cycles && n <= cycles + 5),
+        "{:?}",
+        r.liftoffs
+    );
+    assert!(r.max_clearance > 0.04, "feet barely left the ground");
+}
+
+#[test]
+fn trots_ten_metres_on_flat() {
+    check(Scenario::Flat, 25.0, false);
+}
+
+#[test]
+fn trots_ten_metres_on_paper_a_regions() {
+    check(Scenario::PaperARegions, 25.0, false);
+}
+
+#[test]
+fn trots_ten_metres_on_flat_with_encoder_joints() {
+    check(Scenario::Flat, 25.0, true);
+}
+
+/// Sign of tau = -J' f: with stance joint stiffness zero, only the QP forces hold the robot up
+/// (a flipped sign would fold the legs within a fraction of a second).
+#[test]
+fn stands_on_the_qp_forces_alone() {
+    let params = VmcParams {
+        stand_time: 100.0,
+        ..VmcParams::default()
+    };
+    let r = common::walk(Scenario::Flat, params, 3.0);
+    println!("stand: {r:?}");
+    assert!(r.fell_at.is_none());
+    assert!(
+        r.min_height_ratio > 0.97,
+        "sagged to {:.3}",
+        r.min_height_ratio
+    );
+    assert!(
+        r.distance.abs() < 0.02 && r.lateral.abs() < 0.02,
+        "drifted {r:?}"
+    );
+    assert_eq!(r.liftoffs, [0; 4]);
+}

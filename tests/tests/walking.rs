@@ -1,0 +1,87 @@
+//! The whole stack in lockstep, each part its own process: the plant, the estimator, and the
+//! `vmc` controller acting on the estimate (never the ground truth). The robot must trot at
+//! least 10 m without falling: trunk above 60 % of its standing height, roll and pitch within
+//! 0.6 rad at all times (judged from the ground truth by examples/truth_monitor.rs).
+
+use kennel_tests::{Scratch, example, kennel, text};
+
+/// Trunk height above the terrain of the A1 standing in its stand pose (feet just touching).
+const STANDING_HEIGHT: f64 = 0.28;
+
+fn trot(scenario: &str, seconds: f64) -> (f64, f64, f64, f64) {
+    let scratch = Scratch::new(&format!("walk-{scenario}"));
+    let graph = scratch.write(
+        "g.toml",
+        &format!(
+            r#"clock = "lockstep"
+duration_s = {seconds}
+seed = 2
+[[node]]
+name = "plant"
+kind = "sim_plant"
+rate_hz = 1000.0
+[node.params.terrain]
+scenario = "{scenario}"
+[[node]]
+name = "estimator"
+kind = "estimator"
+rate_hz = 1000.0
+[[node]]
+name = "controller"
+kind = "controller"
+rate_hz = 500.0
+[node.params]
+variant = "vmc"
+[[node]]
+name = "monitor"
+command = ["{monitor}"]
+rate_hz = 100.0
+"#,
+            monitor = example("truth_monitor").display()
+        ),
+    );
+    let out = kennel(&["run", graph.to_str().expect("utf-8")]);
+    let log = text(&out);
+    assert!(out.status.success(), "{log}");
+    let line = log
+        .lines()
+        .find(|l| l.contains("truth distance="))
+        .unwrap_or_else(|| panic!("no monitor line:\n{log}"));
+    let value = |key: &str| -> f64 {
+        line.split(&format!("{key}="))
+            .nth(1)
+            .and_then(|v| v.split(' ').next())
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("{key} in {line}"))
+    };
+    eprintln!("{scenario}: {line}");
+    (
+        value("distance"),
+        value("min_height"),
+        value("max_roll"),
+        value("max_pitch"),
+    )
+}
+
+fn assert_walked(scenario: &str, seconds: f64) {
+    let (distance, min_height, max_roll, max_pitch) = trot(scenario, seconds);
+    assert!(distance >= 10.0, "{scenario}: trotted only {distance:.2} m");
+    assert!(
+        min_height > 0.6 * STANDING_HEIGHT,
+        "{scenario}: trunk down to {min_height:.3} m"
+    );
+    assert!(
+        max_roll < 0.6 && max_pitch < 0.6,
+        "{scenario}: roll {max_roll:.3}, pitch {max_pitch:.3}"
+    );
+}
+
+#[test]
+fn vmc_trots_ten_metres_on_flat_ground_on_the_estimate() {
+    assert_walked("flat", 30.0);
+}
+
+#[test]
+fn vmc_trots_ten_metres_over_paper_a_regions_on_the_estimate() {
+    assert_walked("paper-a-regions", 30.0);
+}
