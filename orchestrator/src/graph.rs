@@ -14,6 +14,7 @@ pub const DEFAULT_GRAPH_NAME: &str = "<embedded graphs/default.toml>";
 /// Built-in node kinds and the executable each runs.
 pub const KINDS: &[(&str, &str)] = &[
     ("sim_plant", "sim_plant"),
+    ("estimator", "estimator"),
     ("controller", "controller"),
     ("recorder", "recorder"),
 ];

@@ -1,9 +1,12 @@
 //! `kennel`: launches a graph of node processes, records, swaps, and measures latency.
 
+mod accuracy;
 mod dynamics;
 mod graph;
+mod inspect;
 mod latency;
 mod launch;
+mod record;
 mod run_dir;
 mod summary;
 mod supervisor;
@@ -38,11 +41,37 @@ enum Commands {
         /// Write the per-node summary as JSON to this file.
         #[arg(long)]
         summary_json: Option<PathBuf>,
+        /// Record every topic of the run into this MCAP file (adds a recorder node).
+        #[arg(long, value_name = "PATH")]
+        record: Option<PathBuf>,
+    },
+    /// Show what a recording holds: topics, message counts, rates, duration, metadata.
+    Inspect {
+        /// An MCAP file written by `kennel run --record` or a recorder node.
+        file: PathBuf,
     },
     /// Check a graph file without running it.
     Check {
         /// Graph file (TOML).
         graph: Option<PathBuf>,
+    },
+    /// Paper B's Table 1 for a graph run in lockstep: max, min, mean error and RMSE of X, Y, Z,
+    /// roll, pitch and yaw of the estimate against the ground truth.
+    Accuracy {
+        /// Graph file (the embedded default without it); it needs an estimator node.
+        graph: Option<PathBuf>,
+        /// Override the graph's duration, s.
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Override the graph's seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Count errors from this simulated time on, s (the filter's start-up excluded).
+        #[arg(long, default_value_t = 0.0)]
+        from: f64,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
     },
     /// Forward/inverse dynamics and mass matrix of a robot for JSON Lines states on stdin.
     Dynamics {
@@ -72,6 +101,7 @@ fn real_main() -> Result<()> {
             duration,
             seed,
             summary_json,
+            record,
         } => {
             let mut resolved = graph::load(graph.as_deref())?;
             if let Some(d) = duration {
@@ -83,6 +113,10 @@ fn real_main() -> Result<()> {
             if let Some(s) = seed {
                 resolved.graph.seed = s;
             }
+            if let Some(path) = record {
+                resolved = record::append_recorder(resolved, &path)?;
+            }
+            record::inject_graph(&mut resolved);
             let mut supervisor = supervisor::Supervisor::new(resolved)?;
             let run_id = supervisor.run_id().to_string();
             let result = supervisor.run();
@@ -110,6 +144,20 @@ fn real_main() -> Result<()> {
             Ok(())
         }
         Commands::Dynamics { robot } => dynamics::run(&robot),
+        Commands::Accuracy {
+            graph,
+            duration,
+            seed,
+            from,
+            json,
+        } => accuracy::run(accuracy::AccuracyArgs {
+            graph: graph.as_deref(),
+            duration,
+            seed,
+            from_s: from,
+            json,
+        }),
+        Commands::Inspect { file } => inspect::run(&file),
         Commands::Latency(args) => latency::run(args),
         Commands::LatencyPeer(args) => latency::peer(args),
     }

@@ -46,6 +46,15 @@ fn new_run_id() -> String {
     format!("{:x}{:04x}", std::process::id(), (nanos >> 10) & 0xffff)
 }
 
+/// Whether a directory was created in the last few seconds.
+fn recently_created(dir: &Path) -> bool {
+    dir.metadata()
+        .and_then(|m| m.modified())
+        .ok()
+        .and_then(|t| t.elapsed().ok())
+        .is_some_and(|age| age < std::time::Duration::from_secs(10))
+}
+
 /// Whether a process exists.
 pub fn pid_alive(pid: i32) -> bool {
     // SAFETY: signal 0 only checks for existence and permission.
@@ -67,7 +76,8 @@ pub fn clean_stale_runs() -> Vec<String> {
         let owner = std::fs::read_to_string(dir.join("owner.pid"))
             .ok()
             .and_then(|s| s.trim().parse::<i32>().ok());
-        if owner.is_some_and(pid_alive) {
+        if owner.is_some_and(pid_alive) || (owner.is_none() && recently_created(&dir)) {
+            // Alive, or another kennel is creating it right now (no pid written yet).
             continue;
         }
         kennel_runtime::remove_run_resources(&id);

@@ -80,6 +80,7 @@ impl Supervisor {
             self.processes.push(process);
         }
         self.wait_ready()?;
+        self.connect(ALL_NODES)?;
         self.send(ControlCommand::Start, ALL_NODES)?;
         self.watch()
     }
@@ -188,6 +189,7 @@ impl Supervisor {
             self.statuses[i] = None;
             self.processes[i] = launch::spawn(&self.graph, &node, &self.run.id, &self.run.path)?;
             self.wait_node_ready(i)?;
+            self.connect(node.index)?;
             self.send(ControlCommand::Start, node.index)?;
             eprintln!(
                 "kennel: node '{name}' restarted and running {:.1} ms after its death was detected",
@@ -195,6 +197,37 @@ impl Supervisor {
             );
         }
         Ok(())
+    }
+
+    /// Has the target node(s) connect their ports and waits until they report it: only then
+    /// can no sample of the first ticks be lost.
+    fn connect(&mut self, target: u32) -> Result<()> {
+        self.send(ControlCommand::Connect, target)?;
+        let targets: Vec<usize> = (0..self.processes.len())
+            .filter(|&i| target == ALL_NODES || self.processes[i].node.index == target)
+            .collect();
+        let deadline = Instant::now() + Duration::from_secs_f64(self.graph.graph.ready_timeout_s);
+        loop {
+            self.drain_statuses()?;
+            self.check_exits("while connecting")?;
+            let pending: Vec<&str> = targets
+                .iter()
+                .filter(|&&i| {
+                    self.statuses[i].is_none_or(|s| s.state != NodeState::Connected as u32)
+                })
+                .map(|&i| self.processes[i].name())
+                .collect();
+            if pending.is_empty() {
+                return Ok(());
+            }
+            if Instant::now() > deadline {
+                bail!(
+                    "node(s) {} did not connect their ports within ready_timeout_s",
+                    pending.join(", ")
+                );
+            }
+            self.status_rx.wait(WATCH_POLL)?;
+        }
     }
 
     fn wait_node_ready(&mut self, i: usize) -> Result<()> {

@@ -18,6 +18,9 @@ pub trait WireSample: WireLayout + core::fmt::Debug + Default {
     fn header(&self) -> &crate::Header;
     /// Mutable access to the header, for the runtime to stamp it.
     fn header_mut(&mut self) -> &mut crate::Header;
+    /// Zeroes every wall-clock field (the header's and any field named `*_wall_ns`): what
+    /// remains is identical between two lockstep runs of the same graph and seed.
+    fn clear_wall_times(&mut self);
 }
 
 /// FNV-1a, usable in `const` context.
@@ -129,6 +132,15 @@ macro_rules! wire_sample {
             }
             fn header_mut(&mut self) -> &mut $crate::Header {
                 &mut self.header
+            }
+            fn clear_wall_times(&mut self) {
+                self.header.publish_wall_ns = 0;
+                self.header.origin_wall_ns = 0;
+                $(
+                    if stringify!($field).ends_with("_wall_ns") {
+                        self.$field = Default::default();
+                    }
+                )*
             }
         }
     };

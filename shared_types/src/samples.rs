@@ -215,6 +215,8 @@ pub enum NodeState {
     Stopped = 4,
     /// Stopped because of an error.
     Failed = 5,
+    /// Every port connected to its peers; waiting for the start.
+    Connected = 6,
 }
 
 impl NodeState {
@@ -226,6 +228,7 @@ impl NodeState {
             3 => Self::Finished,
             4 => Self::Stopped,
             5 => Self::Failed,
+            6 => Self::Connected,
             _ => return None,
         })
     }
@@ -273,6 +276,11 @@ pub enum ControlCommand {
     Start = 1,
     /// Stop the target node and exit.
     Stop = 2,
+    /// Connect every port to its peers (all ports of the run exist by now), then report
+    /// [`NodeState::Connected`]. iceoryx2 delivers a sample only over a connection both sides
+    /// have set up; without this a fast producer could publish into a slow starter's queue
+    /// before it is connected and those samples would be lost.
+    Connect = 3,
 }
 
 impl ControlCommand {
@@ -281,6 +289,7 @@ impl ControlCommand {
         Some(match value {
             1 => Self::Start,
             2 => Self::Stop,
+            3 => Self::Connect,
             _ => return None,
         })
     }

@@ -153,3 +153,78 @@ pub fn read_summary(path: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(path).expect("summary json written");
     serde_json::from_str(&text).expect("summary json parses")
 }
+
+/// The Python that has the reference MCAP readers: scripts/setup-python.sh creates the repo's
+/// .venv and installs `mcap` and `mcap-ros2-support` the first time.
+pub fn mcap_python() -> PathBuf {
+    static PYTHON: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    PYTHON
+        .get_or_init(|| {
+            let out = Command::new("bash")
+                .arg(workspace_root().join("scripts/setup-python.sh"))
+                .args(["mcap", "mcap-ros2-support"])
+                .output()
+                .expect("running scripts/setup-python.sh");
+            assert!(out.status.success(), "setup-python.sh: {}", text(&out));
+            workspace_root().join(".venv/bin/python")
+        })
+        .clone()
+}
+
+/// Reads a recording with scripts/read_mcap.py, which decodes every message with the
+/// reference readers (`stream`: the non-seeking reader, for files without a summary).
+pub fn read_mcap(path: &Path, stream: bool) -> serde_json::Value {
+    let mut cmd = Command::new(mcap_python());
+    cmd.arg(workspace_root().join("scripts/read_mcap.py"))
+        .arg(path);
+    if stream {
+        cmd.arg("--stream");
+    }
+    let out = cmd.output().expect("running read_mcap.py");
+    assert!(out.status.success(), "read_mcap.py: {}", text(&out));
+    serde_json::from_slice(&out.stdout).expect("read_mcap.py prints JSON")
+}
+
+/// Pid of a running node process of the workspace binary `name` whose node config file
+/// contains `needle` (tests running at once tell their nodes apart this way).
+pub fn node_pid_with_config(name: &str, needle: &str) -> Option<u32> {
+    processes_with(&binary(name).display().to_string())
+        .into_iter()
+        .find(|pid| {
+            let environ = std::fs::read(format!("/proc/{pid}/environ")).unwrap_or_default();
+            String::from_utf8_lossy(&environ)
+                .split('\0')
+                .filter_map(|var| var.strip_prefix("KENNEL_NODE_CONFIG="))
+                .any(|config| {
+                    std::fs::read_to_string(config).is_ok_and(|text| text.contains(needle))
+                })
+        })
+}
+
+/// The run started by the `kennel` process `kennel_pid` (run ids begin with its pid in hex).
+pub fn run_of(kennel_pid: u32) -> Option<String> {
+    let prefix = format!("{kennel_pid:x}");
+    std::fs::read_dir(std::env::temp_dir().join("kennel-runs"))
+        .ok()?
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().to_string())
+        .find(|id| id.starts_with(&prefix) && id.len() == prefix.len() + 4)
+}
+
+/// Pid of a run's node, found by the config file the orchestrator handed it.
+pub fn node_pid(run_id: &str, node: &str) -> Option<u32> {
+    let config = std::env::temp_dir()
+        .join("kennel-runs")
+        .join(run_id)
+        .join(format!("{node}.toml"));
+    let marker = format!("KENNEL_NODE_CONFIG={}", config.display());
+    let entries = std::fs::read_dir("/proc").ok()?;
+    entries.flatten().find_map(|entry| {
+        let pid = entry.file_name().to_str()?.parse::<u32>().ok()?;
+        let environ = std::fs::read(entry.path().join("environ")).ok()?;
+        let found = String::from_utf8_lossy(&environ)
+            .split('\0')
+            .any(|v| v == marker);
+        (found && pid_alive(pid)).then_some(pid)
+    })
+}

@@ -1,7 +1,7 @@
 //! Runs do not see each other, and a crashed run's shared memory is cleaned by the next one.
 
 use kennel_tests::{
-    Scratch, binary, example, leftover_ipc_files, pid_alive, processes_with, read_summary, text,
+    Scratch, binary, example, leftover_ipc_files, node_pid, pid_alive, read_summary, run_of, text,
 };
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -59,10 +59,6 @@ fn two_runs_at_once_do_not_see_each_other() {
 fn a_crashed_run_is_cleaned_by_the_next_run() {
     let scratch = Scratch::new("crash");
     let long = scratch.write("long.toml", &realtime_graph(60.0));
-    let runs_root = std::env::temp_dir().join("kennel-runs");
-    let before: Vec<_> = std::fs::read_dir(&runs_root)
-        .map(|d| d.flatten().map(|e| e.file_name()).collect())
-        .unwrap_or_default();
     let mut victim = Command::new(binary("kennel"))
         .args(["run", long.to_str().expect("utf-8")])
         .stdout(Stdio::null())
@@ -71,32 +67,23 @@ fn a_crashed_run_is_cleaned_by_the_next_run() {
         .expect("spawn kennel");
     // Wait until its node runs, then kill the orchestrator and its node as a crash would.
     let deadline = Instant::now() + Duration::from_secs(20);
-    let run_id = loop {
-        let now: Vec<_> = std::fs::read_dir(&runs_root)
-            .map(|d| d.flatten().map(|e| e.file_name()).collect())
-            .unwrap_or_default();
-        let new: Vec<_> = now.iter().filter(|n| !before.contains(n)).collect();
-        let node_up = !processes_with(&example("imu_average").display().to_string()).is_empty();
-        if let (Some(id), true) = (new.first(), node_up) {
+    let (run_id, node) = loop {
+        if let Some(id) = run_of(victim.id())
+            && let Some(pid) = node_pid(&id, "imu")
+        {
             std::thread::sleep(Duration::from_millis(300));
-            break id.to_string_lossy().to_string();
+            break (id, pid);
         }
         assert!(Instant::now() < deadline, "the run did not start");
         std::thread::sleep(Duration::from_millis(50));
     };
+    // Kill the orchestrator and its node as a crash would.
     victim.kill().expect("kill kennel");
     victim.wait().expect("reap kennel");
-    let marker = format!("kennel-runs/{run_id}/imu.toml");
-    let _ = marker;
-    for pid in processes_with(&example("imu_average").display().to_string()) {
-        let environ = std::fs::read(format!("/proc/{pid}/environ")).unwrap_or_default();
-        if String::from_utf8_lossy(&environ).contains(&run_id) {
-            // SAFETY: SIGKILL to a test-owned process.
-            unsafe { libc::kill(pid as i32, libc::SIGKILL) };
-            while pid_alive(pid) {
-                std::thread::sleep(Duration::from_millis(10));
-            }
-        }
+    // SAFETY: SIGKILL to this test's own run's node.
+    unsafe { libc::kill(node as i32, libc::SIGKILL) };
+    while pid_alive(node) {
+        std::thread::sleep(Duration::from_millis(10));
     }
     assert!(
         !leftover_ipc_files(&run_id).is_empty(),

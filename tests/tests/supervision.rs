@@ -1,7 +1,7 @@
 //! A node killed with SIGKILL mid-run is detected, the plant goes safe, the node is restarted
 //! per its policy, and the run completes.
 
-use kennel_tests::{Scratch, binary, processes_with, read_summary, text};
+use kennel_tests::{Scratch, binary, node_pid, read_summary, run_of, text};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -15,26 +15,6 @@ fn monotonic_ns() -> u64 {
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
 
-/// Pid of the node whose config file is `<run dir>/<node>.toml` for a run started by us.
-fn node_pid(node: &str, run_dirs_before: &[String]) -> Option<u32> {
-    let root = std::env::temp_dir().join("kennel-runs");
-    let runs: Vec<String> = std::fs::read_dir(&root)
-        .ok()?
-        .flatten()
-        .map(|e| e.file_name().to_string_lossy().to_string())
-        .collect();
-    let run = runs.into_iter().find(|r| !run_dirs_before.contains(r))?;
-    let config = root.join(run).join(format!("{node}.toml"));
-    let marker = format!("KENNEL_NODE_CONFIG={}", config.display());
-    processes_with("").into_iter().find(|pid| {
-        std::fs::read(format!("/proc/{pid}/environ")).is_ok_and(|env| {
-            String::from_utf8_lossy(&env)
-                .split('\0')
-                .any(|v| v == marker)
-        })
-    })
-}
-
 #[test]
 fn a_killed_controller_is_detected_restarted_and_the_run_completes() {
     let scratch = Scratch::new("supervision");
@@ -46,13 +26,6 @@ fn a_killed_controller_is_detected_restarted_and_the_run_completes() {
          [node.params]\nvariant = \"stand\"\n",
     );
     let summary = scratch.0.join("s.json");
-    let before: Vec<String> = std::fs::read_dir(std::env::temp_dir().join("kennel-runs"))
-        .map(|d| {
-            d.flatten()
-                .map(|e| e.file_name().to_string_lossy().to_string())
-                .collect()
-        })
-        .unwrap_or_default();
     let child = Command::new(binary("kennel"))
         .args([
             "run",
@@ -66,7 +39,7 @@ fn a_killed_controller_is_detected_restarted_and_the_run_completes() {
         .expect("kennel run");
     let deadline = Instant::now() + Duration::from_secs(10);
     let pid = loop {
-        if let Some(pid) = node_pid("controller", &before) {
+        if let Some(pid) = run_of(child.id()).and_then(|run| node_pid(&run, "controller")) {
             break pid;
         }
         assert!(Instant::now() < deadline, "controller never started");

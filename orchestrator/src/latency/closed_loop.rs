@@ -114,7 +114,7 @@ fn report(hops: Hops, summary: &RunSummary, wait: WaitMode) -> Report {
     };
     let mut results = Vec::new();
     let mut push = |name: &'static str, m: Measured, bytes: usize| {
-        if m.histogram.len() > 0 {
+        if !m.histogram.is_empty() {
             let mut r = m.into_result("iceoryx2", wait, bytes);
             r.hop = Some(name);
             results.push(r);
@@ -268,10 +268,10 @@ fn observe_applied(
     if seq == u64::MAX || *last_applied == Some(seq) {
         return;
     }
-    if let Some(last) = *last_applied {
-        if seq > last + 1 {
-            hops.controller_plant.lost += seq - last - 1;
-        }
+    if let Some(last) = *last_applied
+        && seq > last + 1
+    {
+        hops.controller_plant.lost += seq - last - 1;
     }
     *last_applied = Some(seq);
     if let Some((published, origin_wall)) = commands.get(seq) {

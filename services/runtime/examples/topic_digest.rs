@@ -29,8 +29,7 @@ struct Digest {
 /// Hash of a sample's bytes with the wall times (which differ run to run) zeroed.
 fn sample_hash<T: WireSample>(sample: &T) -> u64 {
     let mut copy = *sample;
-    copy.header_mut().publish_wall_ns = 0;
-    copy.header_mut().origin_wall_ns = 0;
+    copy.clear_wall_times();
     // SAFETY: wire samples are padding-free plain numbers (checked when shared_types compiles),
     // so every byte is initialized.
     let bytes =

@@ -6,6 +6,7 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use shared_types::WireSample;
 use std::time::Duration;
@@ -51,6 +52,13 @@ impl<T: WireSample + ZeroCopySend> TopicSubscriber<T> {
                 e,
             )),
         }
+    }
+
+    /// Sets up this subscriber's side of the connection to every publisher that exists now.
+    pub fn connect(&self) -> Result<(), RuntimeError> {
+        self.subscriber.update_connections().map_err(|e| {
+            RuntimeError::ipc(format!("connecting the subscriber on '{}'", self.topic), e)
+        })
     }
 
     /// Blocks until a publisher notifies or `timeout` passes, and clears the notifications.
@@ -100,6 +108,13 @@ impl<T: WireSample + ZeroCopySend> TopicPublisher<T> {
     /// Topic name.
     pub fn topic(&self) -> &'static str {
         self.topic
+    }
+
+    /// Sets up this publisher's side of the connection to every subscriber that exists now.
+    pub fn connect(&self) -> Result<(), RuntimeError> {
+        self.publisher.update_connections().map_err(|e| {
+            RuntimeError::ipc(format!("connecting the publisher on '{}'", self.topic), e)
+        })
     }
 
     /// Sends `sample` with its header's `seq` and `publish_wall_ns` stamped; the other header

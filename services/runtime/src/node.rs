@@ -118,18 +118,36 @@ impl Node {
         runner: &mut Runner,
         task: &T,
     ) -> Result<bool, RuntimeError> {
+        let mut state = NodeState::Ready;
         loop {
             match self.poll_control()? {
                 Some(ControlCommand::Start) => return Ok(true),
                 Some(ControlCommand::Stop) => return Ok(false),
+                Some(ControlCommand::Connect) => {
+                    self.connect_all()?;
+                    runner.publish_status(&mut self.status, NodeState::Connected, task, 0);
+                    state = NodeState::Connected;
+                }
                 None => {}
             }
             if self.termination.requested() {
                 return Ok(false);
             }
-            runner.heartbeat_if_due(&mut self.status, NodeState::Ready, task, 0);
+            runner.heartbeat_if_due(&mut self.status, state, task, 0);
             self.control.wait_event(WAIT_SLICE)?;
         }
+    }
+
+    /// Both ends of an iceoryx2 connection must be set up before a sample can be delivered.
+    fn connect_all(&mut self) -> Result<(), RuntimeError> {
+        for input in &self.inputs {
+            input.connect()?;
+        }
+        for output in &self.outputs {
+            output.connect()?;
+        }
+        self.control.connect()?;
+        self.status.connect()
     }
 
     fn step_loop<T: Task>(

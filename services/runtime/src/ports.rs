@@ -114,6 +114,8 @@ pub(crate) trait ErasedInput {
     fn wait_event(&self, timeout: Duration) -> Result<(), RuntimeError>;
     /// Origin (plant tick, plant wall time) of the sample in use.
     fn origin(&self) -> Option<(u64, u64)>;
+    /// Connects to every publisher that exists now.
+    fn connect(&self) -> Result<(), RuntimeError>;
 }
 
 impl<T: WireSample + ZeroCopySend> ErasedInput for InputPort<T> {
@@ -170,6 +172,10 @@ impl<T: WireSample + ZeroCopySend> ErasedInput for InputPort<T> {
         self.endpoint.wait(timeout)
     }
 
+    fn connect(&self) -> Result<(), RuntimeError> {
+        self.endpoint.connect()
+    }
+
     fn origin(&self) -> Option<(u64, u64)> {
         self.current
             .as_ref()
@@ -210,10 +216,15 @@ pub(crate) struct Stamp {
 
 pub(crate) trait ErasedOutput {
     fn as_any_mut(&mut self) -> &mut dyn Any;
+    /// Connects to every subscriber that exists now.
+    fn connect(&self) -> Result<(), RuntimeError>;
 }
 
 impl<T: WireSample + ZeroCopySend> ErasedOutput for OutputPort<T> {
     fn as_any_mut(&mut self) -> &mut dyn Any {
         self
+    }
+    fn connect(&self) -> Result<(), RuntimeError> {
+        self.endpoint.connect()
     }
 }

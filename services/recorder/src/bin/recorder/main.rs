@@ -1,0 +1,281 @@
+//! The recorder node: subscribes to every topic of the run and writes one MCAP file. It speaks
+//! the node protocol itself (ready, start, finished, stop) instead of stepping a `Task`,
+//! because it must read every sample of every topic, not one per tick.
+
+mod inputs;
+mod status;
+mod writer_thread;
+
+use anyhow::{Context, Result, bail};
+use inputs::Inputs;
+use kennel_recorder::run_info::RunInfo;
+use kennel_recorder::{LOSSY_TOPICS, LossCounter, Recording, RecordingOptions, Sample};
+use kennel_runtime::{ClockMode, NodeConfig, TopicService, monotonic_ns};
+use serde::Deserialize;
+use shared_types::{ALL_NODES, ControlCommand, NodeState, topics};
+use status::{Heartbeat, Peers, Progress};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::TrySendError;
+use std::time::Duration;
+use writer_thread::WriterThread;
+
+kennel_runtime::count_allocations!();
+
+/// Longest block while waiting for samples: bounds the latency of stop and heartbeats, and of
+/// topics published without a plant tick.
+const WAIT_SLICE: Duration = Duration::from_millis(2);
+
+/// `[node.params]` of a recorder node (`kennel run --record` fills them in).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Params {
+    /// Output file; `{run_id}` is replaced by the run's id.
+    path: String,
+    /// Uncompressed chunk size, KiB.
+    #[serde(default)]
+    chunk_kib: Option<u64>,
+    /// zstd level.
+    #[serde(default)]
+    compression_level: Option<u32>,
+    /// Set by the orchestrator: the graph's origin and text, for metadata and attachments.
+    #[serde(default)]
+    graph_source: String,
+    #[serde(default)]
+    graph_text: String,
+}
+
+fn main() -> std::process::ExitCode {
+    kennel_runtime::exit_code(run())
+}
+
+/// What the receiving loop tracks besides the samples.
+struct Loop {
+    loss: LossCounter,
+    /// Samples the writer could not take in time (realtime only).
+    dropped: [u64; 8],
+    peers: Peers,
+    command: Option<ControlCommand>,
+    node_index: u32,
+    sensor_samples: u64,
+    last_tick: u64,
+    lossless: bool,
+}
+
+impl Loop {
+    fn lost(&self) -> u64 {
+        let missed = self.loss.missed();
+        (0..8)
+            .filter(|&i| !LOSSY_TOPICS.contains(&topics::ALL[i]))
+            .map(|i| missed[i] + self.dropped[i])
+            .sum()
+    }
+
+    /// Looks at a sample on its way to the writer; returns `false` when the writer is gone.
+    fn handle(&mut self, sample: Sample, writer: &WriterThread) -> bool {
+        self.loss.observe(&sample);
+        match &sample {
+            Sample::Sensor(s) => {
+                self.sensor_samples += 1;
+                self.last_tick = self.last_tick.max(s.header.origin_seq);
+            }
+            Sample::Status(s) => self.peers.observe(s),
+            Sample::Control(c) if c.target == self.node_index || c.target == ALL_NODES => {
+                self.command = ControlCommand::from_wire(c.command).or(self.command);
+            }
+            _ => {}
+        }
+        if self.lossless {
+            // Lockstep: wait for the writer rather than lose a sample.
+            writer.sender.send(sample).is_ok()
+        } else {
+            match writer.sender.try_send(sample) {
+                Ok(()) => true,
+                Err(TrySendError::Full(s)) => {
+                    self.dropped[s.topic_index()] += 1;
+                    true
+                }
+                Err(TrySendError::Disconnected(_)) => false,
+            }
+        }
+    }
+}
+
+fn run() -> Result<()> {
+    let termination = Arc::new(AtomicBool::new(false));
+    signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&termination))?;
+    signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&termination))?;
+    let config = NodeConfig::from_env()?;
+    let params: Params = config.params()?;
+    let path = params.path.replace("{run_id}", &config.run_id);
+    let info = RunInfo {
+        run_id: config.run_id.clone(),
+        clock: format!("{:?}", config.clock).to_lowercase(),
+        seed: config.seed,
+        tick_rate_hz: config.plant_rate_hz,
+        ticks: config.ticks,
+        graph_source: params.graph_source.clone(),
+        graph_text: params.graph_text.clone(),
+    };
+    let mut options = RecordingOptions::default();
+    if let Some(kib) = params.chunk_kib {
+        options.chunk_size = kib * 1024;
+    }
+    if let Some(level) = params.compression_level {
+        options.compression_level = level;
+    }
+
+    let iceoryx = kennel_runtime::open_iceoryx_node(&config.run_id, &config.node_name)?;
+    let inputs = Inputs::open(&iceoryx, config.clock)?;
+    let status_tx = TopicService::open(&iceoryx, topics::NODE_STATUS, config.clock)?.publisher()?;
+    let mut heartbeat = Heartbeat::new(status_tx, &config);
+    let (recording, warnings) = Recording::create(&path, &options, &info)
+        .with_context(|| format!("creating the recording {path}"))?;
+    for w in warnings {
+        eprintln!("recorder: warning: {w}");
+    }
+    let writer = WriterThread::spawn(recording).context("starting the writer thread")?;
+
+    let lockstep = config.clock == ClockMode::Lockstep;
+    let node_count = info.node_count();
+    let mut state = Loop {
+        loss: LossCounter::default(),
+        dropped: [0; 8],
+        peers: Peers::new(node_count, config.node_index),
+        command: None,
+        node_index: config.node_index,
+        sensor_samples: 0,
+        last_tick: 0,
+        lossless: lockstep,
+    };
+    // Lockstep and bounded: report Finished once every other node has, after a last drain.
+    let finishes = lockstep && config.ticks > 0;
+    let tick_ns = config.tick_ns();
+    let mut phase = NodeState::Ready;
+    let mut allocations_at_start = 0;
+    let progress = |state: &Loop, allocations_at_start: u64, phase: NodeState| Progress {
+        ticks: state.sensor_samples,
+        last_tick: state.last_tick,
+        tick_ns,
+        lost: state.lost(),
+        allocations: if phase == NodeState::Ready {
+            0
+        } else {
+            kennel_runtime::alloc_count::allocations() - allocations_at_start
+        },
+    };
+    // Ready is said only once the recorder is connected to every publisher of the run (see
+    // below); the orchestrator starts the run after every node said it.
+    let mut announced = false;
+    let outcome: Result<()> = loop {
+        let started = monotonic_ns();
+        let mut writer_gone = false;
+        let moved = inputs.drain(|sample| {
+            writer_gone |= !state.handle(sample, &writer);
+            Ok(())
+        })?;
+        if phase != NodeState::Ready {
+            heartbeat.loop_max_ns = heartbeat.loop_max_ns.max(monotonic_ns() - started);
+        }
+        if writer_gone {
+            break Ok(());
+        }
+        match state.command.take() {
+            Some(ControlCommand::Stop) => break Ok(()),
+            Some(ControlCommand::Connect) if phase == NodeState::Ready => {
+                // Every port of the run exists now: a receive pass connects to them all.
+                inputs.drain(|sample| {
+                    state.handle(sample, &writer);
+                    Ok(())
+                })?;
+                heartbeat.publish(NodeState::Connected, &progress(&state, 0, phase));
+            }
+            Some(ControlCommand::Start) if phase == NodeState::Ready => {
+                phase = NodeState::Running;
+                heartbeat.start_clock();
+                allocations_at_start = kennel_runtime::alloc_count::allocations();
+            }
+            _ => {}
+        }
+        if termination.load(Ordering::Relaxed) {
+            break Ok(());
+        }
+        if finishes && phase == NodeState::Running && state.peers.all_others_done() {
+            // Everything the others published is queued now; take it before saying so.
+            inputs.drain(|sample| {
+                state.handle(sample, &writer);
+                Ok(())
+            })?;
+            phase = NodeState::Finished;
+            heartbeat.publish(phase, &progress(&state, allocations_at_start, phase));
+        }
+        if !announced && (state.peers.all_others_seen() || node_count == 0) {
+            // iceoryx2 connects a subscriber to a publisher on its next receive after the
+            // publisher appeared; until then a lockstep publisher drops what exceeds the
+            // subscriber's buffer instead of waiting. Every node has its publishers open before
+            // it reports, so one more pass now connects them all before any sample flows.
+            inputs.drain(|sample| {
+                state.handle(sample, &writer);
+                Ok(())
+            })?;
+            heartbeat.publish(phase, &progress(&state, 0, phase));
+            announced = true;
+        }
+        if announced {
+            heartbeat.if_due(phase, &progress(&state, allocations_at_start, phase));
+        }
+        if moved == 0
+            && let Err(e) = inputs.wait(WAIT_SLICE)
+            && !termination.load(Ordering::Relaxed)
+        {
+            // A signal interrupts the wait; only then is the error no reason to stop unfinished.
+            break Err(e);
+        }
+    };
+    // Stopped (or interrupted): whatever is still queued belongs to the run.
+    inputs.drain(|sample| {
+        state.handle(sample, &writer);
+        Ok(())
+    })?;
+    let final_progress = progress(&state, allocations_at_start, phase);
+    let recording = match writer.join() {
+        Ok(r) => r,
+        Err(e) => {
+            heartbeat.publish(NodeState::Failed, &final_progress);
+            return Err(e.context(format!("writing {path}")));
+        }
+    };
+    outcome?;
+    let received = recording.received();
+    let messages = recording.messages();
+    let missed = state.loss.missed();
+    if let Err(e) = recording.finish(&missed, &state.dropped) {
+        heartbeat.publish(NodeState::Failed, &final_progress);
+        bail!("finishing {path}: {e}");
+    }
+    report(&path, messages, &received, &missed, &state.dropped);
+    heartbeat.publish(NodeState::Stopped, &final_progress);
+    Ok(())
+}
+
+/// One line for the run's log; losses on the data topics get a line each.
+fn report(path: &str, messages: u64, received: &[u64; 8], missed: &[u64; 8], dropped: &[u64; 8]) {
+    eprintln!(
+        "recorder: wrote {messages} messages ({} samples) to {path}",
+        received.iter().sum::<u64>()
+    );
+    for (i, topic) in topics::ALL.iter().enumerate() {
+        let lost = missed[i] + dropped[i];
+        if lost > 0 {
+            let why = if LOSSY_TOPICS.contains(topic) {
+                "lossy by design"
+            } else {
+                "could not keep up"
+            };
+            eprintln!(
+                "recorder: {topic}: {lost} samples not recorded ({} overwritten before read, {} dropped while the writer was behind; {why})",
+                missed[i], dropped[i]
+            );
+        }
+    }
+}

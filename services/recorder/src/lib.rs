@@ -1,0 +1,24 @@
+//! Recording of a kennel run into one MCAP file that Foxglove and the ROS 2 tools decode
+//! natively: every wire sample on a `kennel_msgs/msg/<Type>` channel (ros2msg schema, CDR body
+//! byte-identical to the `#[repr(C)]` sample), plus standard ROS 2 messages derived from the
+//! samples (IMU, joint states, odometry, the trunk transform, foot wrenches).
+//!
+//! The library has no iceoryx2 in it: the `recorder` node binary receives the samples and hands
+//! them to a [`Recording`]; `kennel inspect` reads files back with [`inspect`].
+
+mod cdr;
+pub mod derived;
+mod error;
+pub mod inspect;
+mod loss;
+mod raw;
+mod recording;
+pub mod run_info;
+mod sample;
+pub mod schemas;
+
+pub use error::RecorderError;
+pub use loss::LossCounter;
+pub use raw::channel_topic;
+pub use recording::{LOSSY_TOPICS, Recording, RecordingOptions, TopicCounts};
+pub use sample::Sample;

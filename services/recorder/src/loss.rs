@@ -1,0 +1,65 @@
+//! Counting samples the recorder never saw: every publisher numbers its samples from 0, so a
+//! gap in one publisher's `seq` is samples overwritten before the recorder read them.
+
+use crate::Sample;
+
+/// Sources tracked per topic; more (controllers during many swaps) share the last slot.
+const SOURCES: usize = 40;
+
+/// Per topic and source, the next `seq` expected and the samples missed.
+pub struct LossCounter {
+    next_seq: [[Option<u64>; SOURCES]; 8],
+    missed: [u64; 8],
+}
+
+impl Default for LossCounter {
+    fn default() -> Self {
+        Self {
+            next_seq: [[None; SOURCES]; 8],
+            missed: [0; 8],
+        }
+    }
+}
+
+impl LossCounter {
+    /// Notes a received sample.
+    pub fn observe(&mut self, sample: &Sample) {
+        let topic = sample.topic_index();
+        let source = (sample.source() as usize).min(SOURCES - 1);
+        let seq = sample.header().seq;
+        let slot = &mut self.next_seq[topic][source];
+        if let Some(expected) = *slot
+            && seq > expected
+        {
+            self.missed[topic] += seq - expected;
+        }
+        // A publisher that subscribed late starts mid-sequence: its first sample is no gap.
+        *slot = Some(seq + 1);
+    }
+
+    /// Samples missed per topic (`shared_types::topics::ALL` order).
+    pub fn missed(&self) -> [u64; 8] {
+        self.missed
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shared_types::SensorSample;
+
+    fn sensor(seq: u64) -> Sample {
+        let mut s = SensorSample::default();
+        s.header.seq = seq;
+        Sample::Sensor(s)
+    }
+
+    #[test]
+    fn counts_gaps_but_not_a_late_start() {
+        let mut loss = LossCounter::default();
+        for seq in [5, 6, 9, 10] {
+            loss.observe(&sensor(seq));
+        }
+        assert_eq!(loss.missed()[0], 2);
+    }
+}

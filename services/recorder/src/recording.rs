@@ -1,0 +1,181 @@
+//! One MCAP file being written: zstd-compressed chunks of bounded size, flushed whole as they
+//! fill (and on request), so a recorder killed mid-run leaves every complete chunk readable.
+
+use crate::derived::DerivedChannels;
+use crate::raw::RawChannels;
+use crate::run_info::RunInfo;
+use crate::{RecorderError, Sample};
+use mcap::records::{MessageHeader, Metadata};
+use mcap::{Attachment, Compression, WriteOptions, Writer};
+use shared_types::topics;
+use std::borrow::Cow;
+use std::collections::BTreeMap;
+use std::fs::File;
+
+#[derive(Debug, Clone)]
+pub struct RecordingOptions {
+    /// Uncompressed bytes per chunk: what a killed recorder can lose at most.
+    pub chunk_size: u64,
+    /// zstd level (1 = fastest; the recorder must keep up with the plant).
+    pub compression_level: u32,
+}
+
+impl Default for RecordingOptions {
+    fn default() -> Self {
+        // ~256 KiB is ~70 ms of a 1 kHz plant's samples plus their derived messages.
+        Self {
+            chunk_size: 256 * 1024,
+            compression_level: 1,
+        }
+    }
+}
+
+/// Topics that drop samples by design, in lockstep too (heartbeats and control).
+pub const LOSSY_TOPICS: [&str; 2] = [topics::NODE_STATUS.name, topics::CONTROL.name];
+
+/// Samples received per topic (`shared_types::topics::ALL` order).
+pub type TopicCounts = [u64; 8];
+
+pub struct Recording {
+    path: String,
+    writer: Writer<File>,
+    raw: RawChannels,
+    derived: DerivedChannels,
+    received: TopicCounts,
+    messages: u64,
+}
+
+impl Recording {
+    /// Creates the file and writes the run's metadata and attachments ahead of any message.
+    pub fn create(
+        path: &str,
+        options: &RecordingOptions,
+        info: &RunInfo,
+    ) -> Result<(Self, Vec<String>), RecorderError> {
+        let io = |source| RecorderError::Io {
+            path: path.to_string(),
+            source,
+        };
+        if let Some(dir) = std::path::Path::new(path)
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+        {
+            std::fs::create_dir_all(dir).map_err(io)?;
+        }
+        // Unbuffered on purpose: chunks are buffered whole in memory (no seeking) and written
+        // with one call each, so what reaches the file is complete chunks, never a half one
+        // sitting in a user-space buffer when the process dies.
+        let file = File::create(path).map_err(io)?;
+        let mut writer = WriteOptions::new()
+            .profile("ros2")
+            .library(concat!("kennel-recorder ", env!("CARGO_PKG_VERSION")))
+            .compression(Some(Compression::Zstd))
+            .compression_level(options.compression_level)
+            .chunk_size(Some(options.chunk_size))
+            .disable_seeking(true)
+            .create(file)?;
+        for (name, metadata) in info.metadata() {
+            writer.write_metadata(&Metadata { name, metadata })?;
+        }
+        let (attachments, warnings) = info.attachments();
+        for a in attachments {
+            writer.attach(&Attachment {
+                log_time: 0,
+                create_time: 0,
+                name: a.name,
+                media_type: a.media_type,
+                data: Cow::Owned(a.data),
+            })?;
+        }
+        let raw = RawChannels::register(&mut writer)?;
+        let derived = DerivedChannels::register(&mut writer)?;
+        Ok((
+            Self {
+                path: path.to_string(),
+                writer,
+                raw,
+                derived,
+                received: [0; 8],
+                messages: 0,
+            },
+            warnings,
+        ))
+    }
+
+    pub fn path(&self) -> &str {
+        &self.path
+    }
+
+    /// Samples written per topic so far.
+    pub fn received(&self) -> TopicCounts {
+        self.received
+    }
+
+    /// MCAP messages written so far (raw and derived).
+    pub fn messages(&self) -> u64 {
+        self.messages
+    }
+
+    /// Writes a sample on its raw channel and the standard messages derived from it.
+    pub fn write(&mut self, sample: &Sample) -> Result<(), RecorderError> {
+        let h = *sample.header();
+        let header = |channel_id| MessageHeader {
+            channel_id,
+            // MCAP sequences are 32-bit; they wrap after ~50 days at 1 kHz.
+            sequence: h.seq as u32,
+            log_time: h.sim_time_ns,
+            publish_time: h.publish_wall_ns,
+        };
+        let (channel, body) = self.raw.encode(sample);
+        self.writer.write_to_known_channel(&header(channel), body)?;
+        let mut count = 1;
+        let writer = &mut self.writer;
+        let mut emit = |(channel, body): (u16, &[u8])| {
+            count += 1;
+            writer
+                .write_to_known_channel(&header(channel), body)
+                .map_err(RecorderError::from)
+        };
+        match sample {
+            Sample::Sensor(s) => self.derived.sensor(s, &mut emit)?,
+            Sample::GroundTruth(g) => self.derived.ground_truth(g, &mut emit)?,
+            Sample::Estimate(e) => self.derived.estimate(e, &mut emit)?,
+            _ => {}
+        }
+        self.received[sample.topic_index()] += 1;
+        self.messages += count;
+        Ok(())
+    }
+
+    /// Closes the current chunk now, so a quiet stretch does not leave data unwritten.
+    pub fn flush(&mut self) -> Result<(), RecorderError> {
+        Ok(self.writer.flush()?)
+    }
+
+    /// Writes the closing `kennel.recording` metadata (counts and losses) and the summary.
+    pub fn finish(
+        mut self,
+        missed: &TopicCounts,
+        dropped: &TopicCounts,
+    ) -> Result<(), RecorderError> {
+        let mut metadata = BTreeMap::new();
+        for (i, topic) in topics::ALL.iter().enumerate() {
+            metadata.insert(format!("received.{topic}"), self.received[i].to_string());
+            metadata.insert(format!("missed.{topic}"), missed[i].to_string());
+            metadata.insert(format!("dropped.{topic}"), dropped[i].to_string());
+        }
+        metadata.insert("messages".into(), self.messages.to_string());
+        // Heartbeats and control are lossy by design; completeness is about the data topics.
+        let lossless = |i: &usize| !LOSSY_TOPICS.contains(&topics::ALL[*i]);
+        let complete = (0..8)
+            .filter(lossless)
+            .all(|i| missed[i] == 0 && dropped[i] == 0);
+        metadata.insert("complete".into(), complete.to_string());
+        self.writer.write_metadata(&Metadata {
+            name: "kennel.recording".into(),
+            metadata,
+        })?;
+        self.writer.finish()?;
+        Ok(())
+    }
+}

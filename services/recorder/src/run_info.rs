@@ -1,0 +1,206 @@
+//! What a recording says about its run: metadata records (the run, the graph with every
+//! node's parameters, the seeds, the program version) and attachments (the graph file and the
+//! robot's URDF).
+
+use std::collections::BTreeMap;
+
+/// The robots shipped in robots/, as the plant embeds them.
+const SHIPPED_URDFS: [(&str, &str); 2] = [
+    ("a1", include_str!("../../../robots/a1.urdf")),
+    ("paper-b", include_str!("../../../robots/paper-b.urdf")),
+];
+
+/// The run being recorded.
+#[derive(Debug, Clone, Default)]
+pub struct RunInfo {
+    pub run_id: String,
+    pub clock: String,
+    pub seed: u64,
+    pub tick_rate_hz: f64,
+    pub ticks: u64,
+    /// Where the graph came from (a file path or the embedded default's name).
+    pub graph_source: String,
+    /// The graph's TOML text (empty when the orchestrator did not pass it).
+    pub graph_text: String,
+}
+
+/// An attachment to write: name, media type, bytes.
+pub struct AttachmentData {
+    pub name: String,
+    pub media_type: String,
+    pub data: Vec<u8>,
+}
+
+impl RunInfo {
+    fn graph(&self) -> Option<toml::Table> {
+        self.graph_text.parse::<toml::Table>().ok()
+    }
+
+    /// The graph's `[[node]]` tables.
+    fn nodes(&self) -> Vec<toml::Table> {
+        self.graph()
+            .and_then(|g| g.get("node").and_then(|n| n.as_array()).cloned())
+            .unwrap_or_default()
+            .into_iter()
+            .filter_map(|n| n.as_table().cloned())
+            .collect()
+    }
+
+    /// Nodes in the graph (0 when unknown).
+    pub fn node_count(&self) -> usize {
+        self.nodes().len()
+    }
+
+    /// The plant's `params.robot` (default `a1`), if the graph has a plant.
+    pub fn robot(&self) -> Option<String> {
+        let plant = self
+            .nodes()
+            .into_iter()
+            .find(|n| n.get("kind").and_then(|k| k.as_str()) == Some("sim_plant"))?;
+        let robot = plant
+            .get("params")
+            .and_then(|p| p.get("robot"))
+            .and_then(|r| r.as_str())
+            .unwrap_or("a1");
+        Some(robot.to_string())
+    }
+
+    /// Metadata records: `kennel.run`, `kennel.graph`, `kennel.seeds`.
+    pub fn metadata(&self) -> Vec<(String, BTreeMap<String, String>)> {
+        let mut run = BTreeMap::new();
+        run.insert("run_id".into(), self.run_id.clone());
+        run.insert("clock".into(), self.clock.clone());
+        run.insert("seed".into(), self.seed.to_string());
+        run.insert("tick_rate_hz".into(), self.tick_rate_hz.to_string());
+        run.insert("ticks".into(), self.ticks.to_string());
+        run.insert(
+            "duration_s".into(),
+            (self.ticks as f64 / self.tick_rate_hz).to_string(),
+        );
+        run.insert("kennel_version".into(), env!("CARGO_PKG_VERSION").into());
+        run.insert(
+            "log_time".into(),
+            "sim_time_ns of the sample's plant tick; publish_time is CLOCK_MONOTONIC ns".into(),
+        );
+        if let Some(robot) = self.robot() {
+            run.insert("robot".into(), robot);
+        }
+
+        let mut graph = BTreeMap::new();
+        graph.insert("source".into(), self.graph_source.clone());
+        if let Some(g) = self.graph() {
+            for key in ["name", "clock", "duration_s", "seed", "tick_rate_hz"] {
+                if let Some(v) = g.get(key) {
+                    graph.insert(key.into(), plain(v));
+                }
+            }
+        }
+        let mut seeds = BTreeMap::new();
+        seeds.insert("run".into(), self.seed.to_string());
+        for node in self.nodes() {
+            let name = node
+                .get("name")
+                .and_then(|n| n.as_str())
+                .unwrap_or("?")
+                .to_string();
+            let json = serde_json::to_string(&node).unwrap_or_default();
+            graph.insert(format!("node.{name}"), json);
+            if let Some(params) = node.get("params") {
+                collect_seeds(&name, params, &mut seeds);
+            }
+        }
+        vec![
+            ("kennel.run".into(), run),
+            ("kennel.graph".into(), graph),
+            ("kennel.seeds".into(), seeds),
+        ]
+    }
+
+    /// The graph file and the robot's URDF. A URDF that cannot be read is left out with a
+    /// warning in the returned list, not an error: the recording is still worth having.
+    pub fn attachments(&self) -> (Vec<AttachmentData>, Vec<String>) {
+        let mut out = Vec::new();
+        let mut warnings = Vec::new();
+        if !self.graph_text.is_empty() {
+            let name = std::path::Path::new(&self.graph_source)
+                .file_name()
+                .and_then(|n| n.to_str())
+                .filter(|_| !self.graph_source.starts_with('<'))
+                .unwrap_or("default.toml");
+            out.push(AttachmentData {
+                name: name.to_string(),
+                media_type: "application/toml".into(),
+                data: self.graph_text.clone().into_bytes(),
+            });
+        }
+        if let Some(robot) = self.robot() {
+            let shipped = SHIPPED_URDFS.iter().find(|(n, _)| *n == robot);
+            let urdf = match shipped {
+                Some((_, text)) => Ok(((*text).to_string(), format!("{robot}.urdf"))),
+                None => std::fs::read_to_string(&robot).map(|text| {
+                    let name = std::path::Path::new(&robot)
+                        .file_name()
+                        .and_then(|n| n.to_str())
+                        .unwrap_or("robot.urdf")
+                        .to_string();
+                    (text, name)
+                }),
+            };
+            match urdf {
+                Ok((text, name)) => out.push(AttachmentData {
+                    name,
+                    media_type: "application/xml".into(),
+                    data: text.into_bytes(),
+                }),
+                Err(e) => warnings.push(format!("URDF {robot} not attached: {e}")),
+            }
+        }
+        (out, warnings)
+    }
+}
+
+fn plain(value: &toml::Value) -> String {
+    match value {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// Every parameter named `seed` (at any depth) of a node, as `<node>.<path>`.
+fn collect_seeds(prefix: &str, value: &toml::Value, seeds: &mut BTreeMap<String, String>) {
+    if let Some(table) = value.as_table() {
+        for (key, v) in table {
+            let path = format!("{prefix}.{key}");
+            if key == "seed" || key.ends_with("_seed") {
+                seeds.insert(path.clone(), plain(v));
+            }
+            collect_seeds(&path, v, seeds);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finds_the_robot_and_the_seeds() {
+        let info = RunInfo {
+            seed: 7,
+            graph_source: "g.toml".into(),
+            graph_text: "[[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 1000.0\n\
+                         [node.params.sensors]\nseed = 3\n"
+                .into(),
+            ..RunInfo::default()
+        };
+        assert_eq!(info.robot().as_deref(), Some("a1"));
+        let meta = info.metadata();
+        let seeds = &meta[2].1;
+        assert_eq!(seeds["run"], "7");
+        assert_eq!(seeds["plant.sensors.seed"], "3");
+        let (attachments, warnings) = info.attachments();
+        assert!(warnings.is_empty());
+        let names: Vec<&str> = attachments.iter().map(|a| a.name.as_str()).collect();
+        assert_eq!(names, ["g.toml", "a1.urdf"]);
+    }
+}

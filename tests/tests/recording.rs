@@ -1,0 +1,333 @@
+//! Recording a run into MCAP: the file is read back with the reference Python readers
+//! (`mcap`, `mcap-ros2-support`), every message of every channel decodes, and in lockstep the
+//! counts match the rates and the duration exactly. A recorder stopped by SIGINT finalizes the
+//! file; one killed with SIGKILL leaves its complete chunks readable.
+
+use kennel_tests::{Scratch, binary, kennel, node_pid_with_config, read_mcap, read_summary, text};
+use serde_json::Value;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const TICK_NS: u64 = 1_000_000;
+
+/// The graph of these tests: the plant at 1 kHz and the stand controller at 500 Hz (own file,
+/// so the default graph can change without changing the expected counts).
+fn graph(scratch: &Scratch, clock: &str) -> String {
+    let text = format!(
+        "name = \"recording-test\"\nclock = \"{clock}\"\nduration_s = 1.0\nseed = 1\n\
+         [[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 1000.0\n\
+         [[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 500.0\n\
+         [node.params]\nvariant = \"stand\"\n"
+    );
+    let path = scratch.write("graph.toml", &text);
+    path.to_str().expect("utf-8").to_string()
+}
+
+fn count(channels: &Value, topic: &str) -> u64 {
+    channels[topic]["count"]
+        .as_u64()
+        .unwrap_or_else(|| panic!("no channel {topic} in {channels}"))
+}
+
+/// A topic recorded without a gap from tick 0: `count` samples every `period_ns`, the last
+/// at `(count - 1) * period_ns`.
+fn assert_contiguous(channels: &Value, topic: &str, period_ns: u64) -> u64 {
+    let n = count(channels, topic);
+    assert!(n > 0, "{topic}: no messages");
+    assert_eq!(channels[topic]["first"], 0, "{topic}");
+    let last = channels[topic]["last"].as_u64().expect("last");
+    assert_eq!(
+        last,
+        (n - 1) * period_ns,
+        "{topic}: {n} messages end at {last} ns"
+    );
+    n
+}
+
+fn spawn_kennel(args: &[&str]) -> Child {
+    Command::new(binary("kennel"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn kennel")
+}
+
+fn wait_for_size(path: &Path, bytes: u64, kennel: &mut Child) {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while std::fs::metadata(path).map_or(0, |m| m.len()) < bytes {
+        assert!(
+            kennel.try_wait().expect("poll kennel").is_none(),
+            "kennel exited before the recording grew"
+        );
+        assert!(Instant::now() < deadline, "the recording did not grow");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn wait_with_timeout(mut child: Child, timeout: Duration) -> std::process::Output {
+    let deadline = Instant::now() + timeout;
+    while child.try_wait().expect("poll").is_none() {
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("kennel did not exit within {timeout:?}");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    child.wait_with_output().expect("kennel output")
+}
+
+#[test]
+fn a_lockstep_recording_decodes_and_its_counts_match_the_rates_exactly() {
+    let scratch = Scratch::new("record-lockstep");
+    let mcap = scratch.0.join("run.mcap");
+    let summary = scratch.0.join("summary.json");
+    let graph = graph(&scratch, "lockstep");
+    let out = kennel(&[
+        "run",
+        &graph,
+        "--duration",
+        "1",
+        "--record",
+        mcap.to_str().expect("utf-8"),
+        "--summary-json",
+        summary.to_str().expect("utf-8"),
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+    let rec = read_mcap(&mcap, false);
+    assert_eq!(rec["errors"], Value::Array(vec![]), "decode errors: {rec}");
+    let ch = &rec["channels"];
+    // Plant at 1 kHz, controller at 500 Hz, 1 s of simulated time.
+    for topic in [
+        "/kennel/sensor",
+        "/kennel/ground_truth",
+        "/imu",
+        "/joint_states",
+        "/ground_truth/joint_states",
+        "/ground_truth/odom",
+        "/tf",
+        "/foot_force/FR",
+        "/foot_force/FL",
+        "/foot_force/RR",
+        "/foot_force/RL",
+    ] {
+        assert_eq!(assert_contiguous(ch, topic, TICK_NS), 1000, "{topic}");
+    }
+    assert_eq!(
+        assert_contiguous(ch, "/kennel/joint_command", 2 * TICK_NS),
+        500
+    );
+    // No estimator, terrain evaluator or diagnostics in this graph: channels, no messages.
+    for topic in [
+        "/kennel/estimate",
+        "/kennel/terrain",
+        "/kennel/controller_diagnostics",
+        "/odom",
+    ] {
+        assert_eq!(count(ch, topic), 0, "{topic}");
+    }
+    assert!(count(ch, "/kennel/node_status") >= 3, "{ch}");
+    assert!(count(ch, "/kennel/control") >= 1, "{ch}");
+    assert_eq!(
+        ch["/kennel/sensor"]["schema"],
+        "kennel_msgs/msg/SensorSample"
+    );
+    assert_eq!(ch["/tf"]["schema"], "tf2_msgs/msg/TFMessage");
+
+    let meta = &rec["metadata"];
+    assert_eq!(meta["kennel.run"]["clock"], "lockstep");
+    assert_eq!(meta["kennel.run"]["seed"], "1");
+    assert_eq!(meta["kennel.run"]["ticks"], "1000");
+    assert!(meta["kennel.run"]["kennel_version"].is_string());
+    assert!(meta["kennel.graph"]["node.plant"].is_string(), "{meta}");
+    assert_eq!(meta["kennel.seeds"]["run"], "1");
+    assert_eq!(meta["kennel.recording"]["complete"], "true", "{meta}");
+    assert_eq!(meta["kennel.recording"]["received.sensor"], "1000");
+    let attachments = rec["attachments"].to_string();
+    assert!(
+        attachments.contains("graph.toml") && attachments.contains("a1.urdf"),
+        "{attachments}"
+    );
+
+    // The recorder is a node of the run: stopped cleanly, after recording every tick.
+    let summary = read_summary(&summary);
+    let recorder = summary["nodes"]
+        .as_array()
+        .expect("nodes")
+        .iter()
+        .find(|n| n["name"] == "recorder")
+        .expect("recorder in the summary");
+    assert_eq!(recorder["final_state"], "stopped", "{summary}");
+    assert_eq!(recorder["steps"], 1000);
+    assert_eq!(recorder["fault_events"], 0);
+}
+
+#[test]
+fn kennel_inspect_shows_topics_counts_rates_duration_and_metadata() {
+    let scratch = Scratch::new("record-inspect");
+    let mcap = scratch.0.join("run.mcap");
+    let graph = graph(&scratch, "lockstep");
+    let out = kennel(&[
+        "run",
+        &graph,
+        "--duration",
+        "0.5",
+        "--seed",
+        "42",
+        "--record",
+        mcap.to_str().expect("utf-8"),
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+    let out = kennel(&["inspect", mcap.to_str().expect("utf-8")]);
+    assert!(out.status.success(), "{}", text(&out));
+    let report = text(&out);
+    assert!(report.contains("duration 0.500 s"), "{report}");
+    let line = |topic: &str| {
+        report
+            .lines()
+            .find(|l| l.starts_with(&format!("{topic} ")))
+            .unwrap_or_else(|| panic!("no line for {topic}:\n{report}"))
+            .split_whitespace()
+            .map(str::to_string)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(
+        line("/kennel/sensor")[1..],
+        ["kennel_msgs/msg/SensorSample", "500", "1000.0"]
+    );
+    assert_eq!(line("/kennel/joint_command")[2..], ["250", "500.0"]);
+    assert_eq!(line("/tf")[2..], ["500", "1000.0"]);
+    for needle in [
+        "metadata kennel.run:",
+        "  seed = 42",
+        "  clock = lockstep",
+        "metadata kennel.recording:",
+        "  complete = true",
+        "attachment a1.urdf",
+    ] {
+        assert!(report.contains(needle), "lacks {needle:?}:\n{report}");
+    }
+    assert!(!report.contains("incomplete"), "{report}");
+}
+
+#[test]
+fn sigint_finalizes_the_recording_with_every_sample() {
+    let scratch = Scratch::new("record-sigint");
+    let mcap = scratch.0.join("run.mcap");
+    // Unbounded lockstep: runs until interrupted.
+    let graph = graph(&scratch, "lockstep");
+    let mut child = spawn_kennel(&[
+        "run",
+        &graph,
+        "--duration",
+        "0",
+        "--record",
+        mcap.to_str().expect("utf-8"),
+    ]);
+    wait_for_size(&mcap, 300_000, &mut child);
+    // SAFETY: SIGINT to the kennel process this test started.
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let out = wait_with_timeout(child, Duration::from_secs(30));
+    assert!(out.status.success(), "{}", text(&out));
+    // The footer and summary are there: the indexed reader needs them.
+    let rec = read_mcap(&mcap, false);
+    assert_eq!(rec["errors"], Value::Array(vec![]), "{rec}");
+    assert_eq!(rec["truncated"], Value::Null);
+    let ch = &rec["channels"];
+    let ticks = assert_contiguous(ch, "/kennel/sensor", TICK_NS);
+    assert!(ticks > 100, "{ticks}");
+    assert_eq!(
+        assert_contiguous(ch, "/kennel/ground_truth", TICK_NS),
+        ticks
+    );
+    assert_eq!(assert_contiguous(ch, "/tf", TICK_NS), ticks);
+    // The controller's commands of every even tick the plant reached.
+    let commands = assert_contiguous(ch, "/kennel/joint_command", 2 * TICK_NS);
+    assert!(
+        commands.abs_diff(ticks.div_ceil(2)) <= 1,
+        "{commands} vs {ticks}"
+    );
+    assert_eq!(rec["metadata"]["kennel.recording"]["complete"], "true");
+}
+
+#[test]
+fn a_recorder_killed_with_sigkill_leaves_its_complete_chunks_readable() {
+    let scratch = Scratch::new("record-sigkill");
+    let mcap = scratch.0.join("run.mcap");
+    let mcap_str = mcap.to_str().expect("utf-8");
+    let graph = graph(&scratch, "lockstep");
+    let mut child = spawn_kennel(&["run", &graph, "--duration", "0", "--record", mcap_str]);
+    wait_for_size(&mcap, 500_000, &mut child);
+    let pid = node_pid_with_config("recorder", mcap_str).expect("the recorder process");
+    // SAFETY: SIGKILL to the recorder of the run this test started.
+    unsafe { libc::kill(pid as i32, libc::SIGKILL) };
+    let out = wait_with_timeout(child, Duration::from_secs(60));
+    assert!(!out.status.success(), "a killed node fails the run");
+    assert!(text(&out).contains("recorder"), "{}", text(&out));
+
+    let rec = read_mcap(&mcap, true);
+    assert_eq!(rec["errors"], Value::Array(vec![]), "{rec}");
+    assert!(rec["chunks"].as_u64().expect("chunks") >= 2, "{rec}");
+    let ch = &rec["channels"];
+    // Complete chunks hold a gap-free prefix of the run.
+    let ticks = assert_contiguous(ch, "/kennel/sensor", TICK_NS);
+    assert!(ticks > 100, "{ticks}");
+    // Topics are drained in turns of up to a subscriber buffer (16) each, so the cut between
+    // two chunks can fall between a tick's sensor and ground-truth samples.
+    let gt = assert_contiguous(ch, "/kennel/ground_truth", TICK_NS);
+    assert!(gt.abs_diff(ticks) <= 32, "{gt} vs {ticks}");
+    assert_contiguous(ch, "/tf", TICK_NS);
+    // The metadata and attachments written ahead of the messages are there too.
+    assert_eq!(rec["metadata"]["kennel.run"]["clock"], "lockstep");
+    assert!(rec["attachments"].to_string().contains("a1.urdf"));
+
+    let out = kennel(&["inspect", mcap_str]);
+    assert!(out.status.success(), "{}", text(&out));
+    let report = text(&out);
+    assert!(report.contains("incomplete file"), "{report}");
+    assert!(report.contains("/kennel/sensor"), "{report}");
+}
+
+#[test]
+fn a_realtime_recording_says_what_it_could_not_keep() {
+    let scratch = Scratch::new("record-realtime");
+    let graph = graph(&scratch, "realtime");
+    let mcap = scratch.0.join("run.mcap");
+    let out = kennel(&[
+        "run",
+        &graph,
+        "--duration",
+        "1",
+        "--record",
+        mcap.to_str().expect("utf-8"),
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+    let rec = read_mcap(&mcap, false);
+    assert_eq!(rec["errors"], Value::Array(vec![]), "{rec}");
+    let ch = &rec["channels"];
+    let sensor = count(ch, "/kennel/sensor");
+    assert!(
+        (800..=1100).contains(&sensor),
+        "{sensor} sensor samples in 1 s at 1 kHz"
+    );
+    let recording = &rec["metadata"]["kennel.recording"];
+    let missed: u64 = recording["missed.sensor"]
+        .as_str()
+        .and_then(|s| s.parse().ok())
+        .expect("missed.sensor");
+    let dropped: u64 = recording["dropped.sensor"]
+        .as_str()
+        .and_then(|s| s.parse().ok())
+        .expect("dropped.sensor");
+    assert_eq!(
+        recording["received.sensor"],
+        sensor.to_string().as_str(),
+        "{recording}"
+    );
+    // The file says whether it is complete, and it is exactly when nothing was lost.
+    assert_eq!(
+        recording["complete"],
+        (missed + dropped == 0).to_string().as_str()
+    );
+}
