@@ -220,6 +220,9 @@ impl Supervisor {
             if pending.is_empty() {
                 return Ok(());
             }
+            if self.interrupted.load(Ordering::Relaxed) {
+                bail!("interrupted while the nodes were connecting");
+            }
             if Instant::now() > deadline {
                 bail!(
                     "node(s) {} did not connect their ports within ready_timeout_s",

@@ -1,6 +1,6 @@
 //! Timing of the dynamics on the A1 (plain std::time harness).
 //!
-//!     CARGO_TARGET_DIR=/work/target-robot cargo bench -p robot_model --bench dynamics
+//!     cargo bench -p robot_model --bench dynamics
 //!
 //! Each figure is the median over 15 batches of the mean time per call in a batch, cycling
 //! through 64 pre-generated random states (so branch predictors see varied inputs).

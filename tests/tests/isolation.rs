@@ -107,3 +107,44 @@ fn a_crashed_run_is_cleaned_by_the_next_run() {
         leftover_ipc_files(&run_id)
     );
 }
+
+#[test]
+fn ctrl_c_stops_an_unbounded_lockstep_run_in_order_and_cleanly() {
+    let scratch = Scratch::new("ctrl-c");
+    let graph = kennel_tests::workspace_root().join("graphs/stand.toml");
+    let summary = scratch.0.join("s.json");
+    let mut child = Command::new(binary("kennel"))
+        .args([
+            "run",
+            graph.to_str().expect("utf-8"),
+            "--duration",
+            "0",
+            "--summary-json",
+            summary.to_str().expect("utf-8"),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("kennel run");
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while run_of(child.id())
+        .and_then(|run| node_pid(&run, "controller"))
+        .is_none()
+    {
+        assert!(Instant::now() < deadline, "the run did not start");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    // SAFETY: SIGINT to the kennel process this test started, as Ctrl-C would send.
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let status = child.wait().expect("kennel exits");
+    assert!(status.success(), "kennel exited with {status}");
+    let s = read_summary(&summary);
+    for node in s["nodes"].as_array().expect("nodes") {
+        // Stopped by its Stop command: not failed, not killed after the grace period.
+        assert_eq!(node["final_state"], "stopped", "{node}");
+        assert_eq!(node["exit_code"], 0, "{node}");
+        assert!(node["steps"].as_u64().expect("steps") > 0, "{node}");
+    }
+    assert!(leftover_ipc_files(s["run_id"].as_str().expect("id")).is_empty());
+}

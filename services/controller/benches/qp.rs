@@ -1,7 +1,7 @@
 //! QP solve time, clarabel defaults vs the controller's setup, on paper A's force QP with the
 //! A1 (4 stance feet and a 2-foot trot stance), and the full `vmc` tick in a closed trot.
 //!
-//! `CARGO_TARGET_DIR=/work/target-ctl cargo bench -p controller --bench qp`
+//! `cargo bench -p controller --bench qp`
 //! With `QP_DUMP=path` the problems are also written as JSON for quadprog_compare.py.
 
 // Dense copies of the small CSC matrices are filled by (row, column) index.

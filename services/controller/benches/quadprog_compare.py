@@ -2,7 +2,7 @@
 QuadProg++) on the exact problems of benches/qp.rs and checks it agrees with clarabel.
 
     QP_DUMP=/tmp/qp_problems.json cargo bench -p controller --bench qp
-    /work/main/.venv/bin/python services/controller/benches/quadprog_compare.py /tmp/qp_problems.json
+    .venv/bin/python services/controller/benches/quadprog_compare.py /tmp/qp_problems.json
 
 Problem form (as clarabel's): min 1/2 x'Px + q'x  s.t.  G x <= h.
 quadprog's form: min 1/2 x'Gx - a'x  s.t.  C'x >= b, so a = -q, C = -G', b = -h.

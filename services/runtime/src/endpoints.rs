@@ -2,7 +2,7 @@
 //! orchestrator, the recorder, tests): receive and publish with wake-ups.
 
 use crate::{RuntimeError, TaskError, TopicService, monotonic_ns};
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -62,11 +62,13 @@ impl<T: WireSample + ZeroCopySend> TopicSubscriber<T> {
     }
 
     /// Blocks until a publisher notifies or `timeout` passes, and clears the notifications.
+    /// A signal that interrupts the wait is not an error: the caller checks its termination
+    /// flag next.
     pub fn wait(&self, timeout: Duration) -> Result<(), RuntimeError> {
-        self.listener
-            .timed_wait(|_| {}, timeout)
-            .map(|_| ())
-            .map_err(|e| RuntimeError::ipc(format!("waiting on '{}'", self.topic), e))
+        match self.listener.timed_wait(|_| {}, timeout) {
+            Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
+            Err(e) => Err(RuntimeError::ipc(format!("waiting on '{}'", self.topic), e)),
+        }
     }
 }
 

@@ -186,7 +186,8 @@ impl Node {
                 }
             };
             if !ready {
-                break;
+                // Stopped while waiting: the stop is consumed, so do not wait for another.
+                return Ok(());
             }
             if step_index == 1 {
                 allocations_before_loop =
