@@ -60,7 +60,7 @@ pub fn run(args: AccuracyArgs<'_>) -> Result<()> {
     let from_tick = (args.from_s * 1e9) as u64 / tick_ns.max(1);
     let stop = Arc::new(AtomicBool::new(false));
     let observer_stop = Arc::clone(&stop);
-    let attach = move |run_id: &str| {
+    let attach = move |run_id: &str, _started| {
         let (ready_tx, ready_rx) = std::sync::mpsc::channel();
         let run_id = run_id.to_string();
         let handle =

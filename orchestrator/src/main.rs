@@ -7,6 +7,7 @@ mod inspect;
 mod latency;
 mod launch;
 mod record;
+mod replay;
 mod run_dir;
 mod summary;
 mod supervisor;
@@ -72,6 +73,15 @@ enum Commands {
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
+    },
+    /// Replay one node of a recorded lockstep run: a fresh process of it gets the recorded
+    /// inputs, and its outputs must match the recorded ones bit for bit.
+    Replay {
+        /// The recording (`kennel run --record`).
+        recording: PathBuf,
+        /// The node to replay (kind estimator or controller).
+        #[arg(long)]
+        node: String,
     },
     /// Forward/inverse dynamics and mass matrix of a robot for JSON Lines states on stdin.
     Dynamics {
@@ -144,6 +154,7 @@ fn real_main() -> Result<()> {
             Ok(())
         }
         Commands::Dynamics { robot } => dynamics::run(&robot),
+        Commands::Replay { recording, node } => replay::run(&recording, &node),
         Commands::Accuracy {
             graph,
             duration,

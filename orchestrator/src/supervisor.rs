@@ -26,6 +26,8 @@ pub struct Supervisor {
     status_rx: TopicSubscriber<NodeStatus>,
     control_tx: TopicPublisher<Control>,
     interrupted: Arc<AtomicBool>,
+    /// Set once every node was told to start (observers that publish wait for it).
+    started: Arc<AtomicBool>,
     // Dropped last: the orchestrator's own iceoryx2 node.
     _iceoryx: iceoryx2::node::Node<iceoryx2::prelude::ipc::Service>,
 }
@@ -55,6 +57,7 @@ impl Supervisor {
             status_rx,
             control_tx,
             interrupted,
+            started: Arc::new(AtomicBool::new(false)),
             _iceoryx: iceoryx,
         })
     }
@@ -82,6 +85,7 @@ impl Supervisor {
         self.wait_ready()?;
         self.connect(ALL_NODES)?;
         self.send(ControlCommand::Start, ALL_NODES)?;
+        self.started.store(true, Ordering::Relaxed);
         self.watch()
     }
 
@@ -436,17 +440,18 @@ pub fn check_clean(run_id: &str) -> Result<()> {
 }
 
 /// Runs a graph to its end and cleans up after it. `attach` runs once the run exists (its id
-/// known, nothing launched yet), e.g. to subscribe an observer to the run's topics; `detach`
+/// known, nothing launched yet), e.g. to subscribe an observer to the run's topics; it gets a
+/// flag set once the nodes' ports are connected and they were told to start; `detach`
 /// gets what it returned after the nodes stopped and before the run's files are checked, so
 /// the observer's own iceoryx2 resources are gone by then.
 pub fn run_graph<T, R>(
     graph: ResolvedGraph,
-    attach: impl FnOnce(&str) -> Result<T>,
+    attach: impl FnOnce(&str, Arc<AtomicBool>) -> Result<T>,
     detach: impl FnOnce(T) -> R,
 ) -> Result<(RunSummary, R)> {
     let mut supervisor = Supervisor::new(graph)?;
     let run_id = supervisor.run_id().to_string();
-    let result = match attach(&run_id) {
+    let result = match attach(&run_id, Arc::clone(&supervisor.started)) {
         Ok(attached) => {
             let summary = supervisor.run();
             let detached = detach(attached);

@@ -18,6 +18,8 @@ pub trait WireSample: WireLayout + core::fmt::Debug + Default {
     fn header(&self) -> &crate::Header;
     /// Mutable access to the header, for the runtime to stamp it.
     fn header_mut(&mut self) -> &mut crate::Header;
+    /// Every field: name, byte offset, size (for reports that name the field that differs).
+    const FIELDS: &'static [(&'static str, usize, usize)];
     /// Zeroes every wall-clock field (the header's and any field named `*_wall_ns`): what
     /// remains is identical between two lockstep runs of the same graph and seed.
     fn clear_wall_times(&mut self);
@@ -127,6 +129,14 @@ macro_rules! wire_sample {
 
         impl $crate::WireSample for $name {
             const TYPE_NAME: &'static str = concat!("kennel::", stringify!($name));
+            const FIELDS: &'static [(&'static str, usize, usize)] = &[
+                ("header", 0, core::mem::size_of::<$crate::Header>()),
+                $((
+                    stringify!($field),
+                    core::mem::offset_of!($name, $field),
+                    core::mem::size_of::<$ty>(),
+                )),*
+            ];
             fn header(&self) -> &$crate::Header {
                 &self.header
             }

@@ -186,8 +186,9 @@ crate::wire_sample! {
         pub gait_phase: [f64; LEGS],
         /// Current step (gait) period, s.
         pub step_period: f64,
-        /// QP solve time, ns.
-        pub qp_solve_time_ns: u64,
+        /// QP solve time on the wall clock, ns (a `*_wall_ns` field: not part of lockstep
+        /// determinism).
+        pub qp_solve_wall_ns: u64,
         /// QP iterations of this tick.
         pub qp_iterations: u32,
         /// QP status: 0 solved, 1 fell back to the previous solution, 2 safe force set.

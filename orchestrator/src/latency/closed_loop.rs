@@ -60,7 +60,7 @@ pub fn run(path: &Path, duration: Option<f64>, json: bool) -> Result<()> {
     resolved = graph::revalidate(&resolved.source, &resolved.text, g)?;
     let stop = Arc::new(AtomicBool::new(false));
     let observer_stop = Arc::clone(&stop);
-    let attach = move |run_id: &str| {
+    let attach = move |run_id: &str, _started| {
         let (ready_tx, ready_rx) = std::sync::mpsc::channel();
         let run_id = run_id.to_string();
         let handle = std::thread::spawn(move || observe(&run_id, &observer_stop, &ready_tx));

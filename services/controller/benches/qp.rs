@@ -275,7 +275,7 @@ fn tick_timing() {
         let elapsed = start.elapsed().as_nanos() as u64;
         if tick > 500 {
             tick_ns.push(elapsed);
-            qp_ns.push(out.diagnostics.qp_solve_time_ns);
+            qp_ns.push(out.diagnostics.qp_solve_wall_ns);
         }
         let c = out.command;
         let act = Actuation {

@@ -310,7 +310,7 @@ impl Vmc {
             diagnostics.actual_momentum[3 + axis] = h_act[axis];
         }
         diagnostics.step_period = self.gait.period();
-        diagnostics.qp_solve_time_ns = qp.solve_time_ns;
+        diagnostics.qp_solve_wall_ns = qp.solve_time_ns;
         diagnostics.qp_iterations = qp.iterations;
         diagnostics.qp_status = qp.status as u32;
         diagnostics.qp_failures = self.qp.failures();

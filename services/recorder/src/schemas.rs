@@ -101,7 +101,7 @@ float64[6] actual_momentum
 float64[12] foot_force
 float64[4] gait_phase
 float64 step_period
-uint64 qp_solve_time_ns
+uint64 qp_solve_wall_ns
 uint32 qp_iterations
 uint32 qp_status
 uint64 qp_failures

@@ -1,0 +1,43 @@
+//! Replay of the estimator and the controller from a recorded lockstep run is bit-identical.
+
+use kennel_tests::{Scratch, kennel, text};
+
+#[test]
+fn replaying_the_estimator_and_the_controller_reproduces_their_outputs() {
+    let scratch = Scratch::new("replay");
+    let recording = scratch.0.join("run.mcap");
+    let rec = recording.to_str().expect("utf-8");
+    // The default graph: plant, estimator, vmc controller.
+    let out = kennel(&["run", "--duration", "3", "--record", rec]);
+    assert!(out.status.success(), "{}", text(&out));
+    for (node, topics) in [
+        ("estimator", vec!["estimate: 3000 samples"]),
+        (
+            "controller",
+            vec![
+                "joint_command: 1500 samples",
+                "controller_diagnostics: 1500 samples",
+            ],
+        ),
+    ] {
+        let out = kennel(&["replay", rec, "--node", node]);
+        let log = text(&out);
+        assert!(out.status.success(), "{node}: {log}");
+        for t in topics {
+            assert!(
+                log.contains(&format!("{t}, bit-identical")),
+                "{node}: {log}"
+            );
+        }
+    }
+    let out = kennel(&["replay", rec, "--node", "plant"]);
+    assert!(!out.status.success());
+    assert!(
+        text(&out).contains("replay supports kinds estimator and controller"),
+        "{}",
+        text(&out)
+    );
+    let out = kennel(&["replay", rec, "--node", "ghost"]);
+    assert!(!out.status.success());
+    assert!(text(&out).contains("no node 'ghost'"), "{}", text(&out));
+}
