@@ -29,7 +29,7 @@ impl Default for ImuNoise {
         Self {
             accel_noise_density: 2.0e-3,
             accel_bias_random_walk: 3.0e-3,
-            accel_vibration_density: 0.07,
+            accel_vibration_density: 0.015,
             gyro_noise_density: 2.4e-4,
             gyro_bias_random_walk: 2.0e-5,
         }

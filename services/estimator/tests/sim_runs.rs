@@ -76,7 +76,7 @@ fn nees_is_not_overconfident() {
     // Upper bounds: the mean of n independent chi2(k) samples is below k + 1.96 sqrt(2k/n) at
     // 97.5 %; the samples are correlated in time, so the bound is doubled (6 and 30): the filter
     // must not be overconfident. Lower bounds: the default tuning is deliberately conservative
-    // (vibration allowance; measured mean NEES 1.2 of 3 and 4.1 of 15), so they only catch a
+    // (vibration allowance; measured mean NEES 1.4 of 3 and 3.3 of 15), so they only catch a
     // covariance blown up by an order of magnitude.
     assert!((0.75..6.0).contains(&mean_p), "mean position NEES {mean_p}");
     let mean_full = sum_full / n;
