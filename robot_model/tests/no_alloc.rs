@@ -2,27 +2,11 @@
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use nalgebra::{SVector, UnitQuaternion, Vector3};
 use robot_model::{Acceleration, BodyId, ExternalForces, Leg, PassiveOptions, RobotState};
 
-struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+// Counts per thread, so the test harness's own threads do not disturb the count.
+kennel_runtime::count_allocations!();
 
 #[test]
 fn dynamics_and_kinematics_do_not_allocate() {
@@ -43,8 +27,7 @@ fn dynamics_and_kinematics_do_not_allocate() {
         Vector3::new(0.2, -0.1, 0.0),
     );
 
-    // Single test in this binary, so the counter only sees this thread's work.
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = kennel_runtime::alloc_count::thread_allocations() as usize;
     let acc = model.forward_dynamics(&s, &tau, &ext);
     let gf = model.inverse_dynamics(&s, &acc, &ext);
     let m = model.mass_matrix(&s);
@@ -69,7 +52,7 @@ fn dynamics_and_kinematics_do_not_allocate() {
         .passive_torques(&s.qd, &PassiveOptions::default())
         .sum();
     checksum += model.joint_names().len() as f64;
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = kennel_runtime::alloc_count::thread_allocations() as usize;
     assert!(checksum.is_finite());
     assert_eq!(
         after - before,

@@ -1,9 +1,6 @@
 //! The per-step calls (terrain queries, contact, sensor sampling, push lookup) must not touch
 //! the heap: a counting global allocator checks it, per thread, for every scenario.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use nalgebra::{UnitQuaternion, Vector3};
 use sim_plant::sensors::{Dropout, GpsConfig};
 use sim_plant::{
@@ -11,40 +8,11 @@ use sim_plant::{
     TerrainConfig,
 };
 
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count() {
-    // try_with: the allocator may run while the thread's locals are being torn down.
-    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-}
-
-// SAFETY: forwards every call unchanged to the system allocator, only counting.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as the caller's.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: same contract as the caller's.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+// Counts per thread, so the test harness's own threads do not disturb the count.
+kennel_runtime::count_allocations!();
 
 fn allocations() -> usize {
-    ALLOCATIONS.with(Cell::get)
+    kennel_runtime::alloc_count::thread_allocations() as usize
 }
 
 #[test]

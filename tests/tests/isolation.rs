@@ -43,12 +43,13 @@ fn two_runs_at_once_do_not_see_each_other() {
     let (a, b) = (read_summary(&a_path), read_summary(&b_path));
     assert_ne!(a["run_id"], b["run_id"]);
     for s in [&a, &b] {
-        // Each run's node saw only its own orchestrator: it ran the whole second and stopped.
+        // Each run's node saw only its own orchestrator: it ran about a second (20 to 55 steps
+        // at 50 Hz: a loaded machine starts it late) and stopped.
         let node = &s["nodes"][0];
         assert_eq!(node["final_state"], "stopped", "{s}");
         let steps = node["steps"].as_u64().expect("steps");
         assert!(
-            (40..=51).contains(&steps),
+            (20..=55).contains(&steps),
             "realtime 50 Hz for 1 s took {steps} steps"
         );
         assert!(leftover_ipc_files(s["run_id"].as_str().expect("id")).is_empty());

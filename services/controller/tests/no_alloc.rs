@@ -5,35 +5,22 @@
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use controller::qp::{ForceQp, QpParams, tuned_settings};
 use controller::{Vmc, VmcParams};
 use nalgebra::{Vector3, Vector6};
 use sim_plant::{Actuation, Scenario};
 
-struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+// Counts per thread, so the test harness's own threads do not disturb the count.
+kennel_runtime::count_allocations!();
 
 /// Allocations of one call of `f`.
 fn count<R>(f: impl FnOnce() -> R) -> (usize, R) {
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = kennel_runtime::alloc_count::thread_allocations() as usize;
     let r = f();
-    (ALLOCATIONS.load(Ordering::SeqCst) - before, r)
+    (
+        kennel_runtime::alloc_count::thread_allocations() as usize - before,
+        r,
+    )
 }
 
 // One test in this binary, so the counter only sees this thread's work.

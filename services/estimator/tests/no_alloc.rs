@@ -1,26 +1,10 @@
 //! The filter step never touches the heap (counted with a wrapping global allocator).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use estimator::{EstimatorConfig, Filter};
 use shared_types::SensorSample;
 
-struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+// Counts per thread, so the test harness's own threads do not disturb the count.
+kennel_runtime::count_allocations!();
 
 #[test]
 fn filter_step_does_not_allocate() {
@@ -41,8 +25,7 @@ fn filter_step_does_not_allocate() {
     }
     let mut nan = s;
     nan.imu_angular_rate[0] = f64::NAN;
-    // Single test in this binary, so the counter only sees this thread's work.
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = kennel_runtime::alloc_count::thread_allocations() as usize;
     let mut checksum = 0.0;
     for k in 0..200u32 {
         s.gps_valid = k.is_multiple_of(100) as u8;
@@ -51,7 +34,7 @@ fn filter_step_does_not_allocate() {
         let e = f.estimate();
         checksum += e.position[2] + e.covariance_diagonal[0];
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = kennel_runtime::alloc_count::thread_allocations() as usize;
     assert!(checksum.is_finite());
     assert_eq!(f.stats().rejected_samples, 1);
     assert_eq!(

@@ -132,14 +132,14 @@ impl<T: WireSample + ZeroCopySend> TopicPublisher<T> {
         };
         // iceoryx2 0.10 heap-allocates one small shared-state `Arc` per loan; counted apart so
         // a task's own allocations stay visible.
-        let before = crate::alloc_count::allocations();
+        let before = crate::alloc_count::thread_allocations();
         let loaned = self.publisher.loan_uninit().map_err(|e| publish_err(&e))?;
         let reached = loaned
             .write_payload(sample)
             .send()
             .map_err(|e| publish_err(&e))?;
         self.notifier.notify().map_err(|e| publish_err(&e))?;
-        crate::alloc_count::attribute_to_ipc(crate::alloc_count::allocations() - before);
+        crate::alloc_count::attribute_to_ipc(crate::alloc_count::thread_allocations() - before);
         self.seq += 1;
         Ok(reached)
     }

@@ -190,8 +190,10 @@ impl Node {
                 return Ok(());
             }
             if step_index == 1 {
-                allocations_before_loop =
-                    (alloc_count::allocations(), alloc_count::ipc_allocations());
+                allocations_before_loop = (
+                    alloc_count::thread_allocations(),
+                    alloc_count::ipc_allocations(),
+                );
             }
             let work_start = monotonic_ns();
             let stamp = self.stamp(tick, work_start, &config);
@@ -218,7 +220,8 @@ impl Node {
             if step_index > 1 {
                 let ipc = alloc_count::ipc_allocations() - allocations_before_loop.1;
                 runner.ipc_allocations = ipc;
-                runner.allocations = alloc_count::allocations() - allocations_before_loop.0 - ipc;
+                runner.allocations =
+                    alloc_count::thread_allocations() - allocations_before_loop.0 - ipc;
             }
             runner.heartbeat_if_due(&mut self.status, NodeState::Running, task, stamp.origin_seq);
             if matches!(self.poll_control()?, Some(ControlCommand::Stop))
