@@ -85,17 +85,23 @@ impl RobotModel {
         dt: f64,
     ) -> RobotState {
         let acc = self.forward_dynamics(state, tau, ext);
-        let lin = state.base_lin_vel + acc.base_lin_acc * dt;
-        let ang = state.base_ang_vel + acc.base_ang_acc * dt;
-        let qd = state.qd + acc.qdd * dt;
-        RobotState {
-            base_pos: state.base_pos + lin * dt,
-            // body-frame angular velocity: right-multiply by the exponential
-            base_quat: state.base_quat * UnitQuaternion::from_scaled_axis(ang * dt),
-            base_lin_vel: lin,
-            base_ang_vel: ang,
-            q: state.q + qd * dt,
-            qd,
-        }
+        integrate_semi_implicit(state, &acc, dt)
+    }
+}
+
+/// Semi-implicit (symplectic) Euler from an already computed acceleration: velocities first,
+/// then positions with the new velocities; the base-frame angular velocity rotates the
+/// quaternion on the right (exponential map).
+pub fn integrate_semi_implicit(state: &RobotState, acc: &Acceleration, dt: f64) -> RobotState {
+    let lin = state.base_lin_vel + acc.base_lin_acc * dt;
+    let ang = state.base_ang_vel + acc.base_ang_acc * dt;
+    let qd = state.qd + acc.qdd * dt;
+    RobotState {
+        base_pos: state.base_pos + lin * dt,
+        base_quat: state.base_quat * UnitQuaternion::from_scaled_axis(ang * dt),
+        base_lin_vel: lin,
+        base_ang_vel: ang,
+        q: state.q + qd * dt,
+        qd,
     }
 }

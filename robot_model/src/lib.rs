@@ -52,6 +52,7 @@ mod state;
 mod urdf;
 
 pub use error::{IkError, ModelError};
+pub use integrator::integrate_semi_implicit;
 pub use kinematics::{BodyPoses, CentroidalMomentum};
 pub use model::{
     BODY_COUNT, BodyId, DEFAULT_FOOT_RADIUS, DOF, GRAVITY, JOINT_COUNT, JointLimits, Leg, LegLink,

@@ -14,6 +14,7 @@ pub mod plant;
 pub mod push;
 pub mod sensors;
 pub mod terrain;
+pub mod wire;
 pub mod world;
 
 pub use config::PlantWorldConfig;

@@ -245,7 +245,7 @@ impl Plant {
         }
         let total = tau + self.model.passive_torques(&self.state.qd, &self.passive);
         let acc = self.model.forward_dynamics(&self.state, &total, &ext);
-        self.state = semi_implicit_euler(&self.state, &acc, dt);
+        self.state = robot_model::integrate_semi_implicit(&self.state, &acc, dt);
         self.time += dt;
         tau
     }
@@ -342,21 +342,4 @@ fn initial_state(model: &RobotModel, world: &PlantWorld, initial: &InitialState)
         .fold(f64::NEG_INFINITY, f64::max);
     state.base_pos.z = lift;
     state
-}
-
-/// Semi-implicit (symplectic) Euler from an already computed acceleration: velocities first,
-/// then positions with the new velocities; the body-frame angular velocity rotates the
-/// quaternion on the right.
-fn semi_implicit_euler(state: &RobotState, acc: &robot_model::Acceleration, dt: f64) -> RobotState {
-    let lin = state.base_lin_vel + acc.base_lin_acc * dt;
-    let ang = state.base_ang_vel + acc.base_ang_acc * dt;
-    let qd = state.qd + acc.qdd * dt;
-    RobotState {
-        base_pos: state.base_pos + lin * dt,
-        base_quat: state.base_quat * UnitQuaternion::from_scaled_axis(ang * dt),
-        base_lin_vel: lin,
-        base_ang_vel: ang,
-        q: state.q + qd * dt,
-        qd,
-    }
 }

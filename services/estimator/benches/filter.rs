@@ -7,27 +7,9 @@ use std::time::Instant;
 
 use estimator::{EstimatorConfig, Filter};
 use shared_types::SensorSample;
-use sim_plant::{Actuation, InitialState, PhysicsConfig, Plant, PlantWorldConfig, TickOutput};
+use sim_plant::{Actuation, InitialState, PhysicsConfig, Plant, PlantWorldConfig};
 
 const DT: f64 = 0.001;
-
-fn sample(out: &TickOutput) -> SensorSample {
-    let mut s = SensorSample {
-        imu_specific_force: out.imu.accel.into(),
-        imu_angular_rate: out.imu.gyro.into(),
-        joint_position: out.encoders.position,
-        joint_velocity: out.encoders.velocity,
-        joint_torque: out.measured_torque,
-        foot_normal_force: out.foot_contact.force,
-        gps_position: out.gps.position.into(),
-        gps_valid: out.gps.valid as u8,
-        ..SensorSample::default()
-    };
-    for (flag, c) in s.foot_contact.iter_mut().zip(out.foot_contact.contact) {
-        *flag = c as u8;
-    }
-    s
-}
 
 fn sway(t: f64) -> Actuation {
     let tau = std::f64::consts::TAU;
@@ -65,10 +47,10 @@ fn record(seconds: f64) -> Vec<SensorSample> {
     let mut plant = Plant::new(model, &world, physics, &initial, DT).expect("plant");
     let n = (seconds / DT) as usize;
     let mut out = Vec::with_capacity(n + 1);
-    out.push(sample(&plant.sense()));
+    out.push(sim_plant::wire::sensor_sample(&plant.sense()));
     for _ in 0..n {
         plant.advance(Some(&sway(plant.time())));
-        out.push(sample(&plant.sense()));
+        out.push(sim_plant::wire::sensor_sample(&plant.sense()));
     }
     out
 }

@@ -24,23 +24,9 @@ pub fn plant(scenario: &str, x0: f64, extra_toml: &str) -> Plant {
     Plant::new(model, &world, PhysicsConfig::default(), &initial, DT).expect("plant")
 }
 
-/// Same conversion as the plant node's (sim_plant/src/bin/sim_plant/wire.rs).
+/// The plant node's own conversion.
 pub fn sensor_sample(out: &TickOutput) -> SensorSample {
-    let mut s = SensorSample {
-        imu_specific_force: out.imu.accel.into(),
-        imu_angular_rate: out.imu.gyro.into(),
-        joint_position: out.encoders.position,
-        joint_velocity: out.encoders.velocity,
-        joint_torque: out.measured_torque,
-        foot_normal_force: out.foot_contact.force,
-        gps_position: out.gps.position.into(),
-        gps_valid: out.gps.valid as u8,
-        ..SensorSample::default()
-    };
-    for (flag, contact) in s.foot_contact.iter_mut().zip(out.foot_contact.contact) {
-        *flag = contact as u8;
-    }
-    s
+    sim_plant::wire::sensor_sample(out)
 }
 
 /// Stand PD of the brief (q_des [0, 0.8, -1.6], kp [180, 180, 300], kd [8, 8, 15]) plus a

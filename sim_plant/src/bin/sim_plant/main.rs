@@ -2,14 +2,13 @@
 //! command and publishes what its sensors see (and, for evaluation only, the ground truth).
 
 mod params;
-mod wire;
 
 use anyhow::{Context, Result};
 use kennel_runtime::{
     ClockMode, InputHandle, Lag, Node, OutputHandle, StepContext, Task, TaskError,
 };
 use shared_types::{GroundTruth, JointCommand, SensorSample, topics};
-use sim_plant::Plant;
+use sim_plant::{Plant, wire};
 
 kennel_runtime::count_allocations!();
 

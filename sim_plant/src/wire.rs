@@ -1,7 +1,8 @@
-//! Plant quantities to and from the wire samples (conventions in shared_types).
+//! Plant quantities to and from the wire samples (conventions in shared_types): the node's
+//! mapping, also used by tests and benches that drive the plant in-process.
 
+use crate::{Actuation, Plant, TickOutput};
 use shared_types::{GroundTruth, JointCommand, SensorSample};
-use sim_plant::{Actuation, Plant, TickOutput};
 
 /// Which command the plant applied over the last tick, for latency tracing.
 #[derive(Debug, Clone, Copy)]
