@@ -15,6 +15,7 @@ pub const DEFAULT_GRAPH_NAME: &str = "<embedded graphs/default.toml>";
 pub const KINDS: &[(&str, &str)] = &[
     ("sim_plant", "sim_plant"),
     ("estimator", "estimator"),
+    ("terrain", "terrain"),
     ("controller", "controller"),
     ("recorder", "recorder"),
 ];

@@ -1,0 +1,299 @@
+//! Paper A's online terrain complexity: per gait cycle `m`, the spread `D_m` of the swing
+//! feet's touch-down errors (x, y vs the desired foothold, z vs the leg's previous touch-down),
+//! the spread `d_m` of the centroidal linear-momentum error over the last `q + 1` ticks, their
+//! window-normalized values `D_sigma`, `d_sigma`, and `C_m = rho D_sigma + theta d_sigma`.
+
+use crate::config::{ComplexityConfig, ConfigError};
+use crate::ring::Ring;
+
+/// The result of one gait cycle, per axis (x, y, z).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CycleComplexity {
+    /// D_m: spread of the normalized foothold errors (dimensionless).
+    pub foothold_spread: [f64; 3],
+    /// d_m: spread of the momentum error, kg m/s.
+    pub momentum_spread: [f64; 3],
+    /// D_sigma in [0, 1].
+    pub foothold_sigma: [f64; 3],
+    /// d_sigma in [0, 1].
+    pub momentum_sigma: [f64; 3],
+    /// C_m in [0, 1].
+    pub complexity: [f64; 3],
+    /// Touch-downs that contributed to the x / y spread of this cycle.
+    pub touchdowns: usize,
+}
+
+/// Accumulates one gait cycle at a time; all storage is allocated in [`Self::new`].
+#[derive(Debug, Clone)]
+pub struct ComplexityEstimator {
+    cfg: ComplexityConfig,
+    /// Normalized x, y error of this cycle's first touch-down per leg.
+    xy_error: [[f64; 2]; 4],
+    xy_valid: [bool; 4],
+    /// Normalized z change vs the leg's previous touch-down.
+    z_error: [f64; 4],
+    z_valid: [bool; 4],
+    /// Height of each leg's last touch-down, m (None before the first).
+    last_touchdown_z: [Option<f64>; 4],
+    momentum_error: Ring<[f64; 3]>,
+    foothold_history: Ring<[f64; 3]>,
+    momentum_history: Ring<[f64; 3]>,
+    last: CycleComplexity,
+}
+
+/// Population mean and standard deviation of `values[i]` where `valid[i]`, with weights.
+fn weighted_mean_std(values: &[f64; 4], valid: &[bool; 4], weights: &[f64; 4]) -> (f64, f64) {
+    let mut wsum = 0.0;
+    let mut sum = 0.0;
+    for i in 0..4 {
+        if valid[i] {
+            wsum += weights[i];
+            sum += weights[i] * values[i];
+        }
+    }
+    // No (weighted) sample: no evidence of roughness this cycle.
+    if wsum <= 0.0 {
+        return (0.0, 0.0);
+    }
+    let mean = sum / wsum;
+    let mut var = 0.0;
+    for i in 0..4 {
+        if valid[i] {
+            var += weights[i] * (values[i] - mean).powi(2);
+        }
+    }
+    (mean, (var / wsum).sqrt())
+}
+
+/// `value / max(max - min, floor)` over the window, clamped to [0, 1].
+fn normalize(history: &Ring<[f64; 3]>, value: [f64; 3], floor: f64) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    for (axis, o) in out.iter_mut().enumerate() {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for h in history.iter() {
+            lo = lo.min(h[axis]);
+            hi = hi.max(h[axis]);
+        }
+        let range = if history.is_empty() { 0.0 } else { hi - lo };
+        *o = (value[axis] / range.max(floor)).clamp(0.0, 1.0);
+    }
+    out
+}
+
+impl ComplexityEstimator {
+    /// A new estimator; fails on an invalid configuration.
+    pub fn new(cfg: ComplexityConfig) -> Result<Self, ConfigError> {
+        cfg.validate()?;
+        Ok(Self {
+            momentum_error: Ring::new(cfg.momentum_window + 1),
+            foothold_history: Ring::new(cfg.normalization_cycles),
+            momentum_history: Ring::new(cfg.normalization_cycles),
+            cfg,
+            xy_error: [[0.0; 2]; 4],
+            xy_valid: [false; 4],
+            z_error: [0.0; 4],
+            z_valid: [false; 4],
+            last_touchdown_z: [None; 4],
+            last: CycleComplexity::default(),
+        })
+    }
+
+    /// A touch-down of `leg` (0..4) at `actual`, planned at `desired` (world, m). Only the
+    /// first touch-down per leg per cycle counts, so contact chatter does not add samples.
+    /// Out-of-range legs are ignored.
+    pub fn touchdown(&mut self, leg: usize, actual: [f64; 3], desired: [f64; 3]) {
+        if leg >= 4 || self.xy_valid[leg] {
+            return;
+        }
+        let l = self.cfg.length_scale;
+        self.xy_error[leg] = [
+            (actual[0] - desired[0]) / l[0],
+            (actual[1] - desired[1]) / l[1],
+        ];
+        self.xy_valid[leg] = true;
+        if let Some(prev) = self.last_touchdown_z[leg] {
+            self.z_error[leg] = (actual[2] - prev) / l[2];
+            self.z_valid[leg] = true;
+        }
+        self.last_touchdown_z[leg] = Some(actual[2]);
+    }
+
+    /// One tick's centroidal linear momentum, desired and actual (kg m/s).
+    pub fn push_momentum(&mut self, desired: [f64; 3], actual: [f64; 3]) {
+        self.momentum_error.push([
+            desired[0] - actual[0],
+            desired[1] - actual[1],
+            desired[2] - actual[2],
+        ]);
+    }
+
+    /// Closes the current gait cycle: computes D_m, d_m, the normalized spreads and C_m, and
+    /// starts the next cycle.
+    pub fn end_cycle(&mut self) -> CycleComplexity {
+        let ones = [1.0; 4];
+        let mut d_big = [0.0; 3];
+        for (axis, d) in d_big.iter_mut().enumerate().take(2) {
+            let values = [
+                self.xy_error[0][axis],
+                self.xy_error[1][axis],
+                self.xy_error[2][axis],
+                self.xy_error[3][axis],
+            ];
+            *d = weighted_mean_std(&values, &self.xy_valid, &ones).1;
+        }
+        d_big[2] = weighted_mean_std(&self.z_error, &self.z_valid, &self.cfg.leg_weights).1;
+
+        let mut d_small = [0.0; 3];
+        let n = self.momentum_error.len();
+        if n > 0 {
+            let mut mean = [0.0; 3];
+            for e in self.momentum_error.iter() {
+                for a in 0..3 {
+                    mean[a] += e[a] / n as f64;
+                }
+            }
+            for e in self.momentum_error.iter() {
+                for a in 0..3 {
+                    d_small[a] += (e[a] - mean[a]).powi(2) / n as f64;
+                }
+            }
+            for d in &mut d_small {
+                *d = d.sqrt();
+            }
+        }
+
+        // The current cycle is part of its own normalization window.
+        self.foothold_history.push(d_big);
+        self.momentum_history.push(d_small);
+        let fs = normalize(&self.foothold_history, d_big, self.cfg.foothold_range_floor);
+        let ms = normalize(
+            &self.momentum_history,
+            d_small,
+            self.cfg.momentum_range_floor,
+        );
+        let mut c = [0.0; 3];
+        for a in 0..3 {
+            c[a] = (self.cfg.rho[a] * fs[a] + self.cfg.theta[a] * ms[a]).clamp(0.0, 1.0);
+        }
+        self.last = CycleComplexity {
+            foothold_spread: d_big,
+            momentum_spread: d_small,
+            foothold_sigma: fs,
+            momentum_sigma: ms,
+            complexity: c,
+            touchdowns: self.xy_valid.iter().filter(|v| **v).count(),
+        };
+        self.xy_valid = [false; 4];
+        self.z_valid = [false; 4];
+        self.last
+    }
+
+    /// The last completed cycle (all zero before the first).
+    pub fn last(&self) -> CycleComplexity {
+        self.last
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cfg() -> ComplexityConfig {
+        ComplexityConfig {
+            rho: [0.5, 0.5, 0.5],
+            theta: [0.5, 0.5, 0.5],
+            leg_weights: [1.0; 4],
+            momentum_window: 3,
+            length_scale: [0.1, 0.1, 0.1],
+            normalization_cycles: 3,
+            foothold_range_floor: 1e-3,
+            momentum_range_floor: 1e-3,
+        }
+    }
+
+    /// One cycle whose four legs land +-e, +-e, +-e, +-e off in x (m); y exact.
+    fn cycle_x(est: &mut ComplexityEstimator, e: f64) -> CycleComplexity {
+        for (leg, s) in [1.0, -1.0, 1.0, -1.0].iter().enumerate() {
+            est.touchdown(leg, [s * e, 0.0, 0.0], [0.0, 0.0, 0.0]);
+        }
+        est.push_momentum([0.0; 3], [0.0; 3]);
+        est.end_cycle()
+    }
+
+    #[test]
+    fn foothold_spread_and_normalization_match_hand_computation() {
+        let mut est = ComplexityEstimator::new(cfg()).expect("cfg");
+        // Normalized errors +-0.1, +-0.3, +-0.15: D_m = 0.1, 0.3, 0.15 (mean 0).
+        let c1 = cycle_x(&mut est, 0.01);
+        assert!((c1.foothold_spread[0] - 0.1).abs() < 1e-12);
+        // First cycle: range 0 -> floor 1e-3 -> saturates at 1.
+        assert_eq!(c1.foothold_sigma[0], 1.0);
+        let c2 = cycle_x(&mut est, 0.03);
+        assert!((c2.foothold_spread[0] - 0.3).abs() < 1e-12);
+        // Window {0.1, 0.3}: 0.3 / 0.2 = 1.5 -> clamped to 1.
+        assert_eq!(c2.foothold_sigma[0], 1.0);
+        let c3 = cycle_x(&mut est, 0.015);
+        // Window {0.1, 0.3, 0.15}: D_sigma = 0.15 / 0.2 = 0.75; C = 0.5 * 0.75 + 0.5 * 0.
+        assert!((c3.foothold_sigma[0] - 0.75).abs() < 1e-12);
+        assert!((c3.complexity[0] - 0.375).abs() < 1e-12);
+        assert_eq!(c3.foothold_spread[1], 0.0);
+        assert_eq!(c3.momentum_sigma, [0.0; 3]);
+        assert_eq!(c3.touchdowns, 4);
+        // Window of 3: the 0.1 cycle drops out, {0.3, 0.15, 0.2}: 0.2 / 0.15.
+        let c4 = cycle_x(&mut est, 0.02);
+        assert_eq!(c4.foothold_sigma[0], 1.0);
+        assert_eq!(est.last(), c4);
+    }
+
+    #[test]
+    fn momentum_spread_matches_hand_computation() {
+        let mut est = ComplexityEstimator::new(cfg()).expect("cfg");
+        // q = 3: the window holds 4 ticks.
+        for _ in 0..4 {
+            est.push_momentum([0.0; 3], [0.0; 3]);
+        }
+        let c1 = est.end_cycle();
+        assert_eq!(c1.momentum_spread, [0.0; 3]);
+        for v in [2.0, -2.0, 2.0, -2.0] {
+            est.push_momentum([v, 0.0, 0.0], [0.0; 3]);
+        }
+        let c2 = est.end_cycle();
+        assert!((c2.momentum_spread[0] - 2.0).abs() < 1e-12);
+        assert_eq!(c2.momentum_sigma[0], 1.0);
+        // Error = desired - actual: actual -1, +1 gives +-1, spread 1; window {0, 2, 1}.
+        for v in [-1.0, 1.0, -1.0, 1.0] {
+            est.push_momentum([0.0; 3], [0.0, 0.0, v]);
+        }
+        let c3 = est.end_cycle();
+        assert!((c3.momentum_spread[2] - 1.0).abs() < 1e-12);
+        assert_eq!(c3.momentum_spread[0], 0.0);
+        // z window {0, 0, 1}: 1 / 1 = 1; x window {0, 2, 0}: 0 / 2 = 0.
+        assert_eq!(c3.momentum_sigma[2], 1.0);
+        assert_eq!(c3.momentum_sigma[0], 0.0);
+        assert!((c3.complexity[2] - 0.5).abs() < 1e-12);
+        // No touch-downs at all: D = 0.
+        assert_eq!(c3.foothold_sigma, [0.0; 3]);
+    }
+
+    #[test]
+    fn z_uses_the_previous_touchdown_height_and_leg_weights() {
+        let mut c = cfg();
+        c.leg_weights = [1.0, 1.0, 2.0, 0.0];
+        let mut est = ComplexityEstimator::new(c).expect("cfg");
+        for leg in 0..4 {
+            est.touchdown(leg, [0.0, 0.0, 0.0], [0.0; 3]);
+        }
+        // First cycle: no previous height, z spread 0.
+        assert_eq!(est.end_cycle().foothold_spread[2], 0.0);
+        // Heights change by 0.01, 0.03, 0.02, 5.0 (leg 3 has weight 0): normalized 0.1, 0.3,
+        // 0.2; weighted mean (0.1 + 0.3 + 0.4) / 4 = 0.2; variance (0.01 + 0.01 + 0) / 4.
+        for (leg, z) in [0.01, 0.03, 0.02, 5.0].iter().enumerate() {
+            est.touchdown(leg, [0.0, 0.0, *z], [0.0; 3]);
+            // Chatter: a second touch-down in the same cycle is ignored.
+            est.touchdown(leg, [0.0, 0.0, 9.0], [0.0; 3]);
+        }
+        est.touchdown(7, [0.0; 3], [0.0; 3]);
+        let c2 = est.end_cycle();
+        assert!((c2.foothold_spread[2] - (0.02f64 / 4.0).sqrt()).abs() < 1e-12);
+    }
+}

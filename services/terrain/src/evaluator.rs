@@ -1,0 +1,207 @@
+//! The per-tick terrain evaluator: (estimate, contact flags, controller diagnostics) ->
+//! [`TerrainAssessment`]. Gait cycles end when leg 0's scheduled phase wraps around.
+
+use crate::complexity::ComplexityEstimator;
+use crate::config::{ConfigError, TerrainConfig};
+use crate::orientation::optimal_orientation;
+use crate::support::support_normal;
+use crate::tci::{TciEstimator, support_angles};
+use shared_types::{ControllerDiagnostics, Estimate, TerrainAssessment};
+use thiserror::Error;
+
+/// An input the evaluator refused; its state is unchanged.
+#[derive(Debug, Error, PartialEq)]
+pub enum EvalError {
+    /// A field the evaluator reads is NaN or infinite.
+    #[error("non-finite input field `{0}`")]
+    NonFinite(&'static str),
+    /// The estimate's orientation quaternion has (near) zero norm.
+    #[error("orientation quaternion has zero norm")]
+    ZeroQuaternion,
+}
+
+/// Counters for the node's heartbeat.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct EvaluatorStats {
+    /// Ticks whose inputs were refused.
+    pub rejected_inputs: u64,
+    /// Ticks the support normal could not be computed (kept the previous one).
+    pub support_fallbacks: u64,
+    /// Completed gait cycles.
+    pub cycles: u64,
+}
+
+/// A phase drop larger than this is a wrap-around (1 -> 0), not jitter.
+const WRAP_DROP: f64 = 0.5;
+
+/// The terrain evaluator; all storage is allocated in [`Self::new`].
+#[derive(Debug, Clone)]
+pub struct Evaluator {
+    cfg: TerrainConfig,
+    complexity: ComplexityEstimator,
+    tci: TciEstimator,
+    prev_phase: Option<f64>,
+    prev_contact: Option<[bool; 4]>,
+    normal: [f64; 3],
+    assessment: TerrainAssessment,
+    stats: EvaluatorStats,
+}
+
+fn check(values: &[f64], name: &'static str) -> Result<(), EvalError> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(EvalError::NonFinite(name))
+    }
+}
+
+impl Evaluator {
+    /// A new evaluator; fails on an invalid configuration.
+    pub fn new(cfg: TerrainConfig) -> Result<Self, ConfigError> {
+        cfg.validate()?;
+        Ok(Self {
+            complexity: ComplexityEstimator::new(cfg.complexity.clone())?,
+            tci: TciEstimator::new(cfg.taac.clone())?,
+            cfg,
+            prev_phase: None,
+            prev_contact: None,
+            normal: [0.0, 0.0, 1.0],
+            assessment: TerrainAssessment {
+                support_normal: [0.0, 0.0, 1.0],
+                ..TerrainAssessment::default()
+            },
+            stats: EvaluatorStats::default(),
+        })
+    }
+
+    /// One tick. `foot_contact` are the sensor's contact flags (1 = contact). On error the
+    /// inputs are ignored and the previous assessment stays.
+    pub fn step(
+        &mut self,
+        estimate: &Estimate,
+        foot_contact: &[u8; 4],
+        diagnostics: &ControllerDiagnostics,
+    ) -> Result<&TerrainAssessment, EvalError> {
+        let q = match self.check_inputs(estimate, diagnostics) {
+            Ok(q) => q,
+            Err(e) => {
+                self.stats.rejected_inputs += 1;
+                return Err(e);
+            }
+        };
+        let [w, x, y, z] = q;
+        // Body z axis in the world (third column of R(q)) and yaw (ZYX).
+        let body_z = [
+            2.0 * (x * z + w * y),
+            2.0 * (y * z - w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ];
+        let yaw = (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z));
+
+        let contact = foot_contact.map(|c| c != 0);
+        if let Some(prev) = self.prev_contact {
+            for leg in 0..4 {
+                if contact[leg] && !prev[leg] {
+                    let i = 3 * leg;
+                    self.complexity.touchdown(
+                        leg,
+                        [
+                            estimate.foot_position[i],
+                            estimate.foot_position[i + 1],
+                            estimate.foot_position[i + 2],
+                        ],
+                        [
+                            diagnostics.desired_foothold[i],
+                            diagnostics.desired_foothold[i + 1],
+                            diagnostics.desired_foothold[i + 2],
+                        ],
+                    );
+                }
+            }
+        }
+        self.prev_contact = Some(contact);
+        let m = &diagnostics;
+        self.complexity.push_momentum(
+            [
+                m.desired_momentum[0],
+                m.desired_momentum[1],
+                m.desired_momentum[2],
+            ],
+            [
+                m.actual_momentum[0],
+                m.actual_momentum[1],
+                m.actual_momentum[2],
+            ],
+        );
+
+        let phase = diagnostics.gait_phase[0];
+        if let Some(prev) = self.prev_phase
+            && prev - phase > WRAP_DROP
+        {
+            let c = self.complexity.end_cycle();
+            self.stats.cycles += 1;
+            self.assessment.complexity = c.complexity;
+            self.assessment.foothold_sigma = c.foothold_sigma;
+            self.assessment.momentum_sigma = c.momentum_sigma;
+            self.assessment.gait_cycle = self.stats.cycles;
+        }
+        self.prev_phase = Some(phase);
+
+        match support_normal(&estimate.foot_position, &contact, body_z) {
+            Ok(n) => {
+                self.normal = n;
+                self.tci.push(support_angles(n, yaw));
+            }
+            // Swing-heavy or degenerate support: keep the last plane.
+            Err(_) => self.stats.support_fallbacks += 1,
+        }
+        let s = self.tci.index();
+        let rp = self.cfg.taac.reference_roll_pitch;
+        let sup = if self.tci.is_empty() {
+            rp
+        } else {
+            self.tci.mean_angles()
+        };
+        self.assessment.support_normal = self.normal;
+        self.assessment.terrain_complexity_index = s;
+        self.assessment.desired_orientation =
+            optimal_orientation([rp[0], rp[1], yaw], [sup[0], sup[1], yaw], s);
+        Ok(&self.assessment)
+    }
+
+    /// Finiteness of every field read; returns the normalized quaternion.
+    fn check_inputs(
+        &self,
+        estimate: &Estimate,
+        diagnostics: &ControllerDiagnostics,
+    ) -> Result<[f64; 4], EvalError> {
+        check(&estimate.orientation, "estimate.orientation")?;
+        check(&estimate.foot_position, "estimate.foot_position")?;
+        check(
+            &diagnostics.desired_foothold,
+            "diagnostics.desired_foothold",
+        )?;
+        check(
+            &diagnostics.desired_momentum,
+            "diagnostics.desired_momentum",
+        )?;
+        check(&diagnostics.actual_momentum, "diagnostics.actual_momentum")?;
+        check(&diagnostics.gait_phase, "diagnostics.gait_phase")?;
+        let q = estimate.orientation;
+        let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if norm < 1e-9 {
+            return Err(EvalError::ZeroQuaternion);
+        }
+        Ok(q.map(|v| v / norm))
+    }
+
+    /// The current assessment (header left default: the runtime stamps it on publish).
+    pub fn assessment(&self) -> TerrainAssessment {
+        self.assessment
+    }
+
+    /// Counters.
+    pub fn stats(&self) -> EvaluatorStats {
+        self.stats
+    }
+}

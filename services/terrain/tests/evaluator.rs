@@ -1,0 +1,127 @@
+//! The evaluator on a synthetic trot: flat ground scores below rough ground on every axis,
+//! cycles come from the phase wrap, a slope tilts the desired orientation, bad input is refused.
+// Per-axis arrays compared side by side read clearer indexed.
+#![allow(clippy::needless_range_loop)]
+
+mod common;
+
+use common::{CYCLE, FLAT, Noise, ROUGH, Trot};
+use terrain::{EvalError, Evaluator, TerrainConfig};
+
+/// Mean C_m, D_sigma, d_sigma per axis over the last half of `cycles` cycles.
+fn run(noise: Noise, cycles: u64) -> ([f64; 3], Evaluator) {
+    let mut ev = Evaluator::new(TerrainConfig::default()).expect("config");
+    let mut trot = Trot::new(noise, 7);
+    let mut sum = [0.0; 3];
+    let mut last_cycle = 0;
+    for k in 0..cycles * CYCLE {
+        trot.tick(k);
+        let a = *ev
+            .step(&trot.estimate, &trot.contact, &trot.diagnostics)
+            .expect("finite input");
+        if a.gait_cycle != last_cycle {
+            last_cycle = a.gait_cycle;
+            if a.gait_cycle > cycles / 2 {
+                for i in 0..3 {
+                    assert!((0.0..=1.0).contains(&a.complexity[i]));
+                    sum[i] += a.complexity[i];
+                }
+            }
+        }
+    }
+    (sum, ev)
+}
+
+#[test]
+fn flat_ground_is_less_complex_than_rough_ground_in_every_axis() {
+    let (flat, ev) = run(FLAT, 40);
+    // Leg 0's phase wraps once per cycle; the first wrap is at tick CYCLE.
+    assert_eq!(ev.stats().cycles, 39);
+    assert_eq!(ev.assessment().gait_cycle, 39);
+    let (rough, _) = run(ROUGH, 40);
+    // Sums over the last 20 cycles, shown with --nocapture.
+    eprintln!("flat {flat:?} rough {rough:?}");
+    for axis in 0..3 {
+        assert!(
+            flat[axis] < rough[axis],
+            "axis {axis}: {flat:?} vs {rough:?}"
+        );
+    }
+    // The gap is large, not a tie broken by noise.
+    for axis in 0..3 {
+        assert!(
+            rough[axis] > 3.0 * flat[axis],
+            "axis {axis}: {flat:?} vs {rough:?}"
+        );
+    }
+}
+
+#[test]
+fn a_slope_tilts_the_support_normal_and_the_desired_pitch() {
+    let mut ev = Evaluator::new(TerrainConfig::default()).expect("config");
+    let mut trot = Trot::new(
+        Noise {
+            foothold: 0.0,
+            height: 0.0,
+            momentum: 0.0,
+        },
+        1,
+    );
+    trot.slope = 0.2;
+    for k in 0..3 * CYCLE {
+        trot.tick(k);
+        // Standing on all four feet: a diagonal pair alone only fixes a line, not the plane.
+        for leg in 0..4 {
+            let x = trot.estimate.foot_position[3 * leg];
+            trot.estimate.foot_position[3 * leg + 2] = trot.slope * x;
+        }
+        ev.step(&trot.estimate, &[1; 4], &trot.diagnostics)
+            .expect("finite");
+    }
+    let a = ev.assessment();
+    // Plane z = 0.2 x: normal (-0.2, 0, 1) / |.|, pitch atan(-0.2) in the level frame.
+    let n = [-0.2 / 1.04f64.sqrt(), 0.0, 1.0 / 1.04f64.sqrt()];
+    for i in 0..3 {
+        assert!(
+            (a.support_normal[i] - n[i]).abs() < 1e-9,
+            "{:?}",
+            a.support_normal
+        );
+    }
+    // Steady plane: S = gain = 1, so the desired pitch is halfway to the slope's.
+    assert!((a.terrain_complexity_index[1] - 1.0).abs() < 1e-9);
+    let expected = 0.5 * (-0.2f64).atan();
+    assert!(
+        (a.desired_orientation[1] - expected).abs() < 1e-9,
+        "{:?}",
+        a.desired_orientation
+    );
+    assert!(a.desired_orientation[0].abs() < 1e-9);
+    assert_eq!(a.desired_orientation[2], 0.0);
+}
+
+#[test]
+fn non_finite_input_is_refused_and_keeps_the_assessment() {
+    let mut ev = Evaluator::new(TerrainConfig::default()).expect("config");
+    let mut trot = Trot::new(ROUGH, 3);
+    for k in 0..2 * CYCLE + 1 {
+        trot.tick(k);
+        ev.step(&trot.estimate, &trot.contact, &trot.diagnostics)
+            .expect("finite");
+    }
+    let before = ev.assessment();
+    let mut bad = trot.diagnostics;
+    bad.actual_momentum[1] = f64::NAN;
+    assert_eq!(
+        ev.step(&trot.estimate, &trot.contact, &bad),
+        Err(EvalError::NonFinite("diagnostics.actual_momentum"))
+    );
+    let mut zero = trot.estimate;
+    zero.orientation = [0.0; 4];
+    assert_eq!(
+        ev.step(&zero, &trot.contact, &trot.diagnostics),
+        Err(EvalError::ZeroQuaternion)
+    );
+    assert_eq!(ev.stats().rejected_inputs, 2);
+    assert_eq!(ev.assessment(), before);
+}

@@ -1,0 +1,58 @@
+//! The terrain evaluator as a process in the full lockstep stack: it assesses every tick it is
+//! due (its rate), its samples are recorded, and they decode with the reference ROS 2 readers.
+
+use kennel_tests::{Scratch, kennel, read_mcap, text};
+
+#[test]
+fn the_terrain_evaluator_runs_in_the_stack_and_its_assessments_are_recorded() {
+    let scratch = Scratch::new("terrain-graph");
+    let graph = scratch.write(
+        "g.toml",
+        r#"clock = "lockstep"
+duration_s = 4.0
+seed = 1
+[[node]]
+name = "plant"
+kind = "sim_plant"
+rate_hz = 1000.0
+[node.params.terrain]
+scenario = "paper-a-regions"
+[[node]]
+name = "estimator"
+kind = "estimator"
+rate_hz = 1000.0
+[[node]]
+name = "controller"
+kind = "controller"
+rate_hz = 500.0
+[node.params]
+variant = "vmc"
+[[node]]
+name = "terrain"
+kind = "terrain"
+rate_hz = 500.0
+"#,
+    );
+    let recording = scratch.0.join("run.mcap");
+    let out = kennel(&[
+        "run",
+        graph.to_str().expect("utf-8"),
+        "--record",
+        recording.to_str().expect("utf-8"),
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+    let read = read_mcap(&recording, false);
+    assert_eq!(
+        read["errors"].as_array().map_or(0, Vec::len),
+        0,
+        "{}",
+        read["errors"]
+    );
+    let terrain = &read["channels"]["/kennel/terrain"];
+    assert_eq!(terrain["count"], 2000, "{terrain}");
+    assert_eq!(terrain["schema"], "kennel_msgs/msg/TerrainAssessment");
+    assert_eq!(
+        read["channels"]["/kennel/controller_diagnostics"]["count"],
+        2000
+    );
+}
