@@ -228,3 +228,36 @@ pub fn node_pid(run_id: &str, node: &str) -> Option<u32> {
         (found && pid_alive(pid)).then_some(pid)
     })
 }
+
+/// A lockstep graph of the whole stack: the plant at 1 kHz (its `[node.params]` given as TOML
+/// lines), the estimator at 1 kHz, the controller at 500 Hz with `variant`, then `extra` nodes.
+pub fn stack_graph(
+    duration_s: f64,
+    seed: u64,
+    plant_params: &str,
+    variant: &str,
+    extra: &str,
+) -> String {
+    format!(
+        r#"clock = "lockstep"
+duration_s = {duration_s}
+seed = {seed}
+[[node]]
+name = "plant"
+kind = "sim_plant"
+rate_hz = 1000.0
+[node.params]
+{plant_params}
+[[node]]
+name = "estimator"
+kind = "estimator"
+rate_hz = 1000.0
+[[node]]
+name = "controller"
+kind = "controller"
+rate_hz = 500.0
+[node.params]
+variant = "{variant}"
+{extra}"#
+    )
+}

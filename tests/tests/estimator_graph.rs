@@ -1,35 +1,20 @@
 //! The estimator as a process in a real lockstep graph: `kennel accuracy` prints paper B's
 //! Table 1 for the run, and the errors stay within bounds we can defend.
 
-use kennel_tests::{Scratch, kennel, text};
+use kennel_tests::{Scratch, kennel, stack_graph, text};
 
 #[test]
 fn standing_on_the_slope_the_estimate_tracks_the_truth() {
     let scratch = Scratch::new("accuracy");
     let graph = scratch.write(
         "g.toml",
-        r#"clock = "lockstep"
-duration_s = 8.0
-seed = 3
-[[node]]
-name = "plant"
-kind = "sim_plant"
-rate_hz = 1000.0
-[node.params]
-initial = { x = 9.0 }
-[node.params.terrain]
-scenario = "paper-b-slope"
-[[node]]
-name = "estimator"
-kind = "estimator"
-rate_hz = 1000.0
-[[node]]
-name = "controller"
-kind = "controller"
-rate_hz = 500.0
-[node.params]
-variant = "stand"
-"#,
+        &stack_graph(
+            8.0,
+            3,
+            "initial = { x = 9.0 }\n[node.params.terrain]\nscenario = \"paper-b-slope\"",
+            "stand",
+            "",
+        ),
     );
     let out = kennel(&[
         "accuracy",

@@ -1,37 +1,20 @@
 //! The terrain evaluator as a process in the full lockstep stack: it assesses every tick it is
 //! due (its rate), its samples are recorded, and they decode with the reference ROS 2 readers.
 
-use kennel_tests::{Scratch, kennel, read_mcap, text};
+use kennel_tests::{Scratch, kennel, read_mcap, stack_graph, text};
 
 #[test]
 fn the_terrain_evaluator_runs_in_the_stack_and_its_assessments_are_recorded() {
     let scratch = Scratch::new("terrain-graph");
     let graph = scratch.write(
         "g.toml",
-        r#"clock = "lockstep"
-duration_s = 4.0
-seed = 1
-[[node]]
-name = "plant"
-kind = "sim_plant"
-rate_hz = 1000.0
-[node.params.terrain]
-scenario = "paper-a-regions"
-[[node]]
-name = "estimator"
-kind = "estimator"
-rate_hz = 1000.0
-[[node]]
-name = "controller"
-kind = "controller"
-rate_hz = 500.0
-[node.params]
-variant = "vmc"
-[[node]]
-name = "terrain"
-kind = "terrain"
-rate_hz = 500.0
-"#,
+        &stack_graph(
+            4.0,
+            1,
+            "[node.params.terrain]\nscenario = \"paper-a-regions\"",
+            "vmc",
+            "[[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n",
+        ),
     );
     let recording = scratch.0.join("run.mcap");
     let out = kennel(&[

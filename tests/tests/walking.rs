@@ -3,7 +3,7 @@
 //! least 10 m without falling: trunk above 60 % of its standing height, roll and pitch within
 //! 0.6 rad at all times (judged from the ground truth by examples/truth_monitor.rs).
 
-use kennel_tests::{Scratch, example, kennel, text};
+use kennel_tests::{Scratch, example, kennel, stack_graph, text};
 
 /// Trunk height above the terrain of the A1 standing in its stand pose (feet just touching).
 const STANDING_HEIGHT: f64 = 0.28;
@@ -12,32 +12,15 @@ fn trot(scenario: &str, seconds: f64) -> (f64, f64, f64, f64) {
     let scratch = Scratch::new(&format!("walk-{scenario}"));
     let graph = scratch.write(
         "g.toml",
-        &format!(
-            r#"clock = "lockstep"
-duration_s = {seconds}
-seed = 2
-[[node]]
-name = "plant"
-kind = "sim_plant"
-rate_hz = 1000.0
-[node.params.terrain]
-scenario = "{scenario}"
-[[node]]
-name = "estimator"
-kind = "estimator"
-rate_hz = 1000.0
-[[node]]
-name = "controller"
-kind = "controller"
-rate_hz = 500.0
-[node.params]
-variant = "vmc"
-[[node]]
-name = "monitor"
-command = ["{monitor}"]
-rate_hz = 100.0
-"#,
-            monitor = example("truth_monitor").display()
+        &stack_graph(
+            seconds,
+            2,
+            &format!("[node.params.terrain]\nscenario = \"{scenario}\""),
+            "vmc",
+            &format!(
+                "[[node]]\nname = \"monitor\"\ncommand = [\"{}\"]\nrate_hz = 100.0\n",
+                example("truth_monitor").display()
+            ),
         ),
     );
     let out = kennel(&["run", graph.to_str().expect("utf-8")]);

@@ -7,33 +7,14 @@ use std::time::Instant;
 
 use estimator::{EstimatorConfig, Filter};
 use shared_types::SensorSample;
-use sim_plant::{Actuation, InitialState, PhysicsConfig, Plant, PlantWorldConfig};
+use sim_plant::{InitialState, PhysicsConfig, Plant, PlantWorldConfig};
 
 const DT: f64 = 0.001;
 
-fn sway(t: f64) -> Actuation {
-    let tau = std::f64::consts::TAU;
-    let ramp = ((t - 1.0) / 2.0).clamp(0.0, 1.0);
-    let mut a = Actuation {
-        tau_ff: [0.0; 12],
-        q_des: [0.0; 12],
-        qd_des: [0.0; 12],
-        kp: [0.0; 12],
-        kd: [0.0; 12],
-    };
-    for leg in 0..4 {
-        let phase = if leg < 2 { 0.0 } else { tau / 4.0 };
-        let bob = ramp * 0.15 * (tau * 0.5 * t + phase).sin();
-        let hip = ramp * 0.08 * (tau * 0.35 * t).sin();
-        let q = [hip, 0.8 + bob, -1.6 - 2.0 * bob];
-        for k in 0..3 {
-            a.q_des[3 * leg + k] = q[k];
-            a.kp[3 * leg + k] = [180.0, 180.0, 300.0][k];
-            a.kd[3 * leg + k] = [8.0, 8.0, 15.0][k];
-        }
-    }
-    a
-}
+// The tests' scripted sway, so the benchmark times the filter on the motion the tests check.
+#[path = "../tests/common/mod.rs"]
+mod common;
+use common::sway;
 
 fn record(seconds: f64) -> Vec<SensorSample> {
     let world: PlantWorldConfig =
