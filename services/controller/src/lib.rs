@@ -13,8 +13,10 @@ pub mod swing;
 pub mod variant;
 pub mod vmc;
 pub mod vmc_params;
+pub mod whole_body;
 
 pub use error::ControllerError;
 pub use input::ControlInput;
-pub use vmc::{Vmc, VmcOutput};
+pub use vmc::Vmc;
+pub use whole_body::{ControlOutput, WholeBody};
 pub use vmc_params::VmcParams;

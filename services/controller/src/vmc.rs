@@ -4,7 +4,7 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
 use robot_model::{Leg, RobotModel};
-use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS};
+use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, TerrainAssessment};
 
 use crate::error::ControllerError;
 use crate::gait::Gait;
@@ -12,15 +12,10 @@ use crate::input::ControlInput;
 use crate::qp::{ForceQp, QpOutput, tuned_settings};
 use crate::swing::{SwingProfile, foothold};
 use crate::vmc_params::VmcParams;
+use crate::whole_body::{ControlOutput, WholeBody};
 
 const GRAVITY_Z: f64 = 9.81;
 
-/// What one tick produced.
-#[derive(Debug, Clone, Copy)]
-pub struct VmcOutput {
-    pub command: JointCommand,
-    pub diagnostics: ControllerDiagnostics,
-}
 
 /// References fixed at the first tick.
 #[derive(Debug, Clone, Copy)]
@@ -138,7 +133,7 @@ impl Vmc {
 
     /// One control tick at time `t` (s). Never allocates; never fails (a non-finite input
     /// gives a damping-only command).
-    pub fn tick(&mut self, t: f64, input: &ControlInput, instance: u64) -> VmcOutput {
+    pub fn tick(&mut self, t: f64, input: &ControlInput, instance: u64) -> ControlOutput {
         let mut command = JointCommand {
             controller_instance: instance,
             ..JointCommand::default()
@@ -149,7 +144,7 @@ impl Vmc {
         };
         if !input.is_finite() {
             command.kd = [self.params.swing_joint_kd; JOINTS];
-            return VmcOutput {
+            return ControlOutput {
                 command,
                 diagnostics,
             };
@@ -314,9 +309,25 @@ impl Vmc {
         diagnostics.qp_iterations = qp.iterations;
         diagnostics.qp_status = qp.status as u32;
         diagnostics.qp_failures = self.qp.failures();
-        VmcOutput {
+        ControlOutput {
             command,
             diagnostics,
         }
+    }
+}
+
+impl WholeBody for Vmc {
+    fn tick(
+        &mut self,
+        t: f64,
+        input: &ControlInput,
+        _terrain: Option<&TerrainAssessment>,
+        instance: u64,
+    ) -> ControlOutput {
+        Vmc::tick(self, t, input, instance)
+    }
+
+    fn qp_failures(&self) -> u64 {
+        Vmc::qp_failures(self)
     }
 }

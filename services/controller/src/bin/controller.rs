@@ -3,11 +3,13 @@
 use anyhow::{Context, Result};
 use controller::stand::{Stand, StandParams};
 use controller::variant::Variant;
-use controller::{ControlInput, Vmc, VmcParams};
+use controller::{ControlInput, Vmc, VmcParams, WholeBody};
 use kennel_runtime::{InputHandle, Lag, Node, OutputHandle, StepContext, Task, TaskError};
 use robot_model::RobotModel;
 use serde::Deserialize;
-use shared_types::{ControllerDiagnostics, Estimate, JointCommand, SensorSample, topics};
+use shared_types::{
+    ControllerDiagnostics, Estimate, JointCommand, SensorSample, TerrainAssessment, topics,
+};
 
 kennel_runtime::count_allocations!();
 
@@ -62,18 +64,20 @@ impl Task for StandTask {
     }
 }
 
-/// The `vmc` variant on the estimator's output and the joint encoders / contact switches.
-struct VmcTask {
-    vmc: Vmc,
+/// A walking variant on the estimator's output, the joint encoders / contact switches and,
+/// if it adapts to the terrain, the terrain evaluator's newest assessment.
+struct WholeBodyTask<C: WholeBody> {
+    controller: C,
     instance: u64,
     estimate: InputHandle<Estimate>,
     sensor: InputHandle<SensorSample>,
+    terrain: Option<InputHandle<TerrainAssessment>>,
     command: OutputHandle<JointCommand>,
     diagnostics: OutputHandle<ControllerDiagnostics>,
     rejected: u64,
 }
 
-impl Task for VmcTask {
+impl<C: WholeBody> Task for WholeBodyTask<C> {
     fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), TaskError> {
         let (Some(estimate), Some(sensor)) = (
             ctx.input(&self.estimate).copied(),
@@ -81,12 +85,15 @@ impl Task for VmcTask {
         ) else {
             return Ok(());
         };
+        let terrain = self.terrain.as_ref().and_then(|t| ctx.input(t).copied());
         // A non-finite estimate is not acted on: no command, so the plant damps safely.
         let Some(input) = ControlInput::from_estimate(&estimate, &sensor) else {
             self.rejected += 1;
             return Ok(());
         };
-        let out = self.vmc.tick(ctx.sim_time(), &input, self.instance);
+        let out = self
+            .controller
+            .tick(ctx.sim_time(), &input, terrain.as_ref(), self.instance);
         ctx.publish(&self.command, out.command)?;
         ctx.publish(&self.diagnostics, out.diagnostics)
     }
@@ -96,8 +103,35 @@ impl Task for VmcTask {
     }
 
     fn fault_events(&self) -> u64 {
-        self.vmc.qp_failures()
+        self.controller.qp_failures()
     }
+}
+
+/// Wires `controller` to its topics and runs it until the orchestrator stops the node.
+fn run_whole_body<C: WholeBody>(mut node: Node, controller: C, instance: u64) -> Result<()> {
+    let estimate = node.input(topics::ESTIMATE, Lag::SameTick)?;
+    let sensor = node.input(topics::SENSOR, Lag::SameTick)?;
+    // The terrain evaluator reads this controller's diagnostics of the same tick, so its
+    // assessment can only be the previous tick's (a same-tick input would deadlock).
+    let terrain = if controller.uses_terrain() {
+        Some(node.input(topics::TERRAIN, Lag::Ticks(1))?)
+    } else {
+        None
+    };
+    let command = node.output(topics::JOINT_COMMAND)?;
+    let diagnostics = node.output(topics::CONTROLLER_DIAGNOSTICS)?;
+    let task = WholeBodyTask {
+        controller,
+        instance,
+        estimate,
+        sensor,
+        terrain,
+        command,
+        diagnostics,
+        rejected: 0,
+    };
+    node.run(task)?;
+    Ok(())
 }
 
 fn main() -> std::process::ExitCode {
@@ -122,20 +156,7 @@ fn run() -> Result<()> {
         Variant::Vmc => {
             let model = load_robot(&params.robot)?;
             let vmc = Vmc::new(model, params.vmc).context("params.vmc")?;
-            let estimate = node.input(topics::ESTIMATE, Lag::SameTick)?;
-            let sensor = node.input(topics::SENSOR, Lag::SameTick)?;
-            let command = node.output(topics::JOINT_COMMAND)?;
-            let diagnostics = node.output(topics::CONTROLLER_DIAGNOSTICS)?;
-            let task = VmcTask {
-                vmc,
-                instance: params.instance,
-                estimate,
-                sensor,
-                command,
-                diagnostics,
-                rejected: 0,
-            };
-            node.run(task)?;
+            run_whole_body(node, vmc, params.instance)?;
         }
     }
     Ok(())

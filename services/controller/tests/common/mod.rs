@@ -1,13 +1,16 @@
-//! Closed loop of the simulated A1 and a controller in one process (no IPC): plant at 1 kHz,
-//! controller at 500 Hz on the plant's TRUE state.
+//! Closed loop of a simulated robot and a controller in one process (no IPC): plant at 1 kHz,
+//! controller at 500 Hz on the plant's TRUE state, the terrain evaluator (if the variant reads
+//! it) at the controller's rate on the same state.
 #![allow(dead_code)] // each test binary uses a different subset
 
 use std::path::PathBuf;
 
-use controller::{ControlInput, Vmc, VmcParams};
+use controller::{ControlInput, Vmc, VmcParams, WholeBody};
 use robot_model::{RobotModel, RobotState};
+use shared_types::{ControllerDiagnostics, Estimate};
 use sim_plant::{
-    Actuation, InitialState, PhysicsConfig, Plant, PlantWorldConfig, Scenario, TerrainConfig,
+    Actuation, InitialState, PhysicsConfig, Plant, PlantWorldConfig, Push, PushSchedule, Scenario,
+    TerrainConfig,
 };
 
 pub fn a1() -> RobotModel {
@@ -15,13 +18,27 @@ pub fn a1() -> RobotModel {
     RobotModel::from_urdf_file(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// Paper B's robot (`robots/paper-b.urdf`).
+pub fn paper_b() -> RobotModel {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../robots/paper-b.urdf");
+    RobotModel::from_urdf_file(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
 pub fn plant(scenario: Scenario) -> Plant {
+    plant_of(a1(), scenario, &[])
+}
+
+/// A plant of `model` on `scenario` with `pushes`.
+pub fn plant_of(model: RobotModel, scenario: Scenario, pushes: &[Push]) -> Plant {
     let world = PlantWorldConfig {
         terrain: TerrainConfig::named(scenario, 0),
+        pushes: PushSchedule {
+            pushes: pushes.to_vec(),
+        },
         ..PlantWorldConfig::default()
     };
     Plant::new(
-        a1(),
+        model,
         &world,
         PhysicsConfig::default(),
         &InitialState::default(),
@@ -62,21 +79,67 @@ pub struct WalkResult {
     pub fell_at: Option<f64>,
 }
 
+/// Options of [`walk_controller`].
+#[derive(Debug, Clone, Default)]
+pub struct WalkOptions {
+    /// Joint q/qd and contact flags from the plant's (quantized, noisy) sensors instead of
+    /// the true state; the base state stays true (no estimator here).
+    pub encoders: bool,
+    pub pushes: Vec<Push>,
+}
+
 /// Runs `seconds` of sim time; stops early on a fall (height < 60 %, |roll| or |pitch| > 0.6).
 pub fn walk(scenario: Scenario, params: VmcParams, seconds: f64) -> WalkResult {
     walk_with(scenario, params, seconds, false)
 }
 
-/// [`walk`], with `encoders`: joint q/qd and contact flags from the plant's (quantized, noisy)
-/// sensors instead of the true state; the base state stays true (no estimator here).
+/// [`walk`] of the `vmc` variant on the A1, with `encoders` (see [`WalkOptions::encoders`]).
 pub fn walk_with(
     scenario: Scenario,
     params: VmcParams,
     seconds: f64,
     encoders: bool,
 ) -> WalkResult {
-    let mut plant = plant(scenario);
     let mut vmc = Vmc::new(a1(), params).unwrap_or_else(|e| panic!("{e}"));
+    let options = WalkOptions {
+        encoders,
+        ..WalkOptions::default()
+    };
+    walk_controller(a1(), scenario, &mut vmc, seconds, &options)
+}
+
+/// The plant's true state as the estimator would publish it (what the terrain evaluator reads).
+fn true_estimate(plant: &Plant) -> Estimate {
+    let s = plant.state();
+    let q = s.base_quat.coords; // (x, y, z, w)
+    let mut estimate = Estimate {
+        position: s.base_pos.into(),
+        velocity: s.base_lin_vel.into(),
+        orientation: [q.w, q.x, q.y, q.z],
+        angular_velocity: s.base_ang_vel.into(),
+        ..Estimate::default()
+    };
+    for (i, foot) in plant.model().foot_positions_world(s).iter().enumerate() {
+        estimate.foot_position[3 * i..3 * i + 3].copy_from_slice(foot.as_slice());
+    }
+    estimate
+}
+
+/// Runs `controller` on a plant of `model` for `seconds` of sim time; stops early on a fall
+/// (height < 60 %, |roll| or |pitch| > 0.6).
+pub fn walk_controller(
+    model: RobotModel,
+    scenario: Scenario,
+    controller: &mut dyn WholeBody,
+    seconds: f64,
+    options: &WalkOptions,
+) -> WalkResult {
+    let mut plant = plant_of(model, scenario, &options.pushes);
+    let mut evaluator = controller.uses_terrain().then(|| {
+        terrain::Evaluator::new(terrain::TerrainConfig::default()).unwrap_or_else(|e| panic!("{e}"))
+    });
+    let mut diagnostics = ControllerDiagnostics::default();
+    let encoders = options.encoders;
     let start = *plant.state();
     let terrain_h = |p: &Plant, x: f64, y: f64| p.world().terrain.height(x, y);
     let h0 = start.base_pos.z - terrain_h(&plant, start.base_pos.x, start.base_pos.y);
@@ -108,7 +171,12 @@ pub fn walk_with(
                 input.qd = sensed.encoders.velocity.into();
                 input.contact = sensed.foot_contact.contact;
             }
-            let out = vmc.tick(plant.time(), &input, 1);
+            let terrain = evaluator.as_mut().and_then(|e| {
+                let contact = sensed.foot_contact.contact.map(u8::from);
+                e.step(&true_estimate(&plant), &contact, &diagnostics).ok().copied()
+            });
+            let out = controller.tick(plant.time(), &input, terrain.as_ref(), 1);
+            diagnostics = out.diagnostics;
             let c = out.command;
             actuation = Some(Actuation {
                 tau_ff: c.tau_ff,
@@ -147,7 +215,7 @@ pub fn walk_with(
     result.distance = end.base_pos.x - start.base_pos.x;
     result.lateral = end.base_pos.y - start.base_pos.y;
     result.mean_speed = result.distance / plant.time();
-    result.qp_failures = vmc.qp_failures();
+    result.qp_failures = controller.qp_failures();
     if let Some(x) = x_at_cruise {
         result.cruise_speed = (end.base_pos.x - x) / 10.0;
     }

@@ -1,0 +1,36 @@
+//! The interface every walking variant implements, so the node, the in-process tests and the
+//! benches drive them all the same way.
+
+use shared_types::{ControllerDiagnostics, JointCommand, TerrainAssessment};
+
+use crate::input::ControlInput;
+
+/// What one tick produced.
+#[derive(Debug, Clone, Copy)]
+pub struct ControlOutput {
+    pub command: JointCommand,
+    pub diagnostics: ControllerDiagnostics,
+}
+
+/// A whole-body controller: one call per control tick, no allocation, never fails (a bad
+/// input gives a damping-only command).
+pub trait WholeBody {
+    /// One tick at time `t` (s). `terrain` is the newest terrain assessment, if the variant
+    /// reads one (see [`WholeBody::uses_terrain`]) and one has arrived.
+    fn tick(
+        &mut self,
+        t: f64,
+        input: &ControlInput,
+        terrain: Option<&TerrainAssessment>,
+        instance: u64,
+    ) -> ControlOutput;
+
+    /// True if the variant adapts to the terrain evaluator's output (the node then
+    /// subscribes to it).
+    fn uses_terrain(&self) -> bool {
+        false
+    }
+
+    /// QP / solver failures so far (each fell back to a previous or safe solution).
+    fn qp_failures(&self) -> u64;
+}
