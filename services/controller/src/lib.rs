@@ -6,6 +6,7 @@
 
 pub mod error;
 pub mod gait;
+pub mod ground;
 pub mod input;
 pub mod qp;
 pub mod stand;

@@ -161,37 +161,63 @@ fn dense_upper_csc(n: usize) -> CscMatrix<f64> {
     CscMatrix::new(n, n, colptr, rowval, nzval)
 }
 
-/// Friction pyramid and normal bounds for `k` stance feet: 6 rows `a' f <= b` per foot.
+/// Friction pyramid and normal bounds for `k` stance feet on level ground: 6 rows `a' f <= b`
+/// per foot (see [`pyramid_rows`]).
 pub fn constraint_rows(k: usize, mu: f64, f_min: f64, f_max: f64) -> (CscMatrix<f64>, Vec<f64>) {
-    let (mut rows, mut cols, mut vals) = (Vec::new(), Vec::new(), Vec::new());
-    let mut b = Vec::with_capacity(6 * k);
+    pyramid_rows(k, mu, f_min, f_max, &Vector3::z())
+}
+
+/// Tangent axes (t1, t2) of the ground with unit normal `n`: t1 is world x projected onto the
+/// plane (world y if the plane is near vertical to x), t2 = n x t1.
+pub fn ground_tangents(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    let along_x = Vector3::x() - n * n.x;
+    let t1 = if along_x.norm() > 1e-6 {
+        along_x.normalize()
+    } else {
+        (Vector3::y() - n * n.y).normalize()
+    };
+    (t1, n.cross(&t1))
+}
+
+/// The 6 x 3 block of one foot: t1 f - mu n f, -t1 f - mu n f, t2 f - mu n f, -t2 f - mu n f,
+/// -n f <= -f_min, n f <= f_max. Column `c` of the block, top to bottom (clarabel's CSC order).
+fn pyramid_column(mu: f64, n: &Vector3<f64>, c: usize) -> [f64; 6] {
+    let (t1, t2) = ground_tangents(n);
+    [
+        t1[c] - mu * n[c],
+        -t1[c] - mu * n[c],
+        t2[c] - mu * n[c],
+        -t2[c] - mu * n[c],
+        -n[c],
+        n[c],
+    ]
+}
+
+/// Friction pyramid and normal bounds for `k` stance feet on ground of unit normal `n` (world
+/// frame): the pyramid's axis is the ground normal, so a foot on a slope steeper than atan(mu)
+/// is still held. Every block entry is stored (zeros too), so the same sparsity serves any
+/// normal and a tick can change it with a values-only update.
+pub fn pyramid_rows(
+    k: usize,
+    mu: f64,
+    f_min: f64,
+    f_max: f64,
+    n: &Vector3<f64>,
+) -> (CscMatrix<f64>, Vec<f64>) {
+    let mut colptr = Vec::with_capacity(3 * k + 1);
+    let (mut rowval, mut nzval) = (Vec::with_capacity(18 * k), Vec::with_capacity(18 * k));
+    colptr.push(0);
     for foot in 0..k {
-        let (r, c) = (6 * foot, 3 * foot);
-        // (row offset, column offset, value): fx - mu fz, -fx - mu fz, fy - mu fz, -fy - mu fz,
-        // -fz <= -f_min, fz <= f_max.
-        let entries = [
-            (0, 0, 1.0),
-            (0, 2, -mu),
-            (1, 0, -1.0),
-            (1, 2, -mu),
-            (2, 1, 1.0),
-            (2, 2, -mu),
-            (3, 1, -1.0),
-            (3, 2, -mu),
-            (4, 2, -1.0),
-            (5, 2, 1.0),
-        ];
-        for (dr, dc, v) in entries {
-            rows.push(r + dr);
-            cols.push(c + dc);
-            vals.push(v);
+        for c in 0..3 {
+            rowval.extend(6 * foot..6 * foot + 6);
+            nzval.extend(pyramid_column(mu, n, c));
+            colptr.push(rowval.len());
         }
-        b.extend([0.0, 0.0, 0.0, 0.0, -f_min, f_max]);
     }
-    (
-        CscMatrix::new_from_triplets(6 * k, 3 * k, rows, cols, vals),
-        b,
-    )
+    let b = (0..k)
+        .flat_map(|_| [0.0, 0.0, 0.0, 0.0, -f_min, f_max])
+        .collect();
+    (CscMatrix::new(6 * k, 3 * k, colptr, rowval, nzval), b)
 }
 
 fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
@@ -261,6 +287,9 @@ pub struct ForceQp {
     solvers: Vec<Option<DefaultSolver<f64>>>,
     p_buf: [f64; 78],
     q_buf: [f64; 12],
+    a_buf: [f64; 72],
+    /// Ground normal the solvers' pyramids are built for (per pattern).
+    normals: [Vector3<f64>; 1 << LEGS],
     previous: [Vector3<f64>; LEGS],
     failures: u64,
 }
@@ -301,6 +330,8 @@ impl ForceQp {
             solvers,
             p_buf: [0.0; 78],
             q_buf: [0.0; 12],
+            a_buf: [0.0; 72],
+            normals: [Vector3::z(); 1 << LEGS],
             previous: [Vector3::zeros(); LEGS],
             failures: 0,
         })
@@ -316,12 +347,23 @@ impl ForceQp {
     }
 
     /// Forces for the wrench `b` (world frame, about the COM) with feet at `r` (COM to foot,
-    /// world frame) and the given stance flags.
+    /// world frame) and the given stance flags, on level ground.
     pub fn solve(
         &mut self,
         stance: &[bool; LEGS],
         r: &[Vector3<f64>; LEGS],
         b: &Vector6<f64>,
+    ) -> QpOutput {
+        self.solve_on(stance, r, b, &Vector3::z())
+    }
+
+    /// [`Self::solve`] with the friction pyramids about the ground's unit normal `normal`.
+    pub fn solve_on(
+        &mut self,
+        stance: &[bool; LEGS],
+        r: &[Vector3<f64>; LEGS],
+        b: &Vector6<f64>,
+        normal: &Vector3<f64>,
     ) -> QpOutput {
         let start = Instant::now();
         let mask = (0..LEGS)
@@ -335,8 +377,10 @@ impl ForceQp {
             iterations: 0,
             solve_time_ns: 0,
         };
-        let finite =
-            b.iter().all(|v| v.is_finite()) && r.iter().all(|v| v.iter().all(|x| x.is_finite()));
+        let finite = b.iter().all(|v| v.is_finite())
+            && r.iter().all(|v| v.iter().all(|x| x.is_finite()))
+            && normal.iter().all(|x| x.is_finite())
+            && normal.z > 0.1;
         let Some(Some(solver)) = self.solvers.get_mut(mask) else {
             self.previous = out.forces;
             return out;
@@ -354,8 +398,25 @@ impl ForceQp {
                 &mut self.p_buf[..np],
                 &mut self.q_buf[..n],
             );
+            // A new ground normal rewrites the pyramid's values (same sparsity).
+            let mut updated = true;
+            if (self.normals[mask] - normal).norm() > 1e-9 {
+                let mu = self.params.mu;
+                for c in 0..n {
+                    let column = pyramid_column(mu, normal, c % 3);
+                    self.a_buf[6 * c..6 * c + 6].copy_from_slice(&column);
+                }
+                let na = 6 * n;
+                updated = solver
+                    .update_A(&zip(INDEX[..na].iter(), self.a_buf[..na].iter()))
+                    .is_ok();
+                if updated {
+                    self.normals[mask] = *normal;
+                }
+            }
             // clarabel takes (index, value) iterators without copying them into a Vec.
-            let updated = solver
+            let updated = updated
+                && solver
                 .update_P(&zip(INDEX[..np].iter(), self.p_buf[..np].iter()))
                 .is_ok()
                 && solver

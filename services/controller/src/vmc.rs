@@ -8,6 +8,7 @@ use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, TerrainAss
 
 use crate::error::ControllerError;
 use crate::gait::Gait;
+use crate::ground::GroundPlane;
 use crate::input::ControlInput;
 use crate::qp::{ForceQp, QpOutput, tuned_settings};
 use crate::swing::{SwingProfile, foothold};
@@ -46,6 +47,8 @@ pub struct Vmc {
     foothold: [Vector3<f64>; LEGS],
     /// Height of each foot at its last stance (the ground under it).
     ground_z: [f64; LEGS],
+    /// Plane through the last stance points of the feet.
+    ground: GroundPlane,
 }
 
 fn clamp3(v: Vector3<f64>, limit: &[f64; 3]) -> Vector3<f64> {
@@ -75,6 +78,7 @@ impl Vmc {
             swing_start: [Vector3::zeros(); LEGS],
             foothold: [Vector3::zeros(); LEGS],
             ground_z: [0.0; LEGS],
+            ground: GroundPlane::new([Vector3::zeros(); LEGS]),
             params,
         })
     }
@@ -113,6 +117,7 @@ impl Vmc {
             self.ground_z[leg.index()] = foot.z;
             ground += foot.z / LEGS as f64;
         }
+        self.ground = GroundPlane::new(self.swing_start);
         let inertia = match self.params.inertia {
             Some(d) => diag(&d),
             None => self.model.composite_inertia(&input.q).inertia_com,
@@ -171,8 +176,8 @@ impl Vmc {
             self.v_cmd[axis] += (target - self.v_cmd[axis]).clamp(-step, step);
         }
         self.yaw_des += yaw_rate * dt;
-        let r_des = Rotation3::from_axis_angle(&Vector3::z_axis(), self.yaw_des);
-        let v_des = r_des * Vector3::new(self.v_cmd[0], self.v_cmd[1], 0.0);
+        let r_heading = Rotation3::from_axis_angle(&Vector3::z_axis(), self.yaw_des);
+        let v_des = r_heading * Vector3::new(self.v_cmd[0], self.v_cmd[1], 0.0);
         let w_des = Vector3::new(0.0, 0.0, yaw_rate);
         self.p_des += v_des * dt;
         for axis in 0..2 {
@@ -190,8 +195,20 @@ impl Vmc {
             foot_w[i] = input.position + r_wb * foot_b[i];
             if stance[i] {
                 self.ground_z[i] = foot_w[i].z;
+                self.ground.set_foot(i, &foot_w[i]);
             }
         }
+        self.ground.refit(dt / p.ground_time_constant.max(dt));
+        // The trunk follows the ground's slope by `slope_follow` (0: level, paper A's baseline
+        // reading; 1: parallel to the plane), which keeps the legs inside their workspace on
+        // ramps.
+        let (pitch_g, roll_g) = self.ground.pitch_roll(self.yaw_des);
+        let r_des = Rotation3::from_euler_angles(
+            p.slope_follow * roll_g,
+            p.slope_follow * pitch_g,
+            self.yaw_des,
+        );
+        let normal = self.ground.normal();
         let ground = self.ground_z.iter().sum::<f64>() / LEGS as f64;
         self.p_des.z = ground + anchor.height;
 
@@ -220,7 +237,7 @@ impl Vmc {
             torque_des.z,
         );
         let r: [Vector3<f64>; LEGS] = std::array::from_fn(|i| foot_w[i] - com);
-        let qp: QpOutput = self.qp.solve(&stance, &r, &b);
+        let qp: QpOutput = self.qp.solve_on(&stance, &r, &b, &normal);
 
         let r_bw = r_wb.transpose();
         let (t_sw, t_st) = (self.gait.swing_time(), self.gait.stance_time());
@@ -261,6 +278,12 @@ impl Vmc {
                     t_st,
                     &p.foothold_gain,
                     self.swing_start[i].z,
+                );
+                // Land on the fitted ground, not at the lift-off height (ramps, steps).
+                let target = Vector3::new(
+                    target.x,
+                    target.y,
+                    self.ground.height(target.x, target.y),
                 );
                 self.foothold[i] = target;
                 let (p_t, v_t) =

@@ -53,6 +53,10 @@ pub struct VmcParams {
     pub swing_joint_kd: f64,
     /// Joint damping of a stance leg.
     pub stance_joint_kd: f64,
+    /// Fraction of the fitted ground's pitch and roll the trunk follows (0: level).
+    pub slope_follow: f64,
+    /// Time constant of the ground-plane slope filter, s.
+    pub ground_time_constant: f64,
 }
 
 impl Default for VmcParams {
@@ -83,6 +87,8 @@ impl Default for VmcParams {
             swing_joint_kp: 3.0,
             swing_joint_kd: 2.0,
             stance_joint_kd: 0.8,
+            slope_follow: 0.5,
+            ground_time_constant: 0.2,
         }
     }
 }
@@ -111,12 +117,26 @@ impl VmcParams {
                 self.swing_joint_kp,
                 self.swing_joint_kd,
                 self.stance_joint_kd,
+                self.slope_follow,
+                self.ground_time_constant,
             ],
         ];
         if all.iter().any(|s| s.iter().any(|v| !v.is_finite())) {
             return Err(ControllerError::Param {
                 field: "vmc",
                 reason: "every value must be finite".into(),
+            });
+        }
+        if !(0.0..=1.0).contains(&self.slope_follow) {
+            return Err(ControllerError::Param {
+                field: "slope_follow",
+                reason: format!("{} must be in [0, 1]", self.slope_follow),
+            });
+        }
+        if self.ground_time_constant <= 0.0 {
+            return Err(ControllerError::Param {
+                field: "ground_time_constant",
+                reason: format!("{} must be > 0", self.ground_time_constant),
             });
         }
         if let Some(m) = self.mass

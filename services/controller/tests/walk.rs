@@ -12,18 +12,24 @@ fn check(scenario: Scenario, seconds: f64, encoders: bool) {
         velocity: [0.5, 0.0],
         ..VmcParams::default()
     };
+    check_with(scenario, params, seconds, encoders);
+}
+
+fn check_with(scenario: Scenario, params: VmcParams, seconds: f64, encoders: bool) {
     let r = common::walk_with(scenario, params, seconds, encoders);
     println!("{scenario} (encoders: {encoders}): {r:?}");
     assert!(r.fell_at.is_none(), "fell: {r:?}");
     assert!(r.distance >= 10.0, "walked only {:.2} m", r.distance);
     assert!(r.min_height_ratio > 0.6 && r.max_roll < 0.6 && r.max_pitch < 0.6);
     assert_eq!(r.qp_failures, 0, "QP fell back");
-    // Really stepping, not sliding: every foot lifted off about once per gait cycle.
-    let cycles = (seconds / 0.45) as u32;
+    // Really stepping, not sliding: every foot lifted off about once per gait cycle (rough
+    // ground adds a few bounces).
+    let cycles = (seconds / params.gait_period) as u32;
+    let slack = (cycles / 10).max(5);
     assert!(
         r.liftoffs
             .iter()
-            .all(|&n| n + 5 >= cycles && n <= cycles + 5),
+            .all(|&n| n + slack >= cycles && n <= cycles + slack),
         "{:?}",
         r.liftoffs
     );
@@ -35,9 +41,23 @@ fn trots_ten_metres_on_flat() {
     check(Scenario::Flat, 25.0, false);
 }
 
+/// The whole course: regions 1-4 end at 16 m; 70 s at 0.5 m/s reach about 30 m.
 #[test]
-fn trots_ten_metres_on_paper_a_regions() {
-    check(Scenario::PaperARegions, 25.0, false);
+fn trots_the_whole_paper_a_regions_course() {
+    check(Scenario::PaperARegions, 70.0, false);
+}
+
+/// Paper B's slope (0.4 rad for 2-7 m, 0.2 rad for 7-12 m, friction 0.8) and beyond, at
+/// 0.3 m/s with the QP's friction coefficient set to 0.6 for that course's ground (the default
+/// 0.4 is below tan(0.4 rad) = 0.42 and cannot hold the robot on the slope at all).
+#[test]
+fn climbs_the_whole_paper_b_slope() {
+    let mut params = VmcParams {
+        velocity: [0.3, 0.0],
+        ..VmcParams::default()
+    };
+    params.qp.mu = 0.6;
+    check_with(Scenario::PaperBSlope, params, 50.0, false);
 }
 
 #[test]

@@ -173,7 +173,9 @@ pub fn walk_controller(
             }
             let terrain = evaluator.as_mut().and_then(|e| {
                 let contact = sensed.foot_contact.contact.map(u8::from);
-                e.step(&true_estimate(&plant), &contact, &diagnostics).ok().copied()
+                e.step(&true_estimate(&plant), &contact, &diagnostics)
+                    .ok()
+                    .copied()
             });
             let out = controller.tick(plant.time(), &input, terrain.as_ref(), 1);
             diagnostics = out.diagnostics;
