@@ -241,7 +241,10 @@ impl Plant {
             .wrench_at(self.time, &self.state.base_quat);
         self.push_force = push_force;
         if push_force != Vector3::zeros() {
-            ext.add_wrench(BodyId::BASE, push_force, push_moment);
+            // wrench_at's moment is about the trunk origin; add_wrench wants it about the
+            // world origin.
+            let about_origin = push_moment + self.state.base_pos.cross(&push_force);
+            ext.add_wrench(BodyId::BASE, push_force, about_origin);
         }
         let total = tau + self.model.passive_torques(&self.state.qd, &self.passive);
         let acc = self.model.forward_dynamics(&self.state, &total, &ext);

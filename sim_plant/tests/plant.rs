@@ -210,3 +210,32 @@ fn a_standing_robot_reads_gravity_on_its_accelerometer_and_its_joints_are_still(
         "joints move at {max_joint_speed} rad/s while standing"
     );
 }
+
+/// A lateral push at the trunk origin of a robot standing far from the world origin is a pure
+/// force there: it must not yaw the trunk (a moment taken about the wrong point gave
+/// x × F of yaw, ~500 N m at x = 5 m).
+#[test]
+fn a_push_at_the_trunk_origin_does_not_yaw_a_robot_far_from_the_world_origin() {
+    let initial = InitialState {
+        x: 5.0,
+        ..InitialState::default()
+    };
+    let mut world = world(Scenario::Flat, 1);
+    world.pushes.pushes = vec![sim_plant::Push::paper_b_lateral(0.5)];
+    let mut plant = Plant::new(model(), &world, PhysicsConfig::default(), &initial, TICK)
+        .expect("plant builds");
+    let command = stand();
+    let mut max_yaw_rate: f64 = 0.0;
+    for _ in 0..800 {
+        plant.advance(Some(&command));
+        max_yaw_rate = max_yaw_rate.max(plant.state().base_ang_vel.z.abs());
+    }
+    assert!(
+        max_yaw_rate < 0.5,
+        "yaw rate {max_yaw_rate:.2} rad/s from a push through the trunk origin"
+    );
+    assert!(
+        plant.state().base_lin_vel.y > 0.05,
+        "the push moved the robot sideways"
+    );
+}
