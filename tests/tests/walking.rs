@@ -1,5 +1,5 @@
-//! The whole stack in lockstep, each part its own process: the plant, the estimator, and the
-//! `vmc` controller acting on the estimate (never the ground truth). The robot must trot at
+//! The whole stack in lockstep, each part its own process: the plant, the estimator, the
+//! terrain evaluator, and a controller acting on the estimate (never the ground truth). The robot must trot at
 //! least 10 m without falling: trunk above 60 % of its standing height, roll and pitch within
 //! 0.6 rad at all times (judged from the ground truth by examples/truth_monitor.rs).
 
@@ -8,17 +8,28 @@ use kennel_tests::{Scratch, example, kennel, stack_graph, text};
 /// Trunk height above the terrain of the A1 standing in its stand pose (feet just touching).
 const STANDING_HEIGHT: f64 = 0.28;
 
-fn trot(scenario: &str, seconds: f64) -> (f64, f64, f64, f64) {
-    let scratch = Scratch::new(&format!("walk-{scenario}"));
+/// Paper B's slope needs the QP's friction coefficient raised to 0.6 for its 0.8 ground
+/// (tan 0.4 rad = 0.42 > the default 0.4), and is climbed at 0.3 m/s.
+const SLOPE_PARAMS: &str =
+    "[node.params.vmc]\nvelocity = [0.3, 0.0]\n[node.params.vmc.qp]\nmu = 0.6\n";
+
+fn trot(
+    scenario: &str,
+    variant: &str,
+    controller_params: &str,
+    seconds: f64,
+) -> (f64, f64, f64, f64) {
+    let scratch = Scratch::new(&format!("walk-{variant}-{scenario}"));
     let graph = scratch.write(
         "g.toml",
         &stack_graph(
             seconds,
             2,
             &format!("[node.params.terrain]\nscenario = \"{scenario}\""),
-            "vmc",
+            variant,
             &format!(
-                "[[node]]\nname = \"monitor\"\ncommand = [\"{}\"]\nrate_hz = 100.0\n",
+                "{controller_params}\n[[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n\
+                 [[node]]\nname = \"monitor\"\ncommand = [\"{}\"]\nrate_hz = 100.0\n",
                 example("truth_monitor").display()
             ),
         ),
@@ -46,9 +57,19 @@ fn trot(scenario: &str, seconds: f64) -> (f64, f64, f64, f64) {
     )
 }
 
-fn assert_walked(scenario: &str, seconds: f64) {
-    let (distance, min_height, max_roll, max_pitch) = trot(scenario, seconds);
-    assert!(distance >= 10.0, "{scenario}: trotted only {distance:.2} m");
+fn assert_walked(
+    scenario: &str,
+    variant: &str,
+    controller_params: &str,
+    seconds: f64,
+    metres: f64,
+) {
+    let (distance, min_height, max_roll, max_pitch) =
+        trot(scenario, variant, controller_params, seconds);
+    assert!(
+        distance >= metres,
+        "{variant} on {scenario}: trotted only {distance:.2} m"
+    );
     assert!(
         min_height > 0.6 * STANDING_HEIGHT,
         "{scenario}: trunk down to {min_height:.3} m"
@@ -61,10 +82,31 @@ fn assert_walked(scenario: &str, seconds: f64) {
 
 #[test]
 fn vmc_trots_ten_metres_on_flat_ground_on_the_estimate() {
-    assert_walked("flat", 30.0);
+    assert_walked("flat", "vmc", "", 30.0, 10.0);
+}
+
+/// The whole course: its four regions end at 16 m.
+#[test]
+fn vmc_trots_the_whole_paper_a_regions_course_on_the_estimate() {
+    assert_walked("paper-a-regions", "vmc", "", 45.0, 17.0);
 }
 
 #[test]
-fn vmc_trots_ten_metres_over_paper_a_regions_on_the_estimate() {
-    assert_walked("paper-a-regions", 30.0);
+fn vmc_climbs_the_whole_paper_b_slope_on_the_estimate() {
+    assert_walked("paper-b-slope", "vmc", SLOPE_PARAMS, 55.0, 13.0);
+}
+
+#[test]
+fn terrain_vmc_trots_ten_metres_on_flat_ground_on_the_estimate() {
+    assert_walked("flat", "terrain-vmc", "", 30.0, 10.0);
+}
+
+#[test]
+fn terrain_vmc_trots_the_whole_paper_a_regions_course_on_the_estimate() {
+    assert_walked("paper-a-regions", "terrain-vmc", "", 50.0, 17.0);
+}
+
+#[test]
+fn terrain_vmc_climbs_the_whole_paper_b_slope_on_the_estimate() {
+    assert_walked("paper-b-slope", "terrain-vmc", SLOPE_PARAMS, 60.0, 13.0);
 }

@@ -11,6 +11,7 @@ pub mod input;
 pub mod qp;
 pub mod stand;
 pub mod swing;
+pub mod terrain_adapt;
 pub mod variant;
 pub mod vmc;
 pub mod vmc_params;

@@ -10,4 +10,7 @@ pub enum Variant {
     /// Paper A's baseline: trot with virtual model control and the force-distribution QP
     /// (walks >= 10 m on `flat` in tests/walk.rs).
     Vmc,
+    /// Paper A's terrain-complexity VMC: the `vmc` core adapted by the terrain evaluator's
+    /// C_m, D_sigma, d_sigma (needs a `terrain` node in the graph).
+    TerrainVmc,
 }

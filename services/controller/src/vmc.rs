@@ -12,11 +12,11 @@ use crate::ground::GroundPlane;
 use crate::input::ControlInput;
 use crate::qp::{ForceQp, QpOutput, tuned_settings};
 use crate::swing::{SwingProfile, foothold};
+use crate::terrain_adapt::TerrainAdapt;
 use crate::vmc_params::VmcParams;
 use crate::whole_body::{ControlOutput, WholeBody};
 
 const GRAVITY_Z: f64 = 9.81;
-
 
 /// References fixed at the first tick.
 #[derive(Debug, Clone, Copy)]
@@ -49,6 +49,12 @@ pub struct Vmc {
     ground_z: [f64; LEGS],
     /// Plane through the last stance points of the feet.
     ground: GroundPlane,
+    /// Paper A's terrain adaptation (`terrain-vmc`); `None`: the original VMC.
+    adapt: Option<TerrainAdapt>,
+    /// Gait cycle of the last assessment taken.
+    assessed_cycle: Option<u64>,
+    /// Net foot force on the robot of the previous tick (f_pre of F_c).
+    previous_foot_force: Vector3<f64>,
 }
 
 fn clamp3(v: Vector3<f64>, limit: &[f64; 3]) -> Vector3<f64> {
@@ -79,8 +85,19 @@ impl Vmc {
             foothold: [Vector3::zeros(); LEGS],
             ground_z: [0.0; LEGS],
             ground: GroundPlane::new([Vector3::zeros(); LEGS]),
+            adapt: None,
+            assessed_cycle: None,
+            previous_foot_force: Vector3::zeros(),
             params,
         })
+    }
+
+    /// Paper A's terrain-aware VMC (`terrain-vmc`): the same controller adapted by the
+    /// terrain evaluator's assessment ([`crate::terrain_adapt`]).
+    pub fn terrain_aware(model: RobotModel, params: VmcParams) -> Result<Self, ControllerError> {
+        let mut vmc = Self::new(model, params)?;
+        vmc.adapt = Some(TerrainAdapt::new(params.terrain)?);
+        Ok(vmc)
     }
 
     pub fn params(&self) -> &VmcParams {
@@ -96,8 +113,16 @@ impl Vmc {
     }
 
     /// Run-time gait timing change (kept phase).
+    /// Under `terrain-vmc`, `period` is T_f, the period before the terrain shortens it.
     pub fn set_gait_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError> {
-        self.gait.set_timing(period, duty)
+        self.gait.set_timing(period, duty)?;
+        self.params.gait_period = period;
+        self.params.duty_factor = duty;
+        if let Some(adapt) = &self.adapt {
+            let period = adapt.adaptation(period, self.mass).period;
+            self.gait.set_timing(period, duty)?;
+        }
+        Ok(())
     }
 
     pub fn qp_failures(&self) -> u64 {
@@ -136,9 +161,32 @@ impl Vmc {
         anchor
     }
 
-    /// One control tick at time `t` (s). Never allocates; never fails (a non-finite input
-    /// gives a damping-only command).
-    pub fn tick(&mut self, t: f64, input: &ControlInput, instance: u64) -> ControlOutput {
+    /// Takes a new terrain assessment (once per gait cycle): the velocity factors, force
+    /// scaling and compensation gains, and the gait period T_fc.
+    fn take_assessment(&mut self, terrain: Option<&TerrainAssessment>) {
+        let (Some(adapt), Some(a)) = (self.adapt.as_mut(), terrain) else {
+            return;
+        };
+        if self.assessed_cycle == Some(a.gait_cycle) {
+            return;
+        }
+        self.assessed_cycle = Some(a.gait_cycle);
+        adapt.set_assessment(a);
+        let period = adapt.adaptation(self.params.gait_period, self.mass).period;
+        // Only fails on an invalid period, which the clamps in TerrainAdapt rule out.
+        let _ = self.gait.set_timing(period, self.params.duty_factor);
+    }
+
+    /// One control tick at time `t` (s) with the newest terrain assessment (used by
+    /// `terrain-vmc` only). Never allocates; never fails (a non-finite input gives a
+    /// damping-only command).
+    pub fn tick(
+        &mut self,
+        t: f64,
+        input: &ControlInput,
+        terrain: Option<&TerrainAssessment>,
+        instance: u64,
+    ) -> ControlOutput {
         let mut command = JointCommand {
             controller_instance: instance,
             ..JointCommand::default()
@@ -162,6 +210,11 @@ impl Vmc {
         anchor.t_last = t;
         self.anchor = Some(anchor);
 
+        self.take_assessment(terrain);
+        let adaptation = self.adapt.as_mut().map(|a| {
+            a.observe(dt, &input.velocity, &self.previous_foot_force, self.mass);
+            a.adaptation(p.gait_period, self.mass)
+        });
         if !self.gait.running() && t - anchor.t_start >= p.stand_time {
             self.gait.start();
         }
@@ -170,8 +223,13 @@ impl Vmc {
 
         // Command ramp and the desired trajectory of the base.
         let yaw_rate = if running { p.yaw_rate } else { 0.0 };
+        let velocity_scale = adaptation.map_or([1.0; 2], |a| a.velocity_scale);
         for axis in 0..2 {
-            let target = if running { p.velocity[axis] } else { 0.0 };
+            let target = if running {
+                velocity_scale[axis] * p.velocity[axis]
+            } else {
+                0.0
+            };
             let step = p.max_accel * dt;
             self.v_cmd[axis] += (target - self.v_cmd[axis]).clamp(-step, step);
         }
@@ -226,7 +284,12 @@ impl Vmc {
         );
         let inertia_w = r_wb * anchor.inertia * r_wb.transpose();
         let com = input.position + r_wb * self.model.center_of_mass_base(&input.q);
-        let force_des = self.mass * (acc_des + Vector3::new(0.0, 0.0, GRAVITY_Z));
+        // Paper A: b = F_vm - M g + F_c, with terrain-vmc's F_vm scaled by (1 + D_sigma).
+        let mut force_des = self.mass * acc_des;
+        if let Some(a) = adaptation {
+            force_des = force_des.component_mul(&a.force_scale) + a.compensation;
+        }
+        let force_des = force_des + self.mass * Vector3::new(0.0, 0.0, GRAVITY_Z);
         let torque_des = inertia_w * ang_acc_des;
         let b = Vector6::new(
             force_des.x,
@@ -238,6 +301,7 @@ impl Vmc {
         );
         let r: [Vector3<f64>; LEGS] = std::array::from_fn(|i| foot_w[i] - com);
         let qp: QpOutput = self.qp.solve_on(&stance, &r, &b, &normal);
+        self.previous_foot_force = qp.forces.iter().sum();
 
         let r_bw = r_wb.transpose();
         let (t_sw, t_st) = (self.gait.swing_time(), self.gait.stance_time());
@@ -280,11 +344,8 @@ impl Vmc {
                     self.swing_start[i].z,
                 );
                 // Land on the fitted ground, not at the lift-off height (ramps, steps).
-                let target = Vector3::new(
-                    target.x,
-                    target.y,
-                    self.ground.height(target.x, target.y),
-                );
+                let target =
+                    Vector3::new(target.x, target.y, self.ground.height(target.x, target.y));
                 self.foothold[i] = target;
                 let (p_t, v_t) =
                     self.profile
@@ -344,10 +405,14 @@ impl WholeBody for Vmc {
         &mut self,
         t: f64,
         input: &ControlInput,
-        _terrain: Option<&TerrainAssessment>,
+        terrain: Option<&TerrainAssessment>,
         instance: u64,
     ) -> ControlOutput {
-        Vmc::tick(self, t, input, instance)
+        Vmc::tick(self, t, input, terrain, instance)
+    }
+
+    fn uses_terrain(&self) -> bool {
+        self.adapt.is_some()
     }
 
     fn qp_failures(&self) -> u64 {

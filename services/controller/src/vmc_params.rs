@@ -5,6 +5,7 @@ use serde::Deserialize;
 
 use crate::error::ControllerError;
 use crate::qp::QpParams;
+use crate::terrain_adapt::TerrainAdaptParams;
 
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -57,6 +58,8 @@ pub struct VmcParams {
     pub slope_follow: f64,
     /// Time constant of the ground-plane slope filter, s.
     pub ground_time_constant: f64,
+    /// Bounds of paper A's terrain adaptation (`terrain-vmc` only).
+    pub terrain: TerrainAdaptParams,
 }
 
 impl Default for VmcParams {
@@ -89,6 +92,7 @@ impl Default for VmcParams {
             stance_joint_kd: 0.8,
             slope_follow: 0.5,
             ground_time_constant: 0.2,
+            terrain: TerrainAdaptParams::default(),
         }
     }
 }
@@ -96,6 +100,7 @@ impl Default for VmcParams {
 impl VmcParams {
     pub fn validate(&self) -> Result<(), ControllerError> {
         self.qp.validate()?;
+        self.terrain.validate()?;
         let all = [
             self.velocity.as_slice(),
             &self.kp_pos,

@@ -52,7 +52,7 @@ fn tick_allocates_only_inside_clarabel_solve() {
     for tick in 0..3000 {
         let state = *plant.state();
         let input = common::input_of(&plant, &state);
-        let (n, out) = count(|| vmc.tick(plant.time(), &input, 1));
+        let (n, out) = count(|| vmc.tick(plant.time(), &input, None, 1));
         // The first ticks warm clarabel's solvers of each pattern up.
         if tick > 1000 {
             in_tick += n;

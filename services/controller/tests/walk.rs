@@ -87,3 +87,60 @@ fn stands_on_the_qp_forces_alone() {
     );
     assert_eq!(r.liftoffs, [0; 4]);
 }
+
+/// Paper A's `terrain-vmc`, the terrain evaluator in the loop (in-process, on the true state).
+fn check_terrain_vmc(scenario: Scenario, params: VmcParams, seconds: f64, min_distance: f64) {
+    let mut controller = controller::Vmc::terrain_aware(common::a1(), params).expect("builds");
+    let r = common::walk_controller(
+        common::a1(),
+        scenario,
+        &mut controller,
+        seconds,
+        &common::WalkOptions::default(),
+    );
+    println!("terrain-vmc {scenario}: {r:?}");
+    assert!(r.fell_at.is_none(), "fell: {r:?}");
+    assert!(
+        r.distance >= min_distance,
+        "walked only {:.2} m",
+        r.distance
+    );
+    assert!(r.min_height_ratio > 0.6 && r.max_roll < 0.6 && r.max_pitch < 0.6);
+    assert_eq!(r.qp_failures, 0, "QP fell back");
+    assert!(r.max_clearance > 0.04, "feet barely left the ground");
+    // The terrain shortens the gait period below T_f = 0.45 s: more steps than vmc's.
+    let vmc_cycles = (seconds / params.gait_period) as u32;
+    assert!(
+        r.liftoffs.iter().all(|&n| n > vmc_cycles + vmc_cycles / 20),
+        "period not adapted: {:?} lift-offs vs {vmc_cycles} cycles at T_f",
+        r.liftoffs
+    );
+}
+
+#[test]
+fn terrain_vmc_trots_on_flat() {
+    let params = VmcParams {
+        velocity: [0.5, 0.0],
+        ..VmcParams::default()
+    };
+    check_terrain_vmc(Scenario::Flat, params, 30.0, 10.0);
+}
+
+#[test]
+fn terrain_vmc_trots_the_whole_paper_a_regions_course() {
+    let params = VmcParams {
+        velocity: [0.5, 0.0],
+        ..VmcParams::default()
+    };
+    check_terrain_vmc(Scenario::PaperARegions, params, 80.0, 20.0);
+}
+
+#[test]
+fn terrain_vmc_climbs_the_whole_paper_b_slope() {
+    let mut params = VmcParams {
+        velocity: [0.3, 0.0],
+        ..VmcParams::default()
+    };
+    params.qp.mu = 0.6;
+    check_terrain_vmc(Scenario::PaperBSlope, params, 60.0, 13.0);
+}

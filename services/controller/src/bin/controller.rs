@@ -158,6 +158,11 @@ fn run() -> Result<()> {
             let vmc = Vmc::new(model, params.vmc).context("params.vmc")?;
             run_whole_body(node, vmc, params.instance)?;
         }
+        Variant::TerrainVmc => {
+            let model = load_robot(&params.robot)?;
+            let vmc = Vmc::terrain_aware(model, params.vmc).context("params.vmc")?;
+            run_whole_body(node, vmc, params.instance)?;
+        }
     }
     Ok(())
 }
@@ -184,5 +189,10 @@ mod tests {
         assert!(err.is_some_and(|e| e.contains("gait_perid")));
         let stand: Params = toml::from_str("variant = \"stand\"").expect("stand still parses");
         assert_eq!(stand.variant, Variant::Stand);
+        let tv: Params =
+            toml::from_str("variant = \"terrain-vmc\"\n[vmc.terrain]\nmax_complexity = 0.4\n")
+                .expect("terrain-vmc parses");
+        assert_eq!(tv.variant, Variant::TerrainVmc);
+        assert_eq!(tv.vmc.terrain.max_complexity, 0.4);
     }
 }
