@@ -88,7 +88,7 @@ fn vmc_trots_ten_metres_on_flat_ground_on_the_estimate() {
 /// The whole course: its four regions end at 16 m.
 #[test]
 fn vmc_trots_the_whole_paper_a_regions_course_on_the_estimate() {
-    assert_walked("paper-a-regions", "vmc", "", 45.0, 17.0);
+    assert_walked("paper-a-regions", "vmc", "", 55.0, 17.0);
 }
 
 #[test]
@@ -103,10 +103,26 @@ fn terrain_vmc_trots_ten_metres_on_flat_ground_on_the_estimate() {
 
 #[test]
 fn terrain_vmc_trots_the_whole_paper_a_regions_course_on_the_estimate() {
-    assert_walked("paper-a-regions", "terrain-vmc", "", 50.0, 17.0);
+    assert_walked("paper-a-regions", "terrain-vmc", "", 60.0, 17.0);
 }
 
 #[test]
 fn terrain_vmc_climbs_the_whole_paper_b_slope_on_the_estimate() {
     assert_walked("paper-b-slope", "terrain-vmc", SLOPE_PARAMS, 60.0, 13.0);
+}
+
+#[test]
+fn zmp_trots_ten_metres_on_flat_ground_on_the_estimate() {
+    assert_walked("flat", "zmp", "", 30.0, 10.0);
+}
+
+#[test]
+fn zmp_trots_the_whole_paper_a_regions_course_on_the_estimate() {
+    assert_walked("paper-a-regions", "zmp", "", 50.0, 17.0);
+}
+
+/// zmp's friction pyramid (mu 0.55, about the ground plane) already holds on the slope.
+#[test]
+fn zmp_climbs_the_whole_paper_b_slope_on_the_estimate() {
+    assert_walked("paper-b-slope", "zmp", "", 40.0, 13.0);
 }

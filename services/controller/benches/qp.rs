@@ -271,7 +271,7 @@ fn tick_timing() {
             contact: std::array::from_fn(|i| plant.contacts()[i].in_contact),
         };
         let start = Instant::now();
-        let out = vmc.tick(plant.time(), &input, 1);
+        let out = vmc.tick(plant.time(), &input, None, 1);
         let elapsed = start.elapsed().as_nanos() as u64;
         if tick > 500 {
             tick_ns.push(elapsed);

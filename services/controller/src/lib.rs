@@ -16,6 +16,8 @@ pub mod variant;
 pub mod vmc;
 pub mod vmc_params;
 pub mod whole_body;
+pub mod zmp;
+pub mod zmp_params;
 
 pub use error::ControllerError;
 pub use input::ControlInput;

@@ -13,4 +13,7 @@ pub enum Variant {
     /// Paper A's terrain-complexity VMC: the `vmc` core adapted by the terrain evaluator's
     /// C_m, D_sigma, d_sigma (needs a `terrain` node in the graph).
     TerrainVmc,
+    /// Paper A's second baseline: ZMP criterion on the support polygon, closed-form force
+    /// distribution (see docs/papers.md).
+    Zmp,
 }

@@ -224,14 +224,10 @@ impl Vmc {
         // Command ramp and the desired trajectory of the base.
         let yaw_rate = if running { p.yaw_rate } else { 0.0 };
         let velocity_scale = adaptation.map_or([1.0; 2], |a| a.velocity_scale);
-        for axis in 0..2 {
-            let target = if running {
-                velocity_scale[axis] * p.velocity[axis]
-            } else {
-                0.0
-            };
+        for ((v_cmd, v), scale) in self.v_cmd.iter_mut().zip(p.velocity).zip(velocity_scale) {
+            let target = if running { scale * v } else { 0.0 };
             let step = p.max_accel * dt;
-            self.v_cmd[axis] += (target - self.v_cmd[axis]).clamp(-step, step);
+            *v_cmd += (target - *v_cmd).clamp(-step, step);
         }
         self.yaw_des += yaw_rate * dt;
         let r_heading = Rotation3::from_axis_angle(&Vector3::z_axis(), self.yaw_des);

@@ -3,6 +3,8 @@
 use anyhow::{Context, Result};
 use controller::stand::{Stand, StandParams};
 use controller::variant::Variant;
+use controller::zmp::Zmp;
+use controller::zmp_params::ZmpParams;
 use controller::{ControlInput, Vmc, VmcParams, WholeBody};
 use kennel_runtime::{InputHandle, Lag, Node, OutputHandle, StepContext, Task, TaskError};
 use robot_model::RobotModel;
@@ -28,6 +30,8 @@ struct Params {
     stand: StandParams,
     #[serde(default)]
     vmc: VmcParams,
+    #[serde(default)]
+    zmp: ZmpParams,
 }
 
 fn default_instance() -> u64 {
@@ -162,6 +166,11 @@ fn run() -> Result<()> {
             let model = load_robot(&params.robot)?;
             let vmc = Vmc::terrain_aware(model, params.vmc).context("params.vmc")?;
             run_whole_body(node, vmc, params.instance)?;
+        }
+        Variant::Zmp => {
+            let model = load_robot(&params.robot)?;
+            let zmp = Zmp::new(model, params.zmp).context("params.zmp")?;
+            run_whole_body(node, zmp, params.instance)?;
         }
     }
     Ok(())

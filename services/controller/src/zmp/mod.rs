@@ -1,0 +1,670 @@
+//! Paper A's second baseline ("ZMP Control", Table 2): a zero-moment-point stance controller on
+//! the same gait ([`crate::gait`]), swing spline and Raibert foothold ([`crate::swing`]) as the
+//! `vmc` baseline. Paper A does not define it; this is the textbook form:
+//!
+//! 1. Support plane: [`GroundPlane`], the least-squares plane through the four feet's last
+//!    stance points (slopes low-pass filtered). All stance quantities live in its frame
+//!    S = (t1 heading, t2, n normal), origin under the COM, so a slope is "flat ground with
+//!    tilted gravity" and the friction pyramid is about the plane's normal.
+//! 2. LIPM: COM height h above the plane, omega = sqrt(g_n / h). A DCM (capture point) law
+//!    gives the tangential COM acceleration; a spring-damper holds h.
+//! 3. ZMP criterion: the desired total contact force F and the trunk attitude PD's moment tau
+//!    give the generalised ZMP p = c - (h F_t + J tau)/F_n; it is clamped into the support
+//!    polygon (trot: the segment between the stance feet; 3-4 feet: their convex hull), shrunk
+//!    by a margin. The tangential force is then re-derived from the clamped ZMP so that the
+//!    moment about the COM stays tau: what the clamp removes is COM acceleration, not attitude.
+//! 4. Distribution ([`distribute`]): normal forces by the lever rule (2 feet), barycentric
+//!    weights (3) or the minimum-norm solution (4) with centre of pressure = the clamped ZMP;
+//!    tangential forces proportional to them, plus a zero-net-force couple for yaw; each clipped
+//!    to the friction pyramid in the plane frame. No QP: the ZMP fixes the solution.
+
+mod distribution;
+mod support;
+
+pub use distribution::{ZmpDistribution, ZmpLimits, distribute};
+pub use support::SupportPolygon;
+
+use nalgebra::{Matrix3, Rotation3, Vector2, Vector3};
+use robot_model::{Leg, RobotModel};
+use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, TerrainAssessment};
+
+use crate::error::ControllerError;
+use crate::gait::Gait;
+use crate::ground::GroundPlane;
+use crate::input::ControlInput;
+use crate::swing::{SwingProfile, foothold};
+use crate::whole_body::{ControlOutput, WholeBody};
+use crate::zmp_params::ZmpParams;
+
+const GRAVITY: f64 = 9.81;
+
+/// References fixed at the first tick.
+#[derive(Debug, Clone, Copy)]
+struct Anchor {
+    t_start: f64,
+    t_last: f64,
+    /// Desired COM height above the support plane, m.
+    height: f64,
+    /// Nominal (standing) foot positions in the base frame.
+    nominal_foot: [Vector3<f64>; LEGS],
+    inertia: Matrix3<f64>,
+}
+
+/// The `zmp` controller's state.
+pub struct Zmp {
+    model: RobotModel,
+    params: ZmpParams,
+    mass: f64,
+    gait: Gait,
+    profile: SwingProfile,
+    anchor: Option<Anchor>,
+    /// Support plane through the feet's last stance points.
+    ground: GroundPlane,
+    /// Horizontal COM reference (world x, y) and heading.
+    com_ref: Vector2<f64>,
+    yaw_des: f64,
+    /// Ramped velocity command, heading frame.
+    v_cmd: [f64; 2],
+    swing_start: [Vector3<f64>; LEGS],
+    foothold: [Vector3<f64>; LEGS],
+    last: Option<ZmpDistribution>,
+    /// Legs that touched down before their scheduled stance (latched for that swing).
+    touched: [bool; LEGS],
+}
+
+fn clamp3(v: Vector3<f64>, limit: &[f64; 3]) -> Vector3<f64> {
+    Vector3::from_fn(|i, _| v[i].clamp(-limit[i], limit[i]))
+}
+
+fn diag(v: &[f64; 3]) -> Matrix3<f64> {
+    Matrix3::from_diagonal(&Vector3::from(*v))
+}
+
+impl Zmp {
+    pub fn new(model: RobotModel, params: ZmpParams) -> Result<Self, ControllerError> {
+        params.validate()?;
+        let gait = Gait::new(params.gait_period, params.duty_factor, params.phase_offset)?;
+        let mass = params.mass.unwrap_or(model.total_mass());
+        Ok(Self {
+            model,
+            mass,
+            gait,
+            profile: SwingProfile::new(),
+            anchor: None,
+            ground: GroundPlane::new([Vector3::zeros(); LEGS]),
+            com_ref: Vector2::zeros(),
+            yaw_des: 0.0,
+            v_cmd: [0.0; 2],
+            swing_start: [Vector3::zeros(); LEGS],
+            foothold: [Vector3::zeros(); LEGS],
+            last: None,
+            touched: [false; LEGS],
+            params,
+        })
+    }
+
+    pub fn params(&self) -> &ZmpParams {
+        &self.params
+    }
+
+    /// Run-time command: body velocity (forward, left; m/s) and yaw rate (rad/s).
+    pub fn set_command(&mut self, velocity: [f64; 2], yaw_rate: f64) {
+        if velocity.iter().all(|v| v.is_finite()) && yaw_rate.is_finite() {
+            self.params.velocity = velocity;
+            self.params.yaw_rate = yaw_rate;
+        }
+    }
+
+    /// Run-time gait timing change (kept phase).
+    pub fn set_gait_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError> {
+        self.gait.set_timing(period, duty)
+    }
+
+    /// The last tick's force distribution (plane frame) and ZMP, for tests and logging.
+    pub fn last_distribution(&self) -> Option<&ZmpDistribution> {
+        self.last.as_ref()
+    }
+
+    fn damping_only(&self, instance: u64) -> ControlOutput {
+        ControlOutput {
+            command: JointCommand {
+                controller_instance: instance,
+                kd: [self.params.swing_joint_kd; JOINTS],
+                ..JointCommand::default()
+            },
+            diagnostics: ControllerDiagnostics {
+                controller_instance: instance,
+                ..ControllerDiagnostics::default()
+            },
+        }
+    }
+
+    fn anchor(&mut self, t: f64, input: &ControlInput, r_wb: &Matrix3<f64>) -> Anchor {
+        if let Some(a) = self.anchor {
+            return a;
+        }
+        let nominal_foot = Leg::ALL.map(|leg| self.model.foot_position_base(&input.q, leg));
+        for leg in Leg::ALL {
+            let foot = input.position + r_wb * nominal_foot[leg.index()];
+            self.swing_start[leg.index()] = foot;
+            self.foothold[leg.index()] = foot;
+        }
+        self.ground = GroundPlane::new(self.swing_start);
+        let inertia = match self.params.inertia {
+            Some(d) => diag(&d),
+            None => self.model.composite_inertia(&input.q).inertia_com,
+        };
+        let com = input.position + r_wb * self.model.center_of_mass_base(&input.q);
+        let (_, _, yaw) = input.orientation.euler_angles();
+        self.com_ref = Vector2::new(com.x, com.y);
+        self.yaw_des = yaw;
+        let below = Vector3::new(com.x, com.y, self.ground.height(com.x, com.y));
+        let measured = self.ground.normal().dot(&(com - below));
+        let anchor = Anchor {
+            t_start: t,
+            t_last: t,
+            height: self.params.com_height.unwrap_or(measured),
+            nominal_foot,
+            inertia,
+        };
+        self.anchor = Some(anchor);
+        anchor
+    }
+
+    /// One control tick at time `t` (s). Never allocates; never fails (a non-finite input,
+    /// or a non-finite result, gives a damping-only command).
+    pub fn tick(&mut self, t: f64, input: &ControlInput, instance: u64) -> ControlOutput {
+        if !input.is_finite() {
+            return self.damping_only(instance);
+        }
+        let out = self.control(t, input, instance);
+        let finite = out
+            .command
+            .tau_ff
+            .iter()
+            .chain(&out.command.q_des)
+            .all(|v| v.is_finite())
+            && out.command.qd_des.iter().all(|v| v.is_finite());
+        if finite {
+            out
+        } else {
+            self.damping_only(instance)
+        }
+    }
+
+    fn control(&mut self, t: f64, input: &ControlInput, instance: u64) -> ControlOutput {
+        let mut command = JointCommand {
+            controller_instance: instance,
+            ..JointCommand::default()
+        };
+        let mut diagnostics = ControllerDiagnostics {
+            controller_instance: instance,
+            ..ControllerDiagnostics::default()
+        };
+        let r_wb = input.orientation.to_rotation_matrix().into_inner();
+        let mut anchor = self.anchor(t, input, &r_wb);
+        let p = self.params;
+        let dt = (t - anchor.t_last).clamp(0.0, 0.02);
+        anchor.t_last = t;
+        self.anchor = Some(anchor);
+
+        if !self.gait.running() && t - anchor.t_start >= p.stand_time {
+            self.gait.start();
+        }
+        self.gait.advance(dt);
+        let running = self.gait.running();
+
+        // Command ramp and heading.
+        let yaw_rate = if running { p.yaw_rate } else { 0.0 };
+        for axis in 0..2 {
+            let target = if running { p.velocity[axis] } else { 0.0 };
+            let step = p.max_accel * dt;
+            self.v_cmd[axis] += (target - self.v_cmd[axis]).clamp(-step, step);
+        }
+        self.yaw_des += yaw_rate * dt;
+        let r_heading = Rotation3::from_axis_angle(&Vector3::z_axis(), self.yaw_des);
+        let v_des_xy = (r_heading * Vector3::new(self.v_cmd[0], self.v_cmd[1], 0.0)).xy();
+
+        // Feet, and the support plane through their last stance points.
+        let scheduled = self.gait.stance();
+        // Early touch-down: a foot in the second half of its swing that senses contact has
+        // landed (a slope or bump higher than the plane predicted). It supports the body from
+        // then until its scheduled stance, and its point re-fits the plane at once.
+        for (i, touched) in self.touched.iter_mut().enumerate() {
+            if scheduled[i] {
+                *touched = false;
+            } else if input.contact[i] && self.gait.swing_progress(i) > p.early_contact_after {
+                *touched = true;
+            }
+        }
+        let stance: [bool; LEGS] = std::array::from_fn(|i| scheduled[i] || self.touched[i]);
+        let mut foot_b = [Vector3::zeros(); LEGS];
+        let mut foot_w = [Vector3::zeros(); LEGS];
+        for leg in Leg::ALL {
+            let i = leg.index();
+            foot_b[i] = self.model.foot_position_base(&input.q, leg);
+            foot_w[i] = input.position + r_wb * foot_b[i];
+            if stance[i] {
+                self.ground.set_foot(i, &foot_w[i]);
+            }
+        }
+        let com = input.position + r_wb * self.model.center_of_mass_base(&input.q);
+        self.ground.refit(dt / p.ground_time_constant.max(dt));
+        let n = self.ground.normal();
+        let slope = Vector2::new(-n.x / n.z, -n.y / n.z);
+        // A horizontal world vector lifted into the plane (same x, y).
+        let lift = |v: &Vector2<f64>| Vector3::new(v.x, v.y, slope.dot(v));
+        // Plane frame origin: the plane point under the COM.
+        let origin = Vector3::new(com.x, com.y, self.ground.height(com.x, com.y));
+        let (_, _, yaw) = input.orientation.euler_angles();
+        let heading = Vector3::new(yaw.cos(), yaw.sin(), 0.0);
+        let t1 = (heading - n * heading.dot(&n)).normalize();
+        let r_s = Matrix3::from_columns(&[t1, n.cross(&t1), n]);
+        let r_sw = r_s.transpose();
+
+        // Reference: horizontal COM track at the commanded velocity, error clamped.
+        self.com_ref += v_des_xy * dt;
+        let e_xy =
+            (com.xy() - self.com_ref).map(|e| e.clamp(-p.pos_error_limit, p.pos_error_limit));
+        self.com_ref = com.xy() - e_xy;
+        let v_des = lift(&v_des_xy);
+        let w_world = r_wb * input.angular_velocity;
+        let v_com = input.velocity + w_world.cross(&(com - input.position));
+
+        // LIPM in the plane frame: c = (c1, c2, h), gravity g_s = R_s' g.
+        let c_s = r_sw * (com - origin);
+        let g_s = r_sw * Vector3::new(0.0, 0.0, -GRAVITY);
+        let g_n = -g_s.z;
+        let omega = (g_n.max(1.0) / anchor.height).sqrt();
+        let e_c = (r_sw * lift(&e_xy)).xy();
+        let e_v = (r_sw * (v_com - v_des)).xy();
+        // DCM xi = c + c'/omega; with p' = xi - v_d/omega + (k/omega)(xi - xi_d) the LIPM
+        // c'' = omega^2 (c - p') gives the error of xi the decay rate k.
+        let e_xi = e_c + e_v / omega;
+        let a_t = -omega * (e_v + e_xi * p.dcm_gain);
+        let a_n = p.kp_height * (anchor.height - c_s.z) - p.kd_height * (r_sw * v_com).z;
+        let a_s = clamp3(Vector3::new(a_t.x, a_t.y, a_n), &p.acc_limit);
+        let force_s = (a_s - g_s) * self.mass;
+
+        // Trunk attitude: heading from the command, roll / pitch (partly) along the plane.
+        let (pitch_g, roll_g) = self.ground.pitch_roll(self.yaw_des);
+        let [follow_roll, follow_pitch] = p.attitude_follows_plane;
+        let r_des = Rotation3::from_euler_angles(
+            follow_roll * roll_g,
+            follow_pitch * pitch_g,
+            self.yaw_des,
+        );
+        let w_des = Vector3::new(0.0, 0.0, yaw_rate);
+        let e_r = (r_des * input.orientation.to_rotation_matrix().inverse()).scaled_axis();
+        let ang_acc = clamp3(
+            diag(&p.kp_ori) * e_r + diag(&p.kd_ori) * (w_des - w_world),
+            &p.ang_acc_limit,
+        );
+        let inertia_w = r_wb * anchor.inertia * r_wb.transpose();
+        let moment_s = r_sw * (inertia_w * ang_acc);
+
+        let feet_s: [Vector2<f64>; LEGS] =
+            std::array::from_fn(|i| (r_sw * (foot_w[i] - origin)).xy());
+        let limits = ZmpLimits {
+            mu: p.mu,
+            margin: p.zmp_margin,
+            f_max: p.f_max,
+        };
+        let dist = distribute(&feet_s, &stance, &c_s, &force_s, &moment_s, &limits);
+        self.last = Some(dist);
+        let forces_w: [Vector3<f64>; LEGS] = std::array::from_fn(|i| r_s * dist.forces[i]);
+
+        let r_bw = r_wb.transpose();
+        let (t_sw, t_st) = (self.gait.swing_time(), self.gait.stance_time());
+        for leg in Leg::ALL {
+            let i = leg.index();
+            let j0 = leg.first_joint();
+            let jac = self.model.leg_jacobian(&input.q, leg);
+            let q_leg = Vector3::new(input.q[j0], input.q[j0 + 1], input.q[j0 + 2]);
+            let qd_leg = Vector3::new(input.qd[j0], input.qd[j0 + 1], input.qd[j0 + 2]);
+            let (tau, q_des, qd_des, kp, kd);
+            if stance[i] {
+                // The force acts on the robot; the foot pushes the ground with its opposite.
+                tau = jac.transpose() * (r_bw * -forces_w[i]);
+                // Damp only deviations from the foot motion the desired body motion implies.
+                let rel_v = -(r_bw * v_des + (r_bw * w_des).cross(&foot_b[i]));
+                let qd_walk = jac.try_inverse().map_or(Vector3::zeros(), |ji| ji * rel_v);
+                (q_des, qd_des, kp, kd) = (q_leg, qd_walk, 0.0, p.stance_joint_kd);
+                self.swing_start[i] = foot_w[i];
+                self.foothold[i] = foot_w[i];
+            } else {
+                let s = self.gait.swing_progress(i);
+                let remaining = (1.0 - s) * t_sw;
+                let yaw_td = Rotation3::from_axis_angle(
+                    &Vector3::z_axis(),
+                    yaw + w_world.z * (remaining + t_st / 2.0),
+                );
+                let nominal = anchor.nominal_foot[i];
+                let hip_td = input.position
+                    + input.velocity * remaining
+                    + yaw_td * Vector3::new(nominal.x, nominal.y, 0.0);
+                let v_des_w = Vector3::new(v_des_xy.x, v_des_xy.y, 0.0);
+                let mut target = foothold(
+                    &hip_td,
+                    &input.velocity,
+                    &v_des_w,
+                    t_st,
+                    &p.foothold_gain,
+                    0.0,
+                );
+                // Touch down on the support plane (no terrain map: the plane is the guess).
+                target.z = self.ground.height(target.x, target.y);
+                self.foothold[i] = target;
+                let (p_t, v_t) =
+                    self.profile
+                        .point(&self.swing_start[i], &target, p.swing_height, s, t_sw);
+                let v_foot = input.velocity
+                    + r_wb * (input.angular_velocity.cross(&foot_b[i]) + jac * qd_leg);
+                let f = diag(&p.swing_kp) * (p_t - foot_w[i]) + diag(&p.swing_kd) * (v_t - v_foot);
+                tau = jac.transpose() * (r_bw * f);
+                let target_b = r_bw * (p_t - input.position);
+                let rel_v = r_bw * (v_t - input.velocity) - input.angular_velocity.cross(&target_b);
+                match self.model.inverse_kinematics_near(leg, &target_b, &q_leg) {
+                    Ok(q_ik) => {
+                        q_des = q_ik;
+                        qd_des = jac.try_inverse().map_or(Vector3::zeros(), |ji| ji * rel_v);
+                        (kp, kd) = (p.swing_joint_kp, p.swing_joint_kd);
+                    }
+                    Err(_) => {
+                        (q_des, qd_des, kp, kd) = (q_leg, Vector3::zeros(), 0.0, p.swing_joint_kd);
+                    }
+                }
+            }
+            for k in 0..3 {
+                command.tau_ff[j0 + k] = tau[k];
+                command.q_des[j0 + k] = q_des[k];
+                command.qd_des[j0 + k] = qd_des[k];
+                command.kp[j0 + k] = kp;
+                command.kd[j0 + k] = kd;
+            }
+            let slot = 3 * i..3 * i + 3;
+            diagnostics.desired_foothold[slot.clone()].copy_from_slice(self.foothold[i].as_slice());
+            diagnostics.foot_position[slot.clone()].copy_from_slice(foot_w[i].as_slice());
+            diagnostics.foot_force[slot].copy_from_slice(forces_w[i].as_slice());
+            diagnostics.gait_phase[i] = self.gait.leg_phase(i);
+            diagnostics.stance[i] = u8::from(scheduled[i]);
+        }
+        let (h_des, h_act) = (inertia_w * w_des, inertia_w * w_world);
+        for axis in 0..3 {
+            diagnostics.desired_momentum[axis] = self.mass * v_des[axis];
+            diagnostics.desired_momentum[3 + axis] = h_des[axis];
+            diagnostics.actual_momentum[axis] = self.mass * input.velocity[axis];
+            diagnostics.actual_momentum[3 + axis] = h_act[axis];
+        }
+        diagnostics.step_period = self.gait.period();
+        // No QP: status "solved", no iterations, no failures.
+        ControlOutput {
+            command,
+            diagnostics,
+        }
+    }
+}
+
+impl WholeBody for Zmp {
+    fn tick(
+        &mut self,
+        t: f64,
+        input: &ControlInput,
+        _terrain: Option<&TerrainAssessment>,
+        instance: u64,
+    ) -> ControlOutput {
+        Zmp::tick(self, t, input, instance)
+    }
+
+    /// The ZMP distribution is closed-form: it cannot fail.
+    fn qp_failures(&self) -> u64 {
+        0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::support::cross2;
+    use super::*;
+
+    const LIMITS: ZmpLimits = ZmpLimits {
+        mu: 0.5,
+        margin: 0.02,
+        f_max: 150.0,
+    };
+
+    /// A1-like stance feet in plane coordinates (FR, FL, RR, RL).
+    fn feet() -> [Vector2<f64>; LEGS] {
+        [(0.18, -0.13), (0.18, 0.13), (-0.18, -0.13), (-0.18, 0.13)]
+            .map(|(x, y)| Vector2::new(x, y))
+    }
+
+    fn cop(d: &ZmpDistribution) -> Vector2<f64> {
+        let total: f64 = d.forces.iter().map(|f| f.z).sum();
+        d.feet
+            .iter()
+            .zip(&d.forces)
+            .map(|(p, f)| p * f.z)
+            .sum::<Vector2<f64>>()
+            / total
+    }
+
+    /// Moment of the forces about `com` (feet on the plane, z = 0).
+    fn moment(d: &ZmpDistribution, com: &Vector3<f64>) -> Vector3<f64> {
+        d.feet
+            .iter()
+            .zip(&d.forces)
+            .map(|(p, f)| (Vector3::new(p.x, p.y, 0.0) - com).cross(f))
+            .sum()
+    }
+
+    fn check_friction(d: &ZmpDistribution, mu: f64) {
+        for (i, f) in d.forces.iter().enumerate() {
+            assert!(f.z >= 0.0, "leg {i} pulls: {f:?}");
+            assert!(
+                f.x.abs() <= mu * f.z + 1e-9 && f.y.abs() <= mu * f.z + 1e-9,
+                "{f:?}"
+            );
+            if !d.stance[i] {
+                assert_eq!(*f, Vector3::zeros(), "swing leg {i} carries force");
+            }
+        }
+    }
+
+    #[test]
+    fn trot_segment_cop_is_the_zmp_and_the_moment_is_kept() {
+        let stance = [true, false, false, true];
+        let f = feet();
+        // COM over a point of the FR-RL diagonal: the force and a pitch/roll moment call for
+        // a ZMP on the line, so nothing is clamped and the full wrench is realised.
+        let on_line = f[0] * 0.3 + f[3] * 0.7;
+        let com = Vector3::new(on_line.x + 0.01, on_line.y + 0.01 * 0.13 / 0.18, 0.28);
+        let force = Vector3::new(3.0, -1.0, 120.0);
+        let d0 = distribute(&f, &stance, &com, &force, &Vector3::zeros(), &LIMITS);
+        // Pick the moment that moves the ZMP exactly onto the diagonal point `on_line`.
+        let c = com.xy();
+        let want = on_line - (c - (force.xy() * com.z) / force.z);
+        let tau = Vector3::new(want.y * force.z, -want.x * force.z, 0.5);
+        let d = distribute(&f, &stance, &com, &force, &tau, &LIMITS);
+        assert!(
+            (d.zmp_desired - on_line).norm() < 1e-9,
+            "{:?}",
+            d.zmp_desired
+        );
+        assert!((d.zmp - on_line).norm() < 1e-9);
+        assert!((cop(&d) - d.zmp).norm() < 1e-9);
+        let total: Vector3<f64> = d.forces.iter().sum();
+        assert!((total - force).norm() < 1e-9, "{total:?}");
+        assert!(
+            (moment(&d, &com) - tau).norm() < 1e-9,
+            "{:?}",
+            moment(&d, &com)
+        );
+        check_friction(&d, LIMITS.mu);
+        // Without the moment the ZMP is off the line: projected onto it.
+        assert!((d0.zmp - d0.zmp_desired).norm() > 1e-3);
+        assert!((cop(&d0) - d0.zmp).norm() < 1e-9);
+        let dir = (f[3] - f[0]).normalize();
+        assert!(
+            cross2(&dir, &(d0.zmp - f[0])).abs() < 1e-12,
+            "on the diagonal"
+        );
+    }
+
+    #[test]
+    fn zmp_outside_is_clamped_to_the_shrunk_support_polygon() {
+        let f = feet();
+        let com = Vector3::new(0.0, 0.0, 0.28);
+        // A hard braking force (and a sideways one) puts the ZMP far ahead of the front feet.
+        let force = Vector3::new(-200.0, 30.0, 120.0);
+        for stance in [
+            [true; 4],
+            [true, false, false, true],
+            [false, true, true, false],
+        ] {
+            let d = distribute(&f, &stance, &com, &force, &Vector3::zeros(), &LIMITS);
+            let polygon = SupportPolygon::new(&f, &stance, LIMITS.margin).unwrap();
+            assert!(!polygon.contains(&d.zmp_desired, 1e-6));
+            assert!(polygon.contains(&d.zmp, 1e-9), "{:?}", d.zmp);
+            assert!((cop(&d) - d.zmp).norm() < 1e-9, "{:?} {:?}", cop(&d), d.zmp);
+            let sum_z: f64 = d.forces.iter().map(|f| f.z).sum();
+            assert!((sum_z - force.z).abs() < 1e-9);
+            // The clamped ZMP keeps the margin from every stance foot's edge.
+            let full = SupportPolygon::new(&f, &stance, 0.0).unwrap();
+            assert!(full.contains(&d.zmp, 1e-9));
+            check_friction(&d, LIMITS.mu);
+        }
+        // Four feet: clamped onto the front edge shrunk by the margin (x = 0.16); the rear
+        // feet keep the lever-rule share 0.02 / 0.36 of the weight.
+        let d = distribute(
+            &f,
+            &[true; 4],
+            &com,
+            &Vector3::new(-100.0, 0.0, 120.0),
+            &Vector3::zeros(),
+            &LIMITS,
+        );
+        assert!(
+            (d.zmp.x - 0.16).abs() < 1e-9 && d.zmp.y.abs() < 1e-9,
+            "{:?}",
+            d.zmp
+        );
+        let rear = 120.0 * 0.02 / 0.36 / 2.0;
+        assert!((d.forces[2].z - rear).abs() < 1e-9 && (d.forces[3].z - rear).abs() < 1e-9);
+    }
+
+    #[test]
+    fn four_feet_minimum_norm_matches_cop_and_stays_non_negative() {
+        let f = feet();
+        for (x, y) in [(0.0, 0.0), (0.1, 0.05), (-0.15, -0.1), (0.155, 0.105)] {
+            let com = Vector3::new(x, y, 0.3);
+            let d = distribute(
+                &f,
+                &[true; 4],
+                &com,
+                &Vector3::new(0.0, 0.0, 130.0),
+                &Vector3::zeros(),
+                &LIMITS,
+            );
+            assert!((d.zmp - com.xy()).norm() < 1e-9);
+            assert!((cop(&d) - d.zmp).norm() < 1e-9, "{:?}", cop(&d));
+            check_friction(&d, LIMITS.mu);
+        }
+        // Centred: equal shares.
+        let d = distribute(
+            &f,
+            &[true; 4],
+            &Vector3::new(0.0, 0.0, 0.3),
+            &Vector3::new(0.0, 0.0, 130.0),
+            &Vector3::zeros(),
+            &LIMITS,
+        );
+        assert!(d.forces.iter().all(|f| (f.z - 32.5).abs() < 1e-9));
+    }
+
+    #[test]
+    fn friction_pyramid_is_respected_and_reported() {
+        let f = feet();
+        let com = Vector3::new(0.0, 0.0, 0.28);
+        // Sideways push over the diagonal and a large yaw moment: the tangential forces exceed
+        // mu f_n and are cut.
+        for stance in [[true; 4], [true, false, false, true]] {
+            let d = distribute(
+                &f,
+                &stance,
+                &com,
+                &Vector3::new(5.0, 90.0, 100.0),
+                &Vector3::new(0.0, 0.0, 30.0),
+                &LIMITS,
+            );
+            assert!(d.friction_limited);
+            check_friction(&d, LIMITS.mu);
+        }
+        // A small demand is not cut and the yaw couple gives exactly the asked yaw moment.
+        let d = distribute(
+            &f,
+            &[true; 4],
+            &com,
+            &Vector3::new(2.0, 1.0, 120.0),
+            &Vector3::new(0.0, 0.0, 1.5),
+            &LIMITS,
+        );
+        assert!(!d.friction_limited);
+        let m = moment(&d, &com);
+        assert!((m - Vector3::new(0.0, 0.0, 1.5)).norm() < 1e-9, "{m:?}");
+    }
+
+    #[test]
+    fn polygon_hull_shrink_and_degenerate_cases() {
+        let f = feet();
+        // Feet in any order give the same counter-clockwise rectangle, shrunk by the margin.
+        let p = SupportPolygon::new(&f, &[true; 4], 0.02).unwrap();
+        assert_eq!(p.vertices().len(), 4);
+        for v in p.vertices() {
+            assert!((v.x.abs() - 0.16).abs() < 1e-12 && (v.y.abs() - 0.11).abs() < 1e-12);
+        }
+        assert!(p.contains(&Vector2::new(0.159, 0.109), 0.0));
+        assert!(!p.contains(&Vector2::new(0.17, 0.0), 1e-3));
+        // Three feet: a triangle; one foot: a point; no feet: none; too large a margin: centroid.
+        assert_eq!(
+            SupportPolygon::new(&f, &[true, true, true, false], 0.0)
+                .unwrap()
+                .vertices()
+                .len(),
+            3
+        );
+        let one = SupportPolygon::new(&f, &[false, false, true, false], 0.02).unwrap();
+        assert_eq!(one.clamp(&Vector2::new(1.0, 1.0)), f[2]);
+        assert!(SupportPolygon::new(&f, &[false; 4], 0.02).is_none());
+        let tiny = SupportPolygon::new(&f, &[true; 4], 0.15).unwrap();
+        assert_eq!(tiny.vertices(), &[Vector2::zeros()]);
+        // A segment is shortened at both ends.
+        let seg = SupportPolygon::new(&f, &[true, false, false, true], 0.02).unwrap();
+        let len = (seg.vertices()[1] - seg.vertices()[0]).norm();
+        assert!((len - ((0.36f64).powi(2) + 0.26f64.powi(2)).sqrt() + 0.04).abs() < 1e-12);
+    }
+
+    #[test]
+    fn no_force_without_stance_or_weight() {
+        let f = feet();
+        let com = Vector3::new(0.0, 0.0, 0.3);
+        let d = distribute(
+            &f,
+            &[false; 4],
+            &com,
+            &Vector3::new(0.0, 0.0, 120.0),
+            &Vector3::zeros(),
+            &LIMITS,
+        );
+        assert!(d.forces.iter().all(|f| *f == Vector3::zeros()));
+        let d = distribute(
+            &f,
+            &[true; 4],
+            &com,
+            &Vector3::new(5.0, 0.0, -10.0),
+            &Vector3::zeros(),
+            &LIMITS,
+        );
+        assert!(d.forces.iter().all(|f| *f == Vector3::zeros()));
+    }
+}
