@@ -45,6 +45,10 @@ enum Commands {
         /// Record every topic of the run into this MCAP file (adds a recorder node).
         #[arg(long, value_name = "PATH")]
         record: Option<PathBuf>,
+        /// Run under this id (letters, digits, '-') instead of a new one; refused while
+        /// another kennel runs it.
+        #[arg(long, value_name = "ID")]
+        run_id: Option<String>,
     },
     /// Show what a recording holds: topics, message counts, rates, duration, metadata.
     Inspect {
@@ -104,6 +108,8 @@ fn main() {
 }
 
 fn real_main() -> Result<()> {
+    // Before any run file or iceoryx2 resource exists; the nodes inherit it.
+    kennel_runtime::restrict_new_files();
     let cli = Cli::parse();
     match cli.command {
         Commands::Run {
@@ -112,6 +118,7 @@ fn real_main() -> Result<()> {
             seed,
             summary_json,
             record,
+            run_id,
         } => {
             let mut resolved = graph::load(graph.as_deref())?;
             if let Some(d) = duration {
@@ -127,7 +134,7 @@ fn real_main() -> Result<()> {
                 resolved = record::append_recorder(resolved, &path)?;
             }
             record::inject_graph(&mut resolved);
-            let mut supervisor = supervisor::Supervisor::new(resolved)?;
+            let mut supervisor = supervisor::Supervisor::with_run_id(resolved, run_id.as_deref())?;
             let run_id = supervisor.run_id().to_string();
             let result = supervisor.run();
             drop(supervisor);

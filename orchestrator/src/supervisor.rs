@@ -35,10 +35,16 @@ pub struct Supervisor {
 impl Supervisor {
     /// Cleans stale runs, creates this run's resources. Nothing is launched yet.
     pub fn new(graph: ResolvedGraph) -> Result<Self> {
+        Self::with_run_id(graph, None)
+    }
+
+    /// As [`Self::new`], on the run id `run_id` (a new one without it); refuses, touching
+    /// nothing of it, when a live kennel holds that run.
+    pub fn with_run_id(graph: ResolvedGraph, run_id: Option<&str>) -> Result<Self> {
         for id in run_dir::clean_stale_runs() {
             eprintln!("kennel: cleaned resources left by crashed run {id}");
         }
-        let run = RunDir::create()?;
+        let run = RunDir::create(run_id)?;
         let iceoryx = kennel_runtime::open_iceoryx_node(&run.id, "kennel")?;
         let clock = graph.graph.clock;
         let status_rx = TopicService::open(&iceoryx, topics::NODE_STATUS, clock)?.subscriber()?;
@@ -83,6 +89,8 @@ impl Supervisor {
             self.processes.push(process);
         }
         self.wait_ready()?;
+        // Every node has created its services by now: their directories become owner-only.
+        kennel_runtime::restrict_run_files(&self.run.id)?;
         self.connect(ALL_NODES)?;
         self.send(ControlCommand::Start, ALL_NODES)?;
         self.started.store(true, Ordering::Relaxed);

@@ -4,15 +4,17 @@ use super::{
     Measured, PONG_BYTES, PONG_TIMEOUT, STOP_SEQ, WARMUP, Wait, pong_for, read_pong, spawn_peer,
     stamp_ping,
 };
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use std::io::{Read, Write};
 use std::os::unix::net::{UnixListener, UnixStream};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 pub(super) fn measure(size: usize, duration: Duration) -> Result<Measured> {
-    let dir = std::env::temp_dir().join(format!("kennel-latency-{}", std::process::id()));
-    std::fs::create_dir_all(&dir)?;
-    let path = dir.join("uds.sock");
+    let dir = PrivateDir::create(
+        std::env::temp_dir().join(format!("kennel-latency-{}", std::process::id())),
+    )?;
+    let path = dir.0.join("uds.sock");
     let _ = std::fs::remove_file(&path);
     let listener =
         UnixListener::bind(&path).with_context(|| format!("binding {}", path.display()))?;
@@ -51,8 +53,43 @@ pub(super) fn measure(size: usize, duration: Duration) -> Result<Measured> {
         Ok(measured)
     })();
     let _ = child.wait();
-    let _ = std::fs::remove_dir_all(&dir);
     result
+}
+
+/// The socket's directory: only its owner may enter it, so only this user can connect to the
+/// socket (a filesystem socket, not an abstract one, which any local user could reach).
+/// Removed with the socket when dropped.
+struct PrivateDir(PathBuf);
+
+impl PrivateDir {
+    fn create(path: PathBuf) -> Result<Self> {
+        use std::os::unix::fs::{DirBuilderExt, MetadataExt, PermissionsExt};
+        match std::fs::DirBuilder::new().mode(0o700).create(&path) {
+            Ok(()) => {}
+            // Left by an earlier process with our pid: reused only if it is this user's own.
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                let meta = std::fs::symlink_metadata(&path)
+                    .with_context(|| format!("inspecting {}", path.display()))?;
+                // SAFETY: geteuid(2) cannot fail.
+                if !meta.is_dir() || meta.uid() != unsafe { libc::geteuid() } {
+                    bail!(
+                        "{} exists and is not a directory of this user's",
+                        path.display()
+                    );
+                }
+                std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o700))
+                    .with_context(|| format!("restricting {}", path.display()))?;
+            }
+            Err(e) => return Err(e).with_context(|| format!("creating {}", path.display())),
+        }
+        Ok(Self(path))
+    }
+}
+
+impl Drop for PrivateDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
 }
 
 pub(super) fn peer(path: &str, size: usize) -> Result<()> {

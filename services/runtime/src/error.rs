@@ -18,6 +18,11 @@ pub enum RuntimeError {
     InvalidParams { node: String, message: String },
     #[error("iceoryx2: {what}: {detail}")]
     Ipc { what: String, detail: String },
+    #[error("cannot make {path} owner-only: {source}")]
+    Permissions {
+        path: String,
+        source: std::io::Error,
+    },
     #[error(
         "topic '{topic}' was created by a process with another layout of {type_name} \
          (layout version mismatch): rebuild every node of the graph from the same sources"

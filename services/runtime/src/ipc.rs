@@ -31,20 +31,27 @@ pub fn run_config(run_id: &str) -> Result<Config, RuntimeError> {
 }
 
 /// Opens this process's iceoryx2 node for a run, with iceoryx2's signal handling off (the
-/// runtime owns SIGINT / SIGTERM).
+/// runtime owns SIGINT / SIGTERM). Sets the process umask to owner-only
+/// ([`crate::restrict_new_files`]).
 pub fn open_iceoryx_node(
     run_id: &str,
     node_name: &str,
 ) -> Result<iceoryx2::node::Node<ipc::Service>, RuntimeError> {
+    // Every process of a run opens its node here first: from now on what it creates is
+    // owner-only.
+    crate::restrict_new_files();
     let config = run_config(run_id)?;
     let name = NodeName::new(node_name)
         .map_err(|e| RuntimeError::ipc(format!("node name '{node_name}'"), e))?;
-    NodeBuilder::new()
+    let node = NodeBuilder::new()
         .name(&name)
         .config(&config)
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
-        .map_err(|e| RuntimeError::ipc(format!("creating node '{node_name}'"), e))
+        .map_err(|e| RuntimeError::ipc(format!("creating node '{node_name}'"), e))?;
+    // The node's own directory and, for the first process of a run, its management segment.
+    crate::restrict_run_files(run_id)?;
+    Ok(node)
 }
 
 /// iceoryx2 service name of a topic within a run.

@@ -17,6 +17,7 @@ mod endpoints;
 mod error;
 mod ipc;
 mod node;
+mod permissions;
 mod ports;
 mod signals;
 mod stats;
@@ -31,6 +32,7 @@ pub use endpoints::{TopicPublisher, TopicSubscriber};
 pub use error::{RuntimeError, TaskError};
 pub use ipc::{TopicService, open_iceoryx_node, run_config, service_name};
 pub use node::Node;
+pub use permissions::{NOT_OWNER_BITS, restrict_new_files, restrict_run_files};
 pub use ports::{InputHandle, Lag, OutputHandle};
 pub use task::{StepContext, Task};
 
