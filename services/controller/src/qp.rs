@@ -417,8 +417,8 @@ impl ForceQp {
             // clarabel takes (index, value) iterators without copying them into a Vec.
             let updated = updated
                 && solver
-                .update_P(&zip(INDEX[..np].iter(), self.p_buf[..np].iter()))
-                .is_ok()
+                    .update_P(&zip(INDEX[..np].iter(), self.p_buf[..np].iter()))
+                    .is_ok()
                 && solver
                     .update_q(&zip(INDEX[..n].iter(), self.q_buf[..n].iter()))
                     .is_ok();
