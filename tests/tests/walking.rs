@@ -14,6 +14,7 @@ const SLOPE_PARAMS: &str =
     "[node.params.vmc]\nvelocity = [0.3, 0.0]\n[node.params.vmc.qp]\nmu = 0.6\n";
 
 fn trot(
+    robot: &str,
     scenario: &str,
     variant: &str,
     controller_params: &str,
@@ -25,7 +26,7 @@ fn trot(
         &stack_graph(
             seconds,
             2,
-            &format!("[node.params.terrain]\nscenario = \"{scenario}\""),
+            &format!("robot = \"{robot}\"\n[node.params.terrain]\nscenario = \"{scenario}\""),
             variant,
             &format!(
                 "{controller_params}\n[[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n\
@@ -64,8 +65,19 @@ fn assert_walked(
     seconds: f64,
     metres: f64,
 ) {
+    assert_walked_on("a1", scenario, variant, controller_params, seconds, metres);
+}
+
+fn assert_walked_on(
+    robot: &str,
+    scenario: &str,
+    variant: &str,
+    controller_params: &str,
+    seconds: f64,
+    metres: f64,
+) {
     let (distance, min_height, max_roll, max_pitch) =
-        trot(scenario, variant, controller_params, seconds);
+        trot(robot, scenario, variant, controller_params, seconds);
     assert!(
         distance >= metres,
         "{variant} on {scenario}: trotted only {distance:.2} m"
@@ -125,4 +137,37 @@ fn zmp_trots_the_whole_paper_a_regions_course_on_the_estimate() {
 #[test]
 fn zmp_climbs_the_whole_paper_b_slope_on_the_estimate() {
     assert_walked("paper-b-slope", "zmp", "", 40.0, 13.0);
+}
+
+/// Paper B's variants on paper B's robot (`robot = "paper-b"` in the plant and the controller).
+fn paper_b(variant: &str, scenario: &str, speed: f64, extra: &str, seconds: f64, metres: f64) {
+    let params =
+        format!("robot = \"paper-b\"\n[node.params.sawbc]\nvelocity = [{speed}, 0.0]\n{extra}");
+    assert_walked_on("paper-b", scenario, variant, &params, seconds, metres);
+}
+
+const PAPER_B_SLOPE: &str = "[node.params.sawbc.qp]\nmu = 0.6\n";
+
+#[test]
+fn sawbc_hp_sp_trot_ten_metres_on_flat_ground_on_the_estimate() {
+    for variant in ["sawbc", "hp", "sp"] {
+        paper_b(variant, "flat", 0.45, "", 30.0, 10.0);
+    }
+}
+
+#[test]
+fn sawbc_hp_sp_trot_over_paper_a_regions_on_the_estimate() {
+    for variant in ["sawbc", "hp", "sp"] {
+        paper_b(variant, "paper-a-regions", 0.45, "", 30.0, 10.0);
+    }
+}
+
+/// Slopes end at 12 m; 0.32 m/s with the QP's friction at 0.6 for the course's 0.8 ground.
+/// `hp` is not here: on the estimate it rolls over on the 0.2 rad section (it climbs the
+/// course on the true state, tests/walk_sawbc.rs).
+#[test]
+fn sawbc_sp_climb_the_whole_paper_b_slope_on_the_estimate() {
+    for variant in ["sawbc", "sp"] {
+        paper_b(variant, "paper-b-slope", 0.32, PAPER_B_SLOPE, 55.0, 12.5);
+    }
 }

@@ -16,4 +16,10 @@ pub enum Variant {
     /// Paper A's second baseline: ZMP criterion on the support polygon, closed-form force
     /// distribution (see docs/papers.md).
     Zmp,
+    /// Paper B's stiffness-adaptive whole-body controller with the TAAC orientation.
+    Sawbc,
+    /// Paper B's baseline: the same controller with fixed high stiffness.
+    Hp,
+    /// Paper B's baseline: the same controller with fixed soft stiffness.
+    Sp,
 }

@@ -1,6 +1,7 @@
 //! The controller node: subscribes to what its variant needs and publishes joint commands.
 
 use anyhow::{Context, Result};
+use controller::sawbc::{Sawbc, SawbcParams, StiffnessMode};
 use controller::stand::{Stand, StandParams};
 use controller::variant::Variant;
 use controller::zmp::Zmp;
@@ -23,7 +24,7 @@ struct Params {
     /// Id this instance stamps on its commands (the plant accepts only the active one).
     #[serde(default = "default_instance")]
     instance: u64,
-    /// Robot model: "a1" (embedded URDF) or a URDF path. Must match the plant's.
+    /// Robot model: "a1", "paper-b" (embedded URDFs) or a URDF path. Must match the plant's.
     #[serde(default = "default_robot")]
     robot: String,
     #[serde(default)]
@@ -32,6 +33,9 @@ struct Params {
     vmc: VmcParams,
     #[serde(default)]
     zmp: ZmpParams,
+    /// Shared by `sawbc`, `hp` and `sp` (they differ only in the stiffness mode).
+    #[serde(default)]
+    sawbc: SawbcParams,
 }
 
 fn default_instance() -> u64 {
@@ -42,10 +46,14 @@ fn default_robot() -> String {
 }
 
 const A1_URDF: &str = include_str!("../../../../robots/a1.urdf");
+const PAPER_B_URDF: &str = include_str!("../../../../robots/paper-b.urdf");
 
 fn load_robot(robot: &str) -> Result<RobotModel> {
     match robot {
         "a1" => RobotModel::from_urdf_str(A1_URDF).context("robots/a1.urdf (embedded)"),
+        "paper-b" => {
+            RobotModel::from_urdf_str(PAPER_B_URDF).context("robots/paper-b.urdf (embedded)")
+        }
         path => RobotModel::from_urdf_file(std::path::Path::new(path))
             .with_context(|| format!("params.robot = \"{path}\"")),
     }
@@ -171,6 +179,16 @@ fn run() -> Result<()> {
             let model = load_robot(&params.robot)?;
             let zmp = Zmp::new(model, params.zmp).context("params.zmp")?;
             run_whole_body(node, zmp, params.instance)?;
+        }
+        Variant::Sawbc | Variant::Hp | Variant::Sp => {
+            let mode = match params.variant {
+                Variant::Hp => StiffnessMode::FixedHigh,
+                Variant::Sp => StiffnessMode::FixedSoft,
+                _ => StiffnessMode::Adaptive,
+            };
+            let model = load_robot(&params.robot)?;
+            let sawbc = Sawbc::new(model, params.sawbc, mode).context("params.sawbc")?;
+            run_whole_body(node, sawbc, params.instance)?;
         }
     }
     Ok(())

@@ -1,0 +1,504 @@
+//! Paper B's stiffness-adaptive whole-body controller and its two fixed-stiffness baselines:
+//! `sawbc` (adaptive K_v), `hp` (fixed high stiffness) and `sp` (fixed soft stiffness).
+//!
+//! Per tick: TAAC desired orientation (from the terrain evaluator), the Cartesian impedance
+//! T_com,d = M Ẍ_d + D Ė + (K_0 + K_v) E + T_g on the trunk, the whole-body QP over
+//! [a, F] ([`wbc_qp`]) with the friction pyramid in the support-plane frame, stance torques
+//! τ = -J^T R^T F, swing feet on an impedance K_sw = K_sw,0 + K_sw,v to the gait's swing
+//! spline. docs/papers.md "Controller: paper B" gives each formula and reading.
+
+pub mod observer;
+pub mod params;
+pub mod stiffness;
+pub mod wbc_qp;
+
+use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
+use robot_model::{Leg, RobotModel};
+use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, TerrainAssessment};
+
+use crate::error::ControllerError;
+use crate::gait::Gait;
+use crate::ground::GroundPlane;
+use crate::input::ControlInput;
+use crate::qp::tuned_settings;
+use crate::swing::{SwingProfile, foothold};
+use crate::whole_body::{ControlOutput, WholeBody};
+use observer::WrenchObserver;
+pub use params::{SawbcParams, StiffnessMode};
+use stiffness::AdaptiveStiffness;
+use wbc_qp::{WbcProblem, WbcQp};
+
+const GRAVITY_Z: f64 = 9.81;
+
+/// References fixed at the first tick.
+#[derive(Debug, Clone, Copy)]
+struct Anchor {
+    t_start: f64,
+    t_last: f64,
+    height: f64,
+    nominal_foot: [Vector3<f64>; LEGS],
+    /// Composite inertia about the COM, base axes.
+    inertia: Matrix3<f64>,
+}
+
+/// The controller's state.
+pub struct Sawbc {
+    model: RobotModel,
+    params: SawbcParams,
+    mode: StiffnessMode,
+    mass: f64,
+    gait: Gait,
+    qp: WbcQp,
+    profile: SwingProfile,
+    anchor: Option<Anchor>,
+    p_des: Vector3<f64>,
+    yaw_des: f64,
+    v_cmd: [f64; 2],
+    swing_start: [Vector3<f64>; LEGS],
+    foothold: [Vector3<f64>; LEGS],
+    /// Plane through the last stance position of each foot (the ground under the robot).
+    plane: GroundPlane,
+    k_com: AdaptiveStiffness<6>,
+    k_sw: [AdaptiveStiffness<3>; LEGS],
+    observer: WrenchObserver,
+    /// Wrench of the last commanded forces and gravity (acts until this tick).
+    applied: Vector6<f64>,
+}
+
+fn mul(a: &[f64; 6], b: &[f64; 6]) -> [f64; 6] {
+    std::array::from_fn(|i| a[i] * b[i])
+}
+
+fn split(v: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    (
+        v.fixed_rows::<3>(0).into_owned(),
+        v.fixed_rows::<3>(3).into_owned(),
+    )
+}
+
+fn join(a: &Vector3<f64>, b: &Vector3<f64>) -> Vector6<f64> {
+    Vector6::new(a.x, a.y, a.z, b.x, b.y, b.z)
+}
+
+/// Unit tangent of the plane of upward `normal` along the heading `yaw` (the first friction
+/// pyramid axis).
+fn tangent_along(normal: &Vector3<f64>, yaw: f64) -> Vector3<f64> {
+    let h = Vector3::new(yaw.cos(), yaw.sin(), 0.0);
+    (h - normal * normal.dot(&h)).normalize()
+}
+
+/// Roll and pitch of TAAC from the assessment, if finite; level otherwise.
+fn taac_roll_pitch(terrain: Option<&TerrainAssessment>) -> (f64, f64) {
+    match terrain {
+        Some(t) if t.desired_orientation[..2].iter().all(|v| v.is_finite()) => {
+            // Beyond 0.5 rad the assessment is not a body pose this robot can hold.
+            (
+                t.desired_orientation[0].clamp(-0.5, 0.5),
+                t.desired_orientation[1].clamp(-0.5, 0.5),
+            )
+        }
+        _ => (0.0, 0.0),
+    }
+}
+
+impl Sawbc {
+    pub fn new(
+        model: RobotModel,
+        params: SawbcParams,
+        mode: StiffnessMode,
+    ) -> Result<Self, ControllerError> {
+        params.validate()?;
+        let gait = Gait::new(params.gait_period, params.duty_factor, params.phase_offset)?;
+        let mass = model.total_mass();
+        let qp = WbcQp::new(params.qp, mass, &tuned_settings())?;
+        let p = &params;
+        let k_sw = AdaptiveStiffness::new(
+            p.ksw_v_min,
+            p.ksw_v_max,
+            [p.gamma2; 3],
+            [0.0; 3],
+            p.ksw_leak,
+        );
+        Ok(Self {
+            model,
+            mode,
+            mass,
+            gait,
+            qp,
+            profile: SwingProfile::new(),
+            anchor: None,
+            p_des: Vector3::zeros(),
+            yaw_des: 0.0,
+            v_cmd: [0.0; 2],
+            swing_start: [Vector3::zeros(); LEGS],
+            foothold: [Vector3::zeros(); LEGS],
+            plane: GroundPlane::new([Vector3::zeros(); LEGS]),
+            k_com: AdaptiveStiffness::new(p.kv_min, p.kv_max, p.gamma1, p.b_ext, p.kv_leak),
+            k_sw: [k_sw; LEGS],
+            observer: WrenchObserver::new(p.observer_gain, p.observer_bias_time),
+            applied: Vector6::zeros(),
+            params,
+        })
+    }
+
+    pub fn params(&self) -> &SawbcParams {
+        &self.params
+    }
+
+    pub fn mode(&self) -> StiffnessMode {
+        self.mode
+    }
+
+    /// Run-time command: body velocity (forward, left; m/s) and yaw rate (rad/s).
+    pub fn set_command(&mut self, velocity: [f64; 2], yaw_rate: f64) {
+        if velocity.iter().all(|v| v.is_finite()) && yaw_rate.is_finite() {
+            self.params.velocity = velocity;
+            self.params.yaw_rate = yaw_rate;
+        }
+    }
+
+    /// K_com,0 of the mode.
+    pub fn base_stiffness(&self) -> [f64; 6] {
+        match self.mode {
+            StiffnessMode::FixedHigh => self.params.k_high,
+            _ => self.params.k_soft,
+        }
+    }
+
+    /// K_com,v now (always 0 for `hp` and `sp`).
+    pub fn stiffness_variation(&self) -> [f64; 6] {
+        self.k_com.kv()
+    }
+
+    /// K_com,0 + K_com,v now, heading frame (x, y, z, roll, pitch, yaw).
+    pub fn stiffness(&self) -> [f64; 6] {
+        let (k0, kv) = (self.base_stiffness(), self.k_com.kv());
+        std::array::from_fn(|i| k0[i] + kv[i])
+    }
+
+    /// K_sw,v per leg now.
+    pub fn swing_stiffness_variation(&self) -> [[f64; 3]; LEGS] {
+        self.k_sw.map(|k| k.kv())
+    }
+
+    /// The observer's external wrench T_com,e (slow part removed), world frame (N, N m).
+    pub fn external_wrench(&self) -> [f64; 6] {
+        self.observer.disturbance().into()
+    }
+
+    pub fn qp_failures(&self) -> u64 {
+        self.qp.failures()
+    }
+
+    fn anchor(&mut self, t: f64, input: &ControlInput, r_wb: &Matrix3<f64>) -> Anchor {
+        if let Some(a) = self.anchor {
+            return a;
+        }
+        let nominal_foot = Leg::ALL.map(|leg| self.model.foot_position_base(&input.q, leg));
+        for leg in Leg::ALL {
+            let foot = input.position + r_wb * nominal_foot[leg.index()];
+            self.swing_start[leg.index()] = foot;
+            self.foothold[leg.index()] = foot;
+        }
+        self.plane = GroundPlane::new(self.swing_start);
+        let (_, _, yaw) = input.orientation.euler_angles();
+        self.p_des = input.position;
+        self.yaw_des = yaw;
+        let ground = self.plane.height(input.position.x, input.position.y);
+        let anchor = Anchor {
+            t_start: t,
+            t_last: t,
+            height: self.params.body_height.unwrap_or(input.position.z - ground),
+            nominal_foot,
+            inertia: self.model.composite_inertia(&input.q).inertia_com,
+        };
+        self.anchor = Some(anchor);
+        anchor
+    }
+
+    /// One control tick at time `t` (s). Never allocates beyond clarabel's one per solve;
+    /// never fails (a non-finite input gives a damping-only command).
+    pub fn tick(
+        &mut self,
+        t: f64,
+        input: &ControlInput,
+        terrain: Option<&TerrainAssessment>,
+        instance: u64,
+    ) -> ControlOutput {
+        let mut command = JointCommand {
+            controller_instance: instance,
+            ..JointCommand::default()
+        };
+        let mut diagnostics = ControllerDiagnostics {
+            controller_instance: instance,
+            ..ControllerDiagnostics::default()
+        };
+        if !input.is_finite() {
+            command.kd = [self.params.swing_joint_kd; JOINTS];
+            return ControlOutput {
+                command,
+                diagnostics,
+            };
+        }
+        let r_wb = input.orientation.to_rotation_matrix().into_inner();
+        let r_bw = r_wb.transpose();
+        let mut anchor = self.anchor(t, input, &r_wb);
+        let p = self.params;
+        let dt = (t - anchor.t_last).clamp(0.0, 0.02);
+        anchor.t_last = t;
+        self.anchor = Some(anchor);
+
+        if !self.gait.running() && t - anchor.t_start >= p.stand_time {
+            self.gait.start();
+        }
+        self.gait.advance(dt);
+        let running = self.gait.running();
+
+        // Command ramp; its slope is the feed-forward Ẍ_d of the impedance.
+        let yaw_rate = if running { p.yaw_rate } else { 0.0 };
+        let mut a_cmd = [0.0; 2];
+        for ((v_cmd, a), v) in self.v_cmd.iter_mut().zip(&mut a_cmd).zip(p.velocity) {
+            let target = if running { v } else { 0.0 };
+            let step = (target - *v_cmd).clamp(-p.max_accel * dt, p.max_accel * dt);
+            *v_cmd += step;
+            *a = if dt > 0.0 { step / dt } else { 0.0 };
+        }
+        self.yaw_des += yaw_rate * dt;
+        let r_head = Rotation3::from_axis_angle(&Vector3::z_axis(), self.yaw_des);
+        let rh = r_head.into_inner();
+
+        // Feet, the support plane and the trunk references on it.
+        let stance = self.gait.stance();
+        let mut foot_b = [Vector3::zeros(); LEGS];
+        let mut foot_w = [Vector3::zeros(); LEGS];
+        for leg in Leg::ALL {
+            let i = leg.index();
+            foot_b[i] = self.model.foot_position_base(&input.q, leg);
+            foot_w[i] = input.position + r_wb * foot_b[i];
+            if stance[i] {
+                self.plane.set_foot(i, &foot_w[i]);
+            }
+        }
+        self.plane.refit(dt / p.ground_time_constant.max(dt));
+        let normal = self.plane.normal();
+        let grad = [-normal.x / normal.z, -normal.y / normal.z];
+        let mut v_des = rh * Vector3::new(self.v_cmd[0], self.v_cmd[1], 0.0);
+        // Walking on the plane: the height reference rises with it.
+        v_des.z = grad[0] * v_des.x + grad[1] * v_des.y;
+        let a_des = rh * Vector3::new(a_cmd[0], a_cmd[1], 0.0);
+        let w_des = Vector3::new(0.0, 0.0, yaw_rate);
+        self.p_des += v_des * dt;
+        for axis in 0..2 {
+            let e = (self.p_des[axis] - input.position[axis])
+                .clamp(-p.pos_error_limit, p.pos_error_limit);
+            self.p_des[axis] = input.position[axis] + e;
+        }
+        self.p_des.z = self.plane.height(input.position.x, input.position.y) + anchor.height;
+
+        // TAAC orientation: roll and pitch from the evaluator, heading from the command.
+        let (roll_d, pitch_d) = taac_roll_pitch(terrain);
+        let r_des = Rotation3::from_euler_angles(roll_d, pitch_d, self.yaw_des);
+        let w_world = r_wb * input.angular_velocity;
+
+        // Generalised error E = desired - actual and its rate, heading frame.
+        let e_lin = rh.transpose() * (self.p_des - input.position);
+        let e_ang = rh.transpose()
+            * (r_des * input.orientation.to_rotation_matrix().inverse()).scaled_axis();
+        let ed_lin = rh.transpose() * (v_des - input.velocity);
+        let ed_ang = rh.transpose() * (w_des - w_world);
+        let e: [f64; 6] = join(&e_lin, &e_ang).into();
+        let e_dot: [f64; 6] = join(&ed_lin, &ed_ang).into();
+
+        // External wrench from the momentum balance, then the stiffness update.
+        let inertia_w = r_wb * anchor.inertia * r_wb.transpose();
+        let com_b = self.model.center_of_mass_base(&input.q);
+        let com = input.position + r_wb * com_b;
+        let v_com = input.velocity + r_wb * input.angular_velocity.cross(&com_b);
+        let momentum = join(&(v_com * self.mass), &(inertia_w * w_world));
+        self.observer.update(&momentum, &self.applied, dt);
+        let (te_lin, te_ang) = split(&self.observer.disturbance());
+        let t_ext: [f64; 6] = join(&(rh.transpose() * te_lin), &(rh.transpose() * te_ang)).into();
+        if self.mode == StiffnessMode::Adaptive && running {
+            self.k_com.update(&e, &e_dot, &p.d_com, &t_ext, dt);
+        }
+        let k = self.stiffness();
+
+        // Cartesian impedance: T_com,d = M Ẍ_d + D Ė + (K_0 + K_v) E + T_g.
+        let fb = mul(&k, &e);
+        let damp = mul(&p.d_com, &e_dot);
+        let fb_h: [f64; 6] =
+            std::array::from_fn(|i| (fb[i] + damp[i]).clamp(-p.wrench_limit[i], p.wrench_limit[i]));
+        let fb_h = Vector6::from(fb_h);
+        let (fl, ft) = split(&fb_h);
+        let force_des = rh * fl + a_des * self.mass + Vector3::new(0.0, 0.0, self.mass * GRAVITY_Z);
+        let torque_des = rh * ft;
+        let target = join(&force_des, &torque_des);
+
+        let prob = WbcProblem {
+            target,
+            inertia: inertia_w,
+            r: std::array::from_fn(|i| foot_w[i] - com),
+            normal,
+            tangent: tangent_along(&normal, self.yaw_des),
+            jacobian_world: Leg::ALL.map(|leg| r_wb * self.model.leg_jacobian(&input.q, leg)),
+        };
+        let qp = self.qp.solve(&stance, &prob);
+        let mut f_sum = Vector3::new(0.0, 0.0, -self.mass * GRAVITY_Z);
+        let mut m_sum = Vector3::zeros();
+        for i in 0..LEGS {
+            f_sum += qp.forces[i];
+            m_sum += prob.r[i].cross(&qp.forces[i]);
+        }
+        self.applied = join(&f_sum, &m_sum);
+
+        let (t_sw, t_st) = (self.gait.swing_time(), self.gait.stance_time());
+        let k_sw0 = match self.mode {
+            StiffnessMode::FixedHigh => p.k_sw_high,
+            _ => p.k_sw_soft,
+        };
+        for leg in Leg::ALL {
+            let i = leg.index();
+            let j0 = leg.first_joint();
+            let jac = self.model.leg_jacobian(&input.q, leg);
+            let q_leg = Vector3::new(input.q[j0], input.q[j0 + 1], input.q[j0 + 2]);
+            let qd_leg = Vector3::new(input.qd[j0], input.qd[j0 + 1], input.qd[j0 + 2]);
+            let (tau, q_des, qd_des, kp, kd);
+            if stance[i] {
+                // The QP force acts on the robot; the foot pushes the ground with its opposite.
+                tau = jac.transpose() * (r_bw * -qp.forces[i]);
+                // Damp only deviations from the foot motion the desired trunk motion implies.
+                let rel_v = -(r_bw * v_des + (r_bw * w_des).cross(&foot_b[i]));
+                let qd_walk = jac.try_inverse().map_or(Vector3::zeros(), |ji| ji * rel_v);
+                (q_des, qd_des, kp, kd) = (q_leg, qd_walk, 0.0, p.stance_joint_kd);
+                self.swing_start[i] = foot_w[i];
+                self.foothold[i] = foot_w[i];
+                self.k_sw[i].relax(dt);
+            } else {
+                let s = self.gait.swing_progress(i);
+                let remaining = (1.0 - s) * t_sw;
+                let yaw_td = Rotation3::from_axis_angle(
+                    &Vector3::z_axis(),
+                    input.orientation.euler_angles().2 + w_world.z * (remaining + t_st / 2.0),
+                );
+                let nominal = anchor.nominal_foot[i];
+                let hip_td = input.position
+                    + input.velocity * remaining
+                    + yaw_td * Vector3::new(nominal.x, nominal.y, 0.0);
+                let mut target = foothold(
+                    &hip_td,
+                    &input.velocity,
+                    &v_des,
+                    t_st,
+                    &p.foothold_gain,
+                    0.0,
+                );
+                // Touch down on the support plane (no terrain map).
+                target.z = self.plane.height(target.x, target.y);
+                self.foothold[i] = target;
+                let (p_t, v_t) =
+                    self.profile
+                        .point(&self.swing_start[i], &target, p.swing_height, s, t_sw);
+                let v_foot = input.velocity
+                    + r_wb * (input.angular_velocity.cross(&foot_b[i]) + jac * qd_leg);
+                let e_sw: [f64; 3] = (p_t - foot_w[i]).into();
+                let ed_sw: [f64; 3] = (v_t - v_foot).into();
+                if self.mode == StiffnessMode::Adaptive {
+                    // No force sensing on a swing foot: the external term is 0.
+                    self.k_sw[i].update(&e_sw, &ed_sw, &p.d_sw, &[0.0; 3], dt);
+                }
+                let kv = self.k_sw[i].kv();
+                let f =
+                    Vector3::from_fn(|a, _| (k_sw0[a] + kv[a]) * e_sw[a] + p.d_sw[a] * ed_sw[a]);
+                tau = jac.transpose() * (r_bw * f);
+                let target_b = r_bw * (p_t - input.position);
+                let rel_v = r_bw * (v_t - input.velocity) - input.angular_velocity.cross(&target_b);
+                match self.model.inverse_kinematics_near(leg, &target_b, &q_leg) {
+                    Ok(q_ik) => {
+                        q_des = q_ik;
+                        qd_des = jac.try_inverse().map_or(Vector3::zeros(), |ji| ji * rel_v);
+                        (kp, kd) = (p.swing_joint_kp, p.swing_joint_kd);
+                    }
+                    Err(_) => {
+                        (q_des, qd_des, kp, kd) = (q_leg, Vector3::zeros(), 0.0, p.swing_joint_kd);
+                    }
+                }
+            }
+            for a in 0..3 {
+                command.tau_ff[j0 + a] = tau[a];
+                command.q_des[j0 + a] = q_des[a];
+                command.qd_des[j0 + a] = qd_des[a];
+                command.kp[j0 + a] = kp;
+                command.kd[j0 + a] = kd;
+            }
+            let slot = 3 * i..3 * i + 3;
+            diagnostics.desired_foothold[slot.clone()].copy_from_slice(self.foothold[i].as_slice());
+            diagnostics.foot_position[slot.clone()].copy_from_slice(foot_w[i].as_slice());
+            diagnostics.foot_force[slot].copy_from_slice(qp.forces[i].as_slice());
+            diagnostics.gait_phase[i] = self.gait.leg_phase(i);
+            diagnostics.stance[i] = u8::from(stance[i]);
+        }
+        let (h_des, h_act) = (inertia_w * w_des, inertia_w * w_world);
+        for axis in 0..3 {
+            diagnostics.desired_momentum[axis] = self.mass * v_des[axis];
+            diagnostics.desired_momentum[3 + axis] = h_des[axis];
+            diagnostics.actual_momentum[axis] = self.mass * v_com[axis];
+            diagnostics.actual_momentum[3 + axis] = h_act[axis];
+        }
+        diagnostics.step_period = self.gait.period();
+        diagnostics.qp_solve_wall_ns = qp.solve_time_ns;
+        diagnostics.qp_iterations = qp.iterations;
+        diagnostics.qp_status = qp.status as u32;
+        diagnostics.qp_failures = self.qp.failures();
+        ControlOutput {
+            command,
+            diagnostics,
+        }
+    }
+}
+
+impl WholeBody for Sawbc {
+    fn tick(
+        &mut self,
+        t: f64,
+        input: &ControlInput,
+        terrain: Option<&TerrainAssessment>,
+        instance: u64,
+    ) -> ControlOutput {
+        Sawbc::tick(self, t, input, terrain, instance)
+    }
+
+    /// All three modes follow the TAAC orientation, so they differ only in stiffness.
+    fn uses_terrain(&self) -> bool {
+        true
+    }
+
+    fn qp_failures(&self) -> u64 {
+        Sawbc::qp_failures(self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pyramid's first axis lies in the plane and points along the heading (uphill on a
+    /// slope climbed straight), whatever the yaw.
+    #[test]
+    fn tangent_lies_in_the_plane_along_the_heading() {
+        let slope = 0.4f64.tan();
+        let normal = Vector3::new(-slope, 0.0, 1.0).normalize();
+        let t = tangent_along(&normal, 0.0);
+        assert!(t.dot(&normal).abs() < 1e-12 && (t.norm() - 1.0).abs() < 1e-12);
+        assert!(
+            (t.z.atan2(t.x) - 0.4).abs() < 1e-12,
+            "climbs at the slope angle"
+        );
+        for yaw in [0.7, -2.0, 3.0] {
+            let t = tangent_along(&normal, yaw);
+            assert!(t.dot(&normal).abs() < 1e-12 && (t.norm() - 1.0).abs() < 1e-12);
+            let heading = Vector3::new(yaw.cos(), yaw.sin(), 0.0);
+            // In the span of the heading and the normal, on the heading's side.
+            assert!(heading.cross(&normal).dot(&t).abs() < 1e-12 && t.dot(&heading) > 0.0);
+        }
+    }
+}
