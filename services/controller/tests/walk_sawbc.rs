@@ -27,11 +27,6 @@ struct Sample {
     yaw: f64,
     kv: [f64; 6],
     ext: [f64; 6],
-    /// Base position and velocity (world).
-    pos: [f64; 3],
-    vel: [f64; 3],
-    /// TAAC desired (roll, pitch) of the assessment, if any.
-    taac: [f64; 2],
 }
 
 /// Records the trunk attitude and the stiffness of every tick of the wrapped controller.
@@ -57,11 +52,6 @@ impl WholeBody for Recorder {
             yaw,
             kv: self.inner.stiffness_variation(),
             ext: self.inner.external_wrench(),
-            pos: input.position.into(),
-            vel: input.velocity.into(),
-            taac: terrain.map_or([f64::NAN; 2], |a| {
-                [a.desired_orientation[0], a.desired_orientation[1]]
-            }),
         });
         out
     }

@@ -1,7 +1,8 @@
 //! Paper A's online terrain complexity: per gait cycle `m`, the spread `D_m` of the swing
-//! feet's touch-down errors (x, y vs the desired foothold, z vs the leg's previous touch-down),
-//! the spread `d_m` of the centroidal linear-momentum error over the last `q + 1` ticks, their
-//! window-normalized values `D_sigma`, `d_sigma`, and `C_m = rho D_sigma + theta d_sigma`.
+//! feet's touch-down errors (x, y vs the desired foothold less the leg's steady offset, z vs the
+//! leg's previous touch-down), the spread `d_m` of the centroidal linear-momentum error over the
+//! last `q + 1` ticks, their min-max normalized values `D_sigma`, `d_sigma` over a window of
+//! cycles, and `C_m = rho D_sigma + theta d_sigma`.
 
 use crate::config::{ComplexityConfig, ConfigError};
 use crate::ring::Ring;
@@ -27,8 +28,13 @@ pub struct CycleComplexity {
 #[derive(Debug, Clone)]
 pub struct ComplexityEstimator {
     cfg: ComplexityConfig,
-    /// Normalized x, y error of this cycle's first touch-down per leg.
+    /// Normalized x, y error of this cycle's first touch-down per leg, less the leg's offset.
     xy_error: [[f64; 2]; 4],
+    /// Each leg's steady normalized x, y offset: mean of its past errors with weight
+    /// 1 / min(k, normalization_cycles) (a running mean, then an exponential one).
+    xy_offset: [[f64; 2]; 4],
+    /// Touch-downs folded into `xy_offset` per leg.
+    xy_offset_count: [usize; 4],
     xy_valid: [bool; 4],
     /// Normalized z change vs the leg's previous touch-down.
     z_error: [f64; 4],
@@ -65,7 +71,8 @@ fn weighted_mean_std(values: &[f64; 4], valid: &[bool; 4], weights: &[f64; 4]) -
     (mean, (var / wsum).sqrt())
 }
 
-/// `value / max(max - min, floor)` over the window, clamped to [0, 1].
+/// `(value - min) / max(max - min, floor)` over the window, clamped to [0, 1]: where the value
+/// sits in the window's range, so a steady level (gait sway, tracking offset) scores 0.
 fn normalize(history: &Ring<[f64; 3]>, value: [f64; 3], floor: f64) -> [f64; 3] {
     let mut out = [0.0; 3];
     for (axis, o) in out.iter_mut().enumerate() {
@@ -74,8 +81,12 @@ fn normalize(history: &Ring<[f64; 3]>, value: [f64; 3], floor: f64) -> [f64; 3] 
             lo = lo.min(h[axis]);
             hi = hi.max(h[axis]);
         }
-        let range = if history.is_empty() { 0.0 } else { hi - lo };
-        *o = (value[axis] / range.max(floor)).clamp(0.0, 1.0);
+        let (lo, range) = if history.is_empty() {
+            (0.0, 0.0)
+        } else {
+            (lo, hi - lo)
+        };
+        *o = ((value[axis] - lo) / range.max(floor)).clamp(0.0, 1.0);
     }
     out
 }
@@ -90,6 +101,8 @@ impl ComplexityEstimator {
             momentum_history: Ring::new(cfg.normalization_cycles),
             cfg,
             xy_error: [[0.0; 2]; 4],
+            xy_offset: [[0.0; 2]; 4],
+            xy_offset_count: [0; 4],
             xy_valid: [false; 4],
             z_error: [0.0; 4],
             z_valid: [false; 4],
@@ -100,16 +113,28 @@ impl ComplexityEstimator {
 
     /// A touch-down of `leg` (0..4) at `actual`, planned at `desired` (world, m). Only the
     /// first touch-down per leg per cycle counts, so contact chatter does not add samples.
-    /// Out-of-range legs are ignored.
+    /// Out-of-range legs are ignored. The x, y error counts relative to the leg's steady
+    /// offset (the mean of its earlier errors), which is then updated with this one.
     pub fn touchdown(&mut self, leg: usize, actual: [f64; 3], desired: [f64; 3]) {
         if leg >= 4 || self.xy_valid[leg] {
             return;
         }
         let l = self.cfg.length_scale;
-        self.xy_error[leg] = [
+        let error = [
             (actual[0] - desired[0]) / l[0],
             (actual[1] - desired[1]) / l[1],
         ];
+        let offset = &mut self.xy_offset[leg];
+        let count = &mut self.xy_offset_count[leg];
+        if *count == 0 {
+            *offset = error;
+        }
+        self.xy_error[leg] = [error[0] - offset[0], error[1] - offset[1]];
+        *count = (*count + 1).min(self.cfg.normalization_cycles);
+        let w = 1.0 / *count as f64;
+        for a in 0..2 {
+            offset[a] += w * (error[a] - offset[a]);
+        }
         self.xy_valid[leg] = true;
         if let Some(prev) = self.last_touchdown_z[leg] {
             self.z_error[leg] = (actual[2] - prev) / l[2];
@@ -211,37 +236,41 @@ mod tests {
         }
     }
 
-    /// One cycle whose four legs land +-e, +-e, +-e, +-e off in x (m); y exact.
-    fn cycle_x(est: &mut ComplexityEstimator, e: f64) -> CycleComplexity {
-        for (leg, s) in [1.0, -1.0, 1.0, -1.0].iter().enumerate() {
-            est.touchdown(leg, [s * e, 0.0, 0.0], [0.0, 0.0, 0.0]);
+    /// One cycle whose legs land `dx[leg]` (m) off the desired foothold in x; y exact.
+    fn cycle_x(est: &mut ComplexityEstimator, dx: [f64; 4]) -> CycleComplexity {
+        for (leg, e) in dx.iter().enumerate() {
+            est.touchdown(leg, [*e, 0.0, 0.0], [0.0, 0.0, 0.0]);
         }
         est.push_momentum([0.0; 3], [0.0; 3]);
         est.end_cycle()
     }
 
     #[test]
-    fn foothold_spread_and_normalization_match_hand_computation() {
+    fn a_steady_per_leg_offset_is_no_spread_and_a_deviation_from_it_is() {
         let mut est = ComplexityEstimator::new(cfg()).expect("cfg");
-        // Normalized errors +-0.1, +-0.3, +-0.15: D_m = 0.1, 0.3, 0.15 (mean 0).
-        let c1 = cycle_x(&mut est, 0.01);
-        assert!((c1.foothold_spread[0] - 0.1).abs() < 1e-12);
-        // First cycle: range 0 -> floor 1e-3 -> saturates at 1.
-        assert_eq!(c1.foothold_sigma[0], 1.0);
-        let c2 = cycle_x(&mut est, 0.03);
-        assert!((c2.foothold_spread[0] - 0.3).abs() < 1e-12);
-        // Window {0.1, 0.3}: 0.3 / 0.2 = 1.5 -> clamped to 1.
-        assert_eq!(c2.foothold_sigma[0], 1.0);
-        let c3 = cycle_x(&mut est, 0.015);
-        // Window {0.1, 0.3, 0.15}: D_sigma = 0.15 / 0.2 = 0.75; C = 0.5 * 0.75 + 0.5 * 0.
-        assert!((c3.foothold_sigma[0] - 0.75).abs() < 1e-12);
-        assert!((c3.complexity[0] - 0.375).abs() < 1e-12);
-        assert_eq!(c3.foothold_spread[1], 0.0);
-        assert_eq!(c3.momentum_sigma, [0.0; 3]);
+        // Normalized errors 0.2, -0.2, 0.1, -0.1 every cycle: a spread of 0.158 across legs,
+        // but each leg's own steady offset, so D_m = 0.
+        let steady = [0.02, -0.02, 0.01, -0.01];
+        let c1 = cycle_x(&mut est, steady);
+        let c2 = cycle_x(&mut est, steady);
+        for c in [c1, c2] {
+            assert!(c.foothold_spread[0].abs() < 1e-12, "{c:?}");
+            assert_eq!(c.foothold_sigma[0], 0.0);
+        }
+        // Leg 0 lands 3 cm further: residuals 0.3, 0, 0, 0 -> D_m = 0.3 sqrt(3) / 4; the
+        // window {0, 0, D_m} puts it at the top of its range: D_sigma = 1, C_m = 0.5.
+        let c3 = cycle_x(&mut est, [0.05, -0.02, 0.01, -0.01]);
+        let d = 0.3 * 3f64.sqrt() / 4.0;
+        assert!((c3.foothold_spread[0] - d).abs() < 1e-12, "{c3:?}");
+        assert!((c3.foothold_sigma[0] - 1.0).abs() < 1e-12);
+        assert!((c3.complexity[0] - 0.5).abs() < 1e-12);
         assert_eq!(c3.touchdowns, 4);
-        // Window of 3: the 0.1 cycle drops out, {0.3, 0.15, 0.2}: 0.2 / 0.15.
-        let c4 = cycle_x(&mut est, 0.02);
-        assert_eq!(c4.foothold_sigma[0], 1.0);
+        // Leg 0's offset is now the mean of 0.2, 0.2, 0.5 = 0.3: landing 3 cm off again is
+        // no deviation; D_m = 0 is the window's minimum, D_sigma = 0.
+        let c4 = cycle_x(&mut est, [0.03, -0.02, 0.01, -0.01]);
+        assert!(c4.foothold_spread[0].abs() < 1e-12, "{c4:?}");
+        assert_eq!(c4.foothold_sigma[0], 0.0);
+        assert_eq!(c4.foothold_spread[1], 0.0);
         assert_eq!(est.last(), c4);
     }
 
@@ -273,6 +302,17 @@ mod tests {
         assert!((c3.complexity[2] - 0.5).abs() < 1e-12);
         // No touch-downs at all: D = 0.
         assert_eq!(c3.foothold_sigma, [0.0; 3]);
+        // x spreads 1, 1.5, 1.2: windows {0, 1, 1.5} -> 1.5 / 1.5; {1, 1.5, 1.2} -> the
+        // minimum is subtracted: (1.2 - 1) / 0.5 = 0.4 (not 1.2 / 0.5 clamped to 1).
+        let mut x_cycle = |a: f64| {
+            for v in [a, -a, a, -a] {
+                est.push_momentum([v, 0.0, 0.0], [0.0; 3]);
+            }
+            est.end_cycle()
+        };
+        assert!((x_cycle(1.0).momentum_sigma[0] - 0.5).abs() < 1e-12);
+        assert!((x_cycle(1.5).momentum_sigma[0] - 1.0).abs() < 1e-12);
+        assert!((x_cycle(1.2).momentum_sigma[0] - 0.4).abs() < 1e-12);
     }
 
     #[test]

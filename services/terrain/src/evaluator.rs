@@ -42,6 +42,9 @@ pub struct Evaluator {
     tci: TciEstimator,
     prev_phase: Option<f64>,
     prev_contact: Option<[bool; 4]>,
+    /// Each leg's desired foothold at its last tick of scheduled swing (the controller reports
+    /// the foot itself as desired once the leg is scheduled in stance).
+    swing_target: [Option<[f64; 3]>; 4],
     normal: [f64; 3],
     assessment: TerrainAssessment,
     stats: EvaluatorStats,
@@ -65,6 +68,7 @@ impl Evaluator {
             cfg,
             prev_phase: None,
             prev_contact: None,
+            swing_target: [None; 4],
             normal: [0.0, 0.0, 1.0],
             assessment: TerrainAssessment {
                 support_normal: [0.0, 0.0, 1.0],
@@ -99,6 +103,19 @@ impl Evaluator {
         let yaw = (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z));
 
         let contact = foot_contact.map(|c| c != 0);
+        for leg in 0..4 {
+            let i = 3 * leg;
+            let desired = [
+                diagnostics.desired_foothold[i],
+                diagnostics.desired_foothold[i + 1],
+                diagnostics.desired_foothold[i + 2],
+            ];
+            // Paper A's desired foot position is the swing's: hold it through the stance,
+            // where the measured touch-down usually comes a few ticks after the schedule's.
+            if diagnostics.stance[leg] == 0 || self.swing_target[leg].is_none() {
+                self.swing_target[leg] = Some(desired);
+            }
+        }
         if let Some(prev) = self.prev_contact {
             for leg in 0..4 {
                 if contact[leg] && !prev[leg] {
@@ -110,11 +127,7 @@ impl Evaluator {
                             estimate.foot_position[i + 1],
                             estimate.foot_position[i + 2],
                         ],
-                        [
-                            diagnostics.desired_foothold[i],
-                            diagnostics.desired_foothold[i + 1],
-                            diagnostics.desired_foothold[i + 2],
-                        ],
+                        self.swing_target[leg].unwrap_or_default(),
                     );
                 }
             }

@@ -56,6 +56,41 @@ fn flat_ground_is_less_complex_than_rough_ground_in_every_axis() {
     }
 }
 
+/// The controllers overwrite the desired foothold with the foot once the leg is scheduled in
+/// stance, which is when the measured contact rises: the swing's target must be held, or
+/// every touch-down would compare the foot with itself and D_sigma would be 0.
+#[test]
+fn touchdowns_are_compared_with_the_swing_target_not_the_stance_foot() {
+    let mut held = Evaluator::new(TerrainConfig::default()).expect("config");
+    let mut ideal = Evaluator::new(TerrainConfig::default()).expect("config");
+    let mut trot = Trot::new(ROUGH, 11);
+    let mut positive = 0;
+    for k in 0..20 * CYCLE {
+        trot.tick(k);
+        let a = *ideal
+            .step(&trot.estimate, &trot.contact, &trot.diagnostics)
+            .expect("finite");
+        // What the controllers publish: in scheduled stance the "desired" foothold is the foot.
+        let mut reported = trot.diagnostics;
+        for leg in 0..4 {
+            if reported.stance[leg] != 0 {
+                let i = 3 * leg;
+                reported.desired_foothold[i..i + 3]
+                    .copy_from_slice(&trot.estimate.foot_position[i..i + 3]);
+            }
+        }
+        let b = *held
+            .step(&trot.estimate, &trot.contact, &reported)
+            .expect("finite");
+        assert_eq!(a.foothold_sigma, b.foothold_sigma, "tick {k}");
+        assert_eq!(a.complexity, b.complexity, "tick {k}");
+        if b.foothold_sigma[0] > 0.0 && b.foothold_sigma[1] > 0.0 {
+            positive += 1;
+        }
+    }
+    assert!(positive > 0, "rough footholds never gave a foothold spread");
+}
+
 #[test]
 fn a_slope_tilts_the_support_normal_and_the_desired_pitch() {
     let mut ev = Evaluator::new(TerrainConfig::default()).expect("config");
