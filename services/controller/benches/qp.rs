@@ -15,7 +15,10 @@ use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SupportedConeT}
 use controller::qp::{
     ForceQp, QpParams, constraint_rows, cost_terms, default_settings, tuned_settings,
 };
-use controller::{ControlInput, Vmc, VmcParams};
+use controller::sawbc::{Sawbc, SawbcParams, StiffnessMode};
+use controller::zmp::Zmp;
+use controller::zmp_params::ZmpParams;
+use controller::{ControlInput, Vmc, VmcParams, WholeBody};
 use nalgebra::{Vector3, Vector6};
 use robot_model::RobotModel;
 use sim_plant::{Actuation, InitialState, PhysicsConfig, Plant, PlantWorldConfig};
@@ -246,18 +249,16 @@ fn dump(path: &str) {
     }
 }
 
-fn tick_timing() {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../robots/a1.urdf");
-    let model = RobotModel::from_urdf_file(&path).expect("a1.urdf");
+/// Tick time of `controller` trotting on flat ground (the plant's true state), QP included.
+fn tick_timing(label: &str, robot: &str, controller: &mut dyn WholeBody) {
     let mut plant = Plant::new(
-        model.clone(),
+        model(robot),
         &PlantWorldConfig::default(),
         PhysicsConfig::default(),
         &InitialState::default(),
         0.001,
     )
     .expect("plant");
-    let mut vmc = Vmc::new(model, VmcParams::default()).expect("vmc");
     let (mut tick_ns, mut qp_ns) = (Vec::new(), Vec::new());
     for tick in 0..5000 {
         let s = *plant.state();
@@ -271,7 +272,7 @@ fn tick_timing() {
             contact: std::array::from_fn(|i| plant.contacts()[i].in_contact),
         };
         let start = Instant::now();
-        let out = vmc.tick(plant.time(), &input, None, 1);
+        let out = controller.tick(plant.time(), &input, None, 1);
         let elapsed = start.elapsed().as_nanos() as u64;
         if tick > 500 {
             tick_ns.push(elapsed);
@@ -288,8 +289,36 @@ fn tick_timing() {
         plant.advance(Some(&act));
         plant.advance(Some(&act));
     }
-    report("vmc tick (trotting, 4500 ticks; QP included)", tick_ns, 0);
-    report("  of which QP solve", qp_ns, 0);
+    report(
+        &format!("{label} tick (trotting, 4500 ticks; QP included)"),
+        tick_ns,
+        0,
+    );
+    if qp_ns.iter().any(|&ns| ns > 0) {
+        report("  of which QP solve", qp_ns, 0);
+    }
+}
+
+fn model(file: &str) -> RobotModel {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../robots/{file}"));
+    RobotModel::from_urdf_file(&path).expect("urdf")
+}
+
+fn every_variant_tick() {
+    let mut vmc = Vmc::new(model("a1.urdf"), VmcParams::default()).expect("vmc");
+    tick_timing("vmc", "a1.urdf", &mut vmc);
+    let mut tvmc = Vmc::terrain_aware(model("a1.urdf"), VmcParams::default()).expect("vmc");
+    tick_timing("terrain-vmc (no assessment)", "a1.urdf", &mut tvmc);
+    let mut zmp = Zmp::new(model("a1.urdf"), ZmpParams::default()).expect("zmp");
+    tick_timing("zmp", "a1.urdf", &mut zmp);
+    for mode in [
+        StiffnessMode::Adaptive,
+        StiffnessMode::FixedHigh,
+        StiffnessMode::FixedSoft,
+    ] {
+        let mut c = Sawbc::new(model("paper-b.urdf"), SawbcParams::default(), mode).expect("sawbc");
+        tick_timing(mode.variant_name(), "paper-b.urdf", &mut c);
+    }
 }
 
 fn main() {
@@ -333,7 +362,7 @@ fn main() {
             p,
         );
     }
-    tick_timing();
+    every_variant_tick();
     if let Ok(path) = std::env::var("QP_DUMP") {
         dump(&path);
         println!("problems written to {path}");

@@ -280,6 +280,9 @@ const INDEX: [usize; 78] = {
     idx
 };
 
+/// Change of the ground normal (unit vector, ~rad) that rewrites a pattern's pyramid.
+const NORMAL_UPDATE: f64 = 2e-3;
+
 /// The preallocated QP of every stance pattern, and the previous solution.
 pub struct ForceQp {
     params: QpParams,
@@ -398,9 +401,11 @@ impl ForceQp {
                 &mut self.p_buf[..np],
                 &mut self.q_buf[..n],
             );
-            // A new ground normal rewrites the pyramid's values (same sparsity).
+            // A new ground normal rewrites the pyramid's values (same sparsity). The filtered
+            // normal creeps every tick; below ~0.1 deg the pyramid is not worth the update
+            // (it doubles the solve time).
             let mut updated = true;
-            if (self.normals[mask] - normal).norm() > 1e-9 {
+            if (self.normals[mask] - normal).norm() > NORMAL_UPDATE {
                 let mu = self.params.mu;
                 for c in 0..n {
                     let column = pyramid_column(mu, normal, c % 3);
