@@ -47,6 +47,28 @@ pub struct Graph {
     pub heartbeat_s: f64,
     #[serde(rename = "node")]
     pub nodes: Vec<GraphNode>,
+    /// Controller swaps at given times (realtime runs).
+    #[serde(default, rename = "swap")]
+    pub swaps: Vec<Swap>,
+}
+
+/// A live controller swap: at `at_s` a new process of `node` with variant `to` takes over the
+/// running one, runs in shadow for `shadow_s`, then becomes the plant's command source.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Swap {
+    pub node: String,
+    pub to: String,
+    /// Run time of the swap's start, s (wall time since the start: realtime only).
+    pub at_s: f64,
+    /// Shadow time before the switch-over, s: at least half a gait cycle, so that a swing
+    /// under way at the hand-over has ended and the new controller's own lift-off points hold.
+    #[serde(default = "default_shadow")]
+    pub shadow_s: f64,
+}
+
+fn default_shadow() -> f64 {
+    0.3
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -208,6 +230,40 @@ fn validate(graph: Graph, source: &str, text: &str) -> Result<ResolvedGraph, Gra
             check_restart(&policy, node, graph.clock)
                 .map_err(|m| err(format!("{at}: field restart: {m}")))?;
         }
+    }
+    for (i, swap) in graph.swaps.iter().enumerate() {
+        let at = format!("swap[{i}] (node = \"{}\")", swap.node);
+        let Some(node) = graph.nodes.iter().find(|n| n.name == swap.node) else {
+            return Err(err(format!("{at}: no node named \"{}\"", swap.node)));
+        };
+        if node.kind.as_deref() != Some("controller") {
+            return Err(err(format!(
+                "{at}: only a node of kind \"controller\" can be swapped"
+            )));
+        }
+        if graph.clock != ClockMode::Realtime {
+            return Err(err(format!(
+                "{at}: needs clock = \"realtime\": in lockstep a new process cannot join a running tick"
+            )));
+        }
+        if !(swap.at_s >= 0.0 && swap.at_s.is_finite()) {
+            return Err(err(format!(
+                "{at}: field at_s = {}: must be >= 0",
+                swap.at_s
+            )));
+        }
+        if !(swap.shadow_s >= 0.0 && swap.shadow_s.is_finite()) {
+            return Err(err(format!(
+                "{at}: field shadow_s = {}: must be >= 0",
+                swap.shadow_s
+            )));
+        }
+        if swap.to.is_empty() {
+            return Err(err(format!("{at}: field to must name a variant")));
+        }
+    }
+    if graph.swaps.windows(2).any(|w| w[1].at_s < w[0].at_s) {
+        return Err(err("swaps must be listed in order of at_s".to_string()));
     }
     let plants: Vec<&GraphNode> = graph
         .nodes

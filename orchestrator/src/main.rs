@@ -11,6 +11,7 @@ mod replay;
 mod run_dir;
 mod summary;
 mod supervisor;
+mod swap_request;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -49,6 +50,21 @@ enum Commands {
         /// another kennel runs it.
         #[arg(long, value_name = "ID")]
         run_id: Option<String>,
+    },
+    /// Swap a running controller for another variant: a new process takes over, runs in
+    /// shadow, then becomes the plant's command source; the old one stops (realtime runs).
+    Swap {
+        /// The controller node to swap.
+        node: String,
+        /// The variant to run instead.
+        #[arg(long)]
+        to: String,
+        /// The run (as given to `kennel run --run-id`).
+        #[arg(long, value_name = "ID")]
+        run_id: String,
+        /// Shadow time before the switch-over, s.
+        #[arg(long, default_value_t = 0.3)]
+        shadow_s: f64,
     },
     /// Show what a recording holds: topics, message counts, rates, duration, metadata.
     Inspect {
@@ -149,6 +165,18 @@ fn real_main() -> Result<()> {
             }
             clean
         }
+        Commands::Swap {
+            node,
+            to,
+            run_id,
+            shadow_s,
+        } => swap_request::request(
+            &run_id,
+            &node,
+            &to,
+            shadow_s,
+            std::time::Duration::from_secs(20),
+        ),
         Commands::Check { graph } => {
             let resolved = graph::load(graph.as_deref())?;
             println!(

@@ -1,6 +1,6 @@
 //! One run of a graph: launch, wait for ready, start, watch, stop in order, reap, clean up.
 
-use crate::graph::ResolvedGraph;
+use crate::graph::{ResolvedGraph, ResolvedNode};
 use crate::launch::{self, NodeProcess};
 use crate::run_dir::{self, RunDir};
 use crate::summary::{NodeSummary, RunSummary, state_name};
@@ -16,6 +16,8 @@ const STOP_GRACE: Duration = Duration::from_secs(3);
 const POLL: Duration = Duration::from_millis(10);
 /// While running, how often child exits are checked: bounds the time to detect a dead node.
 const WATCH_POLL: Duration = Duration::from_millis(1);
+/// How often `kennel swap` requests are looked for.
+const REQUEST_POLL: Duration = Duration::from_millis(50);
 
 pub struct Supervisor {
     graph: ResolvedGraph,
@@ -23,6 +25,8 @@ pub struct Supervisor {
     processes: Vec<NodeProcess>,
     statuses: Vec<Option<NodeStatus>>,
     restarts: Vec<u32>,
+    /// Swaps of the graph done so far.
+    swaps_done: usize,
     status_rx: TopicSubscriber<NodeStatus>,
     control_tx: TopicPublisher<Control>,
     interrupted: Arc<AtomicBool>,
@@ -60,6 +64,7 @@ impl Supervisor {
             processes: Vec::new(),
             statuses,
             restarts,
+            swaps_done: 0,
             status_rx,
             control_tx,
             interrupted,
@@ -135,7 +140,19 @@ impl Supervisor {
         };
         let lockstep_bounded =
             self.graph.graph.clock == ClockMode::Lockstep && self.graph.ticks() > 0;
+        let run_start = Instant::now();
+        let mut next_request_poll = Instant::now();
         loop {
+            if let Some(swap) = self.graph.graph.swaps.get(self.swaps_done).cloned()
+                && run_start.elapsed().as_secs_f64() >= swap.at_s
+            {
+                self.swaps_done += 1;
+                self.swap(&swap)?;
+            }
+            if Instant::now() >= next_request_poll {
+                next_request_poll = Instant::now() + REQUEST_POLL;
+                self.serve_swap_requests()?;
+            }
             self.drain_statuses()?;
             self.restart_dead_nodes()?;
             self.check_exits("during the run")?;
@@ -171,6 +188,129 @@ impl Supervisor {
         }
     }
 
+    /// Performs the `kennel swap` requests filed in the run directory. A request that cannot
+    /// be done (lockstep, unknown node) is answered with the reason and the run goes on; a
+    /// swap that fails half-way fails the run, as a node failure would.
+    fn serve_swap_requests(&mut self) -> Result<()> {
+        for path in crate::swap_request::pending(&self.run.path) {
+            let swap = match crate::swap_request::take(&path) {
+                Ok(swap) => swap,
+                Err(e) => {
+                    crate::swap_request::answer(&path, &format!("error: {e:#}"));
+                    continue;
+                }
+            };
+            let refusal = if self.graph.graph.clock != ClockMode::Realtime {
+                Some("swaps need clock = \"realtime\": in lockstep a new process cannot join a running tick".to_string())
+            } else if !self
+                .processes
+                .iter()
+                .any(|p| p.name() == swap.node && p.node.spec.kind.as_deref() == Some("controller"))
+            {
+                Some(format!("no controller node named '{}'", swap.node))
+            } else {
+                None
+            };
+            if let Some(reason) = refusal {
+                crate::swap_request::answer(&path, &format!("error: {reason}"));
+                continue;
+            }
+            match self.swap(&swap) {
+                Ok(report) => crate::swap_request::answer(&path, &report),
+                // Refused before the switch-over (e.g. an unknown variant): the old controller
+                // runs on. After it, a failure is a node failure and ends the run.
+                Err(e) => {
+                    crate::swap_request::answer(&path, &format!("error: {e:#}"));
+                    eprintln!("kennel: {e:#}");
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// A live controller swap: a new process of the node with the new variant takes over the
+    /// running one's state, runs in shadow, becomes the plant's command source at a tick
+    /// boundary (Activate), and the old process is stopped. Every step is on the control topic,
+    /// so the recording has it.
+    fn swap(&mut self, swap: &crate::graph::Swap) -> Result<String> {
+        let began = kennel_runtime::monotonic_ns();
+        // The running process of that node: its newest (a node may have been swapped before).
+        let Some(old) = (0..self.processes.len())
+            .rev()
+            .find(|&i| self.processes[i].name() == swap.node && self.processes[i].exit.is_none())
+        else {
+            bail!("swap of '{}': the node is not running", swap.node);
+        };
+        let old_instance = self.processes[old]
+            .node
+            .spec
+            .params
+            .get("instance")
+            .and_then(toml::Value::as_integer)
+            .unwrap_or(1) as u64;
+        let new_instance = old_instance + 1;
+        let mut node = self.processes[old].node.clone();
+        node.index = self.processes.len() as u32;
+        let params = &mut node.spec.params;
+        params.insert("variant".into(), toml::Value::String(swap.to.clone()));
+        params.insert("instance".into(), toml::Value::Integer(new_instance as i64));
+        params.insert(
+            "takeover_from".into(),
+            toml::Value::Integer(old_instance as i64),
+        );
+        let process = launch::spawn(&self.graph, &node, &self.run.id, &self.run.path)?;
+        self.processes.push(process);
+        self.statuses.push(None);
+        self.restarts.push(0);
+        let new = self.processes.len() - 1;
+        if let Err(e) = self.start_swapped_in(new) {
+            // The old controller still drives the robot: drop the new process, keep the run.
+            let mut failed = self.processes.pop().expect("just pushed");
+            if failed.poll_exit().is_none() {
+                let _ = failed.child.kill();
+                let _ = failed.child.wait();
+            }
+            self.statuses.pop();
+            self.restarts.pop();
+            kennel_runtime::remove_run_resources(&self.run.id);
+            return Err(e.context(format!("swap of '{}' to {}", swap.node, swap.to)));
+        }
+        let started = kennel_runtime::monotonic_ns();
+        let shadow_end = Instant::now() + Duration::from_secs_f64(swap.shadow_s);
+        while Instant::now() < shadow_end {
+            self.drain_statuses()?;
+            self.check_exits("during a swap's shadow")?;
+            self.status_rx.wait(WATCH_POLL)?;
+        }
+        // Every node with an instance-selected input switches at its next tick boundary.
+        self.send_argument(ControlCommand::Activate, ALL_NODES, new_instance)?;
+        let activated = kennel_runtime::monotonic_ns();
+        let old_index = self.processes[old].node.index;
+        self.send(ControlCommand::Stop, old_index)?;
+        if !self.wait_exit(old, STOP_GRACE) {
+            bail!("swap of '{}': the old controller did not stop", swap.node);
+        }
+        let report = format!(
+            "kennel: swap '{}' -> {} (instance {new_instance}): launched and started in {:.1} ms, \
+             shadow {:.0} ms, active at {activated} ns (CLOCK_MONOTONIC), old instance {old_instance} stopped",
+            swap.node,
+            swap.to,
+            (started - began) as f64 * 1e-6,
+            (activated - started) as f64 * 1e-6,
+        );
+        eprintln!("{report}");
+        Ok(report)
+    }
+
+    /// Brings a swapped-in controller up to running (it takes over once it steps).
+    fn start_swapped_in(&mut self, i: usize) -> Result<()> {
+        self.wait_node_ready(i)?;
+        kennel_runtime::restrict_run_files(&self.run.id)?;
+        let index = self.processes[i].node.index;
+        self.connect(index)?;
+        self.send(ControlCommand::Start, index)
+    }
+
     /// Restarts every dead node whose policy allows it; the others are left to `check_exits`.
     fn restart_dead_nodes(&mut self) -> Result<()> {
         for i in 0..self.processes.len() {
@@ -180,6 +320,11 @@ impl Supervisor {
             let Some(policy) = self.processes[i].node.spec.restart else {
                 continue;
             };
+            // A controller retired by a swap stopped on purpose.
+            let stopped = self.statuses[i].is_some_and(|s| s.state == NodeState::Stopped as u32);
+            if stopped && exit.success() {
+                continue;
+            }
             let detected_ns = kennel_runtime::monotonic_ns();
             let name = self.processes[i].name().to_string();
             if self.restarts[i] >= policy.limit {
@@ -308,9 +453,14 @@ impl Supervisor {
     }
 
     fn send(&mut self, command: ControlCommand, target: u32) -> Result<()> {
+        self.send_argument(command, target, 0)
+    }
+
+    fn send_argument(&mut self, command: ControlCommand, target: u32, argument: u64) -> Result<()> {
         let control = Control {
             command: command as u32,
             target,
+            argument,
             ..Control::default()
         };
         self.control_tx
@@ -374,10 +524,14 @@ impl Supervisor {
 
     fn summary(&self, wall_s: f64) -> RunSummary {
         let ticks = self.graph.ticks();
-        let nodes = self
-            .graph
-            .nodes
-            .iter()
+        // Swapped-in controllers are extra processes after the graph's nodes.
+        let launched: Vec<&ResolvedNode> = if self.processes.len() >= self.graph.nodes.len() {
+            self.processes.iter().map(|p| &p.node).collect()
+        } else {
+            self.graph.nodes.iter().collect()
+        };
+        let nodes = launched
+            .into_iter()
             .enumerate()
             .map(|(i, node)| {
                 let status = self.statuses[i].as_ref();

@@ -282,6 +282,10 @@ pub enum ControlCommand {
     /// have set up; without this a fast producer could publish into a slow starter's queue
     /// before it is connected and those samples would be lost.
     Connect = 3,
+    /// From the next tick on, inputs selected by controller instance (the plant's commands,
+    /// the terrain evaluator's diagnostics) take only those of instance `argument`: the
+    /// controller swap's switch-over.
+    Activate = 4,
 }
 
 impl ControlCommand {
@@ -291,6 +295,7 @@ impl ControlCommand {
             1 => Self::Start,
             2 => Self::Stop,
             3 => Self::Connect,
+            4 => Self::Activate,
             _ => return None,
         })
     }

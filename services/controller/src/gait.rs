@@ -64,6 +64,15 @@ impl Gait {
         self.running = true;
     }
 
+    /// Takes over a running gait: leg 0 at phase `leg0_phase` (as another controller's
+    /// diagnostics report it), walking.
+    pub fn resume_at(&mut self, leg0_phase: f64) {
+        if leg0_phase.is_finite() {
+            self.phase = (leg0_phase - self.offsets[0]).rem_euclid(1.0);
+            self.running = true;
+        }
+    }
+
     pub fn running(&self) -> bool {
         self.running
     }
@@ -126,6 +135,18 @@ mod tests {
         gait.advance(0.225);
         assert_eq!(gait.stance(), [false, true, true, false]);
         assert!((gait.swing_progress(0) - 0.1 / 0.225).abs() < 1e-9);
+    }
+
+    #[test]
+    fn resume_takes_over_the_phase_and_walks() {
+        let mut old = Gait::trot();
+        old.start();
+        old.advance(0.3);
+        let mut new = Gait::trot();
+        new.resume_at(old.leg_phase(0));
+        assert!(new.running());
+        assert_eq!(new.stance(), old.stance());
+        assert!((new.leg_phase(3) - old.leg_phase(3)).abs() < 1e-12);
     }
 
     #[test]

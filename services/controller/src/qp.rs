@@ -344,6 +344,13 @@ impl ForceQp {
         &self.params
     }
 
+    /// Seeds x_pre (a controller taking over another's forces, world frame, N).
+    pub fn set_previous(&mut self, forces: [Vector3<f64>; LEGS]) {
+        if forces.iter().all(|f| f.iter().all(|v| v.is_finite())) {
+            self.previous = forces;
+        }
+    }
+
     /// Solver failures so far.
     pub fn failures(&self) -> u64 {
         self.failures

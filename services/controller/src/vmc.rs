@@ -9,7 +9,7 @@ use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, TerrainAss
 use crate::error::ControllerError;
 use crate::gait::Gait;
 use crate::ground::GroundPlane;
-use crate::input::ControlInput;
+use crate::input::{ControlInput, Vec12};
 use crate::qp::{ForceQp, QpOutput, tuned_settings};
 use crate::swing::{SwingProfile, foothold};
 use crate::terrain_adapt::TerrainAdapt;
@@ -55,6 +55,8 @@ pub struct Vmc {
     assessed_cycle: Option<u64>,
     /// Net foot force on the robot of the previous tick (f_pre of F_c).
     previous_foot_force: Vector3<f64>,
+    /// A swap's hand-over, applied at the next tick.
+    take_over: Option<ControllerDiagnostics>,
 }
 
 fn clamp3(v: Vector3<f64>, limit: &[f64; 3]) -> Vector3<f64> {
@@ -88,6 +90,7 @@ impl Vmc {
             adapt: None,
             assessed_cycle: None,
             previous_foot_force: Vector3::zeros(),
+            take_over: None,
             params,
         })
     }
@@ -133,16 +136,46 @@ impl Vmc {
         if let Some(a) = self.anchor {
             return a;
         }
-        let nominal_foot = Leg::ALL.map(|leg| self.model.foot_position_base(&input.q, leg));
-        let mut ground = 0.0;
+        let handover = self.take_over.take();
+        let feet_b = Leg::ALL.map(|leg| self.model.foot_position_base(&input.q, leg));
+        // A fresh start stands: the measured feet are the nominal ones. Taking over mid-stride
+        // the legs are displaced by the walk, so the nominal feet come from `stand_pose`, and
+        // only the stance feet are on the ground.
+        let (nominal_foot, on_ground) = match &handover {
+            Some(d) => {
+                let stand = Vec12::from_fn(|j, _| self.params.stand_pose[j % 3]);
+                let on_ground = if d.stance.iter().any(|&s| s != 0) {
+                    d.stance.map(|s| s != 0)
+                } else {
+                    [true; LEGS]
+                };
+                (
+                    Leg::ALL.map(|leg| self.model.foot_position_base(&stand, leg)),
+                    on_ground,
+                )
+            }
+            None => (feet_b, [true; LEGS]),
+        };
+        let (mut ground, mut n_ground) = (0.0, 0.0);
         for leg in Leg::ALL {
-            let foot = input.position + r_wb * nominal_foot[leg.index()];
+            let foot = input.position + r_wb * feet_b[leg.index()];
             self.swing_start[leg.index()] = foot;
             self.foothold[leg.index()] = foot;
             self.ground_z[leg.index()] = foot.z;
-            ground += foot.z / LEGS as f64;
+            if on_ground[leg.index()] {
+                ground += foot.z;
+                n_ground += 1.0;
+            }
         }
-        self.ground = GroundPlane::new(self.swing_start);
+        let ground = ground / n_ground;
+        let mut plane_points = self.swing_start;
+        for leg in Leg::ALL {
+            if !on_ground[leg.index()] {
+                self.ground_z[leg.index()] = ground;
+                plane_points[leg.index()].z = ground;
+            }
+        }
+        self.ground = GroundPlane::new(plane_points);
         let inertia = match self.params.inertia {
             Some(d) => diag(&d),
             None => self.model.composite_inertia(&input.q).inertia_com,
@@ -150,8 +183,33 @@ impl Vmc {
         let (_, _, yaw) = input.orientation.euler_angles();
         self.p_des = input.position;
         self.yaw_des = yaw;
+        let mut t_start = t;
+        if let Some(d) = handover {
+            // Walking already: no stand phase, the gait at the old controller's phase, its
+            // forces as x_pre and its commanded velocity as the ramp's start.
+            t_start = t - self.params.stand_time;
+            self.gait.resume_at(d.gait_phase[0]);
+            if d.step_period.is_finite() && d.step_period > 0.05 {
+                let _ = self.gait.set_timing(d.step_period, self.params.duty_factor);
+            }
+            let forces: [Vector3<f64>; LEGS] = std::array::from_fn(|i| {
+                Vector3::new(
+                    d.foot_force[3 * i],
+                    d.foot_force[3 * i + 1],
+                    d.foot_force[3 * i + 2],
+                )
+            });
+            self.qp.set_previous(forces);
+            self.previous_foot_force = forces.iter().sum();
+            let v_world =
+                Vector3::new(d.desired_momentum[0], d.desired_momentum[1], 0.0) / self.mass;
+            let v_heading = Rotation3::from_axis_angle(&Vector3::z_axis(), -yaw) * v_world;
+            if v_heading.iter().all(|v| v.is_finite()) {
+                self.v_cmd = [v_heading.x, v_heading.y];
+            }
+        }
         let anchor = Anchor {
-            t_start: t,
+            t_start,
             t_last: t,
             height: self.params.body_height.unwrap_or(input.position.z - ground),
             nominal_foot,
@@ -409,6 +467,28 @@ impl WholeBody for Vmc {
 
     fn uses_terrain(&self) -> bool {
         self.adapt.is_some()
+    }
+
+    fn take_over(&mut self, from: &ControllerDiagnostics) -> bool {
+        if self.anchor.is_none() {
+            self.take_over = Some(*from);
+        } else {
+            // In shadow: the old controller's gait is the one the robot walks.
+            self.gait.resume_at(from.gait_phase[0]);
+            if from.step_period.is_finite() && from.step_period > 0.05 {
+                let _ = self
+                    .gait
+                    .set_timing(from.step_period, self.params.duty_factor);
+            }
+        }
+        true
+    }
+
+    fn end_take_over(&mut self) {
+        // Keeps the phase; terrain-vmc shortens it again at its next assessment.
+        let _ = self
+            .gait
+            .set_timing(self.params.gait_period, self.params.duty_factor);
     }
 
     fn qp_failures(&self) -> u64 {

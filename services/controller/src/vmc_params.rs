@@ -60,6 +60,9 @@ pub struct VmcParams {
     pub ground_time_constant: f64,
     /// Bounds of paper A's terrain adaptation (`terrain-vmc` only).
     pub terrain: TerrainAdaptParams,
+    /// Joint angles (hip, thigh, calf) of the standing pose, rad: the nominal feet of a swap's
+    /// controller taking over a walking robot (a fresh start measures them instead).
+    pub stand_pose: [f64; 3],
 }
 
 impl Default for VmcParams {
@@ -93,6 +96,7 @@ impl Default for VmcParams {
             slope_follow: 0.5,
             ground_time_constant: 0.2,
             terrain: TerrainAdaptParams::default(),
+            stand_pose: [0.0, 0.8, -1.6],
         }
     }
 }
@@ -125,6 +129,7 @@ impl VmcParams {
                 self.slope_follow,
                 self.ground_time_constant,
             ],
+            &self.stand_pose,
         ];
         if all.iter().any(|s| s.iter().any(|v| !v.is_finite())) {
             return Err(ControllerError::Param {

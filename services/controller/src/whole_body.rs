@@ -33,4 +33,17 @@ pub trait WholeBody {
 
     /// QP / solver failures so far (each fell back to a previous or safe solution).
     fn qp_failures(&self) -> u64;
+
+    /// A live swap: continue where the running controller is, from its newest diagnostics
+    /// (gait phase, foot forces, commanded momentum), instead of standing up first. Called on
+    /// every new diagnostics sample of the old controller while this one is in shadow: the
+    /// first call hands the state over, later ones keep the gait phase and period in step
+    /// (the two variants may time their gaits differently). `false`: this variant cannot
+    /// take over a walking robot.
+    fn take_over(&mut self, _from: &ControllerDiagnostics) -> bool {
+        false
+    }
+
+    /// The old controller has stopped: the gait goes back to this variant's own timing.
+    fn end_take_over(&mut self) {}
 }

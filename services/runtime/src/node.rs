@@ -77,6 +77,23 @@ impl Node {
         Ok(InputHandle::new(self.inputs.len() - 1))
     }
 
+    /// Subscribes to `topic`, a topic several controller instances publish on, taking only
+    /// the samples of `instance` (`instance_of` reads it from a sample). The orchestrator's
+    /// [`ControlCommand::Activate`] switches it at a tick boundary.
+    pub fn input_of_instance<T: WireSample + ZeroCopySend>(
+        &mut self,
+        topic: topics::Topic<T>,
+        lag: Lag,
+        instance_of: fn(&T) -> u64,
+        instance: u64,
+    ) -> Result<InputHandle<T>, RuntimeError> {
+        let service = TopicService::open(&self.iceoryx, topic, self.config.clock)?;
+        let mut port = InputPort::open(&service, lag)?;
+        port.select(instance_of, instance);
+        self.inputs.push(Box::new(port));
+        Ok(InputHandle::new(self.inputs.len() - 1))
+    }
+
     /// Publishes on `topic`.
     pub fn output<T: WireSample + ZeroCopySend>(
         &mut self,
@@ -128,7 +145,8 @@ impl Node {
                     runner.publish_status(&mut self.status, NodeState::Connected, task, 0);
                     state = NodeState::Connected;
                 }
-                None => {}
+                // Handled inside poll_control.
+                Some(ControlCommand::Activate) | None => {}
             }
             if self.termination.requested() {
                 return Ok(false);
@@ -372,7 +390,14 @@ impl Node {
         let mut command = None;
         while let Some(control) = self.control.take_one()? {
             if control.target == self.config.node_index || control.target == ALL_NODES {
-                command = ControlCommand::from_wire(control.command).or(command);
+                let decoded = ControlCommand::from_wire(control.command);
+                if decoded == Some(ControlCommand::Activate) {
+                    for input in &self.inputs {
+                        input.activate(control.argument);
+                    }
+                    continue;
+                }
+                command = decoded.or(command);
             }
         }
         Ok(command)

@@ -5,6 +5,7 @@ use crate::{RuntimeError, TaskError, TopicService};
 use iceoryx2::prelude::*;
 use shared_types::WireSample;
 use std::any::Any;
+use std::cell::Cell;
 use std::marker::PhantomData;
 use std::time::Duration;
 
@@ -66,6 +67,15 @@ pub(crate) struct InputPort<T: WireSample + ZeroCopySend> {
     received_wall_ns: u64,
     /// A sample already taken from iceoryx2 that belongs to a later tick than the one in use.
     ahead: Option<(T, u64)>,
+    /// Selection by controller instance: only samples whose instance equals the key count;
+    /// the others are dropped as they arrive (a swap's shadow controller).
+    selection: Option<Selection<T>>,
+}
+
+/// Which samples of a multi-publisher topic an input takes.
+pub(crate) struct Selection<T> {
+    pub(crate) instance_of: fn(&T) -> u64,
+    pub(crate) instance: Cell<u64>,
 }
 
 impl<T: WireSample + ZeroCopySend> InputPort<T> {
@@ -78,7 +88,16 @@ impl<T: WireSample + ZeroCopySend> InputPort<T> {
             current: None,
             received_wall_ns: 0,
             ahead: None,
+            selection: None,
         })
+    }
+
+    /// Takes only samples of controller instance `instance` (see [`Selection`]).
+    pub(crate) fn select(&mut self, instance_of: fn(&T) -> u64, instance: u64) {
+        self.selection = Some(Selection {
+            instance_of,
+            instance: Cell::new(instance),
+        });
     }
 
     pub(crate) fn latest(&self) -> Option<&T> {
@@ -96,8 +115,17 @@ impl<T: WireSample + ZeroCopySend> InputPort<T> {
             .map(|sample| (sample, crate::monotonic_ns())))
     }
 
+    /// The next sample that passes the selection, if any.
     pub(crate) fn take_one(&mut self) -> Result<Option<T>, RuntimeError> {
-        self.endpoint.try_receive()
+        loop {
+            let Some(sample) = self.endpoint.try_receive()? else {
+                return Ok(None);
+            };
+            match &self.selection {
+                Some(sel) if (sel.instance_of)(&sample) != sel.instance.get() => continue,
+                _ => return Ok(Some(sample)),
+            }
+        }
     }
 }
 
@@ -116,6 +144,8 @@ pub(crate) trait ErasedInput {
     fn origin(&self) -> Option<(u64, u64)>;
     /// Connects to every publisher that exists now.
     fn connect(&self) -> Result<(), RuntimeError>;
+    /// Switches a selected input to controller instance `instance` (no-op otherwise).
+    fn activate(&self, instance: u64);
 }
 
 impl<T: WireSample + ZeroCopySend> ErasedInput for InputPort<T> {
@@ -174,6 +204,12 @@ impl<T: WireSample + ZeroCopySend> ErasedInput for InputPort<T> {
 
     fn connect(&self) -> Result<(), RuntimeError> {
         self.endpoint.connect()
+    }
+
+    fn activate(&self, instance: u64) {
+        if let Some(sel) = &self.selection {
+            sel.instance.set(instance);
+        }
     }
 
     fn origin(&self) -> Option<(u64, u64)> {

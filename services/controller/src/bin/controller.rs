@@ -16,6 +16,9 @@ use shared_types::{
 
 kennel_runtime::count_allocations!();
 
+/// Ticks without a new sample of the old controller after which a swap's hand-over is over.
+const TAKEOVER_QUIET_TICKS: u32 = 10;
+
 /// The node's parameters: the variant, the instance id, and one table per variant.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -24,6 +27,10 @@ struct Params {
     /// Id this instance stamps on its commands (the plant accepts only the active one).
     #[serde(default = "default_instance")]
     instance: u64,
+    /// Set by the orchestrator for a live swap: the instance this one takes over from (its
+    /// newest diagnostics give the gait phase, forces and commanded velocity).
+    #[serde(default)]
+    takeover_from: Option<u64>,
     /// Robot model: "a1", "paper-b" (embedded URDFs) or a URDF path. Must match the plant's.
     #[serde(default = "default_robot")]
     robot: String,
@@ -84,6 +91,11 @@ struct WholeBodyTask<C: WholeBody> {
     estimate: InputHandle<Estimate>,
     sensor: InputHandle<SensorSample>,
     terrain: Option<InputHandle<TerrainAssessment>>,
+    /// A swap: the running instance's diagnostics, followed until it stops.
+    takeover: Option<InputHandle<ControllerDiagnostics>>,
+    /// Seq of the last diagnostics sample taken over, and ticks since one arrived.
+    taken_over_seq: Option<u64>,
+    quiet_ticks: u32,
     command: OutputHandle<JointCommand>,
     diagnostics: OutputHandle<ControllerDiagnostics>,
     rejected: u64,
@@ -97,6 +109,32 @@ impl<C: WholeBody> Task for WholeBodyTask<C> {
         ) else {
             return Ok(());
         };
+        if let Some(handle) = &self.takeover {
+            let newest = ctx.input(handle).copied();
+            match (newest, self.taken_over_seq) {
+                // Nothing is published before the hand-over: a shadow that stood up from
+                // scratch would not be a state the robot is in.
+                (None, None) => return Ok(()),
+                (Some(from), last) if Some(from.header.seq) != last => {
+                    if !self.controller.take_over(&from) {
+                        return Err(TaskError::Other(format!(
+                            "this variant cannot take over a walking robot from instance {}",
+                            from.controller_instance
+                        )));
+                    }
+                    self.taken_over_seq = Some(from.header.seq);
+                    self.quiet_ticks = 0;
+                }
+                _ => {
+                    // The old controller has gone quiet: it was stopped after the switch-over.
+                    self.quiet_ticks += 1;
+                    if self.quiet_ticks > TAKEOVER_QUIET_TICKS {
+                        self.controller.end_take_over();
+                        self.takeover = None;
+                    }
+                }
+            }
+        }
         let terrain = self.terrain.as_ref().and_then(|t| ctx.input(t).copied());
         // A non-finite estimate is not acted on: no command, so the plant damps safely.
         let Some(input) = ControlInput::from_estimate(&estimate, &sensor) else {
@@ -120,7 +158,12 @@ impl<C: WholeBody> Task for WholeBodyTask<C> {
 }
 
 /// Wires `controller` to its topics and runs it until the orchestrator stops the node.
-fn run_whole_body<C: WholeBody>(mut node: Node, controller: C, instance: u64) -> Result<()> {
+fn run_whole_body<C: WholeBody>(
+    mut node: Node,
+    controller: C,
+    instance: u64,
+    takeover_from: Option<u64>,
+) -> Result<()> {
     let estimate = node.input(topics::ESTIMATE, Lag::SameTick)?;
     let sensor = node.input(topics::SENSOR, Lag::SameTick)?;
     // The terrain evaluator reads this controller's diagnostics of the same tick, so its
@@ -130,9 +173,21 @@ fn run_whole_body<C: WholeBody>(mut node: Node, controller: C, instance: u64) ->
     } else {
         None
     };
+    let takeover = match takeover_from {
+        Some(from) => Some(node.input_of_instance(
+            topics::CONTROLLER_DIAGNOSTICS,
+            Lag::Newest,
+            |d: &ControllerDiagnostics| d.controller_instance,
+            from,
+        )?),
+        None => None,
+    };
     let command = node.output(topics::JOINT_COMMAND)?;
     let diagnostics = node.output(topics::CONTROLLER_DIAGNOSTICS)?;
     let task = WholeBodyTask {
+        takeover,
+        taken_over_seq: None,
+        quiet_ticks: 0,
         controller,
         instance,
         estimate,
@@ -168,17 +223,17 @@ fn run() -> Result<()> {
         Variant::Vmc => {
             let model = load_robot(&params.robot)?;
             let vmc = Vmc::new(model, params.vmc).context("params.vmc")?;
-            run_whole_body(node, vmc, params.instance)?;
+            run_whole_body(node, vmc, params.instance, params.takeover_from)?;
         }
         Variant::TerrainVmc => {
             let model = load_robot(&params.robot)?;
             let vmc = Vmc::terrain_aware(model, params.vmc).context("params.vmc")?;
-            run_whole_body(node, vmc, params.instance)?;
+            run_whole_body(node, vmc, params.instance, params.takeover_from)?;
         }
         Variant::Zmp => {
             let model = load_robot(&params.robot)?;
             let zmp = Zmp::new(model, params.zmp).context("params.zmp")?;
-            run_whole_body(node, zmp, params.instance)?;
+            run_whole_body(node, zmp, params.instance, params.takeover_from)?;
         }
         Variant::Sawbc | Variant::Hp | Variant::Sp => {
             let mode = match params.variant {
@@ -188,7 +243,7 @@ fn run() -> Result<()> {
             };
             let model = load_robot(&params.robot)?;
             let sawbc = Sawbc::new(model, params.sawbc, mode).context("params.sawbc")?;
-            run_whole_body(node, sawbc, params.instance)?;
+            run_whole_body(node, sawbc, params.instance, params.takeover_from)?;
         }
     }
     Ok(())

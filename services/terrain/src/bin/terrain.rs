@@ -61,7 +61,14 @@ fn run() -> Result<()> {
     let evaluator = Evaluator::new(params).context("params")?;
     let estimate = node.input(topics::ESTIMATE, Lag::SameTick)?;
     let sensor = node.input(topics::SENSOR, Lag::SameTick)?;
-    let diagnostics = node.input(topics::CONTROLLER_DIAGNOSTICS, Lag::SameTick)?;
+    // During a controller swap two instances publish diagnostics: only the active one's count
+    // (the first controller is instance 1; the orchestrator's Activate moves it on).
+    let diagnostics = node.input_of_instance(
+        topics::CONTROLLER_DIAGNOSTICS,
+        Lag::SameTick,
+        |d: &ControllerDiagnostics| d.controller_instance,
+        1,
+    )?;
     let terrain = node.output(topics::TERRAIN)?;
     node.run(TerrainTask {
         evaluator,

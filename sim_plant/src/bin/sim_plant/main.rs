@@ -15,7 +15,6 @@ kennel_runtime::count_allocations!();
 struct PlantTask {
     plant: Plant,
     clock: ClockMode,
-    active_instance: u64,
     /// Realtime: a command older than this (wall time since publication) is stale, ns.
     command_deadline_ns: u64,
     command: Option<InputHandle<JointCommand>>,
@@ -31,10 +30,8 @@ impl PlantTask {
         ctx: &StepContext<'_>,
     ) -> Option<(sim_plant::Actuation, wire::AppliedCommand)> {
         let handle = self.command.as_ref()?;
+        // Only the active controller instance's commands reach here (input_of_instance).
         let command = ctx.input(handle)?;
-        if command.controller_instance != self.active_instance {
-            return None;
-        }
         match self.clock {
             // Lockstep: the runtime delivered the command of the previous tick.
             ClockMode::Lockstep => {}
@@ -100,14 +97,20 @@ fn run() -> Result<()> {
     )
     .with_context(|| format!("node '{}': invalid plant parameters", config.node_name))?;
     let command = if params.expect_command {
-        Some(node.input(topics::JOINT_COMMAND, Lag::Ticks(1))?)
+        // The plant accepts commands only from the active controller instance; a swap's
+        // Activate moves it to the new one at a tick boundary.
+        Some(node.input_of_instance(
+            topics::JOINT_COMMAND,
+            Lag::Ticks(1),
+            |c: &JointCommand| c.controller_instance,
+            params.active_instance,
+        )?)
     } else {
         None
     };
     let task = PlantTask {
         plant,
         clock: config.clock,
-        active_instance: params.active_instance,
         command_deadline_ns: (params.command_deadline_s * 1e9) as u64,
         command,
         sensor: node.output(topics::SENSOR)?,

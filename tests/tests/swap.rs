@@ -1,0 +1,210 @@
+//! Live controller swap in a realtime process graph: `vmc` -> `terrain-vmc` and back ten times
+//! while trotting (the graph's `[[swap]]` schedule). Each swap launches a new controller
+//! process that takes over the running one's gait phase, forces and velocity, runs in shadow,
+//! and becomes the plant's command source at a tick boundary; the old process then stops. The
+//! robot must keep trotting (judged from the ground truth), and the recording
+//! (scripts/swap_report.py) must show every swap as an event, no tick after the first command
+//! without one, and torque steps at the switch-overs no larger than the gait's own.
+
+use kennel_tests::{
+    Scratch, binary, example, kennel, mcap_python, read_summary, text, workspace_root,
+};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+fn graph(swaps: usize) -> String {
+    let mut g = format!(
+        r#"clock = "realtime"
+duration_s = {duration}
+seed = 3
+[[node]]
+name = "plant"
+kind = "sim_plant"
+rate_hz = 1000.0
+[[node]]
+name = "estimator"
+kind = "estimator"
+rate_hz = 1000.0
+[[node]]
+name = "terrain"
+kind = "terrain"
+rate_hz = 500.0
+[[node]]
+name = "controller"
+kind = "controller"
+rate_hz = 500.0
+[node.params]
+variant = "vmc"
+[node.params.vmc]
+velocity = [0.4, 0.0]
+[[node]]
+name = "monitor"
+command = ["{monitor}"]
+rate_hz = 100.0
+"#,
+        duration = 3.0 + 0.8 * swaps as f64,
+        monitor = example("truth_monitor").display()
+    );
+    for i in 0..swaps {
+        let to = if i % 2 == 0 { "terrain-vmc" } else { "vmc" };
+        g += &format!(
+            "[[swap]]\nnode = \"controller\"\nto = \"{to}\"\nat_s = {:.1}\n",
+            2.0 + 0.8 * i as f64
+        );
+    }
+    g
+}
+
+fn monitor_value(log: &str, key: &str) -> f64 {
+    let line = log
+        .lines()
+        .find(|l| l.contains("truth distance="))
+        .unwrap_or_else(|| panic!("no monitor line:\n{log}"));
+    line.split(&format!("{key}="))
+        .nth(1)
+        .and_then(|v| v.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("{key} in {line}"))
+}
+
+#[test]
+fn ten_live_swaps_between_vmc_and_terrain_vmc_while_trotting() {
+    let scratch = Scratch::new("swap");
+    let path = scratch.write("g.toml", &graph(10));
+    let summary_path = scratch.0.join("summary.json");
+    let recording = scratch.0.join("run.mcap");
+    let out = kennel(&[
+        "run",
+        path.to_str().expect("utf-8"),
+        "--summary-json",
+        summary_path.to_str().expect("utf-8"),
+        "--record",
+        recording.to_str().expect("utf-8"),
+    ]);
+    let log = text(&out);
+    assert!(out.status.success(), "{log}");
+    let swaps: Vec<&str> = log.lines().filter(|l| l.contains("kennel: swap")).collect();
+    for line in &swaps {
+        eprintln!("{line}");
+    }
+    assert_eq!(swaps.len(), 10, "{log}");
+    assert!(swaps[9].contains("(instance 11)"), "{}", swaps[9]);
+    let distance = monitor_value(&log, "distance");
+    let min_height = monitor_value(&log, "min_height");
+    let (roll, pitch) = (
+        monitor_value(&log, "max_roll"),
+        monitor_value(&log, "max_pitch"),
+    );
+    eprintln!(
+        "distance {distance:.2} m, min height {min_height:.3} m, roll {roll:.3}, pitch {pitch:.3}"
+    );
+    assert!(distance > 2.0, "kept trotting: {distance:.2} m");
+    assert!(min_height > 0.6 * 0.28 && roll < 0.6 && pitch < 0.6);
+    let report = Command::new(mcap_python())
+        .arg(workspace_root().join("scripts/swap_report.py"))
+        .arg(&recording)
+        .output()
+        .expect("swap_report.py runs");
+    assert!(report.status.success(), "{}", text(&report));
+    let report: serde_json::Value = serde_json::from_slice(&report.stdout).expect("JSON");
+    eprintln!("swap report: {report}");
+    assert_eq!(report["activations"], 10, "every swap is in the recording");
+    assert_eq!(
+        report["switches"], 10,
+        "the plant took each new controller's commands"
+    );
+    assert_eq!(report["ticks_without_command"], 0, "{report}");
+    let at_switch = report["max_torque_step_at_switch"]
+        .as_f64()
+        .expect("number");
+    let elsewhere = report["max_torque_step_elsewhere"]
+        .as_f64()
+        .expect("number");
+    assert!(
+        at_switch <= elsewhere,
+        "torque step at a switch {at_switch:.2} N m > the gait's own {elsewhere:.2} N m"
+    );
+    let summary = read_summary(&summary_path);
+    let nodes = summary["nodes"].as_array().expect("nodes");
+    // Eleven controller processes ran; all but the last were stopped by their swap.
+    let controllers: Vec<_> = nodes.iter().filter(|n| n["name"] == "controller").collect();
+    assert_eq!(controllers.len(), 11);
+    assert!(
+        controllers.iter().all(|c| c["final_state"] == "stopped"),
+        "{controllers:?}"
+    );
+}
+
+#[test]
+fn a_swap_in_a_lockstep_graph_is_refused_naming_the_field() {
+    let scratch = Scratch::new("swap-lockstep");
+    let text_graph = graph(1).replace("clock = \"realtime\"", "clock = \"lockstep\"");
+    let path = scratch.write("g.toml", &text_graph);
+    let out = kennel(&["check", path.to_str().expect("utf-8")]);
+    assert!(!out.status.success());
+    let log = text(&out);
+    assert!(log.contains("swap[0]") && log.contains("realtime"), "{log}");
+}
+
+/// `kennel swap` on a running graph: a good request is done and answered with its report; a
+/// request for a variant that does not exist is refused with the controller's own error, and
+/// the run goes on with the old controller.
+#[test]
+fn kennel_swap_acts_on_a_running_graph_and_a_bad_request_leaves_it_running() {
+    let scratch = Scratch::new("swap-cli");
+    let run_id = format!("swapcli-{}", std::process::id());
+    let path = scratch.write(
+        "g.toml",
+        &graph(0).replace("duration_s = 3", "duration_s = 8"),
+    );
+    let summary_path = scratch.0.join("summary.json");
+    let run = Command::new(binary("kennel"))
+        .args([
+            "run",
+            path.to_str().expect("utf-8"),
+            "--run-id",
+            &run_id,
+            "--summary-json",
+            summary_path.to_str().expect("utf-8"),
+        ])
+        .current_dir(workspace_root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("kennel starts");
+    std::thread::sleep(Duration::from_secs(3));
+    let good = kennel(&[
+        "swap",
+        "controller",
+        "--to",
+        "terrain-vmc",
+        "--run-id",
+        &run_id,
+    ]);
+    let bad = kennel(&[
+        "swap",
+        "controller",
+        "--to",
+        "no-such-variant",
+        "--run-id",
+        &run_id,
+    ]);
+    let missing = kennel(&[
+        "swap",
+        "controller",
+        "--to",
+        "vmc",
+        "--run-id",
+        "no-such-run",
+    ]);
+    let out = run.wait_with_output().expect("kennel ends");
+    let log = text(&out);
+    assert!(out.status.success(), "{log}");
+    assert!(good.status.success(), "{}", text(&good));
+    assert!(text(&good).contains("(instance 2)"), "{}", text(&good));
+    assert!(!bad.status.success());
+    assert!(text(&bad).contains("no-such-variant"), "{}", text(&bad));
+    assert!(!missing.status.success());
+    assert!(text(&missing).contains("no-such-run"), "{}", text(&missing));
+    assert!(monitor_value(&log, "max_roll") < 0.6 && monitor_value(&log, "max_pitch") < 0.6);
+}
