@@ -84,3 +84,105 @@ fn a_killed_controller_is_detected_restarted_and_the_run_completes() {
     );
     assert_eq!(plant["final_state"], "stopped");
 }
+
+/// Pid of `node` of the run of kennel `kennel_pid` other than `not`, waiting for it.
+fn wait_node_pid(kennel_pid: u32, node: &str, not: Option<u32>) -> u32 {
+    let deadline = Instant::now() + Duration::from_secs(10);
+    loop {
+        if let Some(pid) = run_of(kennel_pid).and_then(|run| node_pid(&run, node))
+            && Some(pid) != not
+        {
+            return pid;
+        }
+        assert!(Instant::now() < deadline, "{node} never (re)started");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Every restartable kind in turn: the estimator, the terrain evaluator and the controller of
+/// a walking stack are SIGKILLed one after the other; each is detected and restarted, and the
+/// run completes. The plant is the robot: it cannot be restarted, and killing it ends the run
+/// with an error naming it, every other process reaped.
+#[test]
+fn each_node_kind_killed_in_turn_is_restarted_and_a_killed_plant_ends_the_run() {
+    let scratch = Scratch::new("supervision-kinds");
+    let restart = "restart = { limit = 2, backoff_s = 0.05 }";
+    let graph = scratch.write(
+        "g.toml",
+        &format!(
+            "clock = \"realtime\"\nduration_s = 5.0\n\
+             [[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 1000.0\n\
+             [[node]]\nname = \"estimator\"\nkind = \"estimator\"\nrate_hz = 1000.0\n{restart}\n\
+             [[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n{restart}\n\
+             [[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 500.0\n{restart}\n\
+             [node.params]\nvariant = \"terrain-vmc\"\n"
+        ),
+    );
+    let summary = scratch.0.join("s.json");
+    let child = Command::new(binary("kennel"))
+        .args([
+            "run",
+            graph.to_str().expect("utf-8"),
+            "--summary-json",
+            summary.to_str().expect("utf-8"),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("kennel run");
+    for node in ["estimator", "terrain", "controller"] {
+        let pid = wait_node_pid(child.id(), node, None);
+        std::thread::sleep(Duration::from_millis(800));
+        // SAFETY: SIGKILL to a node process this test's run started.
+        assert_eq!(unsafe { libc::kill(pid as i32, libc::SIGKILL) }, 0);
+        wait_node_pid(child.id(), node, Some(pid));
+    }
+    let out = child.wait_with_output().expect("kennel finishes");
+    let log = text(&out);
+    assert!(out.status.success(), "{log}");
+    for line in log.lines().filter(|l| l.contains("restarted and running")) {
+        eprintln!("{line}");
+    }
+    let s = read_summary(&summary);
+    for (i, node) in ["estimator", "terrain", "controller"].iter().enumerate() {
+        let n = &s["nodes"][i + 1];
+        assert_eq!(n["name"], *node);
+        assert_eq!(n["restarts"], 1, "{n}");
+        assert_eq!(n["final_state"], "stopped", "{n}");
+        assert!(
+            log.contains(&format!("node '{node}' restarted and running")),
+            "{log}"
+        );
+    }
+    assert!(s["nodes"][0]["fault_events"].as_u64().expect("faults") >= 1);
+
+    // The plant: killed, the run ends with an error that names it, nothing is left running.
+    let child = Command::new(binary("kennel"))
+        .args(["run", graph.to_str().expect("utf-8")])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("kennel run");
+    let kennel_pid = child.id();
+    let plant = wait_node_pid(kennel_pid, "plant", None);
+    let others: Vec<u32> = ["estimator", "terrain", "controller"]
+        .iter()
+        .map(|n| wait_node_pid(kennel_pid, n, None))
+        .collect();
+    std::thread::sleep(Duration::from_millis(500));
+    // SAFETY: SIGKILL to the plant process this test's run started.
+    assert_eq!(unsafe { libc::kill(plant as i32, libc::SIGKILL) }, 0);
+    let out = child.wait_with_output().expect("kennel finishes");
+    let log = text(&out);
+    assert!(
+        !out.status.success(),
+        "a dead plant must end the run:\n{log}"
+    );
+    assert!(log.contains("node 'plant'"), "{log}");
+    for pid in others {
+        assert!(
+            !std::path::Path::new(&format!("/proc/{pid}")).exists(),
+            "pid {pid} survived the run"
+        );
+    }
+}
