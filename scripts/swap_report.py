@@ -6,7 +6,9 @@
 - activations: the orchestrator's Activate events on /kennel/control (one per swap);
 - switches: ticks where the applied command's source changed (its seq restarts with the new
   controller process);
-- ticks_without_command: ground-truth ticks after the first commanded one that applied none;
+- ticks_without_command: ground-truth ticks after the first commanded one that applied none
+  (in realtime a loaded machine makes a command miss its deadline now and then);
+- ticks_without_command_at_switches: of those, the ones within 20 ticks of a switch;
 - max_torque_step_at_switch / max_torque_step_elsewhere: largest |tau_k - tau_(k-1)| of any
   joint (N m, the plant's applied torque) at a switch tick, and at every other tick.
 """
@@ -29,8 +31,22 @@ with open(sys.argv[1], "rb") as f:
         else:
             ticks.append((m.applied_command_seq, list(m.joint_torque)))
 
+WINDOW = 20
 first = next((i for i, (seq, _) in enumerate(ticks) if seq != NONE), len(ticks))
 without = sum(1 for seq, _ in ticks[first:] if seq == NONE)
+switch_ticks = []
+last_seq = None
+for k in range(first, len(ticks)):
+    seq = ticks[k][0]
+    if seq == NONE:
+        continue
+    if last_seq is not None and seq < last_seq:
+        switch_ticks.append(k)
+    last_seq = seq
+near = set()
+for k in switch_ticks:
+    near.update(range(max(first, k - WINDOW), min(len(ticks), k + WINDOW + 1)))
+without_at_switches = sum(1 for k in near if ticks[k][0] == NONE)
 switches, at_switch, elsewhere = 0, 0.0, 0.0
 for k in range(first + 1, len(ticks)):
     (prev_seq, prev_tau), (seq, tau) = ticks[k - 1], ticks[k]
@@ -45,6 +61,7 @@ print(json.dumps({
     "switches": switches,
     "ticks": len(ticks) - first,
     "ticks_without_command": without,
+    "ticks_without_command_at_switches": without_at_switches,
     "max_torque_step_at_switch": at_switch,
     "max_torque_step_elsewhere": elsewhere,
 }))
