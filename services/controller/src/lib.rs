@@ -8,6 +8,7 @@ pub mod error;
 pub mod gait;
 pub mod ground;
 pub mod input;
+pub mod leg_command;
 pub mod qp;
 pub mod sawbc;
 pub mod stand;

@@ -10,6 +10,7 @@ use crate::error::ControllerError;
 use crate::gait::Gait;
 use crate::ground::GroundPlane;
 use crate::input::{ControlInput, Vec12};
+use crate::leg_command::{swing_joint_targets, write_leg};
 use crate::qp::{ForceQp, QpOutput, tuned_settings};
 use crate::swing::{SwingProfile, foothold};
 use crate::terrain_adapt::TerrainAdapt;
@@ -408,26 +409,18 @@ impl Vmc {
                     + r_wb * (input.angular_velocity.cross(&foot_b[i]) + jac * qd_leg);
                 let f = diag(&p.swing_kp) * (p_t - foot_w[i]) + diag(&p.swing_kd) * (v_t - v_foot);
                 tau = jac.transpose() * (r_bw * f);
-                let target_b = r_bw * (p_t - input.position);
-                let rel_v = r_bw * (v_t - input.velocity) - input.angular_velocity.cross(&target_b);
-                match self.model.inverse_kinematics_near(leg, &target_b, &q_leg) {
-                    Ok(q_ik) => {
-                        q_des = q_ik;
-                        qd_des = jac.try_inverse().map_or(Vector3::zeros(), |ji| ji * rel_v);
-                        (kp, kd) = (p.swing_joint_kp, p.swing_joint_kd);
-                    }
-                    Err(_) => {
-                        (q_des, qd_des, kp, kd) = (q_leg, Vector3::zeros(), 0.0, p.swing_joint_kd);
-                    }
-                }
+                (q_des, qd_des, kp, kd) = swing_joint_targets(
+                    &self.model,
+                    leg,
+                    input,
+                    &r_bw,
+                    &jac,
+                    &q_leg,
+                    (&p_t, &v_t),
+                    (p.swing_joint_kp, p.swing_joint_kd),
+                );
             }
-            for k in 0..3 {
-                command.tau_ff[j0 + k] = tau[k];
-                command.q_des[j0 + k] = q_des[k];
-                command.qd_des[j0 + k] = qd_des[k];
-                command.kp[j0 + k] = kp;
-                command.kd[j0 + k] = kd;
-            }
+            write_leg(&mut command, j0, &tau, &q_des, &qd_des, (kp, kd));
             let slot = 3 * i..3 * i + 3;
             diagnostics.desired_foothold[slot.clone()].copy_from_slice(self.foothold[i].as_slice());
             diagnostics.foot_position[slot.clone()].copy_from_slice(foot_w[i].as_slice());
