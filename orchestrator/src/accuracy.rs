@@ -18,7 +18,7 @@ use std::time::Duration;
 const RING: usize = 1024;
 
 /// Paper B's Table 1 (RMSE column) for comparison: X, Y, Z (m), roll, pitch, yaw (rad).
-const PAPER_B_RMSE: [f64; 6] = [0.0083, 0.0075, 0.0127, 0.0043, 0.0067, 0.0019];
+pub const PAPER_B_RMSE: [f64; 6] = [0.0083, 0.0075, 0.0127, 0.0043, 0.0067, 0.0019];
 
 pub struct AccuracyArgs<'a> {
     pub graph: Option<&'a Path>,

@@ -8,6 +8,7 @@ mod latency;
 mod launch;
 mod record;
 mod replay;
+mod reproduce;
 mod run_dir;
 mod summary;
 mod supervisor;
@@ -109,6 +110,9 @@ enum Commands {
         #[arg(long)]
         robot: PathBuf,
     },
+    /// Reproduce a paper's experiments: run and record them, write its tables (markdown,
+    /// JSON) and plots (SVG) into a results folder, and say which of its findings hold here.
+    Reproduce(reproduce::ReproduceArgs),
     /// Transport latency test between two processes: iceoryx2 (busy, event) and a Unix socket.
     Latency(latency::LatencyArgs),
     /// The echo side of `kennel latency` (started by it).
@@ -150,20 +154,14 @@ fn real_main() -> Result<()> {
                 resolved = record::append_recorder(resolved, &path)?;
             }
             record::inject_graph(&mut resolved);
-            let mut supervisor = supervisor::Supervisor::with_run_id(resolved, run_id.as_deref())?;
-            let run_id = supervisor.run_id().to_string();
-            let result = supervisor.run();
-            drop(supervisor);
-            kennel_runtime::remove_persistent_segment(&run_id);
-            let clean = supervisor::check_clean(&run_id);
-            let summary = result?;
+            let summary = supervisor::run_to_end(resolved, run_id.as_deref())?;
             summary::print_table(&summary);
             if let Some(path) = summary_json {
                 let json = serde_json::to_string_pretty(&summary)?;
                 std::fs::write(&path, json)
                     .with_context(|| format!("writing {}", path.display()))?;
             }
-            clean
+            Ok(())
         }
         Commands::Swap {
             node,
@@ -204,6 +202,7 @@ fn real_main() -> Result<()> {
             json,
         }),
         Commands::Inspect { file } => inspect::run(&file),
+        Commands::Reproduce(args) => reproduce::run(args),
         Commands::Latency(args) => latency::run(args),
         Commands::LatencyPeer(args) => latency::peer(args),
     }

@@ -601,6 +601,20 @@ pub fn check_clean(run_id: &str) -> Result<()> {
     Ok(())
 }
 
+/// Runs a graph to its end on run id `run_id` (a new one without it) and cleans up after it:
+/// the run's shared memory is removed and checked gone.
+pub fn run_to_end(graph: ResolvedGraph, run_id: Option<&str>) -> Result<RunSummary> {
+    let mut supervisor = Supervisor::with_run_id(graph, run_id)?;
+    let run_id = supervisor.run_id().to_string();
+    let result = supervisor.run();
+    drop(supervisor);
+    kennel_runtime::remove_persistent_segment(&run_id);
+    let clean = check_clean(&run_id);
+    let summary = result?;
+    clean?;
+    Ok(summary)
+}
+
 /// Runs a graph to its end and cleans up after it. `attach` runs once the run exists (its id
 /// known, nothing launched yet), e.g. to subscribe an observer to the run's topics; it gets a
 /// flag set once the nodes' ports are connected and they were told to start; `detach`

@@ -47,6 +47,7 @@ mod legs;
 mod model;
 mod passive;
 mod rnea;
+pub mod shipped;
 pub mod spatial;
 mod state;
 mod urdf;
@@ -59,5 +60,6 @@ pub use model::{
     RobotModel,
 };
 pub use passive::PassiveOptions;
+pub use shipped::{SHIPPED_URDFS, load_robot, shipped_urdf};
 pub use spatial::RigidInertia;
 pub use state::{Acceleration, ExternalForces, GeneralizedForce, RobotState};

@@ -7,6 +7,7 @@
 //! - World frame: right-handed, z up against gravity, x forward along a terrain course.
 //! - Base (trunk) frame: x forward, y left, z up, origin at the trunk link origin.
 //! - Quaternions are `[w, x, y, z]` and rotate base-frame vectors into the world frame.
+//! - Roll, pitch, yaw are Z-Y-X Euler angles of base to world: R = Rz(yaw) Ry(pitch) Rx(roll).
 //! - Base linear velocity is expressed in the world frame, base angular velocity in the base
 //!   frame (MuJoCo's `qvel` convention).
 //! - Legs are ordered FR, FL, RR, RL; joints per leg hip (abduction), thigh, calf; so joint

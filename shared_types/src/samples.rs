@@ -180,6 +180,12 @@ crate::wire_sample! {
         pub desired_momentum: [f64; 6],
         /// Actual centroidal momentum from the estimate, same layout.
         pub actual_momentum: [f64; 6],
+        /// Commanded trunk orientation as roll, pitch, yaw (Z-Y-X Euler angles), rad.
+        pub desired_orientation: [f64; 3],
+        /// The controller's estimate of the external force on the trunk (terrain-vmc: paper A's
+        /// compensation F_c; sawbc, hp, sp: paper B's wrench observer), world frame, N; 0 for a
+        /// variant without one.
+        pub disturbance_force: [f64; 3],
         /// Commanded ground reaction forces on the feet in the world frame, N.
         pub foot_force: [f64; 3 * LEGS],
         /// Gait phase per leg in [0, 1).

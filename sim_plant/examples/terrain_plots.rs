@@ -1,24 +1,21 @@
-//! Draws the height profile of every terrain scenario to `docs/terrain/<scenario>.png`
+//! Draws the height profile of every terrain scenario to `docs/terrain/<scenario>.svg`
 //! (or to the directory given as the first argument) and prints the numbers quoted in
 //! `docs/terrain.md` (height range, steepest slope on the robot's track).
 //!
 //! `cargo run -p sim_plant --example terrain_plots [OUT_DIR]`
 //!
-//! Text needs a TrueType font: `$TERRAIN_PLOT_FONT` or DejaVu Sans if present; without one
-//! the plots are drawn without text (the markdown carries the labels).
+//! SVG, so the text is left to the viewer's fonts and no font file is needed here.
 
 use std::error::Error;
 use std::path::PathBuf;
 
 use plotters::prelude::*;
-use plotters::style::{FontStyle, register_font};
 use sim_plant::{Scenario, Terrain, TerrainConfig};
 
 /// Seed of the plotted random scenarios (the docs show this seed).
 const SEED: u64 = 1;
 /// Lateral offset of the side profiles drawn for 2-D terrains, m.
 const SIDE_Y: f64 = 0.3;
-const DEFAULT_FONT: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
 
 /// A shaded stretch of the course.
 struct Band {
@@ -69,18 +66,6 @@ fn view(scenario: Scenario) -> ((f64, f64), Vec<Band>) {
     }
 }
 
-/// Registers a font for plotters' ab_glyph backend; false when none can be read.
-fn load_font() -> bool {
-    let path = std::env::var("TERRAIN_PLOT_FONT").unwrap_or_else(|_| DEFAULT_FONT.to_owned());
-    match std::fs::read(&path) {
-        // Leaked once: plotters keeps registered fonts for the whole process.
-        Ok(bytes) => {
-            register_font("sans-serif", FontStyle::Normal, Box::leak(bytes.into())).is_ok()
-        }
-        Err(_) => false,
-    }
-}
-
 /// Steepest slope angle (deg) on the track |y| <= SIDE_Y between x0 and x1.
 fn max_slope_deg(t: &Terrain, x0: f64, x1: f64) -> f64 {
     let n = ((x1 - x0) / 0.01) as usize;
@@ -94,7 +79,7 @@ fn max_slope_deg(t: &Terrain, x0: f64, x1: f64) -> f64 {
     worst.to_degrees()
 }
 
-fn draw(t: &Terrain, out: &PathBuf, text: bool) -> Result<(), Box<dyn Error>> {
+fn draw(t: &Terrain, out: &PathBuf) -> Result<(), Box<dyn Error>> {
     let ((x0, x1), bands) = view(t.scenario());
     let n = 2000;
     let xs: Vec<f64> = (0..=n)
@@ -118,60 +103,41 @@ fn draw(t: &Terrain, out: &PathBuf, text: bool) -> Result<(), Box<dyn Error>> {
     let pad = 0.1 * (hi - lo).max(0.5);
     let (y0, y1) = (lo - pad, hi + pad);
 
-    let root = BitMapBackend::new(out, (1400, 420)).into_drawing_area();
+    let root = SVGBackend::new(out, (1400, 420)).into_drawing_area();
     root.fill(&WHITE)?;
     let mut builder = ChartBuilder::on(&root);
     builder.margin(15);
-    if text {
-        builder
-            .caption(
-                match t.scenario() {
-                    Scenario::Flat | Scenario::PaperBSlope => {
-                        format!("{}: height h(x, y), m", t.scenario())
-                    }
-                    s => format!("{s} (seed {SEED}): height h(x, y), m"),
-                },
-                ("sans-serif", 22),
-            )
-            .x_label_area_size(40)
-            .y_label_area_size(60);
-    }
+    builder
+        .caption(
+            match t.scenario() {
+                Scenario::Flat | Scenario::PaperBSlope => {
+                    format!("{}: height h(x, y), m", t.scenario())
+                }
+                s => format!("{s} (seed {SEED}): height h(x, y), m"),
+            },
+            ("sans-serif", 22),
+        )
+        .x_label_area_size(40)
+        .y_label_area_size(60);
     let mut chart = builder.build_cartesian_2d(x0..x1, y0..y1)?;
     chart.draw_series(
         bands
             .iter()
             .map(|b| Rectangle::new([(b.x0, y0), (b.x1, y1)], b.colour.mix(0.35).filled())),
     )?;
-    if text {
-        chart
-            .configure_mesh()
-            .x_desc("x, m (course direction)")
-            .y_desc("z, m")
-            .light_line_style(WHITE.mix(0.0))
-            .draw()?;
-        for b in &bands {
-            let at = (b.x0.max(x0) + 0.1, y1 - 0.04 * (y1 - y0));
-            chart.draw_series(std::iter::once(Text::new(
-                b.label,
-                at,
-                ("sans-serif", 15).into_font(),
-            )))?;
-        }
-    } else {
-        // Grid only: 1 m (5 m for long courses) and 0.1 m (0.5 m above 2 m of range).
-        let dx = if x1 - x0 > 30.0 { 5.0 } else { 1.0 };
-        let dz = if y1 - y0 > 2.0 { 0.5 } else { 0.1 };
-        let grid = BLACK.mix(0.15);
-        let mut x = (x0 / dx).ceil() * dx;
-        while x <= x1 {
-            chart.draw_series(LineSeries::new([(x, y0), (x, y1)], grid))?;
-            x += dx;
-        }
-        let mut z = (y0 / dz).ceil() * dz;
-        while z <= y1 {
-            chart.draw_series(LineSeries::new([(x0, z), (x1, z)], grid))?;
-            z += dz;
-        }
+    chart
+        .configure_mesh()
+        .x_desc("x, m (course direction)")
+        .y_desc("z, m")
+        .light_line_style(WHITE.mix(0.0))
+        .draw()?;
+    for b in &bands {
+        let at = (b.x0.max(x0) + 0.1, y1 - 0.04 * (y1 - y0));
+        chart.draw_series(std::iter::once(Text::new(
+            b.label,
+            at,
+            ("sans-serif", 15).into_font(),
+        )))?;
     }
     for (p, colour) in &sides {
         chart.draw_series(LineSeries::new(p.iter().copied(), colour.stroke_width(1)))?;
@@ -187,18 +153,14 @@ fn main() -> Result<(), Box<dyn Error>> {
         PathBuf::from,
     );
     std::fs::create_dir_all(&out_dir)?;
-    let text = load_font();
-    if !text {
-        eprintln!("no font found: drawing without text");
-    }
     println!(
         "| scenario | stretch | height min..max, m (y = 0) | steepest slope on |y| <= {SIDE_Y} m, deg |"
     );
     println!("|---|---|---|---|");
     for scenario in Scenario::ALL {
         let t = Terrain::new(&TerrainConfig::named(scenario, SEED))?;
-        let out = out_dir.join(format!("{scenario}.png"));
-        draw(&t, &out, text)?;
+        let out = out_dir.join(format!("{scenario}.svg"));
+        draw(&t, &out)?;
         let ((x0, x1), bands) = view(scenario);
         let mut stretches = vec![(x0, x1, "whole plot")];
         // Bands are measured 0.25 m inside their ends, clear of the kink rounding that

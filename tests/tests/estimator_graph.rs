@@ -50,6 +50,86 @@ fn standing_on_the_slope_the_estimate_tracks_the_truth() {
     }
 }
 
+/// Paper B's experiment, closed loop: its robot trots up paper-b-slope with the SAWBC
+/// controller acting on the estimate (plant, estimator, terrain evaluator and controller each
+/// their own process). Starts at x = 1 m, so 15 s cover the flat and the 0.4 rad slope.
+fn sawbc_slope_graph(seconds: f64) -> String {
+    format!(
+        r#"clock = "lockstep"
+duration_s = {seconds}
+seed = 2
+[[node]]
+name = "plant"
+kind = "sim_plant"
+rate_hz = 1000.0
+[node.params]
+robot = "paper-b"
+initial = {{ x = 1.0 }}
+[node.params.terrain]
+scenario = "paper-b-slope"
+[[node]]
+name = "estimator"
+kind = "estimator"
+rate_hz = 1000.0
+[node.params]
+robot = "paper-b"
+[[node]]
+name = "terrain"
+kind = "terrain"
+rate_hz = 500.0
+[[node]]
+name = "controller"
+kind = "controller"
+rate_hz = 500.0
+[node.params]
+variant = "sawbc"
+robot = "paper-b"
+[node.params.sawbc]
+velocity = [0.32, 0.0]
+[node.params.sawbc.qp]
+mu = 0.6
+"#
+    )
+}
+
+#[test]
+fn walking_up_the_slope_with_sawbc_the_estimate_tracks_the_truth() {
+    let scratch = Scratch::new("accuracy-sawbc");
+    let graph = scratch.write("g.toml", &sawbc_slope_graph(15.0));
+    let out = kennel(&[
+        "accuracy",
+        graph.to_str().expect("utf-8"),
+        "--from",
+        "2",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON document");
+    let rows = report["rows"].as_array().expect("rows");
+    assert_eq!(rows.len(), 6);
+    // Measured on this graph (release, seed 2): X 0.0091, Y 0.0068, Z 0.0147 m, roll 0.0057,
+    // pitch 0.0215, yaw 0.0107 rad. Pitch and yaw miss paper B's Table 1 while trotting up
+    // the 0.4 rad slope: the tilt / accel-bias ambiguity and the weakly observable heading
+    // (docs/papers.md, Estimator). Bounds at about twice the measured values: wrong leg
+    // kinematics (the A1's on paper B's robot) gives X 0.38 m and fails them.
+    let bounds = [
+        ("E_X", 0.02),
+        ("E_Y", 0.015),
+        ("E_Z", 0.03),
+        ("E_roll", 0.015),
+        ("E_pitch", 0.045),
+        ("E_yaw", 0.025),
+    ];
+    for (row, (name, bound)) in rows.iter().zip(bounds) {
+        assert_eq!(row["error"], name);
+        let rmse = row["rmse"].as_f64().expect("rmse");
+        assert!(
+            rmse.is_finite() && rmse <= bound,
+            "{name}: RMSE {rmse} above {bound}"
+        );
+    }
+}
+
 #[test]
 fn a_graph_without_an_estimator_is_refused() {
     let scratch = Scratch::new("accuracy-none");

@@ -6,6 +6,7 @@ use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
 use robot_model::{Leg, RobotModel};
 use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, TerrainAssessment};
 
+use crate::diagnostics::{self, LegDiagnostics, TrunkDiagnostics};
 use crate::error::ControllerError;
 use crate::gait::Gait;
 use crate::ground::GroundPlane;
@@ -317,8 +318,8 @@ impl Vmc {
         // ramps.
         let (pitch_g, roll_g) = self.ground.pitch_roll(self.yaw_des);
         let r_des = Rotation3::from_euler_angles(
-            p.slope_follow * roll_g,
-            p.slope_follow * pitch_g,
+            p.slope_follow[0] * roll_g,
+            p.slope_follow[1] * pitch_g,
             self.yaw_des,
         );
         let normal = self.ground.normal();
@@ -421,21 +422,25 @@ impl Vmc {
                 );
             }
             write_leg(&mut command, j0, &tau, &q_des, &qd_des, (kp, kd));
-            let slot = 3 * i..3 * i + 3;
-            diagnostics.desired_foothold[slot.clone()].copy_from_slice(self.foothold[i].as_slice());
-            diagnostics.foot_position[slot.clone()].copy_from_slice(foot_w[i].as_slice());
-            diagnostics.foot_force[slot].copy_from_slice(qp.forces[i].as_slice());
-            diagnostics.gait_phase[i] = self.gait.leg_phase(i);
-            diagnostics.stance[i] = u8::from(stance[i]);
+            let leg_diagnostics = LegDiagnostics {
+                foothold: &self.foothold[i],
+                foot: &foot_w[i],
+                force: &qp.forces[i],
+                phase: self.gait.leg_phase(i),
+                stance: stance[i],
+            };
+            diagnostics::write_leg(&mut diagnostics, i, &leg_diagnostics);
         }
-        let (h_des, h_act) = (inertia_w * w_des, inertia_w * w_world);
-        for axis in 0..3 {
-            diagnostics.desired_momentum[axis] = self.mass * v_des[axis];
-            diagnostics.desired_momentum[3 + axis] = h_des[axis];
-            diagnostics.actual_momentum[axis] = self.mass * input.velocity[axis];
-            diagnostics.actual_momentum[3 + axis] = h_act[axis];
-        }
-        diagnostics.step_period = self.gait.period();
+        let disturbance = adaptation.map_or(Vector3::zeros(), |a| a.compensation);
+        let trunk = TrunkDiagnostics {
+            mass: self.mass,
+            velocity: (&v_des, &input.velocity),
+            angular_momentum: (&(inertia_w * w_des), &(inertia_w * w_world)),
+            orientation: &r_des,
+            disturbance: &disturbance,
+            step_period: self.gait.period(),
+        };
+        diagnostics::write_trunk(&mut diagnostics, &trunk);
         diagnostics.qp_solve_wall_ns = qp.solve_time_ns;
         diagnostics.qp_iterations = qp.iterations;
         diagnostics.qp_status = qp.status as u32;

@@ -54,8 +54,8 @@ pub struct VmcParams {
     pub swing_joint_kd: f64,
     /// Joint damping of a stance leg.
     pub stance_joint_kd: f64,
-    /// Fraction of the fitted ground's pitch and roll the trunk follows (0: level).
-    pub slope_follow: f64,
+    /// Fraction of the fitted ground's roll and pitch the trunk follows (0: level).
+    pub slope_follow: [f64; 2],
     /// Time constant of the ground-plane slope filter, s.
     pub ground_time_constant: f64,
     /// Bounds of paper A's terrain adaptation (`terrain-vmc` only).
@@ -93,7 +93,7 @@ impl Default for VmcParams {
             swing_joint_kp: 3.0,
             swing_joint_kd: 2.0,
             stance_joint_kd: 0.8,
-            slope_follow: 0.5,
+            slope_follow: [0.5, 0.5],
             ground_time_constant: 0.2,
             terrain: TerrainAdaptParams::default(),
             stand_pose: [0.0, 0.8, -1.6],
@@ -126,10 +126,10 @@ impl VmcParams {
                 self.swing_joint_kp,
                 self.swing_joint_kd,
                 self.stance_joint_kd,
-                self.slope_follow,
                 self.ground_time_constant,
             ],
             &self.stand_pose,
+            &self.slope_follow,
         ];
         if all.iter().any(|s| s.iter().any(|v| !v.is_finite())) {
             return Err(ControllerError::Param {
@@ -137,10 +137,10 @@ impl VmcParams {
                 reason: "every value must be finite".into(),
             });
         }
-        if !(0.0..=1.0).contains(&self.slope_follow) {
+        if self.slope_follow.iter().any(|f| !(0.0..=1.0).contains(f)) {
             return Err(ControllerError::Param {
                 field: "slope_follow",
-                reason: format!("{} must be in [0, 1]", self.slope_follow),
+                reason: format!("{:?} must be in [0, 1]", self.slope_follow),
             });
         }
         if self.ground_time_constant <= 0.0 {

@@ -27,6 +27,8 @@ struct Sample {
     yaw: f64,
     kv: [f64; 6],
     ext: [f64; 6],
+    /// TAAC roll target: the roll error is roll - roll_d.
+    roll_d: f64,
 }
 
 /// Records the trunk attitude and the stiffness of every tick of the wrapped controller.
@@ -52,6 +54,7 @@ impl WholeBody for Recorder {
             yaw,
             kv: self.inner.stiffness_variation(),
             ext: self.inner.external_wrench(),
+            roll_d: self.inner.probe().roll_pitch_des[0],
         });
         out
     }
@@ -230,10 +233,11 @@ fn std_of(log: &[Sample], t0: f64, t1: f64, f: impl Fn(&Sample) -> f64) -> f64 {
     (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64).sqrt()
 }
 
-/// Time after `t0` from which |roll| stays within `band` (rad) until `t1`.
+/// Time after `t0` from which the roll error |roll - roll_d| (roll_d: the TAAC target)
+/// stays within `band` (rad) until `t1`.
 fn settling(log: &[Sample], t0: f64, t1: f64, band: f64) -> f64 {
     log.iter()
-        .filter(|s| s.t >= t0 && s.t < t1 && s.roll.abs() > band)
+        .filter(|s| s.t >= t0 && s.t < t1 && (s.roll - s.roll_d).abs() > band)
         .map(|s| s.t - t0)
         .fold(0.0, f64::max)
 }
@@ -244,7 +248,7 @@ fn recovers_from_the_lateral_push_and_stiffness_adapts() {
     let seconds = 28.0;
     let t_push = 14.0;
     let window = (t_push, t_push + 3.0);
-    let mut roll_std = [0.0; 3];
+    let mut stats = [[0.0; 4]; 3];
     for (m, mode) in MODES.into_iter().enumerate() {
         let push = Push::paper_b_lateral(t_push);
         let (r, rec) = run(mode, Scenario::Flat, seconds, vec![push]);
@@ -256,7 +260,6 @@ fn recovers_from_the_lateral_push_and_stiffness_adapts() {
             std_of(log, window.0, window.1, |s| s.pitch) * deg,
             std_of(log, window.0, window.1, |s| s.yaw) * deg,
         );
-        roll_std[m] = sr;
         let before = std_of(log, t_push - 3.0, t_push, |s| s.roll) * deg;
         let max_roll = log
             .iter()
@@ -264,6 +267,7 @@ fn recovers_from_the_lateral_push_and_stiffness_adapts() {
             .map(|s| s.roll.abs())
             .fold(0.0, f64::max);
         let settle = settling(log, t_push, window.1, 0.02);
+        stats[m] = [sr, sp, sy, settle];
         let ext_peak = log
             .iter()
             .filter(|s| s.t >= t_push && s.t < t_push + 0.4)
@@ -284,7 +288,7 @@ fn recovers_from_the_lateral_push_and_stiffness_adapts() {
         println!(
             "{name} push: distance {:.2} m, cruise {:.3} m/s, fell {:?}, roll std {sr:.3} deg \
              (before push {before:.3}), pitch std {sp:.3}, yaw std {sy:.3}, max |roll| {max_roll:.3} rad, \
-             |roll| > 0.02 rad until +{settle:.3} s, observer peak T_e,y {ext_peak:.1} N",
+             |roll error| > 0.02 rad until +{settle:.3} s, observer peak T_e,y {ext_peak:.1} N",
             r.distance, r.cruise_speed, r.fell_at
         );
         println!("{name} K_v (min, max) in push window: {kv_push:.1?}");
@@ -321,8 +325,70 @@ fn recovers_from_the_lateral_push_and_stiffness_adapts() {
             );
         }
     }
-    println!(
-        "roll std after the push (deg): sawbc {:.3}, hp {:.3}, sp {:.3}",
-        roll_std[0], roll_std[1], roll_std[2]
-    );
+    print_ranking("flat", &stats);
+    // Paper B's Table 2 and recovery time: sawbc has the lowest roll and yaw standard
+    // deviation in the 3 s after the push and gets its roll error back within 0.02 rad
+    // first. Its pitch std is not asserted: here it lies between sp's and hp's (docs/papers.md).
+    let [si, hp, sp] = stats;
+    for (axis, what) in [(0, "roll std"), (2, "yaw std"), (3, "recovery time")] {
+        assert!(
+            si[axis] < hp[axis] && si[axis] < sp[axis],
+            "{what}: sawbc {:.3}, hp {:.3}, sp {:.3}",
+            si[axis],
+            hp[axis],
+            sp[axis]
+        );
+    }
+    // Sanity of the recovery itself (not the paper's absolute numbers).
+    assert!(si[3] > 0.2 && si[3] < 2.5, "sawbc recovery {:.3} s", si[3]);
+}
+
+fn print_ranking(terrain: &str, stats: &[[f64; 4]; 3]) {
+    for (mode, s) in MODES.iter().zip(stats) {
+        println!(
+            "{terrain} push, {}: std roll {:.3} pitch {:.3} yaw {:.3} deg, roll error within \
+             0.02 rad after {:.3} s",
+            mode.variant_name(),
+            s[0],
+            s[1],
+            s[2],
+            s[3]
+        );
+    }
+}
+
+/// Paper B's push on its rugged course (at 14 s the trunk is near the end of the 0.2 rad
+/// ramp): sawbc has the lowest roll, pitch and yaw standard deviation in the 3 s after it.
+/// Its recovery time is not asserted: hp's is slightly shorter here (docs/papers.md).
+#[test]
+fn lateral_push_on_paper_b_rugged_sawbc_oscillates_least() {
+    let t_push = 14.0;
+    let mut stats = [[0.0; 4]; 3];
+    for (m, mode) in MODES.into_iter().enumerate() {
+        let push = Push::paper_b_lateral(t_push);
+        let (r, rec) = run(mode, Scenario::PaperBRugged, t_push + 4.0, vec![push]);
+        let log = &rec.log;
+        let name = mode.variant_name();
+        assert!(r.fell_at.is_none(), "{name} fell after the push: {r:?}");
+        assert_eq!(r.qp_failures, 0, "{name}");
+        let deg = 180.0 / std::f64::consts::PI;
+        let w = (t_push, t_push + 3.0);
+        stats[m] = [
+            std_of(log, w.0, w.1, |s| s.roll) * deg,
+            std_of(log, w.0, w.1, |s| s.pitch) * deg,
+            std_of(log, w.0, w.1, |s| s.yaw) * deg,
+            settling(log, w.0, w.1, 0.02),
+        ];
+    }
+    print_ranking("paper-b-rugged", &stats);
+    let [si, hp, sp] = stats;
+    for (axis, what) in [(0, "roll std"), (1, "pitch std"), (2, "yaw std")] {
+        assert!(
+            si[axis] < hp[axis] && si[axis] < sp[axis],
+            "{what}: sawbc {:.3}, hp {:.3}, sp {:.3}",
+            si[axis],
+            hp[axis],
+            sp[axis]
+        );
+    }
 }

@@ -14,4 +14,17 @@ pub enum RecorderError {
     NotMcap { path: String },
     #[error("invalid recorder parameters: {0}")]
     Params(String),
+    #[error(
+        "{path}: /kennel/{topic} was recorded with another layout of its sample than this \
+         build's; decode it with the kennel version that recorded it"
+    )]
+    LayoutMismatch { path: String, topic: String },
+    #[error("{path}: /kennel/{topic} message {index} has {got} bytes, the sample has {want}")]
+    SampleSize {
+        path: String,
+        topic: String,
+        index: usize,
+        got: usize,
+        want: usize,
+    },
 }

@@ -3,8 +3,10 @@
 
 use crate::RecorderError;
 use crate::cdr::ENCAPSULATION_LE;
+use crate::schemas::{KENNEL_SAMPLES, kennel_schema};
 use mcap::read::ChunkFlattener;
 use mcap::records::Record;
+use shared_types::{WireSample, topics::Topic};
 use std::collections::BTreeMap;
 
 /// What a recording holds for replay.
@@ -16,6 +18,10 @@ pub struct Playback {
     pub graph_text: Option<String>,
     /// Metadata record `kennel.run` (run id, clock, seed, tick rate, ticks, ...).
     pub run: BTreeMap<String, String>,
+    /// The recording's schema text per kennel topic: its layout as recorded.
+    pub schemas: BTreeMap<String, String>,
+    /// The file read, for errors.
+    pub path: String,
 }
 
 impl Playback {
@@ -30,13 +36,23 @@ impl Playback {
                 path: path.to_string(),
             });
         }
-        let mut out = Self::default();
+        let mut out = Self {
+            path: path.to_string(),
+            ..Self::default()
+        };
         let mut channels: BTreeMap<u16, String> = BTreeMap::new();
+        let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
         for record in ChunkFlattener::new(&bytes)? {
             match record? {
+                Record::Schema { header, data } => {
+                    schemas.insert(header.id, String::from_utf8_lossy(&data).into_owned());
+                }
                 Record::Channel(c) => {
                     if let Some(topic) = c.topic.strip_prefix("/kennel/") {
                         channels.insert(c.id, topic.to_string());
+                        if let Some(schema) = schemas.get(&c.schema_id) {
+                            out.schemas.insert(topic.to_string(), schema.clone());
+                        }
                     }
                 }
                 Record::Message { header, data } => {
@@ -63,5 +79,98 @@ impl Playback {
             }
         }
         Ok(out)
+    }
+}
+
+impl Playback {
+    /// Every recorded sample of `topic`, decoded, in recorded order. Refused when the recording
+    /// describes the topic's sample with another layout than this build's (a recording of an
+    /// older kennel), so bytes are never misread.
+    pub fn decode<T: WireSample>(&self, topic: Topic<T>) -> Result<Vec<T>, RecorderError> {
+        let current = shared_types::topics::ALL
+            .iter()
+            .position(|t| *t == topic.name)
+            .map(|i| kennel_schema(KENNEL_SAMPLES[i].1));
+        let mismatch = || RecorderError::LayoutMismatch {
+            path: self.path.clone(),
+            topic: topic.name.to_string(),
+        };
+        let Some(raw) = self.samples.get(topic.name) else {
+            return Ok(Vec::new());
+        };
+        if current.is_none() || self.schemas.get(topic.name) != current.as_ref() {
+            return Err(mismatch());
+        }
+        let want = size_of::<T>();
+        raw.iter()
+            .enumerate()
+            .map(|(index, bytes)| {
+                if bytes.len() != want {
+                    return Err(RecorderError::SampleSize {
+                        path: self.path.clone(),
+                        topic: topic.name.to_string(),
+                        index,
+                        got: bytes.len(),
+                        want,
+                    });
+                }
+                // SAFETY: the length matches and wire samples are padding-free plain numbers,
+                // for which every bit pattern is a valid value.
+                Ok(unsafe { std::ptr::read_unaligned(bytes.as_ptr().cast::<T>()) })
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run_info::RunInfo;
+    use crate::{Recording, RecordingOptions, Sample};
+    use shared_types::{ControllerDiagnostics, Estimate, topics};
+
+    fn recorded(dir: &std::path::Path) -> String {
+        let path = dir.join("round-trip.mcap").display().to_string();
+        let (mut recording, _) =
+            Recording::create(&path, &RecordingOptions::default(), &RunInfo::default())
+                .expect("create");
+        for seq in 0..3u64 {
+            let mut d = ControllerDiagnostics::default();
+            d.header.origin_seq = seq;
+            d.desired_orientation = [0.1 * seq as f64, 0.2, 0.3];
+            recording.write(&Sample::Diagnostics(d)).expect("write");
+        }
+        recording.finish(&[0; 8], &[0; 8]).expect("finish");
+        path
+    }
+
+    #[test]
+    fn samples_decode_as_written_and_another_layout_is_refused() {
+        let dir = std::env::temp_dir().join(format!("kennel-playback-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let mut playback = Playback::read(&recorded(&dir)).expect("read");
+        let diagnostics = playback
+            .decode(topics::CONTROLLER_DIAGNOSTICS)
+            .expect("decode");
+        assert_eq!(diagnostics.len(), 3);
+        assert_eq!(diagnostics[2].header.origin_seq, 2);
+        assert_eq!(diagnostics[2].desired_orientation, [0.2, 0.2, 0.3]);
+        // A topic without samples decodes to nothing.
+        assert!(
+            playback
+                .decode::<Estimate>(topics::ESTIMATE)
+                .expect("empty")
+                .is_empty()
+        );
+        // A recording whose schema says another layout (an older kennel's) is refused.
+        let name = topics::CONTROLLER_DIAGNOSTICS.name.to_string();
+        if let Some(schema) = playback.schemas.get_mut(&name) {
+            *schema = schema.replace("float64[3] disturbance_force\n", "");
+        }
+        let err = playback
+            .decode(topics::CONTROLLER_DIAGNOSTICS)
+            .expect_err("layout mismatch");
+        assert!(matches!(err, RecorderError::LayoutMismatch { .. }), "{err}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -4,11 +4,7 @@
 
 use std::collections::BTreeMap;
 
-/// The robots shipped in robots/, as the plant embeds them.
-const SHIPPED_URDFS: [(&str, &str); 2] = [
-    ("a1", include_str!("../../../robots/a1.urdf")),
-    ("paper-b", include_str!("../../../robots/paper-b.urdf")),
-];
+use robot_model::SHIPPED_URDFS;
 
 /// The run being recorded.
 #[derive(Debug, Clone, Default)]

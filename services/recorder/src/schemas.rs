@@ -98,6 +98,8 @@ float64[12] desired_foothold
 float64[12] foot_position
 float64[6] desired_momentum
 float64[6] actual_momentum
+float64[3] desired_orientation
+float64[3] disturbance_force
 float64[12] foot_force
 float64[4] gait_phase
 float64 step_period

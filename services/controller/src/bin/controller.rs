@@ -52,18 +52,13 @@ fn default_robot() -> String {
     "a1".into()
 }
 
-const A1_URDF: &str = include_str!("../../../../robots/a1.urdf");
-const PAPER_B_URDF: &str = include_str!("../../../../robots/paper-b.urdf");
-
 fn load_robot(robot: &str) -> Result<RobotModel> {
-    match robot {
-        "a1" => RobotModel::from_urdf_str(A1_URDF).context("robots/a1.urdf (embedded)"),
-        "paper-b" => {
-            RobotModel::from_urdf_str(PAPER_B_URDF).context("robots/paper-b.urdf (embedded)")
-        }
-        path => RobotModel::from_urdf_file(std::path::Path::new(path))
-            .with_context(|| format!("params.robot = \"{path}\"")),
-    }
+    let source = if robot_model::shipped_urdf(robot).is_some() {
+        format!("robots/{robot}.urdf (embedded)")
+    } else {
+        format!("params.robot = \"{robot}\"")
+    };
+    robot_model::load_robot(robot).context(source)
 }
 
 struct StandTask {

@@ -16,6 +16,7 @@ use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
 use robot_model::{Leg, RobotModel};
 use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, TerrainAssessment};
 
+use crate::diagnostics::{self, LegDiagnostics, TrunkDiagnostics};
 use crate::error::ControllerError;
 use crate::gait::Gait;
 use crate::ground::GroundPlane;
@@ -64,6 +65,24 @@ pub struct Sawbc {
     observer: WrenchObserver,
     /// Wrench of the last commanded forces and gravity (acts until this tick).
     applied: Vector6<f64>,
+    probe: SawbcProbe,
+}
+
+/// What the last tick computed, heading frame (x, y, z, roll, pitch, yaw), for tests and
+/// diagnostics.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SawbcProbe {
+    /// E = desired - actual and its rate.
+    pub e: [f64; 6],
+    pub e_dot: [f64; 6],
+    /// (K_0 + K_v) E + D Ė before the saturation.
+    pub feedback_raw: [f64; 6],
+    /// The saturated feedback wrench.
+    pub feedback: [f64; 6],
+    /// The wrench the QP's forces produce about the COM, gravity removed from z (heading frame).
+    pub achieved: [f64; 6],
+    /// TAAC roll and pitch target, rad.
+    pub roll_pitch_des: [f64; 2],
 }
 
 fn mul(a: &[f64; 6], b: &[f64; 6]) -> [f64; 6] {
@@ -138,6 +157,7 @@ impl Sawbc {
             k_sw: [k_sw; LEGS],
             observer: WrenchObserver::new(p.observer_gain, p.observer_bias_time),
             applied: Vector6::zeros(),
+            probe: SawbcProbe::default(),
             params,
         })
     }
@@ -189,6 +209,11 @@ impl Sawbc {
 
     pub fn qp_failures(&self) -> u64 {
         self.qp.failures()
+    }
+
+    /// The last tick's errors and wrenches.
+    pub fn probe(&self) -> &SawbcProbe {
+        &self.probe
     }
 
     fn anchor(&mut self, t: f64, input: &ControlInput, r_wb: &Matrix3<f64>) -> Anchor {
@@ -351,6 +376,16 @@ impl Sawbc {
             m_sum += prob.r[i].cross(&qp.forces[i]);
         }
         self.applied = join(&f_sum, &m_sum);
+        let (fa, ma) = (rh.transpose() * f_sum, rh.transpose() * m_sum);
+        let raw: [f64; 6] = std::array::from_fn(|i| fb[i] + damp[i]);
+        self.probe = SawbcProbe {
+            e,
+            e_dot,
+            feedback_raw: raw,
+            feedback: fb_h.into(),
+            achieved: [fa.x, fa.y, fa.z, ma.x, ma.y, ma.z],
+            roll_pitch_des: [roll_d, pitch_d],
+        };
 
         let (t_sw, t_st) = (self.gait.swing_time(), self.gait.stance_time());
         let k_sw0 = match self.mode {
@@ -423,21 +458,24 @@ impl Sawbc {
                 );
             }
             write_leg(&mut command, j0, &tau, &q_des, &qd_des, (kp, kd));
-            let slot = 3 * i..3 * i + 3;
-            diagnostics.desired_foothold[slot.clone()].copy_from_slice(self.foothold[i].as_slice());
-            diagnostics.foot_position[slot.clone()].copy_from_slice(foot_w[i].as_slice());
-            diagnostics.foot_force[slot].copy_from_slice(qp.forces[i].as_slice());
-            diagnostics.gait_phase[i] = self.gait.leg_phase(i);
-            diagnostics.stance[i] = u8::from(stance[i]);
+            let leg_diagnostics = LegDiagnostics {
+                foothold: &self.foothold[i],
+                foot: &foot_w[i],
+                force: &qp.forces[i],
+                phase: self.gait.leg_phase(i),
+                stance: stance[i],
+            };
+            diagnostics::write_leg(&mut diagnostics, i, &leg_diagnostics);
         }
-        let (h_des, h_act) = (inertia_w * w_des, inertia_w * w_world);
-        for axis in 0..3 {
-            diagnostics.desired_momentum[axis] = self.mass * v_des[axis];
-            diagnostics.desired_momentum[3 + axis] = h_des[axis];
-            diagnostics.actual_momentum[axis] = self.mass * v_com[axis];
-            diagnostics.actual_momentum[3 + axis] = h_act[axis];
-        }
-        diagnostics.step_period = self.gait.period();
+        let trunk = TrunkDiagnostics {
+            mass: self.mass,
+            velocity: (&v_des, &v_com),
+            angular_momentum: (&(inertia_w * w_des), &(inertia_w * w_world)),
+            orientation: &r_des,
+            disturbance: &te_lin,
+            step_period: self.gait.period(),
+        };
+        diagnostics::write_trunk(&mut diagnostics, &trunk);
         diagnostics.qp_solve_wall_ns = qp.solve_time_ns;
         diagnostics.qp_iterations = qp.iterations;
         diagnostics.qp_status = qp.status as u32;

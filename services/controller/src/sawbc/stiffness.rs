@@ -1,7 +1,8 @@
 //! Paper B's adaptive stiffness: K_v(t) = K_v(t - lambda) - gamma ∇Γ with
 //! ∇Γ = Ė D^-1 - B T_e, taken per axis (diagonal K, D, B) and mapped from the gradient with
 //! respect to the stiffness force K_v E to the gradient with respect to K_v by the chain rule
-//! (one factor E). lambda is the control period, so gamma is a rate. A leak towards K_v = 0
+//! (one factor E), with the sign that stiffens while the error is being driven away and
+//! relaxes while it decays (dissipative; see [`AdaptiveStiffness::update`]). lambda is the control period, so gamma is a rate. A leak towards K_v = 0
 //! and a clamp keep K_v bounded and K_0 + K_v > 0.
 
 /// Diagonal adaptive stiffness of `N` axes.
@@ -44,9 +45,13 @@ impl<const N: usize> AdaptiveStiffness<N> {
     }
 
     /// One update over `dt` s with error E = desired - actual, its rate Ė, damping D and
-    /// external wrench T_e (same axes). Both terms of the gradient lower K_v while the error
-    /// grows along the disturbance (compliance on impact) and raise it while the error decays
-    /// (fast convergence). Non-finite inputs leave K_v unchanged.
+    /// external wrench T_e (same axes): K̇_v = γ ∇Γ E - leak K_v. Both terms of the gradient
+    /// raise K_v while the error grows along the disturbance (Ė E > 0, or T_e pushing the
+    /// trunk away from the reference, T_e E < 0) and lower it while the error decays, so the
+    /// variation removes energy (½ K̇_v E² is spent while the spring is loaded and recovered
+    /// at a lower stiffness). The opposite sign (soften while loaded, stiffen while
+    /// unloading) pumps energy into the error and breaks the paper's V̇ < 0; see
+    /// docs/papers.md. Non-finite inputs leave K_v unchanged.
     pub fn update(
         &mut self,
         e: &[f64; N],
@@ -57,7 +62,7 @@ impl<const N: usize> AdaptiveStiffness<N> {
     ) {
         let grad = gradient(e_dot, d, &self.b, t_ext);
         for i in 0..N {
-            let step = dt * (-self.gamma[i] * grad[i] * e[i] - self.leak * self.kv[i]);
+            let step = dt * (self.gamma[i] * grad[i] * e[i] - self.leak * self.kv[i]);
             if step.is_finite() {
                 self.kv[i] = (self.kv[i] + step).clamp(self.min[i], self.max[i]);
             }
@@ -82,15 +87,18 @@ mod tests {
     }
 
     #[test]
-    fn softens_while_a_disturbance_drives_the_error_and_stiffens_while_it_decays() {
-        // Pushed towards +y: E = y_d - y < 0 and growing, T_e > 0.
+    fn stiffens_while_a_disturbance_drives_the_error_and_softens_while_it_decays() {
+        // Pushed towards +y: E = y_d - y < 0 and growing, T_e > 0; each term alone stiffens.
         let mut k = gain();
         k.update(&[-0.02], &[-0.3], &[100.0], &[80.0], 0.01);
-        assert!(k.kv()[0] < 0.0, "{:?}", k.kv());
+        assert!(k.kv()[0] > 0.0, "{:?}", k.kv());
+        let mut k = gain();
+        k.update(&[-0.02], &[0.0], &[100.0], &[80.0], 0.01);
+        assert!(k.kv()[0] > 0.0, "{:?}", k.kv());
         // Recovering: E < 0 shrinking (Ė > 0), no external force.
         let mut k = gain();
         k.update(&[-0.02], &[0.3], &[100.0], &[0.0], 0.01);
-        assert!(k.kv()[0] > 0.0, "{:?}", k.kv());
+        assert!(k.kv()[0] < 0.0, "{:?}", k.kv());
         // Mirror image gives the same stiffness change (a stiffness has no sign of motion).
         let mut m = gain();
         m.update(&[0.02], &[-0.3], &[100.0], &[0.0], 0.01);
@@ -101,10 +109,10 @@ mod tests {
     fn stays_within_bounds_and_leaks_back() {
         let mut k = AdaptiveStiffness::new([-100.0], [500.0], [1.0e9], [0.0], 2.0);
         for _ in 0..100 {
-            k.update(&[-0.1], &[1.0], &[10.0], &[0.0], 0.002);
+            k.update(&[-0.1], &[-1.0], &[10.0], &[0.0], 0.002);
         }
         assert_eq!(k.kv(), [500.0]);
-        k.update(&[f64::NAN], &[1.0], &[10.0], &[0.0], 0.002);
+        k.update(&[f64::NAN], &[-1.0], &[10.0], &[0.0], 0.002);
         assert_eq!(k.kv(), [500.0]);
         // 6 s at 2 1/s: 500 e^-12 = 3e-3.
         for _ in 0..3000 {

@@ -28,6 +28,7 @@ use nalgebra::{Matrix3, Rotation3, Vector2, Vector3};
 use robot_model::{Leg, RobotModel};
 use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, TerrainAssessment};
 
+use crate::diagnostics::{self, LegDiagnostics, TrunkDiagnostics};
 use crate::error::ControllerError;
 use crate::gait::Gait;
 use crate::ground::GroundPlane;
@@ -375,21 +376,24 @@ impl Zmp {
                 );
             }
             write_leg(&mut command, j0, &tau, &q_des, &qd_des, (kp, kd));
-            let slot = 3 * i..3 * i + 3;
-            diagnostics.desired_foothold[slot.clone()].copy_from_slice(self.foothold[i].as_slice());
-            diagnostics.foot_position[slot.clone()].copy_from_slice(foot_w[i].as_slice());
-            diagnostics.foot_force[slot].copy_from_slice(forces_w[i].as_slice());
-            diagnostics.gait_phase[i] = self.gait.leg_phase(i);
-            diagnostics.stance[i] = u8::from(scheduled[i]);
+            let leg_diagnostics = LegDiagnostics {
+                foothold: &self.foothold[i],
+                foot: &foot_w[i],
+                force: &forces_w[i],
+                phase: self.gait.leg_phase(i),
+                stance: scheduled[i],
+            };
+            diagnostics::write_leg(&mut diagnostics, i, &leg_diagnostics);
         }
-        let (h_des, h_act) = (inertia_w * w_des, inertia_w * w_world);
-        for axis in 0..3 {
-            diagnostics.desired_momentum[axis] = self.mass * v_des[axis];
-            diagnostics.desired_momentum[3 + axis] = h_des[axis];
-            diagnostics.actual_momentum[axis] = self.mass * input.velocity[axis];
-            diagnostics.actual_momentum[3 + axis] = h_act[axis];
-        }
-        diagnostics.step_period = self.gait.period();
+        let trunk = TrunkDiagnostics {
+            mass: self.mass,
+            velocity: (&v_des, &input.velocity),
+            angular_momentum: (&(inertia_w * w_des), &(inertia_w * w_world)),
+            orientation: &r_des,
+            disturbance: &Vector3::zeros(),
+            step_period: self.gait.period(),
+        };
+        diagnostics::write_trunk(&mut diagnostics, &trunk);
         // No QP: status "solved", no iterations, no failures.
         ControlOutput {
             command,

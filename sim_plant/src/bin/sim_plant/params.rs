@@ -48,14 +48,13 @@ impl Default for PlantParams {
 
 impl PlantParams {
     pub fn load_robot(&self) -> Result<RobotModel> {
-        match self.robot.as_str() {
-            "a1" => RobotModel::from_urdf_str(A1_URDF).context("robots/a1.urdf (embedded)"),
-            "paper-b" => {
-                RobotModel::from_urdf_str(PAPER_B_URDF).context("robots/paper-b.urdf (embedded)")
-            }
-            path => RobotModel::from_urdf_file(std::path::Path::new(path))
-                .with_context(|| format!("params.robot = \"{path}\"")),
-        }
+        let robot = self.robot.as_str();
+        let source = if robot_model::shipped_urdf(robot).is_some() {
+            format!("robots/{robot}.urdf (embedded)")
+        } else {
+            format!("params.robot = \"{robot}\"")
+        };
+        robot_model::load_robot(robot).context(source)
     }
 
     /// The world of this run; sensor noise is seeded by the run's seed mixed with
@@ -71,6 +70,3 @@ impl PlantParams {
         }
     }
 }
-
-const A1_URDF: &str = include_str!("../../../../robots/a1.urdf");
-const PAPER_B_URDF: &str = include_str!("../../../../robots/paper-b.urdf");

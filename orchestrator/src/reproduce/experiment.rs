@@ -1,0 +1,83 @@
+//! One run of a reproduction: a graph (edited from one of the shipped graph files) run in
+//! lockstep to its end and recorded to MCAP.
+
+use crate::{graph, record, supervisor};
+use anyhow::{Context, Result, anyhow};
+use std::path::{Path, PathBuf};
+
+/// A named graph to run and record.
+pub struct Experiment {
+    /// File stem of the recording, e.g. `terrain-vmc`.
+    pub name: String,
+    graph: toml::Table,
+}
+
+impl Experiment {
+    /// From the TOML text of a graph file.
+    pub fn from_graph_text(name: &str, text: &str) -> Result<Self> {
+        let graph = text
+            .parse::<toml::Table>()
+            .with_context(|| format!("reproduction graph {name}"))?;
+        Ok(Self {
+            name: name.to_string(),
+            graph,
+        })
+    }
+
+    /// Sets a top-level key (`duration_s`, `seed`).
+    pub fn set(&mut self, key: &str, value: impl Into<toml::Value>) {
+        self.graph.insert(key.to_string(), value.into());
+    }
+
+    /// Sets `params.<path>` of node `node`, creating the tables on the way.
+    pub fn set_param(
+        &mut self,
+        node: &str,
+        path: &[&str],
+        value: impl Into<toml::Value>,
+    ) -> Result<()> {
+        let nodes = self
+            .graph
+            .get_mut("node")
+            .and_then(|n| n.as_array_mut())
+            .ok_or_else(|| anyhow!("reproduction graph {}: no [[node]]", self.name))?;
+        let spec = nodes
+            .iter_mut()
+            .filter_map(|n| n.as_table_mut())
+            .find(|n| n.get("name").and_then(|v| v.as_str()) == Some(node))
+            .ok_or_else(|| anyhow!("reproduction graph {}: no node {node}", self.name))?;
+        let (last, tables) = path
+            .split_last()
+            .ok_or_else(|| anyhow!("empty parameter path"))?;
+        let mut table = spec
+            .entry("params")
+            .or_insert_with(|| toml::Table::new().into())
+            .as_table_mut()
+            .ok_or_else(|| anyhow!("node {node}: params is not a table"))?;
+        for key in tables {
+            table = table
+                .entry(key.to_string())
+                .or_insert_with(|| toml::Table::new().into())
+                .as_table_mut()
+                .ok_or_else(|| anyhow!("node {node}: params.{key} is not a table"))?;
+        }
+        table.insert(last.to_string(), value.into());
+        Ok(())
+    }
+
+    /// The graph file this experiment runs, as text (attached to its recording).
+    pub fn text(&self) -> Result<String> {
+        Ok(toml::to_string(&self.graph)?)
+    }
+
+    /// Runs the graph to its end in lockstep, recording every topic to `dir/<name>.mcap`.
+    pub fn run_recorded(&self, dir: &Path) -> Result<PathBuf> {
+        let path = dir.join(format!("{}.mcap", self.name));
+        let source = format!("reproduction {}", self.name);
+        let resolved = graph::parse(&source, &self.text()?)?;
+        let mut resolved = record::append_recorder(resolved, &path)?;
+        record::inject_graph(&mut resolved);
+        supervisor::run_to_end(resolved, None)?;
+        Ok(path)
+    }
+}

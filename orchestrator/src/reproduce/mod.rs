@@ -1,0 +1,210 @@
+//! `kennel reproduce paper-a|paper-b`: runs a paper's experiments on our simulator, records
+//! every run, and writes the paper's tables (markdown and JSON, beside the paper's numbers),
+//! its plots (SVG) and whether each of its findings holds here, into a results folder.
+
+mod experiment;
+mod paper_a;
+mod paper_b;
+mod plots;
+mod series;
+mod stats;
+
+use anyhow::{Context, Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum Paper {
+    /// Terrain complexity and terrain-vmc against vmc and zmp on paper A's four regions.
+    PaperA,
+    /// The ErKF on the slope; sawbc against hp and sp on rugged ground with a push.
+    PaperB,
+}
+
+impl Paper {
+    fn name(self) -> &'static str {
+        match self {
+            Self::PaperA => "paper-a",
+            Self::PaperB => "paper-b",
+        }
+    }
+}
+
+#[derive(Debug, clap::Args)]
+pub struct ReproduceArgs {
+    /// The paper whose experiments to run.
+    pub paper: Paper,
+    /// Run seed (sensor noise and everything else seeded by the graph).
+    #[arg(long, default_value_t = 2)]
+    pub seed: u64,
+    /// Shorter runs (still every region and the push), for tests and a first look.
+    #[arg(long)]
+    pub quick: bool,
+    /// Results folder [default: results/<paper>].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Analyse the recordings already in the results folder instead of running again.
+    #[arg(long)]
+    pub from_recordings: bool,
+}
+
+/// One of a paper's claims, and whether our runs bear it out.
+#[derive(Debug, Serialize)]
+pub struct Finding {
+    pub claim: String,
+    pub holds: bool,
+}
+
+impl Finding {
+    pub fn new(claim: impl Into<String>, holds: bool) -> Self {
+        Self {
+            claim: claim.into(),
+            holds,
+        }
+    }
+}
+
+/// What a reproduction reports.
+trait Reproduction: Serialize {
+    fn findings(&self) -> &[Finding];
+    fn markdown(&self) -> String;
+}
+
+fn findings_markdown(findings: &[Finding]) -> String {
+    let mut md = String::from("\n## The paper's findings here\n\n");
+    for f in findings {
+        let mark = if f.holds {
+            "holds"
+        } else {
+            "**does not hold**"
+        };
+        let _ = writeln!(md, "- {}: {mark}", f.claim);
+    }
+    md
+}
+
+pub fn run(args: ReproduceArgs) -> Result<()> {
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("results").join(args.paper.name()));
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let experiments = match args.paper {
+        Paper::PaperA => paper_a::experiments(args.seed, args.quick)?,
+        Paper::PaperB => paper_b::experiments(args.seed, args.quick)?,
+    };
+    let recordings = if args.from_recordings {
+        experiments
+            .iter()
+            .map(|e| {
+                let path = out.join(format!("{}.mcap", e.name));
+                if !path.exists() {
+                    bail!(
+                        "{}: no recording to analyse (run without --from-recordings)",
+                        path.display()
+                    );
+                }
+                Ok(path)
+            })
+            .collect::<Result<Vec<_>>>()?
+    } else {
+        run_all(&experiments, &out)?
+    };
+    let (markdown, json, findings, plots) = match args.paper {
+        Paper::PaperA => {
+            let r = paper_a::analyse(args.seed, args.quick, &recordings)?;
+            let plots = paper_a::plot(&out, &recordings)?;
+            report(&r, plots)?
+        }
+        Paper::PaperB => {
+            let r = paper_b::analyse(args.seed, args.quick, &recordings)?;
+            let plots = paper_b::plot(&out, &recordings)?;
+            report(&r, plots)?
+        }
+    };
+    let md_path = out.join("tables.md");
+    let json_path = out.join("tables.json");
+    std::fs::write(&md_path, &markdown)
+        .with_context(|| format!("writing {}", md_path.display()))?;
+    std::fs::write(&json_path, json).with_context(|| format!("writing {}", json_path.display()))?;
+    println!("{markdown}");
+    println!(
+        "{} of {} findings hold. Tables: {}, {}; plots: {}; recordings: {}",
+        findings.0,
+        findings.1,
+        md_path.display(),
+        json_path.display(),
+        plots
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", "),
+        out.display()
+    );
+    Ok(())
+}
+
+type Report = (String, String, (usize, usize), Vec<PathBuf>);
+
+fn report(r: &impl Reproduction, plots: Vec<PathBuf>) -> Result<Report> {
+    let mut markdown = r.markdown();
+    markdown.push_str("\n## Plots\n\n");
+    for p in &plots {
+        let name = p
+            .file_name()
+            .map_or(String::new(), |n| n.to_string_lossy().into_owned());
+        let _ = writeln!(markdown, "- [{name}]({name})");
+    }
+    let holding = r.findings().iter().filter(|f| f.holds).count();
+    Ok((
+        markdown,
+        serde_json::to_string_pretty(r)?,
+        (holding, r.findings().len()),
+        plots,
+    ))
+}
+
+/// Runs every experiment in turn, with a progress line; Ctrl-C stops after the current run's
+/// nodes are stopped and its recording is finalized.
+fn run_all(experiments: &[experiment::Experiment], out: &Path) -> Result<Vec<PathBuf>> {
+    let interrupted = Arc::new(AtomicBool::new(false));
+    signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&interrupted))?;
+    signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&interrupted))?;
+    let bar = ProgressBar::new(experiments.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] run {pos}/{len}: {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.enable_steady_tick(Duration::from_millis(200));
+    let mut recordings = Vec::new();
+    for e in experiments {
+        bar.set_message(e.name.clone());
+        let started = Instant::now();
+        let path = e.run_recorded(out);
+        bar.suspend(|| match &path {
+            Ok(p) => eprintln!(
+                "kennel reproduce: {} done in {:.0} s: {}",
+                e.name,
+                started.elapsed().as_secs_f64(),
+                p.display()
+            ),
+            Err(err) => eprintln!("kennel reproduce: {} failed: {err:#}", e.name),
+        });
+        recordings.push(path?);
+        if interrupted.load(Ordering::Relaxed) {
+            bar.abandon();
+            bail!(
+                "interrupted; the recordings so far are in {}",
+                out.display()
+            );
+        }
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(recordings)
+}

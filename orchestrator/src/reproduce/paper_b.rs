@@ -1,0 +1,389 @@
+//! `kennel reproduce paper-b`: paper B's experiments on its robot. Table 1: the ErKF's error
+//! against the ground truth while `sawbc` climbs `paper-b-slope`. Table 2 and the recovery
+//! times: `sawbc`, `hp` and `sp` on `paper-b-rugged` with paper B's 100 N lateral push.
+
+use super::experiment::Experiment;
+use super::plots::{self, Line, Panel};
+use super::series::{RunData, roll_pitch_yaw};
+use super::stats::{FallCheck, Spread, improvement};
+use super::{Finding, Reproduction};
+use crate::accuracy::PAPER_B_RMSE;
+use anyhow::Result;
+use estimator::accuracy::{PoseSample, Table1Accumulator};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+const GRAPH: &str = include_str!("../../../graphs/sawbc-slope.toml");
+pub const VARIANTS: [&str; 3] = ["sawbc", "hp", "sp"];
+const OURS: usize = 0;
+/// Run lengths, s: the slope run covers the whole slope; the rugged runs the push and its
+/// aftermath (full: well into the randomized section).
+const SLOPE_S: (f64, f64) = (55.0, 25.0);
+const RUGGED_S: (f64, f64) = (45.0, 20.0);
+/// Paper B's push: 100 N along +y for 0.2 s, here at this time (on the 0.2 rad ramp).
+const PUSH_AT_S: f64 = 12.0;
+const PUSH: (f64, f64) = (100.0, 0.2);
+/// Errors before this are the filter's start-up and the stand-up, s.
+const FROM_S: f64 = 3.0;
+/// Paper B: the roll error is back "within +-0.02 rad".
+const RECOVERY_BAND: f64 = 0.02;
+/// The recovery is looked for this long after the push's start, s.
+const RECOVERY_WINDOW_S: f64 = 3.0;
+/// Paper B's Table 2: std of roll, pitch, yaw in degrees for SI (sawbc), HP, SP.
+const PAPER_TABLE2: [[f64; 3]; 3] = [
+    [1.6500, 2.2409, 0.6344],
+    [2.7827, 4.4980, 2.3116],
+    [2.0721, 3.2449, 1.2188],
+];
+/// Paper B's recovery times (roll error within 0.02 rad after the push), s.
+const PAPER_RECOVERY_S: [f64; 3] = [0.978, 1.95, 1.456];
+
+#[derive(Debug, Serialize)]
+pub struct ErrorRow {
+    pub error: &'static str,
+    pub unit: &'static str,
+    pub max: f64,
+    pub min: f64,
+    pub mean: f64,
+    pub rmse: f64,
+    pub paper_rmse: f64,
+}
+
+#[derive(Debug, Serialize)]
+pub struct VariantRun {
+    pub variant: String,
+    pub recording: String,
+    pub fall: FallCheck,
+    /// Std of the roll, pitch, yaw error (true minus commanded) over the walk, degrees.
+    pub orientation_std_deg: [f64; 3],
+    /// From the push's start until the roll error stays within 0.02 rad, s.
+    pub recovery_s: f64,
+    pub paper_orientation_std_deg: [f64; 3],
+    pub paper_recovery_s: f64,
+}
+
+#[derive(Debug, Serialize)]
+pub struct PaperB {
+    pub seed: u64,
+    pub quick: bool,
+    pub slope_run: FallCheck,
+    pub table1: Vec<ErrorRow>,
+    pub runs: Vec<VariantRun>,
+    /// sawbc's recovery speed-up over sp and hp, (ours, paper's).
+    pub recovery_speedup: Vec<(String, [f64; 2])>,
+    pub findings: Vec<Finding>,
+}
+
+fn pick(quick: bool, (full, short): (f64, f64)) -> f64 {
+    if quick { short } else { full }
+}
+
+pub fn experiments(seed: u64, quick: bool) -> Result<Vec<Experiment>> {
+    let mut slope = Experiment::from_graph_text("erkf-slope", GRAPH)?;
+    slope.set("seed", seed as i64);
+    slope.set("duration_s", pick(quick, SLOPE_S));
+    slope.set("name", "paper-b-erkf-slope");
+    let mut out = vec![slope];
+    for variant in VARIANTS {
+        let mut e = Experiment::from_graph_text(&format!("rugged-{variant}"), GRAPH)?;
+        e.set("seed", seed as i64);
+        e.set("duration_s", pick(quick, RUGGED_S));
+        e.set("name", format!("paper-b-rugged-{variant}"));
+        e.set_param("plant", &["terrain", "scenario"], "paper-b-rugged")?;
+        let mut push = toml::Table::new();
+        push.insert("start".into(), PUSH_AT_S.into());
+        push.insert("duration".into(), PUSH.1.into());
+        push.insert(
+            "force".into(),
+            toml::Value::Array(vec![0.0.into(), PUSH.0.into(), 0.0.into()]),
+        );
+        e.set_param("plant", &["pushes"], toml::Value::Array(vec![push.into()]))?;
+        e.set_param("controller", &["variant"], variant)?;
+        out.push(e);
+    }
+    Ok(out)
+}
+
+fn table1(data: &RunData) -> Result<Vec<ErrorRow>> {
+    let truth: std::collections::HashMap<u64, PoseSample> = data
+        .truth
+        .iter()
+        .map(|t| {
+            let pose = PoseSample {
+                position: t.base_position,
+                orientation: t.base_orientation,
+            };
+            (t.header.origin_seq, pose)
+        })
+        .collect();
+    let mut acc = Table1Accumulator::default();
+    for e in &data.estimates {
+        if (e.header.sim_time_ns as f64) * 1e-9 < FROM_S {
+            continue;
+        }
+        if let Some(t) = truth.get(&e.header.origin_seq) {
+            let estimate = PoseSample {
+                position: e.position,
+                orientation: e.orientation,
+            };
+            acc.add(&estimate, t)?;
+        }
+    }
+    let table = acc.table()?;
+    Ok(table
+        .rows()
+        .iter()
+        .zip(PAPER_B_RMSE)
+        .map(|((error, unit, s), paper_rmse)| ErrorRow {
+            error,
+            unit,
+            max: s.max,
+            min: s.min,
+            mean: s.mean,
+            rmse: s.rmse,
+            paper_rmse,
+        })
+        .collect())
+}
+
+fn variant_run(i: usize, path: &Path) -> Result<VariantRun> {
+    let data = RunData::read(path)?;
+    let rows = data.rows();
+    let mut spread = [Spread::default(); 3];
+    let mut last_outside: Option<f64> = None;
+    for r in rows.iter().filter(|r| r.t >= FROM_S) {
+        let e = r.orientation_error();
+        for (s, v) in spread.iter_mut().zip(e) {
+            s.push(v.to_degrees());
+        }
+        let after_push = r.t - PUSH_AT_S;
+        if (0.0..RECOVERY_WINDOW_S).contains(&after_push) && e[0].abs() > RECOVERY_BAND {
+            last_outside = Some(after_push);
+        }
+    }
+    Ok(VariantRun {
+        variant: VARIANTS[i].to_string(),
+        recording: path.display().to_string(),
+        fall: data.fall_check(),
+        orientation_std_deg: spread.map(|s| s.std()),
+        recovery_s: last_outside.unwrap_or(0.0),
+        paper_orientation_std_deg: PAPER_TABLE2[i],
+        paper_recovery_s: PAPER_RECOVERY_S[i],
+    })
+}
+
+fn findings(slope: &FallCheck, runs: &[VariantRun]) -> Vec<Finding> {
+    let mut out = vec![Finding::new(
+        "sawbc climbs paper-b-slope on the estimate without falling",
+        slope.fell_at_s.is_none(),
+    )];
+    for run in runs {
+        out.push(Finding::new(
+            format!("{} walks paper-b-rugged through the push", run.variant),
+            run.fall.fell_at_s.is_none(),
+        ));
+    }
+    let ours = &runs[OURS];
+    for (baseline, run) in runs.iter().enumerate().filter(|(i, _)| *i != OURS) {
+        let other = VARIANTS[baseline];
+        for (axis, name) in ["roll", "pitch", "yaw"].iter().enumerate() {
+            out.push(Finding::new(
+                format!("sawbc's {name} deviation is below {other}'s"),
+                ours.orientation_std_deg[axis] < run.orientation_std_deg[axis],
+            ));
+        }
+        out.push(Finding::new(
+            format!("sawbc recovers from the push faster than {other}"),
+            ours.recovery_s < run.recovery_s,
+        ));
+    }
+    out
+}
+
+pub fn analyse(seed: u64, quick: bool, recordings: &[PathBuf]) -> Result<PaperB> {
+    let slope = RunData::read(&recordings[0])?;
+    let table1 = table1(&slope)?;
+    let slope_run = slope.fall_check();
+    drop(slope);
+    let runs = recordings[1..]
+        .iter()
+        .enumerate()
+        .map(|(i, p)| variant_run(i, p))
+        .collect::<Result<Vec<_>>>()?;
+    let speedup = |other: usize| {
+        let ours = improvement(runs[other].recovery_s, runs[OURS].recovery_s);
+        let paper = improvement(PAPER_RECOVERY_S[other], PAPER_RECOVERY_S[OURS]);
+        (format!("over {}", VARIANTS[other]), [ours, paper])
+    };
+    let recovery_speedup = vec![speedup(2), speedup(1)];
+    let findings = findings(&slope_run, &runs);
+    Ok(PaperB {
+        seed,
+        quick,
+        slope_run,
+        table1,
+        runs,
+        recovery_speedup,
+        findings,
+    })
+}
+
+impl Reproduction for PaperB {
+    fn findings(&self) -> &[Finding] {
+        &self.findings
+    }
+
+    fn markdown(&self) -> String {
+        let mut md = String::new();
+        let _ = writeln!(
+            md,
+            "# Paper B (seed {}{})\n\n## Table 1: ErKF error while sawbc climbs `paper-b-slope`\n",
+            self.seed,
+            if self.quick { ", quick" } else { "" }
+        );
+        let fell = self
+            .slope_run
+            .fell_at_s
+            .map_or("no".into(), |t| format!("at {t:.1} s"));
+        let _ = writeln!(
+            md,
+            "Reached x = {:.1} m, fell: {fell}. Errors from t = {FROM_S} s.\n",
+            self.slope_run.final_x_m
+        );
+        md.push_str(
+            "| error | unit | max | min | mean | RMSE | paper RMSE |\n|---|---|---|---|---|---|---|\n",
+        );
+        for r in &self.table1 {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |",
+                r.error, r.unit, r.max, r.min, r.mean, r.rmse, r.paper_rmse
+            );
+        }
+        let _ = writeln!(
+            md,
+            "\n## Table 2 on `paper-b-rugged` with the 100 N lateral push at {PUSH_AT_S} s\n\n\
+             Std of the orientation error (true minus commanded) from t = {FROM_S} s, degrees; \
+             recovery: from the push's start until the roll error stays within 0.02 rad.\n"
+        );
+        md.push_str(
+            "| method | fell | σ roll | σ pitch | σ yaw | recovery (s) | paper σ roll | paper σ pitch | paper σ yaw | paper recovery (s) |\n\
+             |---|---|---|---|---|---|---|---|---|---|\n",
+        );
+        for r in &self.runs {
+            let fell = r
+                .fall
+                .fell_at_s
+                .map_or("no".into(), |t| format!("at {t:.1} s"));
+            let [a, b, c] = r.orientation_std_deg;
+            let [pa, pb, pc] = r.paper_orientation_std_deg;
+            let _ = writeln!(
+                md,
+                "| {} | {fell} | {a:.3} | {b:.3} | {c:.3} | {:.3} | {pa:.3} | {pb:.3} | {pc:.3} | {:.3} |",
+                r.variant, r.recovery_s, r.paper_recovery_s
+            );
+        }
+        md.push_str("\n| sawbc's recovery speed-up | ours | paper |\n|---|---|---|\n");
+        for (name, [ours, paper]) in &self.recovery_speedup {
+            let _ = writeln!(
+                md,
+                "| {name} | {:.0} % | {:.0} % |",
+                100.0 * ours,
+                100.0 * paper
+            );
+        }
+        md.push_str(&super::findings_markdown(&self.findings));
+        md
+    }
+}
+
+/// Orientation angles of the three variants around the push, and the estimate against the
+/// ground truth on the slope.
+pub fn plot(out: &Path, recordings: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    let slope = RunData::read(&recordings[0])?;
+    let truth: std::collections::HashMap<u64, &shared_types::GroundTruth> = slope
+        .truth
+        .iter()
+        .map(|t| (t.header.origin_seq, t))
+        .collect();
+    let pairs: Vec<(f64, [f64; 6], [f64; 6])> = slope
+        .estimates
+        .iter()
+        .step_by(20)
+        .filter_map(|e| {
+            let t = truth.get(&e.header.origin_seq)?;
+            let pose = |p: &[f64; 3], q: &[f64; 4]| {
+                let [r, pi, y] = roll_pitch_yaw(q);
+                [p[0], p[1], p[2], r, pi, y]
+            };
+            Some((
+                e.header.sim_time_ns as f64 * 1e-9,
+                pose(&e.position, &e.orientation),
+                pose(&t.base_position, &t.base_orientation),
+            ))
+        })
+        .collect();
+    let names = [
+        ("X", "m"),
+        ("Y", "m"),
+        ("Z", "m"),
+        ("roll", "rad"),
+        ("pitch", "rad"),
+        ("yaw", "rad"),
+    ];
+    let panels: Vec<Panel<'_>> = names
+        .iter()
+        .enumerate()
+        .map(|(i, (name, unit))| Panel {
+            title: format!("paper-b-slope, sawbc: {name}, estimate and ground truth"),
+            x_label: "t (s)",
+            y_label: unit,
+            lines: vec![
+                Line::new("estimate", pairs.iter().map(|p| (p.0, p.1[i])).collect()),
+                Line::new(
+                    "ground truth",
+                    pairs.iter().map(|p| (p.0, p.2[i])).collect(),
+                ),
+            ],
+            bands: &[],
+        })
+        .collect();
+    let path = out.join("estimate_vs_truth.svg");
+    plots::write_svg(&path, &panels)?;
+    written.push(path);
+    drop(slope);
+
+    let runs: Vec<RunData> = recordings[1..]
+        .iter()
+        .map(|p| RunData::read(p))
+        .collect::<Result<_>>()?;
+    let push_band = [(PUSH_AT_S, PUSH_AT_S + PUSH.1, "push".to_string())];
+    let panels: Vec<Panel<'_>> = ["roll", "pitch", "yaw"]
+        .iter()
+        .enumerate()
+        .map(|(axis, name)| Panel {
+            title: format!("paper-b-rugged: {name} error (true minus commanded)"),
+            x_label: "t (s)",
+            y_label: "rad",
+            lines: runs
+                .iter()
+                .zip(VARIANTS)
+                .map(|(d, v)| {
+                    let rows = d.rows();
+                    let points = rows
+                        .iter()
+                        .filter(|r| r.t >= FROM_S)
+                        .map(|r| (r.t, r.orientation_error()[axis]));
+                    Line::new(v, plots::thin(points, 5))
+                })
+                .collect(),
+            bands: &push_band,
+        })
+        .collect();
+    let path = out.join("orientation.svg");
+    plots::write_svg(&path, &panels)?;
+    written.push(path);
+    Ok(written)
+}

@@ -1,0 +1,137 @@
+//! A recorded run decoded and lined up by plant tick: every controller-diagnostics sample with
+//! the ground truth, estimate and newest terrain assessment of its tick.
+
+use super::stats::FallCheck;
+use anyhow::{Result, bail};
+use kennel_recorder::playback::Playback;
+use nalgebra::{Quaternion, UnitQuaternion};
+use shared_types::{ControllerDiagnostics, Estimate, GroundTruth, TerrainAssessment, topics};
+use std::collections::HashMap;
+use std::path::Path;
+
+/// A recorded run's samples.
+pub struct RunData {
+    pub path: String,
+    pub truth: Vec<GroundTruth>,
+    pub estimates: Vec<Estimate>,
+    pub terrain: Vec<TerrainAssessment>,
+    pub diagnostics: Vec<ControllerDiagnostics>,
+}
+
+/// One controller tick with what happened at it.
+#[derive(Clone, Copy)]
+pub struct Row<'a> {
+    /// Simulated time, s.
+    pub t: f64,
+    pub truth: &'a GroundTruth,
+    pub diagnostics: &'a ControllerDiagnostics,
+    /// The newest assessment published at or before this tick.
+    pub terrain: Option<&'a TerrainAssessment>,
+}
+
+impl RunData {
+    pub fn read(path: &Path) -> Result<Self> {
+        let name = path.display().to_string();
+        let playback = Playback::read(&name)?;
+        let data = Self {
+            truth: playback.decode(topics::GROUND_TRUTH)?,
+            estimates: playback.decode(topics::ESTIMATE)?,
+            terrain: playback.decode(topics::TERRAIN)?,
+            diagnostics: playback.decode(topics::CONTROLLER_DIAGNOSTICS)?,
+            path: name,
+        };
+        if data.truth.is_empty() || data.diagnostics.is_empty() {
+            bail!(
+                "{}: the recording has no ground truth or no controller diagnostics",
+                data.path
+            );
+        }
+        Ok(data)
+    }
+
+    /// Every diagnostics sample whose tick has a ground truth, in tick order.
+    pub fn rows(&self) -> Vec<Row<'_>> {
+        let truth: HashMap<u64, &GroundTruth> = self
+            .truth
+            .iter()
+            .map(|t| (t.header.origin_seq, t))
+            .collect();
+        let mut terrain = self.terrain.iter().peekable();
+        let mut newest: Option<&TerrainAssessment> = None;
+        let mut rows = Vec::with_capacity(self.diagnostics.len());
+        for d in &self.diagnostics {
+            let tick = d.header.origin_seq;
+            while let Some(a) = terrain.next_if(|a| a.header.origin_seq <= tick) {
+                newest = Some(a);
+            }
+            if let Some(t) = truth.get(&tick) {
+                rows.push(Row {
+                    t: d.header.sim_time_ns as f64 * 1e-9,
+                    truth: t,
+                    diagnostics: d,
+                    terrain: newest,
+                });
+            }
+        }
+        rows
+    }
+}
+
+/// Trunk height above the terrain, taken as the standing height this long into the run, s.
+const STANDING_AT_S: f64 = 1.5;
+
+impl RunData {
+    /// Whether and when the robot fell, and how far it got.
+    pub fn fall_check(&self) -> FallCheck {
+        let height = |t: &GroundTruth| t.base_position[2] - t.terrain_height;
+        let standing = self
+            .truth
+            .iter()
+            .find(|t| t.header.sim_time_ns as f64 * 1e-9 >= STANDING_AT_S)
+            .map_or(f64::NAN, height);
+        let mut check = FallCheck {
+            fell_at_s: None,
+            final_x_m: f64::MIN,
+        };
+        for t in &self.truth {
+            check.final_x_m = check.final_x_m.max(t.base_position[0]);
+            let [roll, pitch, _] = roll_pitch_yaw(&t.base_orientation);
+            let fallen = height(t) < 0.6 * standing || roll.abs() > 0.6 || pitch.abs() > 0.6;
+            if fallen && check.fell_at_s.is_none() {
+                check.fell_at_s = Some(t.header.sim_time_ns as f64 * 1e-9);
+            }
+        }
+        check
+    }
+}
+
+/// Roll, pitch, yaw (Z-Y-X) of a `[w, x, y, z]` quaternion, rad.
+pub fn roll_pitch_yaw(q: &[f64; 4]) -> [f64; 3] {
+    let (r, p, y) =
+        UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3])).euler_angles();
+    [r, p, y]
+}
+
+/// An angle difference wrapped to (-pi, pi].
+pub fn angle_difference(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(std::f64::consts::TAU);
+    if d > std::f64::consts::PI {
+        d - std::f64::consts::TAU
+    } else {
+        d
+    }
+}
+
+impl Row<'_> {
+    /// True orientation minus the commanded one, per roll, pitch, yaw, rad.
+    pub fn orientation_error(&self) -> [f64; 3] {
+        let actual = roll_pitch_yaw(&self.truth.base_orientation);
+        let wanted = self.diagnostics.desired_orientation;
+        std::array::from_fn(|i| angle_difference(actual[i], wanted[i]))
+    }
+
+    /// Base position along the course, m.
+    pub fn x(&self) -> f64 {
+        self.truth.base_position[0]
+    }
+}

@@ -1,0 +1,113 @@
+//! `kennel reproduce paper-a|paper-b --quick`: every run is recorded, the tables are written as
+//! markdown and JSON and the plots as SVG, and the papers' findings that our simulator bears out
+//! hold. The ones it does not (docs/results.md says why) are named here, so the test fails if
+//! one of them stops being reported.
+
+use kennel_tests::{Scratch, kennel, text};
+use std::path::Path;
+
+/// Runs a quick reproduction into a scratch folder and returns its tables.json.
+fn reproduce(paper: &str, scratch: &Scratch) -> serde_json::Value {
+    let out_dir = scratch.0.join("results");
+    let out_arg = out_dir.to_str().expect("utf-8");
+    let out = kennel(&["reproduce", paper, "--quick", "--out", out_arg]);
+    let log = text(&out);
+    assert!(out.status.success(), "{log}");
+    eprintln!("{}", String::from_utf8_lossy(&out.stdout));
+    let md = std::fs::read_to_string(out_dir.join("tables.md")).expect("tables.md");
+    assert!(md.contains("Table 2"), "{md}");
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("tables.json")).expect("tables.json"))
+            .expect("tables.json is JSON");
+    let entries = std::fs::read_dir(&out_dir).expect("results folder");
+    let files: Vec<String> = entries
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    for f in files
+        .iter()
+        .filter(|f| f.ends_with(".svg") || f.ends_with(".mcap"))
+    {
+        let size = std::fs::metadata(out_dir.join(f)).map_or(0, |m| m.len());
+        assert!(size > 1000, "{f} is only {size} bytes");
+    }
+    assert!(
+        files.iter().any(|f| f.ends_with(".svg")),
+        "no plots: {files:?}"
+    );
+    json
+}
+
+/// Asserts every finding holds but those in `not_reproduced`, which must be reported as such.
+fn check_findings(json: &serde_json::Value, not_reproduced: &[&str]) {
+    let findings = json["findings"].as_array().expect("findings");
+    assert!(!findings.is_empty());
+    for f in findings {
+        let claim = f["claim"].as_str().expect("claim");
+        let holds = f["holds"].as_bool().expect("holds");
+        if !not_reproduced.contains(&claim) {
+            assert!(holds, "does not hold: {claim}\n{json:#}");
+        }
+    }
+    for claim in not_reproduced {
+        assert!(
+            findings.iter().any(|f| f["claim"] == *claim),
+            "finding {claim} is no longer reported"
+        );
+    }
+}
+
+fn recording_exists(dir: &Path, name: &str) -> bool {
+    dir.join("results").join(format!("{name}.mcap")).exists()
+}
+
+#[test]
+fn paper_a_quick_reproduction_bears_out_its_findings() {
+    let scratch = Scratch::new("reproduce-a");
+    let json = reproduce("paper-a", &scratch);
+    for variant in ["vmc", "zmp", "terrain-vmc"] {
+        assert!(recording_exists(&scratch.0, variant), "{variant}.mcap");
+    }
+    // Every region was walked, and every C_m is a fraction.
+    for region in json["complexity"].as_array().expect("complexity") {
+        assert!(region["cycles"].as_u64().expect("cycles") >= 5, "{region}");
+        for c in region["complexity"].as_array().expect("values") {
+            let c = c.as_f64().expect("C_m");
+            assert!((0.0..=1.0).contains(&c), "{region}");
+        }
+    }
+    check_findings(&json, &PAPER_A_NOT_REPRODUCED);
+}
+
+/// Paper A's claims our simulator does not bear out (docs/results.md): our `zmp` baseline holds
+/// the trunk's roll better than both VMC variants in every region.
+const PAPER_A_NOT_REPRODUCED: [&str; 4] = [
+    "terrain-vmc's roll deviation is below zmp's in region 1",
+    "terrain-vmc's roll deviation is below zmp's in region 2",
+    "terrain-vmc's roll deviation is below zmp's in region 3",
+    "terrain-vmc's roll deviation is below zmp's in region 4",
+];
+
+#[test]
+fn paper_b_quick_reproduction_bears_out_its_findings() {
+    let scratch = Scratch::new("reproduce-b");
+    let json = reproduce("paper-b", &scratch);
+    for name in ["erkf-slope", "rugged-sawbc", "rugged-hp", "rugged-sp"] {
+        assert!(recording_exists(&scratch.0, name), "{name}.mcap");
+    }
+    let rows = json["table1"].as_array().expect("table1");
+    assert_eq!(rows.len(), 6);
+    check_findings(&json, &PAPER_B_NOT_REPRODUCED);
+}
+
+/// Paper B's claims our simulator does not bear out (docs/results.md): on the estimate, on
+/// rugged ground, the fixed high stiffness holds the trunk best and recovers fastest, and
+/// sawbc's roll error does not settle within 0.02 rad.
+const PAPER_B_NOT_REPRODUCED: [&str; 6] = [
+    "sawbc's roll deviation is below hp's",
+    "sawbc's pitch deviation is below hp's",
+    "sawbc's yaw deviation is below hp's",
+    "sawbc recovers from the push faster than hp",
+    "sawbc's roll deviation is below sp's",
+    "sawbc recovers from the push faster than sp",
+];
