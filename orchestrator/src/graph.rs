@@ -181,6 +181,38 @@ pub fn revalidate(source: &str, text: &str, graph: Graph) -> Result<ResolvedGrap
     validate(graph, source, text)
 }
 
+/// Kinds that model the robot and take its `params.robot` (default "a1").
+const ROBOT_KINDS: [&str; 3] = [PLANT_KIND, "estimator", "controller"];
+
+/// Every node that models the robot must model the plant's: an estimator or controller with
+/// another robot's legs runs without an error but acts on wrong kinematics.
+fn check_robots(graph: &Graph, plant: &GraphNode) -> Result<(), String> {
+    let robot = |n: &GraphNode| {
+        n.params
+            .get("robot")
+            .and_then(|v| v.as_str())
+            .unwrap_or("a1")
+            .to_string()
+    };
+    let plant_robot = robot(plant);
+    for (i, node) in graph.nodes.iter().enumerate() {
+        let models_robot = node
+            .kind
+            .as_deref()
+            .is_some_and(|k| ROBOT_KINDS.contains(&k));
+        if models_robot && robot(node) != plant_robot {
+            return Err(format!(
+                "node[{i}] (name = \"{}\"): params.robot = \"{}\" but the plant \"{}\" simulates \
+                 \"{plant_robot}\" (a node without params.robot models \"a1\")",
+                node.name,
+                robot(node),
+                plant.name
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn validate(graph: Graph, source: &str, text: &str) -> Result<ResolvedGraph, GraphError> {
     let err = |message: String| GraphError {
         file: source.to_string(),
@@ -275,6 +307,9 @@ fn validate(graph: Graph, source: &str, text: &str) -> Result<ResolvedGraph, Gra
             "{} nodes of kind \"{PLANT_KIND}\": a run has one plant",
             plants.len()
         )));
+    }
+    if let Some(plant) = plants.first() {
+        check_robots(&graph, plant).map_err(err)?;
     }
     let tick_rate_hz = match (graph.tick_rate_hz, plants.first()) {
         (Some(rate), Some(plant)) if rate != plant.rate_hz => {

@@ -229,11 +229,14 @@ pub fn node_pid(run_id: &str, node: &str) -> Option<u32> {
     })
 }
 
-/// A lockstep graph of the whole stack: the plant at 1 kHz (its `[node.params]` given as TOML
-/// lines), the estimator at 1 kHz, the controller at 500 Hz with `variant`, then `extra` nodes.
+/// A lockstep graph of the whole stack on `robot` (the plant, the estimator and the controller
+/// all model it): the plant at 1 kHz (more of its `[node.params]` given as TOML lines), the
+/// estimator at 1 kHz, the controller at 500 Hz with `variant`, then `extra` (more controller
+/// parameter tables and nodes).
 pub fn stack_graph(
     duration_s: f64,
     seed: u64,
+    robot: &str,
     plant_params: &str,
     variant: &str,
     extra: &str,
@@ -247,16 +250,20 @@ name = "plant"
 kind = "sim_plant"
 rate_hz = 1000.0
 [node.params]
+robot = "{robot}"
 {plant_params}
 [[node]]
 name = "estimator"
 kind = "estimator"
 rate_hz = 1000.0
+[node.params]
+robot = "{robot}"
 [[node]]
 name = "controller"
 kind = "controller"
 rate_hz = 500.0
 [node.params]
+robot = "{robot}"
 variant = "{variant}"
 {extra}"#
     )

@@ -11,6 +11,7 @@ fn standing_on_the_slope_the_estimate_tracks_the_truth() {
         &stack_graph(
             8.0,
             3,
+            "a1",
             "initial = { x = 9.0 }\n[node.params.terrain]\nscenario = \"paper-b-slope\"",
             "stand",
             "",

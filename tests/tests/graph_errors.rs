@@ -87,6 +87,22 @@ fn rate_incompatible_with_the_plant() {
     );
 }
 
+/// An estimator left on the default A1 while the plant simulates paper B's robot runs on the
+/// wrong leg kinematics without any error of its own: the graph check refuses it.
+#[test]
+fn a_node_modelling_another_robot_than_the_plant() {
+    assert_fails_with(
+        "robot-mismatch",
+        "[[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 100.0\n[node.params]\n\
+         robot = \"paper-b\"\n[[node]]\nname = \"estimator\"\nkind = \"estimator\"\nrate_hz = 100.0\n",
+        &[
+            "graph.toml",
+            "node[1] (name = \"estimator\")",
+            "params.robot = \"a1\" but the plant \"plant\" simulates \"paper-b\"",
+        ],
+    );
+}
+
 #[test]
 fn unknown_key_names_its_line() {
     assert_fails_with(

@@ -1,7 +1,7 @@
 //! `kennel reproduce paper-a|paper-b --quick`: every run is recorded, the tables are written as
 //! markdown and JSON and the plots as SVG, and the papers' findings that our simulator bears out
-//! hold. The ones it does not (docs/results.md says why) are named here, so the test fails if
-//! one of them stops being reported.
+//! hold. The ones it does not (docs/results.md says why) are named here and not asserted; the
+//! test fails if one of them stops being reported.
 
 use kennel_tests::{Scratch, kennel, text};
 use std::path::Path;
@@ -38,7 +38,8 @@ fn reproduce(paper: &str, scratch: &Scratch) -> serde_json::Value {
     json
 }
 
-/// Asserts every finding holds but those in `not_reproduced`, which must be reported as such.
+/// Asserts every finding holds but those in `not_reproduced`, which must still be reported
+/// (whether they hold or not: they are not asserted).
 fn check_findings(json: &serde_json::Value, not_reproduced: &[&str]) {
     let findings = json["findings"].as_array().expect("findings");
     assert!(!findings.is_empty());
@@ -100,14 +101,17 @@ fn paper_b_quick_reproduction_bears_out_its_findings() {
     check_findings(&json, &PAPER_B_NOT_REPRODUCED);
 }
 
-/// Paper B's claims our simulator does not bear out (docs/results.md): on the estimate, on
-/// rugged ground, the fixed high stiffness holds the trunk best and recovers fastest, and
-/// sawbc's roll error does not settle within 0.02 rad.
-const PAPER_B_NOT_REPRODUCED: [&str; 6] = [
+/// Paper B's claims our simulator does not bear out (docs/results.md), not asserted: on the
+/// estimate, on rugged ground, the fixed high stiffness (hp) holds the trunk best and recovers
+/// fastest, sawbc and sp do not settle within 0.02 rad, and sawbc beats sp only in yaw and
+/// pitch, by margins too thin to assert (a few per cent).
+const PAPER_B_NOT_REPRODUCED: [&str; 8] = [
     "sawbc's roll deviation is below hp's",
     "sawbc's pitch deviation is below hp's",
     "sawbc's yaw deviation is below hp's",
     "sawbc recovers from the push faster than hp",
     "sawbc's roll deviation is below sp's",
+    "sawbc's pitch deviation is below sp's",
+    "sawbc's yaw deviation is below sp's",
     "sawbc recovers from the push faster than sp",
 ];

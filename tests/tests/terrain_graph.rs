@@ -11,6 +11,7 @@ fn the_terrain_evaluator_runs_in_the_stack_and_its_assessments_are_recorded() {
         &stack_graph(
             4.0,
             1,
+            "a1",
             "[node.params.terrain]\nscenario = \"paper-a-regions\"",
             "vmc",
             "[[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n",

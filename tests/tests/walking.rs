@@ -26,7 +26,8 @@ fn trot(
         &stack_graph(
             seconds,
             2,
-            &format!("robot = \"{robot}\"\n[node.params.terrain]\nscenario = \"{scenario}\""),
+            robot,
+            &format!("[node.params.terrain]\nscenario = \"{scenario}\""),
             variant,
             &format!(
                 "{controller_params}\n[[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n\
@@ -139,10 +140,9 @@ fn zmp_climbs_the_whole_paper_b_slope_on_the_estimate() {
     assert_walked("paper-b-slope", "zmp", "", 40.0, 13.0);
 }
 
-/// Paper B's variants on paper B's robot (`robot = "paper-b"` in the plant and the controller).
+/// Paper B's variants on paper B's robot (the plant, the estimator and the controller).
 fn paper_b(variant: &str, scenario: &str, speed: f64, extra: &str, seconds: f64, metres: f64) {
-    let params =
-        format!("robot = \"paper-b\"\n[node.params.sawbc]\nvelocity = [{speed}, 0.0]\n{extra}");
+    let params = format!("[node.params.sawbc]\nvelocity = [{speed}, 0.0]\n{extra}");
     assert_walked_on("paper-b", scenario, variant, &params, seconds, metres);
 }
 

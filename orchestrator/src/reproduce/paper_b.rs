@@ -28,8 +28,10 @@ const PUSH: (f64, f64) = (100.0, 0.2);
 const FROM_S: f64 = 3.0;
 /// Paper B: the roll error is back "within +-0.02 rad".
 const RECOVERY_BAND: f64 = 0.02;
-/// The recovery is looked for this long after the push's start, s.
+/// The recovery is looked for this long after the push's start, s; the roll error must stay in
+/// the band over the window's last `SETTLED_S` for the run to count as recovered.
 const RECOVERY_WINDOW_S: f64 = 3.0;
+const SETTLED_S: f64 = 0.5;
 /// Paper B's Table 2: std of roll, pitch, yaw in degrees for SI (sawbc), HP, SP.
 const PAPER_TABLE2: [[f64; 3]; 3] = [
     [1.6500, 2.2409, 0.6344],
@@ -57,8 +59,9 @@ pub struct VariantRun {
     pub fall: FallCheck,
     /// Std of the roll, pitch, yaw error (true minus commanded) over the walk, degrees.
     pub orientation_std_deg: [f64; 3],
-    /// From the push's start until the roll error stays within 0.02 rad, s.
-    pub recovery_s: f64,
+    /// From the push's start until the roll error stays within 0.02 rad, s (None: it did not
+    /// settle within the window).
+    pub recovery_s: Option<f64>,
     pub paper_orientation_std_deg: [f64; 3],
     pub paper_recovery_s: f64,
 }
@@ -167,7 +170,11 @@ fn variant_run(i: usize, path: &Path) -> Result<VariantRun> {
         recording: path.display().to_string(),
         fall: data.fall_check(),
         orientation_std_deg: spread.map(|s| s.std()),
-        recovery_s: last_outside.unwrap_or(0.0),
+        recovery_s: match last_outside {
+            None => Some(0.0),
+            Some(t) if t <= RECOVERY_WINDOW_S - SETTLED_S => Some(t),
+            Some(_) => None,
+        },
         paper_orientation_std_deg: PAPER_TABLE2[i],
         paper_recovery_s: PAPER_RECOVERY_S[i],
     })
@@ -193,9 +200,14 @@ fn findings(slope: &FallCheck, runs: &[VariantRun]) -> Vec<Finding> {
                 ours.orientation_std_deg[axis] < run.orientation_std_deg[axis],
             ));
         }
+        let faster = match (ours.recovery_s, run.recovery_s) {
+            (Some(a), Some(b)) => a < b,
+            (Some(_), None) => true,
+            (None, _) => false,
+        };
         out.push(Finding::new(
             format!("sawbc recovers from the push faster than {other}"),
-            ours.recovery_s < run.recovery_s,
+            faster,
         ));
     }
     out
@@ -212,7 +224,10 @@ pub fn analyse(seed: u64, quick: bool, recordings: &[PathBuf]) -> Result<PaperB>
         .map(|(i, p)| variant_run(i, p))
         .collect::<Result<Vec<_>>>()?;
     let speedup = |other: usize| {
-        let ours = improvement(runs[other].recovery_s, runs[OURS].recovery_s);
+        let ours = match (runs[other].recovery_s, runs[OURS].recovery_s) {
+            (Some(theirs), Some(ours)) => improvement(theirs, ours),
+            _ => f64::NAN,
+        };
         let paper = improvement(PAPER_RECOVERY_S[other], PAPER_RECOVERY_S[OURS]);
         (format!("over {}", VARIANTS[other]), [ours, paper])
     };
@@ -265,7 +280,8 @@ impl Reproduction for PaperB {
             md,
             "\n## Table 2 on `paper-b-rugged` with the 100 N lateral push at {PUSH_AT_S} s\n\n\
              Std of the orientation error (true minus commanded) from t = {FROM_S} s, degrees; \
-             recovery: from the push's start until the roll error stays within 0.02 rad.\n"
+             recovery: from the push's start until the roll error stays within 0.02 rad (it \
+             must be inside over the last {SETTLED_S} s of the {RECOVERY_WINDOW_S} s after the push).\n"
         );
         md.push_str(
             "| method | fell | σ roll | σ pitch | σ yaw | recovery (s) | paper σ roll | paper σ pitch | paper σ yaw | paper recovery (s) |\n\
@@ -280,18 +296,23 @@ impl Reproduction for PaperB {
             let [pa, pb, pc] = r.paper_orientation_std_deg;
             let _ = writeln!(
                 md,
-                "| {} | {fell} | {a:.3} | {b:.3} | {c:.3} | {:.3} | {pa:.3} | {pb:.3} | {pc:.3} | {:.3} |",
-                r.variant, r.recovery_s, r.paper_recovery_s
+                "| {} | {fell} | {a:.3} | {b:.3} | {c:.3} | {} | {pa:.3} | {pb:.3} | {pc:.3} | {:.3} |",
+                r.variant,
+                r.recovery_s
+                    .map_or(format!("not within {RECOVERY_WINDOW_S} s"), |t| format!(
+                        "{t:.3}"
+                    )),
+                r.paper_recovery_s
             );
         }
         md.push_str("\n| sawbc's recovery speed-up | ours | paper |\n|---|---|---|\n");
         for (name, [ours, paper]) in &self.recovery_speedup {
-            let _ = writeln!(
-                md,
-                "| {name} | {:.0} % | {:.0} % |",
-                100.0 * ours,
-                100.0 * paper
-            );
+            let ours = if ours.is_finite() {
+                format!("{:.0} %", 100.0 * ours)
+            } else {
+                "– (one did not recover)".into()
+            };
+            let _ = writeln!(md, "| {name} | {ours} | {:.0} % |", 100.0 * paper);
         }
         md.push_str(&super::findings_markdown(&self.findings));
         md

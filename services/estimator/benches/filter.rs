@@ -19,7 +19,7 @@ use common::sway;
 fn record(seconds: f64) -> Vec<SensorSample> {
     let world: PlantWorldConfig =
         toml::from_str("[terrain]\nscenario = \"paper-b-slope\"\n").expect("world");
-    let model = estimator::load_robot("a1").expect("a1");
+    let model = robot_model::load_robot("a1").expect("a1");
     let physics = PhysicsConfig::default();
     let initial = InitialState {
         x: 9.0,
@@ -42,7 +42,7 @@ fn percentile(sorted: &[u64], p: f64) -> u64 {
 
 fn main() {
     let samples = record(20.0);
-    let model = estimator::load_robot("a1").expect("a1");
+    let model = robot_model::load_robot("a1").expect("a1");
     let mut all = Vec::with_capacity(samples.len() * 3);
     let mut gps = Vec::new();
     let mut feet = 0u64;

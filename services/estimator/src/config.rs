@@ -16,7 +16,7 @@ pub struct ImuNoise {
     pub accel_bias_random_walk: f64,
     /// Extra white acceleration noise for trunk vibration the accelerometer picks up (contact
     /// and joint-servo oscillation above the sample rate, aliased), m/s^2/sqrt(Hz). Not a
-    /// sensor parameter: see docs/papers-estimator.md for how it was set.
+    /// sensor parameter: see docs/papers.md (Estimator) for how it was set.
     pub accel_vibration_density: f64,
     /// rad/s/sqrt(Hz).
     pub gyro_noise_density: f64,
@@ -40,10 +40,20 @@ impl Default for ImuNoise {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LegConfig {
-    /// Joint-velocity noise, rad/s. Default: finite difference of 2^15-count encoders with
-    /// 5e-5 rad jitter at 1 kHz (sqrt(2) * 7.5e-5 rad / 1 ms = 0.11), rounded up.
+    /// Joint-velocity noise of one sample, rad/s, used by the gate. sim_plant's encoders at
+    /// 1 kHz: position error sqrt(5e-5^2 + res^2/12) = 7.46e-5 rad (jitter plus quantization
+    /// of 2^15 counts), times sqrt(2) / 1 ms = 0.105; the default rounds it up to 0.12.
     pub joint_velocity_std: f64,
-    /// Foot-point velocity noise in stance (rolling foot sphere, micro-slip), m/s.
+    /// Joint-velocity noise the update uses, rad/s. A difference of two position readings
+    /// has almost no power at the filter's bandwidth: through a filter whose velocity gain
+    /// per tick is K it acts like white noise of K times the per-sample variance. Default:
+    /// the per-sample value (white, conservative), which walking needs to ride out
+    /// touch-downs and slips; [`EstimatorConfig::planted_feet`] uses 0.03
+    /// (0.105 * sqrt(K = 0.08)), which makes the filter consistent (docs/papers.md).
+    pub joint_velocity_effective_std: f64,
+    /// Foot-point velocity noise in stance, m/s. sim_plant's compliant contact lets a planted
+    /// foot centre move by dF/k (measured standing: 1.6, 0.35, 0.7 mm/s RMS in x, y, z, so
+    /// 0.002 for planted feet); the default 0.01 also covers touch-down while walking.
     pub foot_velocity_std: f64,
     /// Below this normal-force reading a flagged foot is not trusted at all, N (the sim's
     /// contact threshold).
@@ -58,6 +68,7 @@ impl Default for LegConfig {
     fn default() -> Self {
         Self {
             joint_velocity_std: 0.12,
+            joint_velocity_effective_std: 0.12,
             foot_velocity_std: 0.01,
             force_min: 15.0,
             force_full: 30.0,
@@ -150,6 +161,23 @@ impl Default for EstimatorConfig {
 }
 
 impl EstimatorConfig {
+    /// The noise model for feet that stay planted (standing, swaying), from the simulated
+    /// sensors alone: no vibration allowance (sim_plant's accelerometer is tick-averaged), the
+    /// encoder velocity at its low-frequency level, the compliant contact's foot motion, and
+    /// bias priors at the RMS of sim_plant's initial biases ((0.05, -0.04, 0.08) m/s^2:
+    /// 0.06; (0.002, -0.0015, 0.001) rad/s: 0.0016). The default keeps the walking
+    /// allowances; this one is consistent (tests/sim_runs.rs NEES).
+    pub fn planted_feet() -> Self {
+        let mut c = Self::default();
+        c.imu.accel_vibration_density = 0.0;
+        c.leg.joint_velocity_std = 0.105;
+        c.leg.joint_velocity_effective_std = 0.03;
+        c.leg.foot_velocity_std = 0.002;
+        c.init.accel_bias_std = 0.06;
+        c.init.gyro_bias_std = 0.0016;
+        c
+    }
+
     /// Checks every value; the error names the field.
     pub fn validate(&self) -> Result<(), EstimatorError> {
         let i = &self.imu;
@@ -160,6 +188,16 @@ impl EstimatorConfig {
         non_negative("imu.gyro_bias_random_walk", i.gyro_bias_random_walk)?;
         let l = &self.leg;
         non_negative("leg.joint_velocity_std", l.joint_velocity_std)?;
+        non_negative(
+            "leg.joint_velocity_effective_std",
+            l.joint_velocity_effective_std,
+        )?;
+        if l.joint_velocity_effective_std > l.joint_velocity_std {
+            return Err(EstimatorError::Config {
+                field: "leg.joint_velocity_effective_std".into(),
+                reason: "must not exceed leg.joint_velocity_std (the per-sample noise)".into(),
+            });
+        }
         // Zero noise would make S singular for a foot at rest.
         positive("leg.foot_velocity_std", l.foot_velocity_std)?;
         non_negative("leg.force_min", l.force_min)?;

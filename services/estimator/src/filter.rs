@@ -13,7 +13,7 @@ use crate::propagate::propagate;
 use crate::stance::force_weight;
 use crate::state::{BA, BG, Cov, NominalState, P, TH, V};
 use crate::stats::Stats;
-use crate::update::{Jac3, UpdateOutcome, update3};
+use crate::update::{Gate, Jac3, UpdateOutcome, update3};
 
 /// What one call of [`Filter::step`] did with its sample.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -179,7 +179,10 @@ impl Filter {
                 &m.innovation,
                 &m.jacobian,
                 &m.noise,
-                Some(self.cfg.leg.gate_chi2),
+                Some(Gate {
+                    chi2: self.cfg.leg.gate_chi2,
+                    noise: &m.gate_noise,
+                }),
             ) {
                 UpdateOutcome::Applied { .. } => self.stance_confidence[i] = weight,
                 UpdateOutcome::Gated { .. } => self.stats.gated_leg_updates += 1,
@@ -199,7 +202,10 @@ impl Filter {
             g.vertical_std * g.vertical_std,
         ));
         let forced = self.gps_rejections_in_row >= g.max_consecutive_rejections;
-        let gate = if forced { None } else { Some(g.gate_chi2) };
+        let gate = (!forced).then_some(Gate {
+            chi2: g.gate_chi2,
+            noise: &r,
+        });
         let y = z - self.x.position;
         match update3(&mut self.x, &mut self.cov, &y, &h, &r, gate) {
             UpdateOutcome::Applied { .. } => {

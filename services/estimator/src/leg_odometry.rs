@@ -17,7 +17,10 @@ pub type Vec12 = SVector<f64, 12>;
 pub struct LegMeasurement {
     pub innovation: Vector3<f64>,
     pub jacobian: Jac3,
+    /// Noise the update uses (encoder term at its effective, low-frequency level).
     pub noise: Matrix3<f64>,
+    /// Noise of this one sample (full encoder term), for the gate.
+    pub gate_noise: Matrix3<f64>,
 }
 
 /// Builds the measurement of `leg`. `gyro_var` is the per-sample gyro variance (rad/s)^2;
@@ -49,14 +52,15 @@ pub fn leg_measurement(
     // The bias error enters through omega: -(dbg x p) = p x dbg.
     let px = skew(&p);
     h.fixed_view_mut::<3, 3>(0, BG).copy_from(&px);
-    let sq = cfg.joint_velocity_std * cfg.joint_velocity_std;
+    let jjt = j * j.transpose() / weight;
     let sf = cfg.foot_velocity_std * cfg.foot_velocity_std;
-    let noise =
-        (j * j.transpose() * sq + px * px.transpose() * gyro_var + Matrix3::identity() * sf)
-            / weight;
+    let rest = (px * px.transpose() * gyro_var + Matrix3::identity() * sf) / weight;
+    let se = cfg.joint_velocity_effective_std;
+    let sq = cfg.joint_velocity_std;
     LegMeasurement {
         innovation: z - v_b,
         jacobian: h,
-        noise,
+        noise: rest + jjt * (se * se),
+        gate_noise: rest + jjt * (sq * sq),
     }
 }

@@ -1,6 +1,6 @@
 //! kennel's state estimator: paper B's error-state Kalman filter (ErKF) over IMU, leg
 //! odometry and GPS, with Sola's error-state formulation for what the paper leaves out
-//! (docs/papers-estimator.md has the formula -> code -> assumption table).
+//! (docs/papers.md, section Estimator, has the formula -> code -> assumption table).
 //!
 //! Nominal state (16): position, velocity (world), orientation quaternion (base to world),
 //! accelerometer and gyro biases (base). Error state (15): the same with a 3-vector local
@@ -14,7 +14,6 @@ pub mod error;
 pub mod filter;
 pub mod leg_odometry;
 pub mod propagate;
-pub mod robots;
 pub mod stance;
 pub mod state;
 pub mod stats;
@@ -24,6 +23,5 @@ pub use accuracy::{ErrorStats, PoseSample, Table1, Table1Accumulator, pose_error
 pub use config::{EstimatorConfig, GpsConfig, ImuNoise, InitConfig, LegConfig};
 pub use error::EstimatorError;
 pub use filter::{Filter, StepOutcome, sample_is_finite};
-pub use robots::load_robot;
 pub use state::{Cov, ErrVec, NominalState};
 pub use stats::Stats;

@@ -18,20 +18,28 @@ pub fn propagate(
     gravity: &Vector3<f64>,
     noise: &ImuNoise,
 ) {
-    let r = x.orientation.to_rotation_matrix().into_inner();
     let f = f_m - x.accel_bias;
     let w = w_m - x.gyro_bias;
-    let a = r * f + gravity;
-    // Error Jacobian F (Sola eq. 269), evaluated at the pre-step nominal state.
+    let rot_step = UnitQuaternion::from_scaled_axis(w * dt);
+    let exp_wdt = rot_step.to_rotation_matrix().into_inner();
+    let r0 = x.orientation.to_rotation_matrix().into_inner();
+    // The specific force is rotated with the end-of-interval attitude: the sample at tick k
+    // is the tick's mean acceleration seen in the base frame at tick k (sim_plant's IMU).
+    let r1 = r0 * exp_wdt;
+    let a = r1 * f + gravity;
+    // Error Jacobian F (Sola eq. 269, with the end-of-interval attitude), at the pre-step
+    // nominal state: dtheta' = Exp(w dt)^T dtheta - dw_b dt and
+    // dv' = dv - R1 [f]x dtheta' dt - R1 da_b dt.
     let mut fx = Cov::identity();
     let idt = Matrix3::identity() * dt;
+    let rfx = r1 * skew(&f) * dt;
     fx.fixed_view_mut::<3, 3>(P, V).copy_from(&idt);
     fx.fixed_view_mut::<3, 3>(V, TH)
-        .copy_from(&(-r * skew(&f) * dt));
-    fx.fixed_view_mut::<3, 3>(V, BA).copy_from(&(-r * dt));
-    let rot_step = UnitQuaternion::from_scaled_axis(w * dt);
+        .copy_from(&(-rfx * exp_wdt.transpose()));
+    fx.fixed_view_mut::<3, 3>(V, BA).copy_from(&(-r1 * dt));
+    fx.fixed_view_mut::<3, 3>(V, BG).copy_from(&(rfx * dt));
     fx.fixed_view_mut::<3, 3>(TH, TH)
-        .copy_from(&rot_step.to_rotation_matrix().into_inner().transpose());
+        .copy_from(&exp_wdt.transpose());
     fx.fixed_view_mut::<3, 3>(TH, BG).copy_from(&(-idt));
 
     x.position += x.velocity * dt + 0.5 * a * dt * dt;

@@ -19,26 +19,42 @@ pub enum UpdateOutcome {
     Singular,
 }
 
-/// Innovation `y = z - h(x)` with Jacobian `h` and noise `r`; `gate` is the chi-square bound
-/// on the NIS (`None`: always apply).
+/// Chi-square gate of an update: reject when `y^T (H P H^T + noise)^-1 y > chi2`. `noise` is
+/// the measurement's per-sample noise, which can exceed the noise the update uses when the
+/// noise is correlated in time (leg odometry's differenced encoders).
+#[derive(Debug, Clone, Copy)]
+pub struct Gate<'a> {
+    pub chi2: f64,
+    pub noise: &'a Matrix3<f64>,
+}
+
+/// Innovation `y = z - h(x)` with Jacobian `h` and noise `r`; `gate`: see [`Gate`] (`None`:
+/// always apply; the reported NIS then uses `r`).
 pub fn update3(
     x: &mut NominalState,
     cov: &mut Cov,
     y: &Vector3<f64>,
     h: &Jac3,
     r: &Matrix3<f64>,
-    gate: Option<f64>,
+    gate: Option<Gate>,
 ) -> UpdateOutcome {
     let ph: SMatrix<f64, 15, 3> = *cov * h.transpose();
-    let s = h * ph + r;
+    let hph = h * ph;
+    let s = hph + r;
     let Some(s_inv) = s.try_inverse() else {
         return UpdateOutcome::Singular;
     };
-    let nis = (y.transpose() * s_inv * y)[(0, 0)];
+    let nis = match gate {
+        Some(g) if g.noise != r => match (hph + g.noise).try_inverse() {
+            Some(sg_inv) => (y.transpose() * sg_inv * y)[(0, 0)],
+            None => return UpdateOutcome::Singular,
+        },
+        _ => (y.transpose() * s_inv * y)[(0, 0)],
+    };
     if !nis.is_finite() {
         return UpdateOutcome::Singular;
     }
-    if gate.is_some_and(|g| nis > g) {
+    if gate.is_some_and(|g| nis > g.chi2) {
         return UpdateOutcome::Gated { nis };
     }
     let k = ph * s_inv;

@@ -7,7 +7,7 @@ use shared_types::SensorSample;
 const G: f64 = 9.81;
 
 fn filter(x: NominalState) -> Filter {
-    let model = estimator::load_robot("a1").expect("a1");
+    let model = robot_model::load_robot("a1").expect("a1");
     let cov = Cov::identity() * 1e-4;
     Filter::with_initial_state(EstimatorConfig::default(), model, x, cov).expect("filter")
 }
@@ -97,7 +97,7 @@ fn constant_acceleration() {
 
 #[test]
 fn initializes_tilt_from_the_accelerometer() {
-    let model = estimator::load_robot("a1").expect("a1");
+    let model = robot_model::load_robot("a1").expect("a1");
     let mut f = Filter::new(EstimatorConfig::default(), model).expect("filter");
     let q = UnitQuaternion::from_euler_angles(0.1, -0.15, 0.0);
     let spec = q.inverse_transform_vector(&Vector3::new(0.0, 0.0, G));
@@ -114,7 +114,7 @@ fn initializes_tilt_from_the_accelerometer() {
 fn invalid_config_names_the_field() {
     let mut cfg = EstimatorConfig::default();
     cfg.gps.vertical_std = -1.0;
-    let model = estimator::load_robot("a1").expect("a1");
+    let model = robot_model::load_robot("a1").expect("a1");
     let err = Filter::new(cfg, model).err().map(|e| e.to_string());
     assert!(err.is_some_and(|e| e.contains("gps.vertical_std")));
     let parsed: Result<EstimatorConfig, _> = toml::from_str("[gps]\nbogus = 1.0\n");

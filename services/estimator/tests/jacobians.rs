@@ -70,7 +70,7 @@ fn propagation_jacobian_matches_finite_difference() {
 
 #[test]
 fn leg_jacobian_matches_finite_difference() {
-    let model = estimator::load_robot("a1").expect("a1");
+    let model = robot_model::load_robot("a1").expect("a1");
     let q = Vec12::from_fn(|j, _| [0.1, 0.8, -1.6][j % 3]);
     let qd = Vec12::from_fn(|j, _| 0.1 * j as f64 - 0.5);
     let w = Vector3::new(0.3, -0.2, 0.4);

@@ -8,7 +8,7 @@ kennel_runtime::count_allocations!();
 
 #[test]
 fn filter_step_does_not_allocate() {
-    let model = estimator::load_robot("a1").expect("a1");
+    let model = robot_model::load_robot("a1").expect("a1");
     let mut f = Filter::new(EstimatorConfig::default(), model).expect("filter");
     let mut s = SensorSample {
         imu_specific_force: [0.1, -0.05, 9.8],

@@ -3,7 +3,7 @@
 mod common;
 
 use common::*;
-use estimator::{StepOutcome, Table1, Table1Accumulator};
+use estimator::{EstimatorConfig, Filter, StepOutcome, Table1, Table1Accumulator};
 
 /// 20 s of sway on paper-b-slope's 0.2 rad section (x = 9 m); Table 1 after 2 s of settling.
 fn slope_table(extra: &str) -> Table1 {
@@ -43,47 +43,73 @@ fn slope_rmse_within_bounds() {
     }
 }
 
+/// Two-sided 95 % bounds of the mean of `n` independent chi-square(`k`) samples:
+/// chi2_{nk}(0.025) / n and chi2_{nk}(0.975) / n (Wilson-Hilferty: within 0.1 % here).
+fn chi2_mean_bounds(k: f64, n: f64) -> (f64, f64) {
+    let dof = n * k;
+    let a = 2.0 / (9.0 * dof);
+    let q = |z: f64| dof * (1.0 - a + z * a.sqrt()).powi(3) / n;
+    (q(-1.959_964), q(1.959_964))
+}
+
+/// Mean NEES of position (3 dof) and of the whole error state (15) over `seeds` independent
+/// runs of the planted-feet filter, started at 1 s (after the drop onto the slope, when the
+/// feet slide while the trunk settles: outside the model), one sample a second from 2 s.
+fn mean_nees(seeds: &[u64]) -> (f64, f64) {
+    let (mut sum_p, mut sum_full) = (0.0, 0.0);
+    for &seed in seeds {
+        let mut plant = plant("paper-b-slope", 9.0, &format!("[sensors]\nseed = {seed}\n"));
+        let model = robot_model::load_robot("a1").expect("a1 model");
+        let mut f = Filter::new(EstimatorConfig::planted_feet(), model).expect("filter");
+        let (mut run_p, mut run_full, mut n) = (0.0, 0.0, 0.0);
+        run_from(
+            &mut plant,
+            &mut f,
+            1.0,
+            20.0,
+            |_, _| {},
+            |t, o, f, p| {
+                let tick = (t * 1000.0).round() as u64;
+                if o == StepOutcome::Updated && t > 2.0 && tick % 1000 == 50 {
+                    let e = error_state(f, p);
+                    let cov = f.covariance();
+                    let ep = e.fixed_rows::<3>(0);
+                    let pp = cov.fixed_view::<3, 3>(0, 0).try_inverse().expect("pos cov");
+                    run_p += (ep.transpose() * pp * ep)[(0, 0)];
+                    run_full += (e.transpose() * cov.try_inverse().expect("cov") * e)[(0, 0)];
+                    n += 1.0;
+                }
+            },
+        );
+        println!(
+            "seed {seed}: mean position NEES {:.2}, full {:.2}",
+            run_p / n,
+            run_full / n
+        );
+        sum_p += run_p / n;
+        sum_full += run_full / n;
+    }
+    let runs = seeds.len() as f64;
+    (sum_p / runs, sum_full / runs)
+}
+
+/// Consistency: the mean NEES lies inside its two-sided chi-square 95 % bounds. Effective N
+/// is the number of runs: samples 1 s apart within a run are correlated (GPS averages the
+/// position over about 5 s; the bias errors hardly change in a run), so each run's mean
+/// counts as one chi-square sample. Its true spread is smaller, so these bounds are wider
+/// than exact ones, never narrower.
 #[test]
-fn nees_is_not_overconfident() {
-    let mut plant = plant("paper-b-slope", 9.0, "");
-    let mut f = filter();
-    let (mut sum_p, mut n) = (0.0, 0.0);
-    let mut sum_full = 0.0;
-    run(
-        &mut plant,
-        &mut f,
-        20.0,
-        |_, _| {},
-        |t, o, f, p| {
-            let tick = (t * 1000.0).round() as u64;
-            // Every 100 ms after settling: about one GPS fix apart.
-            if o == StepOutcome::Updated && t > 2.0 && tick % 100 == 50 {
-                let e = error_state(f, p);
-                let cov = f.covariance();
-                let ep = e.fixed_rows::<3>(0);
-                let pp = cov.fixed_view::<3, 3>(0, 0).try_inverse().expect("pos cov");
-                sum_p += (ep.transpose() * pp * ep)[(0, 0)];
-                sum_full += (e.transpose() * cov.try_inverse().expect("cov") * e)[(0, 0)];
-                n += 1.0;
-            }
-        },
-    );
-    let mean_p = sum_p / n;
+fn nees_is_within_chi_square_bounds() {
+    let seeds = [1, 2, 3, 4, 5, 6, 7, 8];
+    let (mean_p, mean_full) = mean_nees(&seeds);
+    let n = seeds.len() as f64;
+    let (lo_p, hi_p) = chi2_mean_bounds(3.0, n);
+    let (lo_f, hi_f) = chi2_mean_bounds(15.0, n);
     println!(
-        "samples {n}, mean position NEES {mean_p}, mean full NEES {}",
-        sum_full / n
+        "mean position NEES {mean_p:.3} in [{lo_p:.2}, {hi_p:.2}], full {mean_full:.3} in [{lo_f:.2}, {hi_f:.2}]"
     );
-    // Upper bounds: the mean of n independent chi2(k) samples is below k + 1.96 sqrt(2k/n) at
-    // 97.5 %; the samples are correlated in time, so the bound is doubled (6 and 30): the filter
-    // must not be overconfident. Lower bounds: the default tuning is deliberately conservative
-    // (vibration allowance; measured mean NEES 1.4 of 3 and 3.3 of 15), so they only catch a
-    // covariance blown up by an order of magnitude.
-    assert!((0.75..6.0).contains(&mean_p), "mean position NEES {mean_p}");
-    let mean_full = sum_full / n;
-    assert!(
-        (2.0..30.0).contains(&mean_full),
-        "mean full NEES {mean_full}"
-    );
+    assert!((lo_p..=hi_p).contains(&mean_p), "position NEES {mean_p}");
+    assert!((lo_f..=hi_f).contains(&mean_full), "full NEES {mean_full}");
 }
 
 #[test]

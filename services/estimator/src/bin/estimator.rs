@@ -74,7 +74,7 @@ fn main() -> std::process::ExitCode {
 fn run() -> Result<()> {
     let mut node = Node::from_env()?;
     let params: Params = node.params()?;
-    let model = estimator::load_robot(&params.robot)
+    let model = robot_model::load_robot(&params.robot)
         .with_context(|| format!("params.robot = \"{}\"", params.robot))?;
     let filter = Filter::new(params.filter, model).context("params.filter")?;
     let rate = node.config().rate_hz;
@@ -105,7 +105,7 @@ mod tests {
         .expect("params");
         assert_eq!(p.filter.gps.gate_chi2, 11.34);
         assert_eq!(p.filter.leg.force_full, 40.0);
-        assert!(estimator::load_robot(&p.robot).is_ok());
+        assert!(robot_model::load_robot(&p.robot).is_ok());
         assert!(toml::from_str::<Params>("robt = \"a1\"\n").is_err());
     }
 }

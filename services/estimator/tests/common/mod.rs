@@ -14,7 +14,7 @@ pub const DT: f64 = 0.001;
 pub fn plant(scenario: &str, x0: f64, extra_toml: &str) -> Plant {
     let text = format!("[terrain]\nscenario = \"{scenario}\"\n{extra_toml}");
     let world: PlantWorldConfig = toml::from_str(&text).expect("world config");
-    let model = estimator::load_robot("a1").expect("a1 model");
+    let model = robot_model::load_robot("a1").expect("a1 model");
     let initial = InitialState {
         x: x0,
         ..InitialState::default()
@@ -103,18 +103,34 @@ pub fn run(
     plant: &mut Plant,
     filter: &mut Filter,
     seconds: f64,
+    tamper: impl FnMut(f64, &mut SensorSample),
+    each: impl FnMut(f64, StepOutcome, &Filter, &Plant),
+) {
+    run_from(plant, filter, 0.0, seconds, tamper, each);
+}
+
+/// As [`run`], but the filter sees its first sample at `start` s (the plant has settled on
+/// its feet by then: the first second has no sway).
+pub fn run_from(
+    plant: &mut Plant,
+    filter: &mut Filter,
+    start: f64,
+    seconds: f64,
     mut tamper: impl FnMut(f64, &mut SensorSample),
     mut each: impl FnMut(f64, StepOutcome, &Filter, &Plant),
 ) {
     let steps = (seconds / DT).round() as usize;
-    let mut s = sensor_sample(&plant.sense());
-    tamper(0.0, &mut s);
-    let o = filter.step(&s, DT);
-    each(0.0, o, filter, plant);
-    for _ in 0..steps {
-        let t = plant.time();
-        plant.advance(Some(&sway(t)));
-        let mut s = sensor_sample(&plant.sense());
+    let skip = (start / DT).round() as usize;
+    for k in 0..=steps {
+        if k > 0 {
+            let t = plant.time();
+            plant.advance(Some(&sway(t)));
+        }
+        let out = plant.sense();
+        if k < skip {
+            continue;
+        }
+        let mut s = sensor_sample(&out);
         tamper(plant.time(), &mut s);
         let o = filter.step(&s, DT);
         each(plant.time(), o, filter, plant);
@@ -122,7 +138,7 @@ pub fn run(
 }
 
 pub fn filter() -> Filter {
-    let model = estimator::load_robot("a1").expect("a1 model");
+    let model = robot_model::load_robot("a1").expect("a1 model");
     Filter::new(EstimatorConfig::default(), model).expect("filter")
 }
 
