@@ -2,6 +2,36 @@
 //! Table 1 for the run, and the errors stay within bounds we can defend.
 
 use kennel_tests::{Scratch, kennel, stack_graph, text};
+use std::path::Path;
+
+/// `kennel accuracy GRAPH --from 2 --json`: the six rows of Table 1.
+fn table1(graph: &Path) -> Vec<serde_json::Value> {
+    let out = kennel(&[
+        "accuracy",
+        graph.to_str().expect("utf-8"),
+        "--from",
+        "2",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON document");
+    let rows = report["rows"].as_array().expect("rows").clone();
+    assert_eq!(rows.len(), 6);
+    rows
+}
+
+/// Every row names its error in order, has max >= min, and an RMSE within its bound.
+fn assert_within(rows: &[serde_json::Value], bounds: &[(&str, f64); 6]) {
+    for (row, (name, bound)) in rows.iter().zip(bounds) {
+        assert_eq!(row["error"], *name);
+        let rmse = row["rmse"].as_f64().expect("rmse");
+        assert!(
+            rmse.is_finite() && rmse <= *bound,
+            "{name}: RMSE {rmse} above {bound}"
+        );
+        assert!(row["max"].as_f64().expect("max") >= row["min"].as_f64().expect("min"));
+    }
+}
 
 #[test]
 fn standing_on_the_slope_the_estimate_tracks_the_truth() {
@@ -17,17 +47,7 @@ fn standing_on_the_slope_the_estimate_tracks_the_truth() {
             "",
         ),
     );
-    let out = kennel(&[
-        "accuracy",
-        graph.to_str().expect("utf-8"),
-        "--from",
-        "2",
-        "--json",
-    ]);
-    assert!(out.status.success(), "{}", text(&out));
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON document");
-    let rows = report["rows"].as_array().expect("rows");
-    assert_eq!(rows.len(), 6);
+    let rows = table1(&graph);
     // Position: paper B's Table 1 RMSE. Attitude: standing still, the accelerometer bias
     // (0.05, -0.04, 0.08) m/s^2 in the plant's default IMU) is not separable from tilt, so roll
     // and pitch carry up to |b| / g = 0.0065 rad; yaw drifts with the gyro bias between GPS
@@ -40,15 +60,7 @@ fn standing_on_the_slope_the_estimate_tracks_the_truth() {
         ("E_pitch", 0.01),
         ("E_yaw", 0.01),
     ];
-    for (row, (name, bound)) in rows.iter().zip(bounds) {
-        assert_eq!(row["error"], name);
-        let rmse = row["rmse"].as_f64().expect("rmse");
-        assert!(
-            rmse.is_finite() && rmse <= bound,
-            "{name}: RMSE {rmse} above {bound}"
-        );
-        assert!(row["max"].as_f64().expect("max") >= row["min"].as_f64().expect("min"));
-    }
+    assert_within(&rows, &bounds);
 }
 
 /// Paper B's experiment, closed loop: its robot trots up paper-b-slope with the SAWBC
@@ -97,17 +109,7 @@ mu = 0.6
 fn walking_up_the_slope_with_sawbc_the_estimate_tracks_the_truth() {
     let scratch = Scratch::new("accuracy-sawbc");
     let graph = scratch.write("g.toml", &sawbc_slope_graph(15.0));
-    let out = kennel(&[
-        "accuracy",
-        graph.to_str().expect("utf-8"),
-        "--from",
-        "2",
-        "--json",
-    ]);
-    assert!(out.status.success(), "{}", text(&out));
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON document");
-    let rows = report["rows"].as_array().expect("rows");
-    assert_eq!(rows.len(), 6);
+    let rows = table1(&graph);
     // Measured on this graph (release, seed 2): X 0.0091, Y 0.0068, Z 0.0147 m, roll 0.0057,
     // pitch 0.0215, yaw 0.0107 rad. Pitch and yaw miss paper B's Table 1 while trotting up
     // the 0.4 rad slope: the tilt / accel-bias ambiguity and the weakly observable heading
@@ -121,14 +123,7 @@ fn walking_up_the_slope_with_sawbc_the_estimate_tracks_the_truth() {
         ("E_pitch", 0.045),
         ("E_yaw", 0.025),
     ];
-    for (row, (name, bound)) in rows.iter().zip(bounds) {
-        assert_eq!(row["error"], name);
-        let rmse = row["rmse"].as_f64().expect("rmse");
-        assert!(
-            rmse.is_finite() && rmse <= bound,
-            "{name}: RMSE {rmse} above {bound}"
-        );
-    }
+    assert_within(&rows, &bounds);
 }
 
 #[test]

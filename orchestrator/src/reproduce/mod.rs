@@ -115,15 +115,20 @@ pub fn run(args: ReproduceArgs) -> Result<()> {
     } else {
         run_all(&experiments, &out)?
     };
+    // Each recording is read once, for the tables and the plots alike.
+    let data = recordings
+        .iter()
+        .map(|p| series::RunData::read(p))
+        .collect::<Result<Vec<_>>>()?;
     let (markdown, json, findings, plots) = match args.paper {
         Paper::PaperA => {
-            let r = paper_a::analyse(args.seed, args.quick, &recordings)?;
-            let plots = paper_a::plot(&out, &recordings)?;
+            let r = paper_a::analyse(args.seed, args.quick, &data)?;
+            let plots = paper_a::plot(&out, &data)?;
             report(&r, plots)?
         }
         Paper::PaperB => {
-            let r = paper_b::analyse(args.seed, args.quick, &recordings)?;
-            let plots = paper_b::plot(&out, &recordings)?;
+            let r = paper_b::analyse(args.seed, args.quick, &data)?;
+            let plots = paper_b::plot(&out, &data)?;
             report(&r, plots)?
         }
     };

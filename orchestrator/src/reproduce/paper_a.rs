@@ -223,21 +223,21 @@ fn findings(runs: &[VariantRun], complexity: &[RegionComplexity]) -> Vec<Finding
     out
 }
 
-pub fn analyse(seed: u64, quick: bool, recordings: &[std::path::PathBuf]) -> Result<PaperA> {
+/// The tables and findings from the runs of [`experiments`], in their order.
+pub fn analyse(seed: u64, quick: bool, recordings: &[RunData]) -> Result<PaperA> {
     let mass = a1_mass()?;
     let mut runs = Vec::new();
     let mut complexity = Vec::new();
-    for (variant, path) in VARIANTS.iter().zip(recordings) {
-        let data = RunData::read(path)?;
+    for (variant, data) in VARIANTS.iter().zip(recordings) {
         let rows = data.rows();
         runs.push(VariantRun {
             variant: variant.to_string(),
-            recording: path.display().to_string(),
+            recording: data.path.clone(),
             fall: data.fall_check(),
             regions: region_stats(&rows, mass),
         });
         if *variant == VARIANTS[OURS] {
-            complexity = region_complexity(&data);
+            complexity = region_complexity(data);
         }
     }
     let roll_improvement = (0..4)
@@ -335,11 +335,7 @@ impl Reproduction for PaperA {
 }
 
 /// The plots of paper A's figures 1-3 and the step period.
-pub fn plot(out: &Path, recordings: &[std::path::PathBuf]) -> Result<Vec<std::path::PathBuf>> {
-    let data: Vec<RunData> = recordings
-        .iter()
-        .map(|p| RunData::read(p))
-        .collect::<Result<_>>()?;
+pub fn plot(out: &Path, data: &[RunData]) -> Result<Vec<std::path::PathBuf>> {
     let rows: Vec<Vec<Row<'_>>> = data.iter().map(RunData::rows).collect();
     let ours = &rows[OURS];
     let bands: Vec<(f64, f64, String)> = REGION_BANDS

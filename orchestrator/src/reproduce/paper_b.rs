@@ -150,8 +150,7 @@ fn table1(data: &RunData) -> Result<Vec<ErrorRow>> {
         .collect())
 }
 
-fn variant_run(i: usize, path: &Path) -> Result<VariantRun> {
-    let data = RunData::read(path)?;
+fn variant_run(i: usize, data: &RunData) -> VariantRun {
     let rows = data.rows();
     let mut spread = [Spread::default(); 3];
     let mut last_outside: Option<f64> = None;
@@ -165,9 +164,9 @@ fn variant_run(i: usize, path: &Path) -> Result<VariantRun> {
             last_outside = Some(after_push);
         }
     }
-    Ok(VariantRun {
+    VariantRun {
         variant: VARIANTS[i].to_string(),
-        recording: path.display().to_string(),
+        recording: data.path.clone(),
         fall: data.fall_check(),
         orientation_std_deg: spread.map(|s| s.std()),
         recovery_s: match last_outside {
@@ -177,7 +176,7 @@ fn variant_run(i: usize, path: &Path) -> Result<VariantRun> {
         },
         paper_orientation_std_deg: PAPER_TABLE2[i],
         paper_recovery_s: PAPER_RECOVERY_S[i],
-    })
+    }
 }
 
 fn findings(slope: &FallCheck, runs: &[VariantRun]) -> Vec<Finding> {
@@ -213,16 +212,18 @@ fn findings(slope: &FallCheck, runs: &[VariantRun]) -> Vec<Finding> {
     out
 }
 
-pub fn analyse(seed: u64, quick: bool, recordings: &[PathBuf]) -> Result<PaperB> {
-    let slope = RunData::read(&recordings[0])?;
-    let table1 = table1(&slope)?;
+/// The tables and findings from the runs of [`experiments`], in their order.
+pub fn analyse(seed: u64, quick: bool, recordings: &[RunData]) -> Result<PaperB> {
+    let (slope, rugged) = recordings
+        .split_first()
+        .ok_or_else(|| anyhow::anyhow!("paper B: no recordings"))?;
+    let table1 = table1(slope)?;
     let slope_run = slope.fall_check();
-    drop(slope);
-    let runs = recordings[1..]
+    let runs: Vec<VariantRun> = rugged
         .iter()
         .enumerate()
-        .map(|(i, p)| variant_run(i, p))
-        .collect::<Result<Vec<_>>>()?;
+        .map(|(i, d)| variant_run(i, d))
+        .collect();
     let speedup = |other: usize| {
         let ours = match (runs[other].recovery_s, runs[OURS].recovery_s) {
             (Some(theirs), Some(ours)) => improvement(theirs, ours),
@@ -321,9 +322,11 @@ impl Reproduction for PaperB {
 
 /// Orientation angles of the three variants around the push, and the estimate against the
 /// ground truth on the slope.
-pub fn plot(out: &Path, recordings: &[PathBuf]) -> Result<Vec<PathBuf>> {
+pub fn plot(out: &Path, recordings: &[RunData]) -> Result<Vec<PathBuf>> {
     let mut written = Vec::new();
-    let slope = RunData::read(&recordings[0])?;
+    let (slope, runs) = recordings
+        .split_first()
+        .ok_or_else(|| anyhow::anyhow!("paper B: no recordings"))?;
     let truth: std::collections::HashMap<u64, &shared_types::GroundTruth> = slope
         .truth
         .iter()
@@ -374,12 +377,7 @@ pub fn plot(out: &Path, recordings: &[PathBuf]) -> Result<Vec<PathBuf>> {
     let path = out.join("estimate_vs_truth.svg");
     plots::write_svg(&path, &panels)?;
     written.push(path);
-    drop(slope);
 
-    let runs: Vec<RunData> = recordings[1..]
-        .iter()
-        .map(|p| RunData::read(p))
-        .collect::<Result<_>>()?;
     let push_band = [(PUSH_AT_S, PUSH_AT_S + PUSH.1, "push".to_string())];
     let panels: Vec<Panel<'_>> = ["roll", "pitch", "yaw"]
         .iter()
