@@ -213,7 +213,7 @@ fn check_robots(graph: &Graph, plant: &GraphNode) -> Result<(), String> {
     Ok(())
 }
 
-fn validate(graph: Graph, source: &str, text: &str) -> Result<ResolvedGraph, GraphError> {
+fn validate(mut graph: Graph, source: &str, text: &str) -> Result<ResolvedGraph, GraphError> {
     let err = |message: String| GraphError {
         file: source.to_string(),
         message,
@@ -329,6 +329,11 @@ fn validate(graph: Graph, source: &str, text: &str) -> Result<ResolvedGraph, Gra
             )));
         }
     };
+    let plant_index = graph
+        .nodes
+        .iter()
+        .position(|n| n.kind.as_deref() == Some(PLANT_KIND));
+    crate::course::resolve(&mut graph, plant_index).map_err(err)?;
     let ticks = graph.duration_s * tick_rate_hz;
     if (ticks - ticks.round()).abs() > 1e-6 {
         return Err(err(format!(

@@ -1,14 +1,17 @@
 //! `kennel`: launches a graph of node processes, records, swaps, and measures latency.
 
 mod accuracy;
+mod course;
 mod dynamics;
 mod graph;
 mod inspect;
 mod latency;
 mod launch;
+mod motion_request;
 mod record;
 mod replay;
 mod reproduce;
+mod request;
 mod run_dir;
 mod summary;
 mod supervisor;
@@ -66,6 +69,28 @@ enum Commands {
         /// Shadow time before the switch-over, s.
         #[arg(long, default_value_t = 0.3)]
         shadow_s: f64,
+    },
+    /// Send a running controller a new body velocity or gait timing (realtime runs). Parts
+    /// left out keep their current values; a replacement process (swap, restart) gets them too.
+    Command {
+        /// The run (as given to `kennel run --run-id`).
+        #[arg(long, value_name = "ID")]
+        run_id: String,
+        /// The controller node.
+        #[arg(long, default_value = "controller")]
+        node: String,
+        /// Body velocity forward,left in the heading frame, m/s (e.g. 0.3,0).
+        #[arg(long, value_name = "VX,VY", value_parser = parse_pair, allow_hyphen_values = true)]
+        velocity: Option<[f64; 2]>,
+        /// Yaw rate, rad/s (0 when only --velocity is given).
+        #[arg(long, allow_hyphen_values = true)]
+        yaw_rate: Option<f64>,
+        /// Gait period, s.
+        #[arg(long)]
+        gait_period: Option<f64>,
+        /// Stance fraction of the gait period.
+        #[arg(long)]
+        duty_factor: Option<f64>,
     },
     /// Show what a recording holds: topics, message counts, rates, duration, metadata.
     Inspect {
@@ -127,6 +152,16 @@ fn main() {
     }
 }
 
+/// `x,y` as two numbers.
+fn parse_pair(text: &str) -> Result<[f64; 2], String> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let [x, y] = parts.as_slice() else {
+        return Err(format!("`{text}`: expected two numbers, e.g. 0.3,0"));
+    };
+    let number = |v: &str| v.parse::<f64>().map_err(|e| format!("`{v}`: {e}"));
+    Ok([number(x)?, number(y)?])
+}
+
 fn real_main() -> Result<()> {
     // Before any run file or iceoryx2 resource exists; the nodes inherit it.
     kennel_runtime::restrict_new_files();
@@ -175,6 +210,23 @@ fn real_main() -> Result<()> {
             shadow_s,
             std::time::Duration::from_secs(20),
         ),
+        Commands::Command {
+            run_id,
+            node,
+            velocity,
+            yaw_rate,
+            gait_period,
+            duty_factor,
+        } => {
+            let request = motion_request::Request {
+                node,
+                velocity,
+                yaw_rate,
+                gait_period,
+                duty_factor,
+            };
+            motion_request::request(&run_id, &request, std::time::Duration::from_secs(10))
+        }
         Commands::Check { graph } => {
             let resolved = graph::load(graph.as_deref())?;
             println!(

@@ -9,8 +9,8 @@ use anyhow::{Context, Result, anyhow, bail};
 use kennel_recorder::playback::Playback;
 use kennel_runtime::{ClockMode, TopicPublisher, TopicService, TopicSubscriber};
 use shared_types::{
-    Control, ControllerDiagnostics, Estimate, GroundTruth, JointCommand, NodeStatus, SensorSample,
-    TerrainAssessment, WireSample, topics,
+    Control, ControllerDiagnostics, Estimate, GroundTruth, JointCommand, MotionCommand, NodeStatus,
+    SensorSample, TerrainAssessment, WireSample, topics,
 };
 use std::path::Path;
 use std::sync::Arc;
@@ -255,6 +255,10 @@ macro_rules! with_topic_type {
             }
             n if n == topics::CONTROL.name => {
                 type $T = Control;
+                $body
+            }
+            n if n == topics::MOTION_COMMAND.name => {
+                type $T = MotionCommand;
                 $body
             }
             other => Err(anyhow!("unknown topic '{other}'")),

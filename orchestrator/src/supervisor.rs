@@ -2,11 +2,17 @@
 
 use crate::graph::{ResolvedGraph, ResolvedNode};
 use crate::launch::{self, NodeProcess};
+use crate::motion_request::{self, Request as MotionRequest};
+use crate::request;
 use crate::run_dir::{self, RunDir};
 use crate::summary::{NodeSummary, RunSummary, state_name};
 use anyhow::{Context, Result, anyhow, bail};
 use kennel_runtime::{ClockMode, TopicPublisher, TopicService, TopicSubscriber};
-use shared_types::{ALL_NODES, Control, ControlCommand, NodeState, NodeStatus, topics};
+use shared_types::{
+    ALL_NODES, Control, ControlCommand, MOTION_VELOCITY, MotionCommand, NodeState, NodeStatus,
+    topics,
+};
+use std::collections::HashMap;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -16,7 +22,7 @@ const STOP_GRACE: Duration = Duration::from_secs(3);
 const POLL: Duration = Duration::from_millis(10);
 /// While running, how often child exits are checked: bounds the time to detect a dead node.
 const WATCH_POLL: Duration = Duration::from_millis(1);
-/// How often `kennel swap` requests are looked for.
+/// How often `kennel swap` and `kennel command` requests are looked for.
 const REQUEST_POLL: Duration = Duration::from_millis(50);
 
 pub struct Supervisor {
@@ -29,6 +35,10 @@ pub struct Supervisor {
     swaps_done: usize,
     status_rx: TopicSubscriber<NodeStatus>,
     control_tx: TopicPublisher<Control>,
+    motion_tx: TopicPublisher<MotionCommand>,
+    /// Per controller node, everything `kennel command` set so far: sent again to a process
+    /// that replaces it (swap, restart), so the operator's command outlives the process.
+    commanded: HashMap<String, MotionCommand>,
     interrupted: Arc<AtomicBool>,
     /// Set once every node was told to start (observers that publish wait for it).
     started: Arc<AtomicBool>,
@@ -53,6 +63,7 @@ impl Supervisor {
         let clock = graph.graph.clock;
         let status_rx = TopicService::open(&iceoryx, topics::NODE_STATUS, clock)?.subscriber()?;
         let control_tx = TopicService::open(&iceoryx, topics::CONTROL, clock)?.publisher()?;
+        let motion_tx = TopicService::open(&iceoryx, topics::MOTION_COMMAND, clock)?.publisher()?;
         let interrupted = Arc::new(AtomicBool::new(false));
         signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&interrupted))?;
         signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&interrupted))?;
@@ -67,6 +78,8 @@ impl Supervisor {
             swaps_done: 0,
             status_rx,
             control_tx,
+            motion_tx,
+            commanded: HashMap::new(),
             interrupted,
             started: Arc::new(AtomicBool::new(false)),
             _iceoryx: iceoryx,
@@ -152,6 +165,7 @@ impl Supervisor {
             if Instant::now() >= next_request_poll {
                 next_request_poll = Instant::now() + REQUEST_POLL;
                 self.serve_swap_requests()?;
+                self.serve_command_requests()?;
             }
             self.drain_statuses()?;
             self.restart_dead_nodes()?;
@@ -192,11 +206,11 @@ impl Supervisor {
     /// be done (lockstep, unknown node) is answered with the reason and the run goes on; a
     /// swap that fails half-way fails the run, as a node failure would.
     fn serve_swap_requests(&mut self) -> Result<()> {
-        for path in crate::swap_request::pending(&self.run.path) {
+        for path in request::pending(&self.run.path, request::SWAP) {
             let swap = match crate::swap_request::take(&path) {
                 Ok(swap) => swap,
                 Err(e) => {
-                    crate::swap_request::answer(&path, &format!("error: {e:#}"));
+                    request::answer(&path, Err(format!("{e:#}")));
                     continue;
                 }
             };
@@ -212,20 +226,83 @@ impl Supervisor {
                 None
             };
             if let Some(reason) = refusal {
-                crate::swap_request::answer(&path, &format!("error: {reason}"));
+                request::answer(&path, Err(reason));
                 continue;
             }
             match self.swap(&swap) {
-                Ok(report) => crate::swap_request::answer(&path, &report),
+                Ok(report) => request::answer(&path, Ok(report)),
                 // Refused before the switch-over (e.g. an unknown variant): the old controller
                 // runs on. After it, a failure is a node failure and ends the run.
                 Err(e) => {
-                    crate::swap_request::answer(&path, &format!("error: {e:#}"));
+                    request::answer(&path, Err(format!("{e:#}")));
                     eprintln!("kennel: {e:#}");
                 }
             }
         }
         Ok(())
+    }
+
+    /// Sends the `kennel command` requests filed in the run directory to their controller.
+    /// A request that cannot be sent is answered with the reason and the run goes on.
+    fn serve_command_requests(&mut self) -> Result<()> {
+        for path in request::pending(&self.run.path, request::COMMAND) {
+            let outcome = request::take::<MotionRequest>(&path, request::COMMAND)
+                .map_err(|e| format!("{e:#}"))
+                .and_then(|r| self.command(&r));
+            request::answer(&path, outcome);
+        }
+        Ok(())
+    }
+
+    /// Publishes an operator's command to the running process of a controller node.
+    fn command(&mut self, request: &MotionRequest) -> Result<String, String> {
+        if self.graph.graph.clock != ClockMode::Realtime {
+            return Err(
+                "commands need clock = \"realtime\": in lockstep a command from outside \
+                        would land on no defined tick, and the run would no longer be \
+                        reproducible"
+                    .into(),
+            );
+        }
+        let command = request.command().map_err(|e| format!("{e:#}"))?;
+        let Some(i) = self.running_process_of(&request.node) else {
+            return Err(format!("no running node named '{}'", request.node));
+        };
+        let spec = &self.processes[i].node.spec;
+        if spec.kind.as_deref() != Some("controller") {
+            return Err(format!("node '{}' is not a controller", request.node));
+        }
+        if command.fields & MOTION_VELOCITY != 0 && spec.params.contains_key("course") {
+            return Err(format!(
+                "node '{}' follows its params.course, which sets the velocity; only \
+                 --gait-period and --duty-factor apply",
+                request.node
+            ));
+        }
+        let merged = motion_request::merge(self.commanded.get(&request.node), &command);
+        self.commanded.insert(request.node.clone(), merged);
+        let index = self.processes[i].node.index;
+        self.publish_motion(command, index)?;
+        Ok(format!(
+            "kennel: sent to '{}' (node {index}): {}",
+            request.node,
+            motion_request::describe(&command)
+        ))
+    }
+
+    fn publish_motion(&mut self, mut command: MotionCommand, target: u32) -> Result<(), String> {
+        command.target = target;
+        self.motion_tx
+            .publish(command)
+            .map(drop)
+            .map_err(|e| format!("publishing the command: {e}"))
+    }
+
+    /// The newest process of a node that has not exited (a node may have been swapped).
+    fn running_process_of(&self, node: &str) -> Option<usize> {
+        (0..self.processes.len())
+            .rev()
+            .find(|&i| self.processes[i].name() == node && self.processes[i].exit.is_none())
     }
 
     /// A live controller swap: a new process of the node with the new variant takes over the
@@ -308,7 +385,13 @@ impl Supervisor {
         kennel_runtime::restrict_run_files(&self.run.id)?;
         let index = self.processes[i].node.index;
         self.connect(index)?;
-        self.send(ControlCommand::Start, index)
+        self.send(ControlCommand::Start, index)?;
+        // A replacement walks what the operator last asked of the node, not its parameters.
+        if let Some(command) = self.commanded.get(self.processes[i].name()).copied() {
+            self.publish_motion(command, index)
+                .map_err(|e| anyhow!(e))?;
+        }
+        Ok(())
     }
 
     /// Restarts every dead node whose policy allows it; the others are left to `check_exits`.

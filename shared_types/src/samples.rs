@@ -322,6 +322,32 @@ crate::wire_sample! {
     }
 }
 
+/// [`MotionCommand::fields`] bit: `velocity` and `yaw_rate` apply.
+pub const MOTION_VELOCITY: u32 = 1;
+/// [`MotionCommand::fields`] bit: `gait_period` applies.
+pub const MOTION_GAIT_PERIOD: u32 = 2;
+/// [`MotionCommand::fields`] bit: `duty_factor` applies.
+pub const MOTION_DUTY_FACTOR: u32 = 4;
+
+crate::wire_sample! {
+    /// An operator's command to a walking controller (`kennel command`): what to walk and how.
+    /// Only the parts flagged in `fields` apply; the others keep their current values.
+    pub struct MotionCommand {
+        /// Body velocity (forward, left) in the heading frame, m/s.
+        pub velocity: [f64; 2],
+        /// Yaw rate, rad/s.
+        pub yaw_rate: f64,
+        /// Gait period, s.
+        pub gait_period: f64,
+        /// Stance fraction of the gait period.
+        pub duty_factor: f64,
+        /// Bits [`MOTION_VELOCITY`], [`MOTION_GAIT_PERIOD`], [`MOTION_DUTY_FACTOR`].
+        pub fields: u32,
+        /// Node index addressed (the controller's), or [`ALL_NODES`].
+        pub target: u32,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -339,6 +365,7 @@ mod tests {
             ControllerDiagnostics::LAYOUT_HASH,
             NodeStatus::LAYOUT_HASH,
             Control::LAYOUT_HASH,
+            MotionCommand::LAYOUT_HASH,
         ];
         for (i, a) in hashes.iter().enumerate() {
             for b in &hashes[i + 1..] {

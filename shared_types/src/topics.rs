@@ -2,8 +2,8 @@
 //! runtime turns a [`Topic`] into the run's service name `kennel/<run id>/<topic>`.
 
 use crate::{
-    Control, ControllerDiagnostics, Estimate, GroundTruth, JointCommand, NodeStatus, SensorSample,
-    TerrainAssessment, WireSample,
+    Control, ControllerDiagnostics, Estimate, GroundTruth, JointCommand, MotionCommand, NodeStatus,
+    SensorSample, TerrainAssessment, WireSample,
 };
 use core::marker::PhantomData;
 
@@ -49,9 +49,11 @@ pub const CONTROLLER_DIAGNOSTICS: Topic<ControllerDiagnostics> =
 pub const NODE_STATUS: Topic<NodeStatus> = Topic::new("node_status");
 /// Orchestrator to every node.
 pub const CONTROL: Topic<Control> = Topic::new("control");
+/// Orchestrator (`kennel command`) to controllers: velocity and gait timing while walking.
+pub const MOTION_COMMAND: Topic<MotionCommand> = Topic::new("motion_command");
 
 /// Names of every topic, for tools that enumerate a run (recorder, cleanup, inspection).
-pub const ALL: [&str; 8] = [
+pub const ALL: [&str; 9] = [
     SENSOR.name,
     GROUND_TRUTH.name,
     ESTIMATE.name,
@@ -60,4 +62,5 @@ pub const ALL: [&str; 8] = [
     CONTROLLER_DIAGNOSTICS.name,
     NODE_STATUS.name,
     CONTROL.name,
+    MOTION_COMMAND.name,
 ];

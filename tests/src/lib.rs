@@ -47,6 +47,29 @@ pub fn kennel(args: &[&str]) -> Output {
         .expect("running kennel")
 }
 
+/// Starts `kennel` with `args` from the workspace root, its output captured, and returns at
+/// once: for tests that act on a run while it goes (`kennel swap`, `kennel command`).
+pub fn spawn_kennel(args: &[&str]) -> std::process::Child {
+    Command::new(binary("kennel"))
+        .args(args)
+        .current_dir(workspace_root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("kennel starts")
+}
+
+/// Runs `graph` with `kennel run --record` into `recording`; panics with the log if it fails.
+pub fn run_recorded(graph: &Path, recording: &Path) {
+    let out = kennel(&[
+        "run",
+        graph.to_str().expect("utf-8"),
+        "--record",
+        recording.to_str().expect("utf-8"),
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+}
+
 /// A scratch directory removed on drop.
 pub struct Scratch(pub PathBuf);
 

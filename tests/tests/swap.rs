@@ -7,9 +7,9 @@
 //! a switch-over, and torque steps at the switch-overs no larger than the gait's own.
 
 use kennel_tests::{
-    Scratch, binary, example, kennel, mcap_python, read_summary, text, workspace_root,
+    Scratch, example, kennel, mcap_python, read_summary, spawn_kennel, text, workspace_root,
 };
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::Duration;
 
 fn graph(swaps: usize) -> String {
@@ -160,20 +160,14 @@ fn kennel_swap_acts_on_a_running_graph_and_a_bad_request_leaves_it_running() {
         &graph(0).replace("duration_s = 3", "duration_s = 8"),
     );
     let summary_path = scratch.0.join("summary.json");
-    let run = Command::new(binary("kennel"))
-        .args([
-            "run",
-            path.to_str().expect("utf-8"),
-            "--run-id",
-            &run_id,
-            "--summary-json",
-            summary_path.to_str().expect("utf-8"),
-        ])
-        .current_dir(workspace_root())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("kennel starts");
+    let run = spawn_kennel(&[
+        "run",
+        path.to_str().expect("utf-8"),
+        "--run-id",
+        &run_id,
+        "--summary-json",
+        summary_path.to_str().expect("utf-8"),
+    ]);
     std::thread::sleep(Duration::from_secs(3));
     let good = kennel(&[
         "swap",

@@ -1,7 +1,7 @@
 //! The terrain evaluator as a process in the full lockstep stack: it assesses every tick it is
 //! due (its rate), its samples are recorded, and they decode with the reference ROS 2 readers.
 
-use kennel_tests::{Scratch, kennel, read_mcap, stack_graph, text};
+use kennel_tests::{Scratch, read_mcap, run_recorded, stack_graph};
 
 #[test]
 fn the_terrain_evaluator_runs_in_the_stack_and_its_assessments_are_recorded() {
@@ -18,13 +18,7 @@ fn the_terrain_evaluator_runs_in_the_stack_and_its_assessments_are_recorded() {
         ),
     );
     let recording = scratch.0.join("run.mcap");
-    let out = kennel(&[
-        "run",
-        graph.to_str().expect("utf-8"),
-        "--record",
-        recording.to_str().expect("utf-8"),
-    ]);
-    assert!(out.status.success(), "{}", text(&out));
+    run_recorded(&graph, &recording);
     let read = read_mcap(&recording, false);
     assert_eq!(
         read["errors"].as_array().map_or(0, Vec::len),

@@ -163,11 +163,9 @@ fn sawbc_hp_sp_trot_over_paper_a_regions_on_the_estimate() {
 }
 
 /// Slopes end at 12 m; 0.32 m/s with the QP's friction at 0.6 for the course's 0.8 ground.
-/// `hp` is not here: on the estimate it rolls over on the 0.2 rad section (it climbs the
-/// course on the true state, tests/walk_sawbc.rs).
 #[test]
-fn sawbc_sp_climb_the_whole_paper_b_slope_on_the_estimate() {
-    for variant in ["sawbc", "sp"] {
+fn sawbc_hp_sp_climb_the_whole_paper_b_slope_on_the_estimate() {
+    for variant in ["sawbc", "hp", "sp"] {
         paper_b(variant, "paper-b-slope", 0.32, PAPER_B_SLOPE, 55.0, 12.5);
     }
 }

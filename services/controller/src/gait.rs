@@ -43,20 +43,35 @@ impl Gait {
 
     /// Changes period and duty; the cycle phase is kept, so legs do not jump.
     pub fn set_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError> {
+        Self::check_timing(period, duty)?;
+        self.period = period;
+        self.duty = duty;
+        Ok(())
+    }
+
+    /// The timing a gait accepts: a period above 0.05 s, a duty factor in (0.05, 1).
+    pub fn check_timing(period: f64, duty: f64) -> Result<(), ControllerError> {
+        Self::check_period(period)?;
+        Self::check_duty(duty)
+    }
+
+    pub fn check_period(period: f64) -> Result<(), ControllerError> {
         if !(period.is_finite() && period > 0.05) {
             return Err(ControllerError::Param {
                 field: "gait_period",
                 reason: format!("{period} s must be > 0.05"),
             });
         }
+        Ok(())
+    }
+
+    pub fn check_duty(duty: f64) -> Result<(), ControllerError> {
         if !(duty > 0.05 && duty < 1.0) {
             return Err(ControllerError::Param {
                 field: "duty_factor",
                 reason: format!("{duty} must be in (0.05, 1)"),
             });
         }
-        self.period = period;
-        self.duty = duty;
         Ok(())
     }
 

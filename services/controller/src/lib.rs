@@ -4,12 +4,15 @@
 //! The whole-body core (issue 6): [`gait`] scheduler, [`swing`] trajectory and foothold,
 //! [`qp`] force distribution (clarabel), and the [`vmc`] controller that combines them.
 
+pub mod attitude;
+pub mod course;
 pub mod diagnostics;
 pub mod error;
 pub mod gait;
 pub mod ground;
 pub mod input;
 pub mod leg_command;
+pub mod motion;
 pub mod qp;
 pub mod sawbc;
 pub mod stand;

@@ -333,7 +333,7 @@ impl Vmc {
             diag(&p.kp_pos) * e_p + diag(&p.kd_pos) * (v_des - input.velocity),
             &p.acc_limit,
         );
-        let e_r = (r_des * input.orientation.to_rotation_matrix().inverse()).scaled_axis();
+        let e_r = crate::attitude::orientation_error(&r_des, &input.orientation);
         let ang_acc_des = clamp3(
             diag(&p.kp_ori) * e_r + diag(&p.kd_ori) * (w_des - w_world),
             &p.ang_acc_limit,
@@ -465,6 +465,18 @@ impl WholeBody for Vmc {
 
     fn uses_terrain(&self) -> bool {
         self.adapt.is_some()
+    }
+
+    fn set_command(&mut self, velocity: [f64; 2], yaw_rate: f64) {
+        Vmc::set_command(self, velocity, yaw_rate);
+    }
+
+    fn set_gait_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError> {
+        Vmc::set_gait_timing(self, period, duty)
+    }
+
+    fn gait_timing(&self) -> (f64, f64) {
+        (self.params.gait_period, self.params.duty_factor)
     }
 
     fn take_over(&mut self, from: &ControllerDiagnostics) -> bool {

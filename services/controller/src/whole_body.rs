@@ -3,6 +3,7 @@
 
 use shared_types::{ControllerDiagnostics, JointCommand, TerrainAssessment};
 
+use crate::error::ControllerError;
 use crate::input::ControlInput;
 
 /// What one tick produced.
@@ -33,6 +34,20 @@ pub trait WholeBody {
 
     /// QP / solver failures so far (each fell back to a previous or safe solution).
     fn qp_failures(&self) -> u64;
+
+    /// Run-time command: body velocity (forward, left) in the heading frame, m/s, and yaw
+    /// rate, rad/s. The variant ramps to it at its own acceleration limit. Non-finite values
+    /// are ignored.
+    fn set_command(&mut self, velocity: [f64; 2], yaw_rate: f64);
+
+    /// Run-time gait timing: period (s) and stance fraction. The cycle phase is kept, so the
+    /// legs do not jump. A terrain-adapting variant takes `period` as the period before the
+    /// terrain shortens it.
+    fn set_gait_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError>;
+
+    /// The gait timing [`WholeBody::set_gait_timing`] last set (or the parameters'): period
+    /// (s) and stance fraction.
+    fn gait_timing(&self) -> (f64, f64);
 
     /// A live swap: continue where the running controller is, from its newest diagnostics
     /// (gait phase, foot forces, commanded momentum), instead of standing up first. Called on

@@ -9,7 +9,7 @@ mod common;
 use controller::input::ControlInput;
 use controller::zmp::{SupportPolygon, Zmp};
 use controller::zmp_params::ZmpParams;
-use controller::{ControlOutput, Vmc, VmcParams, WholeBody};
+use controller::{ControlOutput, ControllerError, Vmc, VmcParams, WholeBody};
 use nalgebra::Vector2;
 use shared_types::TerrainAssessment;
 use sim_plant::Scenario;
@@ -128,6 +128,18 @@ impl<W: WholeBody> WholeBody for Recorder<W> {
 
     fn qp_failures(&self) -> u64 {
         self.inner.qp_failures()
+    }
+
+    fn set_command(&mut self, velocity: [f64; 2], yaw_rate: f64) {
+        self.inner.set_command(velocity, yaw_rate);
+    }
+
+    fn set_gait_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError> {
+        self.inner.set_gait_timing(period, duty)
+    }
+
+    fn gait_timing(&self) -> (f64, f64) {
+        self.inner.gait_timing()
     }
 }
 

@@ -5,18 +5,19 @@ use crate::Sample;
 
 /// Sources tracked per topic; more (controllers during many swaps) share the last slot.
 const SOURCES: usize = 40;
+const TOPICS: usize = shared_types::topics::ALL.len();
 
 /// Per topic and source, the next `seq` expected and the samples missed.
 pub struct LossCounter {
-    next_seq: [[Option<u64>; SOURCES]; 8],
-    missed: [u64; 8],
+    next_seq: [[Option<u64>; SOURCES]; TOPICS],
+    missed: [u64; TOPICS],
 }
 
 impl Default for LossCounter {
     fn default() -> Self {
         Self {
-            next_seq: [[None; SOURCES]; 8],
-            missed: [0; 8],
+            next_seq: [[None; SOURCES]; TOPICS],
+            missed: [0; TOPICS],
         }
     }
 }
@@ -38,7 +39,7 @@ impl LossCounter {
     }
 
     /// Samples missed per topic (`shared_types::topics::ALL` order).
-    pub fn missed(&self) -> [u64; 8] {
+    pub fn missed(&self) -> [u64; TOPICS] {
         self.missed
     }
 }

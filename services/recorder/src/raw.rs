@@ -14,7 +14,7 @@ pub fn channel_topic(topic: &str) -> String {
 }
 
 pub(crate) struct RawChannels {
-    ids: [u16; 8],
+    ids: [u16; topics::ALL.len()],
     buf: Vec<u8>,
 }
 
@@ -22,7 +22,7 @@ impl RawChannels {
     pub(crate) fn register<W: Write + Seek>(
         writer: &mut mcap::Writer<W>,
     ) -> Result<Self, RecorderError> {
-        let mut ids = [0; 8];
+        let mut ids = [0; topics::ALL.len()];
         for (i, ((type_name, fields), topic)) in KENNEL_SAMPLES.iter().zip(topics::ALL).enumerate()
         {
             let schema = writer.add_schema(

@@ -34,7 +34,7 @@ impl Default for RecordingOptions {
 pub const LOSSY_TOPICS: [&str; 2] = [topics::NODE_STATUS.name, topics::CONTROL.name];
 
 /// Samples received per topic (`shared_types::topics::ALL` order).
-pub type TopicCounts = [u64; 8];
+pub type TopicCounts = [u64; topics::ALL.len()];
 
 pub struct Recording {
     path: String,
@@ -95,7 +95,7 @@ impl Recording {
                 writer,
                 raw,
                 derived,
-                received: [0; 8],
+                received: [0; topics::ALL.len()],
                 messages: 0,
             },
             warnings,

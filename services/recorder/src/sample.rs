@@ -2,8 +2,8 @@
 //! enum, so a bounded channel of them needs no allocation per sample.
 
 use shared_types::{
-    Control, ControllerDiagnostics, Estimate, GroundTruth, Header, JointCommand, NodeStatus,
-    SensorSample, TerrainAssessment, WireSample,
+    Control, ControllerDiagnostics, Estimate, GroundTruth, Header, JointCommand, MotionCommand,
+    NodeStatus, SensorSample, TerrainAssessment, WireSample,
 };
 
 #[derive(Debug, Clone, Copy)]
@@ -16,6 +16,7 @@ pub enum Sample {
     Diagnostics(ControllerDiagnostics),
     Status(NodeStatus),
     Control(Control),
+    Motion(MotionCommand),
 }
 
 /// The raw bytes of a wire sample.
@@ -39,6 +40,7 @@ impl Sample {
             Self::Diagnostics(_) => 5,
             Self::Status(_) => 6,
             Self::Control(_) => 7,
+            Self::Motion(_) => 8,
         }
     }
 
@@ -52,6 +54,7 @@ impl Sample {
             Self::Diagnostics(s) => s.header(),
             Self::Status(s) => s.header(),
             Self::Control(s) => s.header(),
+            Self::Motion(s) => s.header(),
         }
     }
 
@@ -67,6 +70,7 @@ impl Sample {
             Self::Diagnostics(s) => bytes_of(s),
             Self::Status(s) => bytes_of(s),
             Self::Control(s) => bytes_of(s),
+            Self::Motion(s) => bytes_of(s),
         }
     }
 

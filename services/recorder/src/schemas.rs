@@ -136,8 +136,18 @@ uint32 command
 uint32 target
 ";
 
+const MOTION_COMMAND: &str = "\
+kennel_msgs/Header header
+float64[2] velocity
+float64 yaw_rate
+float64 gait_period
+float64 duty_factor
+uint32 fields
+uint32 target
+";
+
 /// `(struct name, field list)` of every wire sample, in `shared_types::topics::ALL` order.
-pub const KENNEL_SAMPLES: [(&str, &str); 8] = [
+pub const KENNEL_SAMPLES: [(&str, &str); shared_types::topics::ALL.len()] = [
     ("SensorSample", SENSOR_SAMPLE),
     ("GroundTruth", GROUND_TRUTH),
     ("Estimate", ESTIMATE),
@@ -146,6 +156,7 @@ pub const KENNEL_SAMPLES: [(&str, &str); 8] = [
     ("ControllerDiagnostics", CONTROLLER_DIAGNOSTICS),
     ("NodeStatus", NODE_STATUS),
     ("Control", CONTROL),
+    ("MotionCommand", MOTION_COMMAND),
 ];
 
 /// The full schema text of a kennel sample: its fields, then the header it depends on.
@@ -356,6 +367,7 @@ mod tests {
             ControllerDiagnostics::LAYOUT_HASH,
             NodeStatus::LAYOUT_HASH,
             Control::LAYOUT_HASH,
+            MotionCommand::LAYOUT_HASH,
         ];
         assert_eq!(layout_hash("Header", KENNEL_HEADER), Header::LAYOUT_HASH);
         for ((name, fields), hash) in KENNEL_SAMPLES.iter().zip(expected) {

@@ -55,6 +55,21 @@ impl Scenario {
         }
     }
 
+    /// Where the scenario's course ends along x, m (it starts at the origin, along y = 0):
+    /// past its last designed feature with the whole trunk on level ground after it. `None`
+    /// for the open scenarios, which have no end.
+    pub fn course_end_x(self) -> Option<f64> {
+        match self {
+            // Region 4's last ramp comes down at 22 m.
+            Scenario::PaperARegions => Some(23.0),
+            // The top of the slope starts at 12 m.
+            Scenario::PaperBSlope => Some(13.0),
+            // The randomized section ends at 48 m.
+            Scenario::PaperBRugged => Some(49.0),
+            Scenario::Flat | Scenario::RandomRugged => None,
+        }
+    }
+
     fn uses_kink_width(self) -> bool {
         matches!(self, Scenario::PaperBSlope | Scenario::PaperBRugged)
     }

@@ -209,3 +209,29 @@ fn config_errors_name_the_field() {
             .contains("terrain.kink_width")
     );
 }
+
+#[test]
+fn every_course_ends_on_walkable_ground_past_its_features() {
+    for scenario in Scenario::ALL {
+        let Some(end) = scenario.course_end_x() else {
+            continue;
+        };
+        let terrain = Terrain::new(&TerrainConfig::named(scenario, 1)).expect("terrain");
+        // Past the last region boundary and the structured slopes.
+        assert!(end > terrain.region_bounds().last().copied().unwrap_or(0.0));
+        // The trunk's footprint around the end is at most mildly inclined (paper A's
+        // region 4 keeps its light roughness; paper B's tops are level).
+        let bound = match scenario {
+            Scenario::PaperARegions => 5f64.to_radians().cos(),
+            _ => 0.999,
+        };
+        for i in -25..=25 {
+            let x = end + 0.02 * f64::from(i);
+            for y in [-0.15, 0.0, 0.15] {
+                let nz = terrain.normal(x, y).z;
+                assert!(nz > bound, "{scenario}: normal z {nz} at ({x}, {y})");
+            }
+        }
+    }
+    assert_eq!(Scenario::Flat.course_end_x(), None);
+}

@@ -1,6 +1,7 @@
 //! The controller node: subscribes to what its variant needs and publishes joint commands.
 
 use anyhow::{Context, Result};
+use controller::course::{CourseFollower, CourseParams};
 use controller::sawbc::{Sawbc, SawbcParams, StiffnessMode};
 use controller::stand::{Stand, StandParams};
 use controller::variant::Variant;
@@ -11,7 +12,8 @@ use kennel_runtime::{InputHandle, Lag, Node, OutputHandle, StepContext, Task, Ta
 use robot_model::RobotModel;
 use serde::Deserialize;
 use shared_types::{
-    ControllerDiagnostics, Estimate, JointCommand, SensorSample, TerrainAssessment, topics,
+    ALL_NODES, ControllerDiagnostics, Estimate, JointCommand, MotionCommand, SensorSample,
+    TerrainAssessment, topics,
 };
 
 kennel_runtime::count_allocations!();
@@ -34,6 +36,9 @@ struct Params {
     /// Robot model: "a1", "paper-b" (embedded URDFs) or a URDF path. Must match the plant's.
     #[serde(default = "default_robot")]
     robot: String,
+    /// Walk a path from its start to its end instead of the variant's fixed velocity command.
+    #[serde(default)]
+    course: Option<CourseParams>,
     #[serde(default)]
     stand: StandParams,
     #[serde(default)]
@@ -91,6 +96,11 @@ struct WholeBodyTask<C: WholeBody> {
     /// Seq of the last diagnostics sample taken over, and ticks since one arrived.
     taken_over_seq: Option<u64>,
     quiet_ticks: u32,
+    /// `kennel command`: the operator's velocity and gait timing, newest first.
+    motion: InputHandle<MotionCommand>,
+    motion_seq: Option<u64>,
+    node_index: u32,
+    course: Option<CourseFollower>,
     command: OutputHandle<JointCommand>,
     diagnostics: OutputHandle<ControllerDiagnostics>,
     rejected: u64,
@@ -130,12 +140,18 @@ impl<C: WholeBody> Task for WholeBodyTask<C> {
                 }
             }
         }
+        self.apply_motion_command(ctx);
         let terrain = self.terrain.as_ref().and_then(|t| ctx.input(t).copied());
         // A non-finite estimate is not acted on: no command, so the plant damps safely.
         let Some(input) = ControlInput::from_estimate(&estimate, &sensor) else {
             self.rejected += 1;
             return Ok(());
         };
+        if let Some(course) = &mut self.course {
+            let (_, _, yaw) = input.orientation.euler_angles();
+            let c = course.command(&input.position, yaw);
+            self.controller.set_command(c.velocity, c.yaw_rate);
+        }
         let out = self
             .controller
             .tick(ctx.sim_time(), &input, terrain.as_ref(), self.instance);
@@ -152,13 +168,61 @@ impl<C: WholeBody> Task for WholeBodyTask<C> {
     }
 }
 
-/// Wires `controller` to its topics and runs it until the orchestrator stops the node.
-fn run_whole_body<C: WholeBody>(
-    mut node: Node,
-    controller: C,
+impl<C: WholeBody> WholeBodyTask<C> {
+    /// The newest operator command addressed to this node, once. One the orchestrator checked
+    /// but this variant still refuses (or a velocity while a course sets it) counts as a
+    /// rejected input and changes nothing.
+    fn apply_motion_command(&mut self, ctx: &StepContext<'_>) {
+        let Some(command) = ctx.input(&self.motion).copied() else {
+            return;
+        };
+        if self.motion_seq == Some(command.header.seq)
+            || !(command.target == self.node_index || command.target == ALL_NODES)
+        {
+            return;
+        }
+        self.motion_seq = Some(command.header.seq);
+        let mut command = command;
+        if self.course.is_some() {
+            command.fields &= !shared_types::MOTION_VELOCITY;
+        }
+        if command.fields == 0 || controller::motion::apply(&mut self.controller, &command).is_err()
+        {
+            self.rejected += 1;
+        }
+    }
+}
+
+/// How one walking controller process is set up, besides its variant.
+struct Setup {
     instance: u64,
     takeover_from: Option<u64>,
-) -> Result<()> {
+    course: Option<CourseParams>,
+}
+
+impl Setup {
+    fn of(params: &Params) -> Self {
+        Self {
+            instance: params.instance,
+            takeover_from: params.takeover_from,
+            course: params.course.clone(),
+        }
+    }
+}
+
+/// Wires `controller` to its topics and runs it until the orchestrator stops the node.
+fn run_whole_body<C: WholeBody>(mut node: Node, controller: C, setup: Setup) -> Result<()> {
+    let Setup {
+        instance,
+        takeover_from,
+        course,
+    } = setup;
+    let course = course
+        .map(CourseFollower::new)
+        .transpose()
+        .context("params.course")?;
+    let motion = node.input(topics::MOTION_COMMAND, Lag::Newest)?;
+    let node_index = node.config().node_index;
     let estimate = node.input(topics::ESTIMATE, Lag::SameTick)?;
     let sensor = node.input(topics::SENSOR, Lag::SameTick)?;
     // The terrain evaluator reads this controller's diagnostics of the same tick, so its
@@ -183,6 +247,10 @@ fn run_whole_body<C: WholeBody>(
         takeover,
         taken_over_seq: None,
         quiet_ticks: 0,
+        motion,
+        motion_seq: None,
+        node_index,
+        course,
         controller,
         instance,
         estimate,
@@ -203,6 +271,7 @@ fn main() -> std::process::ExitCode {
 fn run() -> Result<()> {
     let mut node = Node::from_env()?;
     let params: Params = node.params()?;
+    let setup = Setup::of(&params);
     match params.variant {
         Variant::Stand => {
             let sensor = node.input(topics::SENSOR, Lag::SameTick)?;
@@ -218,17 +287,17 @@ fn run() -> Result<()> {
         Variant::Vmc => {
             let model = load_robot(&params.robot)?;
             let vmc = Vmc::new(model, params.vmc).context("params.vmc")?;
-            run_whole_body(node, vmc, params.instance, params.takeover_from)?;
+            run_whole_body(node, vmc, setup)?;
         }
         Variant::TerrainVmc => {
             let model = load_robot(&params.robot)?;
             let vmc = Vmc::terrain_aware(model, params.vmc).context("params.vmc")?;
-            run_whole_body(node, vmc, params.instance, params.takeover_from)?;
+            run_whole_body(node, vmc, setup)?;
         }
         Variant::Zmp => {
             let model = load_robot(&params.robot)?;
             let zmp = Zmp::new(model, params.zmp).context("params.zmp")?;
-            run_whole_body(node, zmp, params.instance, params.takeover_from)?;
+            run_whole_body(node, zmp, setup)?;
         }
         Variant::Sawbc | Variant::Hp | Variant::Sp => {
             let mode = match params.variant {
@@ -238,7 +307,7 @@ fn run() -> Result<()> {
             };
             let model = load_robot(&params.robot)?;
             let sawbc = Sawbc::new(model, params.sawbc, mode).context("params.sawbc")?;
-            run_whole_body(node, sawbc, params.instance, params.takeover_from)?;
+            run_whole_body(node, sawbc, setup)?;
         }
     }
     Ok(())

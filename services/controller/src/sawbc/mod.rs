@@ -178,11 +178,32 @@ impl Sawbc {
         }
     }
 
+    /// Run-time gait timing change (kept phase).
+    pub fn set_gait_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError> {
+        self.gait.set_timing(period, duty)?;
+        self.params.gait_period = period;
+        self.params.duty_factor = duty;
+        Ok(())
+    }
+
     /// K_com,0 of the mode.
     pub fn base_stiffness(&self) -> [f64; 6] {
         match self.mode {
             StiffnessMode::FixedHigh => self.params.k_high,
             _ => self.params.k_soft,
+        }
+    }
+
+    /// D_com of the mode: `d_com` for `sawbc` and `sp`; for `hp` scaled by the square root of
+    /// its stiffness ratio, so that its higher stiffness keeps sp's damping ratio
+    /// (ζ = D / 2√(K M)) instead of ringing.
+    pub fn damping(&self) -> [f64; 6] {
+        let p = &self.params;
+        match self.mode {
+            StiffnessMode::FixedHigh => {
+                std::array::from_fn(|i| p.d_com[i] * (p.k_high[i] / p.k_soft[i]).sqrt())
+            }
+            _ => p.d_com,
         }
     }
 
@@ -328,8 +349,7 @@ impl Sawbc {
 
         // Generalised error E = desired - actual and its rate, heading frame.
         let e_lin = rh.transpose() * (self.p_des - input.position);
-        let e_ang = rh.transpose()
-            * (r_des * input.orientation.to_rotation_matrix().inverse()).scaled_axis();
+        let e_ang = rh.transpose() * crate::attitude::orientation_error(&r_des, &input.orientation);
         let ed_lin = rh.transpose() * (v_des - input.velocity);
         let ed_ang = rh.transpose() * (w_des - w_world);
         let e: [f64; 6] = join(&e_lin, &e_ang).into();
@@ -351,7 +371,7 @@ impl Sawbc {
 
         // Cartesian impedance: T_com,d = M Ẍ_d + D Ė + (K_0 + K_v) E + T_g.
         let fb = mul(&k, &e);
-        let damp = mul(&p.d_com, &e_dot);
+        let damp = mul(&self.damping(), &e_dot);
         let fb_h: [f64; 6] =
             std::array::from_fn(|i| (fb[i] + damp[i]).clamp(-p.wrench_limit[i], p.wrench_limit[i]));
         let fb_h = Vector6::from(fb_h);
@@ -496,6 +516,18 @@ impl WholeBody for Sawbc {
         instance: u64,
     ) -> ControlOutput {
         Sawbc::tick(self, t, input, terrain, instance)
+    }
+
+    fn set_command(&mut self, velocity: [f64; 2], yaw_rate: f64) {
+        Sawbc::set_command(self, velocity, yaw_rate);
+    }
+
+    fn set_gait_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError> {
+        Sawbc::set_gait_timing(self, period, duty)
+    }
+
+    fn gait_timing(&self) -> (f64, f64) {
+        (self.params.gait_period, self.params.duty_factor)
     }
 
     /// All three modes follow the TAAC orientation, so they differ only in stiffness.

@@ -119,7 +119,10 @@ impl Zmp {
 
     /// Run-time gait timing change (kept phase).
     pub fn set_gait_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError> {
-        self.gait.set_timing(period, duty)
+        self.gait.set_timing(period, duty)?;
+        self.params.gait_period = period;
+        self.params.duty_factor = duty;
+        Ok(())
     }
 
     /// The last tick's force distribution (plane frame) and ZMP, for tests and logging.
@@ -297,7 +300,7 @@ impl Zmp {
             self.yaw_des,
         );
         let w_des = Vector3::new(0.0, 0.0, yaw_rate);
-        let e_r = (r_des * input.orientation.to_rotation_matrix().inverse()).scaled_axis();
+        let e_r = crate::attitude::orientation_error(&r_des, &input.orientation);
         let ang_acc = clamp3(
             diag(&p.kp_ori) * e_r + diag(&p.kd_ori) * (w_des - w_world),
             &p.ang_acc_limit,
@@ -411,6 +414,18 @@ impl WholeBody for Zmp {
         instance: u64,
     ) -> ControlOutput {
         Zmp::tick(self, t, input, instance)
+    }
+
+    fn set_command(&mut self, velocity: [f64; 2], yaw_rate: f64) {
+        Zmp::set_command(self, velocity, yaw_rate);
+    }
+
+    fn set_gait_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError> {
+        Zmp::set_gait_timing(self, period, duty)
+    }
+
+    fn gait_timing(&self) -> (f64, f64) {
+        (self.params.gait_period, self.params.duty_factor)
     }
 
     /// The ZMP distribution is closed-form: it cannot fail.

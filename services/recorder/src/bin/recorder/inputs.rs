@@ -11,8 +11,8 @@ use iceoryx2::prelude::*;
 use kennel_recorder::Sample;
 use kennel_runtime::{ClockMode, TopicService, TopicSubscriber, service_name};
 use shared_types::{
-    Control, ControllerDiagnostics, Estimate, GroundTruth, JointCommand, NodeStatus, SensorSample,
-    TerrainAssessment, WireSample, topics,
+    Control, ControllerDiagnostics, Estimate, GroundTruth, JointCommand, MotionCommand, NodeStatus,
+    SensorSample, TerrainAssessment, WireSample, topics,
 };
 use std::time::Duration;
 
@@ -84,6 +84,7 @@ pub struct Inputs {
     diagnostics: Quiet<ControllerDiagnostics>,
     status: Quiet<NodeStatus>,
     control: Quiet<Control>,
+    motion: Quiet<MotionCommand>,
 }
 
 impl Inputs {
@@ -105,6 +106,7 @@ impl Inputs {
             diagnostics: Quiet::open(node, topics::CONTROLLER_DIAGNOSTICS, clock)?,
             status: Quiet::open(node, topics::NODE_STATUS, clock)?,
             control: Quiet::open(node, topics::CONTROL, clock)?,
+            motion: Quiet::open(node, topics::MOTION_COMMAND, clock)?,
         })
     }
 
@@ -129,7 +131,8 @@ impl Inputs {
             + self.joint_command.drain(Sample::JointCommand, s)?
             + self.diagnostics.drain(Sample::Diagnostics, s)?
             + self.status.drain(Sample::Status, s)?
-            + self.control.drain(Sample::Control, s)?)
+            + self.control.drain(Sample::Control, s)?
+            + self.motion.drain(Sample::Motion, s)?)
     }
 
     /// Lockstep: blocks until the plant publishes or `timeout` passes. Every other topic is

@@ -9,7 +9,9 @@ mod writer_thread;
 use anyhow::{Context, Result, bail};
 use inputs::Inputs;
 use kennel_recorder::run_info::RunInfo;
-use kennel_recorder::{LOSSY_TOPICS, LossCounter, Recording, RecordingOptions, Sample};
+use kennel_recorder::{
+    LOSSY_TOPICS, LossCounter, Recording, RecordingOptions, Sample, TopicCounts,
+};
 use kennel_runtime::{ClockMode, NodeConfig, TopicService, monotonic_ns};
 use serde::Deserialize;
 use shared_types::{ALL_NODES, ControlCommand, NodeState, topics};
@@ -53,7 +55,7 @@ fn main() -> std::process::ExitCode {
 struct Loop {
     loss: LossCounter,
     /// Samples the writer could not take in time (realtime only).
-    dropped: [u64; 8],
+    dropped: TopicCounts,
     peers: Peers,
     command: Option<ControlCommand>,
     node_index: u32,
@@ -65,7 +67,7 @@ struct Loop {
 impl Loop {
     fn lost(&self) -> u64 {
         let missed = self.loss.missed();
-        (0..8)
+        (0..topics::ALL.len())
             .filter(|&i| !LOSSY_TOPICS.contains(&topics::ALL[i]))
             .map(|i| missed[i] + self.dropped[i])
             .sum()
@@ -140,7 +142,7 @@ fn run() -> Result<()> {
     let node_count = info.node_count();
     let mut state = Loop {
         loss: LossCounter::default(),
-        dropped: [0; 8],
+        dropped: [0; topics::ALL.len()],
         peers: Peers::new(node_count, config.node_index),
         command: None,
         node_index: config.node_index,
@@ -259,7 +261,13 @@ fn run() -> Result<()> {
 }
 
 /// One line for the run's log; losses on the data topics get a line each.
-fn report(path: &str, messages: u64, received: &[u64; 8], missed: &[u64; 8], dropped: &[u64; 8]) {
+fn report(
+    path: &str,
+    messages: u64,
+    received: &TopicCounts,
+    missed: &TopicCounts,
+    dropped: &TopicCounts,
+) {
     eprintln!(
         "recorder: wrote {messages} messages ({} samples) to {path}",
         received.iter().sum::<u64>()

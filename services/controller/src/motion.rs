@@ -1,0 +1,111 @@
+//! An operator's [`MotionCommand`] (`kennel command`) applied to a walking variant: one rule
+//! for what is accepted, shared by the controller node and the orchestrator that sends it.
+
+use shared_types::{MOTION_DUTY_FACTOR, MOTION_GAIT_PERIOD, MOTION_VELOCITY, MotionCommand};
+
+use crate::error::ControllerError;
+use crate::gait::Gait;
+use crate::whole_body::WholeBody;
+
+/// Largest commanded body speed, m/s, and yaw rate, rad/s: beyond a trot of these robots.
+pub const MAX_SPEED: f64 = 1.5;
+pub const MAX_YAW_RATE: f64 = 2.0;
+
+const KNOWN: u32 = MOTION_VELOCITY | MOTION_GAIT_PERIOD | MOTION_DUTY_FACTOR;
+
+/// Whether a command can be applied as it is; the error names the field.
+pub fn check(command: &MotionCommand) -> Result<(), ControllerError> {
+    if command.fields & !KNOWN != 0 || command.fields == 0 {
+        return Err(ControllerError::Param {
+            field: "fields",
+            reason: format!(
+                "{:#x}: expected a non-empty set of {KNOWN:#x}",
+                command.fields
+            ),
+        });
+    }
+    if command.fields & MOTION_VELOCITY != 0 {
+        let [vx, vy] = command.velocity;
+        let speed = vx.hypot(vy);
+        if !(speed.is_finite() && speed <= MAX_SPEED) {
+            return Err(ControllerError::Param {
+                field: "velocity",
+                reason: format!("[{vx}, {vy}] m/s: the speed must be at most {MAX_SPEED} m/s"),
+            });
+        }
+        let w = command.yaw_rate;
+        if !(w.is_finite() && w.abs() <= MAX_YAW_RATE) {
+            return Err(ControllerError::Param {
+                field: "yaw_rate",
+                reason: format!("{w} rad/s must be within ±{MAX_YAW_RATE} rad/s"),
+            });
+        }
+    }
+    if command.fields & MOTION_GAIT_PERIOD != 0 {
+        Gait::check_period(command.gait_period)?;
+    }
+    if command.fields & MOTION_DUTY_FACTOR != 0 {
+        Gait::check_duty(command.duty_factor)?;
+    }
+    Ok(())
+}
+
+/// Applies `command` to `controller` if [`check`] accepts it; nothing changes otherwise. A
+/// gait field left out keeps the controller's current value.
+pub fn apply(
+    controller: &mut impl WholeBody,
+    command: &MotionCommand,
+) -> Result<(), ControllerError> {
+    check(command)?;
+    if command.fields & (MOTION_GAIT_PERIOD | MOTION_DUTY_FACTOR) != 0 {
+        let (mut period, mut duty) = controller.gait_timing();
+        if command.fields & MOTION_GAIT_PERIOD != 0 {
+            period = command.gait_period;
+        }
+        if command.fields & MOTION_DUTY_FACTOR != 0 {
+            duty = command.duty_factor;
+        }
+        controller.set_gait_timing(period, duty)?;
+    }
+    if command.fields & MOTION_VELOCITY != 0 {
+        controller.set_command(command.velocity, command.yaw_rate);
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn command(fields: u32, velocity: [f64; 2], period: f64, duty: f64) -> MotionCommand {
+        MotionCommand {
+            velocity,
+            gait_period: period,
+            duty_factor: duty,
+            fields,
+            ..MotionCommand::default()
+        }
+    }
+
+    #[test]
+    fn accepts_what_a_trot_can_do() {
+        check(&command(MOTION_VELOCITY, [0.3, -0.1], 0.0, 0.0)).expect("velocity");
+        check(&command(MOTION_GAIT_PERIOD, [f64::NAN; 2], 0.4, f64::NAN)).expect("period");
+        check(&command(MOTION_DUTY_FACTOR, [f64::NAN; 2], 0.0, 0.6)).expect("duty");
+        check(&command(KNOWN, [0.0; 2], 0.5, 0.5)).expect("all");
+    }
+
+    #[test]
+    fn refuses_with_the_field_named() {
+        let err = |c: MotionCommand| check(&c).expect_err("refused").to_string();
+        assert!(err(command(0, [0.0; 2], 0.4, 0.5)).contains("fields"));
+        assert!(err(command(8, [0.0; 2], 0.4, 0.5)).contains("fields"));
+        assert!(err(command(MOTION_VELOCITY, [f64::NAN, 0.0], 0.0, 0.0)).contains("velocity"));
+        assert!(err(command(MOTION_VELOCITY, [2.0, 0.0], 0.0, 0.0)).contains("velocity"));
+        assert!(err(command(MOTION_GAIT_PERIOD, [0.0; 2], 0.01, 0.5)).contains("gait_period"));
+        assert!(err(command(MOTION_DUTY_FACTOR, [0.0; 2], 0.4, 1.0)).contains("duty_factor"));
+        let mut spin = command(MOTION_VELOCITY, [0.0; 2], 0.0, 0.0);
+        spin.yaw_rate = 5.0;
+        assert!(err(spin).contains("yaw_rate"));
+    }
+}
