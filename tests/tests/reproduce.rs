@@ -14,12 +14,17 @@ fn reproduce(paper: &str, scratch: &Scratch) -> serde_json::Value {
     let log = text(&out);
     assert!(out.status.success(), "{log}");
     eprintln!("{}", String::from_utf8_lossy(&out.stdout));
+    check_results(&out_dir)
+}
+
+/// The tables.json of a results folder, after checking its tables, plots and recordings.
+fn check_results(out_dir: &Path) -> serde_json::Value {
     let md = std::fs::read_to_string(out_dir.join("tables.md")).expect("tables.md");
     assert!(md.contains("Table 2"), "{md}");
     let json: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out_dir.join("tables.json")).expect("tables.json"))
             .expect("tables.json is JSON");
-    let entries = std::fs::read_dir(&out_dir).expect("results folder");
+    let entries = std::fs::read_dir(out_dir).expect("results folder");
     let files: Vec<String> = entries
         .filter_map(|e| e.ok())
         .map(|e| e.file_name().to_string_lossy().into_owned())
@@ -89,16 +94,57 @@ const PAPER_A_NOT_REPRODUCED: [&str; 4] = [
     "terrain-vmc's roll deviation is below zmp's in region 4",
 ];
 
+/// Paper B over two seeds: each seed's tables in `seed-<N>/`, their spread in summary.json.
 #[test]
-fn paper_b_quick_reproduction_bears_out_its_findings() {
+fn paper_b_quick_reproduction_over_two_seeds_bears_out_its_findings() {
     let scratch = Scratch::new("reproduce-b");
-    let json = reproduce("paper-b", &scratch);
-    for name in ["erkf-slope", "rugged-sawbc", "rugged-hp", "rugged-sp"] {
-        assert!(recording_exists(&scratch.0, name), "{name}.mcap");
+    let out_dir = scratch.0.join("results");
+    let out_arg = out_dir.to_str().expect("utf-8");
+    let out = kennel(&[
+        "reproduce",
+        "paper-b",
+        "--quick",
+        "--seed",
+        "2,3",
+        "--out",
+        out_arg,
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+    for seed in [2, 3] {
+        let dir = out_dir.join(format!("seed-{seed}"));
+        let json = check_results(&dir);
+        assert_eq!(json["seed"], seed);
+        for name in ["erkf-slope", "rugged-sawbc", "rugged-hp", "rugged-sp"] {
+            assert!(
+                dir.join(format!("{name}.mcap")).exists(),
+                "seed {seed}: {name}.mcap"
+            );
+        }
+        let rows = json["table1"].as_array().expect("table1");
+        assert_eq!(rows.len(), 6);
+        check_findings(&json, &PAPER_B_NOT_REPRODUCED);
     }
-    let rows = json["table1"].as_array().expect("table1");
-    assert_eq!(rows.len(), 6);
-    check_findings(&json, &PAPER_B_NOT_REPRODUCED);
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out_dir.join("summary.json")).expect("summary.json"))
+            .expect("summary.json is JSON");
+    assert_eq!(summary["seeds"], serde_json::json!([2, 3]));
+    let figures = summary["figures"].as_array().expect("figures");
+    // σ roll / pitch / yaw and recovery of three variants, and six ErKF RMSEs.
+    assert_eq!(figures.len(), 18, "{summary:#}");
+    for f in figures {
+        assert_eq!(f["per_seed"].as_array().map(Vec::len), Some(2), "{f}");
+        if let (Some(min), Some(mean), Some(max)) =
+            (f["min"].as_f64(), f["mean"].as_f64(), f["max"].as_f64())
+        {
+            assert!(min <= mean && mean <= max, "{f}");
+        }
+    }
+    for f in summary["findings"].as_array().expect("findings") {
+        assert_eq!(f["of"], 2, "{f}");
+        assert!(f["holds_in"].as_u64().expect("holds_in") <= 2, "{f}");
+    }
+    let md = std::fs::read_to_string(out_dir.join("summary.md")).expect("summary.md");
+    assert!(md.contains("seed 2 | seed 3 |"), "{md}");
 }
 
 /// Paper B's claims our simulator does not bear out (docs/results.md), not asserted: on the

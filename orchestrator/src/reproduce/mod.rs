@@ -6,6 +6,7 @@ mod experiment;
 mod paper_a;
 mod paper_b;
 mod plots;
+mod seeds;
 mod series;
 mod stats;
 
@@ -39,9 +40,10 @@ impl Paper {
 pub struct ReproduceArgs {
     /// The paper whose experiments to run.
     pub paper: Paper,
-    /// Run seed (sensor noise and everything else seeded by the graph).
-    #[arg(long, default_value_t = 2)]
-    pub seed: u64,
+    /// Run seed (sensor noise and everything else seeded by the graph); several, comma
+    /// separated, give each seed's tables in `seed-<N>/` and their spread in `summary.md`.
+    #[arg(long, value_delimiter = ',', default_value = "2")]
+    pub seed: Vec<u64>,
     /// Shorter runs (still every region and the push), for tests and a first look.
     #[arg(long)]
     pub quick: bool,
@@ -73,6 +75,8 @@ impl Finding {
 trait Reproduction: Serialize {
     fn findings(&self) -> &[Finding];
     fn markdown(&self) -> String;
+    /// The paper's headline numbers, ours beside the paper's, for the spread over seeds.
+    fn figures(&self) -> Vec<seeds::Figure>;
 }
 
 fn findings_markdown(findings: &[Finding]) -> String {
@@ -93,10 +97,52 @@ pub fn run(args: ReproduceArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| Path::new("results").join(args.paper.name()));
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let mut seen = std::collections::HashSet::new();
+    if let Some(s) = args.seed.iter().find(|s| !seen.insert(**s)) {
+        bail!("--seed: seed {s} is given twice");
+    }
+    if let [seed] = args.seed[..] {
+        // One seed: its tables at the top of the results folder.
+        reproduce_seed(&args, seed, &out)?;
+        return Ok(());
+    }
+    let mut figures = Vec::new();
+    let mut findings = Vec::new();
+    for &seed in &args.seed {
+        let outcome = reproduce_seed(&args, seed, &out.join(format!("seed-{seed}")))?;
+        figures.push(outcome.0);
+        findings.push(outcome.1);
+    }
+    let views: Vec<&[Finding]> = findings.iter().map(Vec::as_slice).collect();
+    let summary = seeds::summarize(args.paper.name(), &args.seed, &figures, &views);
+    let md_path = out.join("summary.md");
+    let json_path = out.join("summary.json");
+    let markdown = summary.markdown();
+    std::fs::write(&md_path, &markdown)
+        .with_context(|| format!("writing {}", md_path.display()))?;
+    std::fs::write(&json_path, serde_json::to_string_pretty(&summary)?)
+        .with_context(|| format!("writing {}", json_path.display()))?;
+    println!("{markdown}");
+    println!(
+        "Over {} seeds: {}, {}",
+        args.seed.len(),
+        md_path.display(),
+        json_path.display()
+    );
+    Ok(())
+}
+
+/// One seed's reproduction into `out`: runs (or reads) its recordings, writes its tables and
+/// plots, and returns its figures and findings.
+fn reproduce_seed(
+    args: &ReproduceArgs,
+    seed: u64,
+    out: &Path,
+) -> Result<(Vec<seeds::Figure>, Vec<Finding>)> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let experiments = match args.paper {
-        Paper::PaperA => paper_a::experiments(args.seed, args.quick)?,
-        Paper::PaperB => paper_b::experiments(args.seed, args.quick)?,
+        Paper::PaperA => paper_a::experiments(seed, args.quick)?,
+        Paper::PaperB => paper_b::experiments(seed, args.quick)?,
     };
     let recordings = if args.from_recordings {
         experiments
@@ -113,25 +159,26 @@ pub fn run(args: ReproduceArgs) -> Result<()> {
             })
             .collect::<Result<Vec<_>>>()?
     } else {
-        run_all(&experiments, &out)?
+        run_all(&experiments, out)?
     };
     // Each recording is read once, for the tables and the plots alike.
     let data = recordings
         .iter()
         .map(|p| series::RunData::read(p))
         .collect::<Result<Vec<_>>>()?;
-    let (markdown, json, findings, plots) = match args.paper {
+    let (report, figures, findings) = match args.paper {
         Paper::PaperA => {
-            let r = paper_a::analyse(args.seed, args.quick, &data)?;
-            let plots = paper_a::plot(&out, &data)?;
-            report(&r, plots)?
+            let r = paper_a::analyse(seed, args.quick, &data)?;
+            let plots = paper_a::plot(out, &data)?;
+            (report(&r, plots)?, r.figures(), r.findings)
         }
         Paper::PaperB => {
-            let r = paper_b::analyse(args.seed, args.quick, &data)?;
-            let plots = paper_b::plot(&out, &data)?;
-            report(&r, plots)?
+            let r = paper_b::analyse(seed, args.quick, &data)?;
+            let plots = paper_b::plot(out, &data)?;
+            (report(&r, plots)?, r.figures(), r.findings)
         }
     };
+    let (markdown, json, holding, plots) = report;
     let md_path = out.join("tables.md");
     let json_path = out.join("tables.json");
     std::fs::write(&md_path, &markdown)
@@ -140,8 +187,8 @@ pub fn run(args: ReproduceArgs) -> Result<()> {
     println!("{markdown}");
     println!(
         "{} of {} findings hold. Tables: {}, {}; plots: {}; recordings: {}",
-        findings.0,
-        findings.1,
+        holding.0,
+        holding.1,
         md_path.display(),
         json_path.display(),
         plots
@@ -151,7 +198,7 @@ pub fn run(args: ReproduceArgs) -> Result<()> {
             .join(", "),
         out.display()
     );
-    Ok(())
+    Ok((figures, findings))
 }
 
 type Report = (String, String, (usize, usize), Vec<PathBuf>);

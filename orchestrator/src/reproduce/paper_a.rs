@@ -5,6 +5,7 @@
 
 use super::experiment::Experiment;
 use super::plots::{self, Line, Panel};
+use super::seeds::Figure;
 use super::series::{Row, RunData};
 use super::stats::{FallCheck, Spread, improvement};
 use super::{Finding, Reproduction};
@@ -262,6 +263,22 @@ pub fn analyse(seed: u64, quick: bool, recordings: &[RunData]) -> Result<PaperA>
 impl Reproduction for PaperA {
     fn findings(&self) -> &[Finding] {
         &self.findings
+    }
+
+    /// terrain-vmc's roll improvement over vmc per region, %.
+    fn figures(&self) -> Vec<Figure> {
+        self.roll_improvement
+            .iter()
+            .enumerate()
+            .map(|(i, [ours, paper])| Figure {
+                name: format!(
+                    "terrain-vmc's roll improvement over vmc, region {} (%)",
+                    i + 1
+                ),
+                ours: 100.0 * ours,
+                paper: 100.0 * paper,
+            })
+            .collect()
     }
 
     fn markdown(&self) -> String {

@@ -4,6 +4,7 @@
 
 use super::experiment::Experiment;
 use super::plots::{self, Line, Panel};
+use super::seeds::Figure;
 use super::series::{RunData, roll_pitch_yaw};
 use super::stats::{FallCheck, Spread, improvement};
 use super::{Finding, Reproduction};
@@ -248,6 +249,34 @@ pub fn analyse(seed: u64, quick: bool, recordings: &[RunData]) -> Result<PaperB>
 impl Reproduction for PaperB {
     fn findings(&self) -> &[Finding] {
         &self.findings
+    }
+
+    /// Per variant, σ of roll, pitch and yaw (degrees) and the recovery time (s); then the
+    /// ErKF's RMSE per axis.
+    fn figures(&self) -> Vec<Figure> {
+        let mut out = Vec::new();
+        for r in &self.runs {
+            for (axis, name) in ["roll", "pitch", "yaw"].iter().enumerate() {
+                out.push(Figure {
+                    name: format!("{} σ {name} (deg)", r.variant),
+                    ours: r.orientation_std_deg[axis],
+                    paper: r.paper_orientation_std_deg[axis],
+                });
+            }
+            out.push(Figure {
+                name: format!("{} recovery (s)", r.variant),
+                ours: r.recovery_s.unwrap_or(f64::NAN),
+                paper: r.paper_recovery_s,
+            });
+        }
+        for row in &self.table1 {
+            out.push(Figure {
+                name: format!("ErKF RMSE {} ({})", row.error, row.unit),
+                ours: row.rmse,
+                paper: row.paper_rmse,
+            });
+        }
+        out
     }
 
     fn markdown(&self) -> String {
