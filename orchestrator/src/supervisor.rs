@@ -312,10 +312,7 @@ impl Supervisor {
     fn swap(&mut self, swap: &crate::graph::Swap) -> Result<String> {
         let began = kennel_runtime::monotonic_ns();
         // The running process of that node: its newest (a node may have been swapped before).
-        let Some(old) = (0..self.processes.len())
-            .rev()
-            .find(|&i| self.processes[i].name() == swap.node && self.processes[i].exit.is_none())
-        else {
+        let Some(old) = self.running_process_of(&swap.node) else {
             bail!("swap of '{}': the node is not running", swap.node);
         };
         let old_instance = self.processes[old]

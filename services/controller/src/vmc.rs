@@ -109,27 +109,6 @@ impl Vmc {
         &self.params
     }
 
-    /// Run-time command: body velocity (forward, left; m/s) and yaw rate (rad/s).
-    pub fn set_command(&mut self, velocity: [f64; 2], yaw_rate: f64) {
-        if velocity.iter().all(|v| v.is_finite()) && yaw_rate.is_finite() {
-            self.params.velocity = velocity;
-            self.params.yaw_rate = yaw_rate;
-        }
-    }
-
-    /// Run-time gait timing change (kept phase).
-    /// Under `terrain-vmc`, `period` is T_f, the period before the terrain shortens it.
-    pub fn set_gait_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError> {
-        self.gait.set_timing(period, duty)?;
-        self.params.gait_period = period;
-        self.params.duty_factor = duty;
-        if let Some(adapt) = &self.adapt {
-            let period = adapt.adaptation(period, self.mass).period;
-            self.gait.set_timing(period, duty)?;
-        }
-        Ok(())
-    }
-
     pub fn qp_failures(&self) -> u64 {
         self.qp.failures()
     }
@@ -468,11 +447,22 @@ impl WholeBody for Vmc {
     }
 
     fn set_command(&mut self, velocity: [f64; 2], yaw_rate: f64) {
-        Vmc::set_command(self, velocity, yaw_rate);
+        if velocity.iter().all(|v| v.is_finite()) && yaw_rate.is_finite() {
+            self.params.velocity = velocity;
+            self.params.yaw_rate = yaw_rate;
+        }
     }
 
+    /// Under `terrain-vmc`, `period` is T_f, the period before the terrain shortens it.
     fn set_gait_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError> {
-        Vmc::set_gait_timing(self, period, duty)
+        self.gait.set_timing(period, duty)?;
+        self.params.gait_period = period;
+        self.params.duty_factor = duty;
+        if let Some(adapt) = &self.adapt {
+            let period = adapt.adaptation(period, self.mass).period;
+            self.gait.set_timing(period, duty)?;
+        }
+        Ok(())
     }
 
     fn gait_timing(&self) -> (f64, f64) {

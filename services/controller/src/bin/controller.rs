@@ -96,9 +96,11 @@ struct WholeBodyTask<C: WholeBody> {
     /// Seq of the last diagnostics sample taken over, and ticks since one arrived.
     taken_over_seq: Option<u64>,
     quiet_ticks: u32,
-    /// `kennel command`: the operator's velocity and gait timing, newest first.
+    /// `kennel command`: the operator's newest velocity and gait timing, and the seq of the
+    /// one applied last (each is applied once).
     motion: InputHandle<MotionCommand>,
     motion_seq: Option<u64>,
+    /// This node's index in the graph: commands name the node they are for.
     node_index: u32,
     course: Option<CourseFollower>,
     command: OutputHandle<JointCommand>,

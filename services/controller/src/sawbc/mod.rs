@@ -170,22 +170,6 @@ impl Sawbc {
         self.mode
     }
 
-    /// Run-time command: body velocity (forward, left; m/s) and yaw rate (rad/s).
-    pub fn set_command(&mut self, velocity: [f64; 2], yaw_rate: f64) {
-        if velocity.iter().all(|v| v.is_finite()) && yaw_rate.is_finite() {
-            self.params.velocity = velocity;
-            self.params.yaw_rate = yaw_rate;
-        }
-    }
-
-    /// Run-time gait timing change (kept phase).
-    pub fn set_gait_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError> {
-        self.gait.set_timing(period, duty)?;
-        self.params.gait_period = period;
-        self.params.duty_factor = duty;
-        Ok(())
-    }
-
     /// K_com,0 of the mode.
     pub fn base_stiffness(&self) -> [f64; 6] {
         match self.mode {
@@ -519,11 +503,17 @@ impl WholeBody for Sawbc {
     }
 
     fn set_command(&mut self, velocity: [f64; 2], yaw_rate: f64) {
-        Sawbc::set_command(self, velocity, yaw_rate);
+        if velocity.iter().all(|v| v.is_finite()) && yaw_rate.is_finite() {
+            self.params.velocity = velocity;
+            self.params.yaw_rate = yaw_rate;
+        }
     }
 
     fn set_gait_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError> {
-        Sawbc::set_gait_timing(self, period, duty)
+        self.gait.set_timing(period, duty)?;
+        self.params.gait_period = period;
+        self.params.duty_factor = duty;
+        Ok(())
     }
 
     fn gait_timing(&self) -> (f64, f64) {
