@@ -47,6 +47,16 @@ pub fn kennel(args: &[&str]) -> Output {
         .expect("running kennel")
 }
 
+/// Held by a test while it runs a realtime graph (or a lockstep one as fast as it can go), so
+/// the tests of one binary, which cargo runs in parallel, do not starve each other's realtime
+/// nodes on a 2-core machine: a swap test counts every tick without a command.
+pub fn exclusive_cpu() -> std::sync::MutexGuard<'static, ()> {
+    static CPU: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    // A test that failed while holding it does not make the others fail too.
+    CPU.lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 /// Starts `kennel` with `args` from the workspace root, its output captured, and returns at
 /// once: for tests that act on a run while it goes (`kennel swap`, `kennel command`).
 pub fn spawn_kennel(args: &[&str]) -> std::process::Child {

@@ -3,7 +3,9 @@
 //! the command walks it too, and a command that cannot be done is refused with the reason.
 
 use kennel_recorder::playback::Playback;
-use kennel_tests::{Scratch, binary, kennel, spawn_kennel, stack_graph, text, workspace_root};
+use kennel_tests::{
+    Scratch, binary, exclusive_cpu, kennel, spawn_kennel, stack_graph, text, workspace_root,
+};
 use shared_types::{ControllerDiagnostics, topics};
 use std::process::{Command, Stdio};
 use std::time::Duration;
@@ -30,6 +32,7 @@ fn mean(
 
 #[test]
 fn a_running_controller_takes_a_new_gait_and_velocity_and_keeps_them_across_a_swap() {
+    let _cpu = exclusive_cpu();
     let scratch = Scratch::new("command");
     let run_id = format!("command-{}", std::process::id());
     let graph = stack_graph(
@@ -135,6 +138,7 @@ fn a_running_controller_takes_a_new_gait_and_velocity_and_keeps_them_across_a_sw
 
 #[test]
 fn a_command_is_refused_in_lockstep_and_when_it_cannot_be_walked() {
+    let _cpu = exclusive_cpu();
     // Checked before any run is asked: no run needed.
     let impossible = kennel(&["command", "--run-id", "nope", "--duty-factor", "1.5"]);
     assert!(!impossible.status.success());

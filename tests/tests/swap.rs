@@ -7,7 +7,8 @@
 //! a switch-over, and torque steps at the switch-overs no larger than the gait's own.
 
 use kennel_tests::{
-    Scratch, example, kennel, mcap_python, read_summary, spawn_kennel, text, workspace_root,
+    Scratch, example, exclusive_cpu, kennel, mcap_python, read_summary, spawn_kennel, text,
+    workspace_root,
 };
 use std::process::Command;
 use std::time::Duration;
@@ -69,6 +70,7 @@ fn monitor_value(log: &str, key: &str) -> f64 {
 
 #[test]
 fn ten_live_swaps_between_vmc_and_terrain_vmc_while_trotting() {
+    let _cpu = exclusive_cpu();
     let scratch = Scratch::new("swap");
     let path = scratch.write("g.toml", &graph(10));
     let summary_path = scratch.0.join("summary.json");
@@ -153,6 +155,7 @@ fn a_swap_in_a_lockstep_graph_is_refused_naming_the_field() {
 /// the run goes on with the old controller.
 #[test]
 fn kennel_swap_acts_on_a_running_graph_and_a_bad_request_leaves_it_running() {
+    let _cpu = exclusive_cpu();
     let scratch = Scratch::new("swap-cli");
     let run_id = format!("swapcli-{}", std::process::id());
     let path = scratch.write(
