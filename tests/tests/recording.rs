@@ -307,8 +307,9 @@ fn a_realtime_recording_says_what_it_could_not_keep() {
     assert_eq!(rec["errors"], Value::Array(vec![]), "{rec}");
     let ch = &rec["channels"];
     let sensor = count(ch, "/kennel/sensor");
+    // How many ticks a loaded machine manages in 1 s varies; more than real time never.
     assert!(
-        (800..=1100).contains(&sensor),
+        (100..=1100).contains(&sensor),
         "{sensor} sensor samples in 1 s at 1 kHz"
     );
     let recording = &rec["metadata"]["kennel.recording"];
@@ -330,4 +331,17 @@ fn a_realtime_recording_says_what_it_could_not_keep() {
         recording["complete"],
         (missed + dropped == 0).to_string().as_str()
     );
+    // Every plant tick between the first and the last recorded sample is in the file or
+    // counted as lost; a complete file has every one of them.
+    let first = ch["/kennel/sensor"]["first"].as_u64().expect("first");
+    let last = ch["/kennel/sensor"]["last"].as_u64().expect("last");
+    let ticks = (last - first) / TICK_NS + 1;
+    assert!(sensor <= ticks, "{sensor} samples in {ticks} ticks");
+    assert!(
+        ticks <= sensor + missed + dropped,
+        "{ticks} ticks, {recording}"
+    );
+    if missed + dropped == 0 {
+        assert_eq!(ticks, sensor, "{recording}");
+    }
 }

@@ -167,7 +167,7 @@ impl Recording {
         metadata.insert("messages".into(), self.messages.to_string());
         // Heartbeats and control are lossy by design; completeness is about the data topics.
         let lossless = |i: &usize| !LOSSY_TOPICS.contains(&topics::ALL[*i]);
-        let complete = (0..8)
+        let complete = (0..topics::ALL.len())
             .filter(lossless)
             .all(|i| missed[i] == 0 && dropped[i] == 0);
         metadata.insert("complete".into(), complete.to_string());
