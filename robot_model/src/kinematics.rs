@@ -95,6 +95,12 @@ impl RobotModel {
 
     /// Jacobian of the base-frame foot position w.r.t. the leg's (hip, thigh, calf) angles.
     pub fn leg_jacobian(&self, q: &Vec12, leg: Leg) -> Matrix3<f64> {
+        self.foot_position_and_jacobian(q, leg).1
+    }
+
+    /// [`Self::foot_position_base`] and [`Self::leg_jacobian`] from one pass over the leg's
+    /// poses (callers needing both per tick halve their trigonometry).
+    pub fn foot_position_and_jacobian(&self, q: &Vec12, leg: Leg) -> (Vector3<f64>, Matrix3<f64>) {
         let poses = self.leg_poses(q, leg);
         let j0 = leg.first_joint();
         let (rc, pc) = poses[2];
@@ -104,7 +110,7 @@ impl RobotModel {
             let axis = rot * self.joint(j0 + k).axis;
             jac.set_column(k, &axis.cross(&(foot - pos)));
         }
-        jac
+        (foot, jac)
     }
 
     /// Jacobian (3x18) of the foot's world-frame velocity w.r.t. the generalized velocity

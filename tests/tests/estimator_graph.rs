@@ -110,18 +110,18 @@ fn walking_up_the_slope_with_sawbc_the_estimate_tracks_the_truth() {
     let scratch = Scratch::new("accuracy-sawbc");
     let graph = scratch.write("g.toml", &sawbc_slope_graph(15.0));
     let rows = table1(&graph);
-    // Measured on this graph (release, seed 2): X 0.0091, Y 0.0068, Z 0.0147 m, roll 0.0057,
-    // pitch 0.0215, yaw 0.0107 rad. Pitch and yaw miss paper B's Table 1 while trotting up
-    // the 0.4 rad slope: the tilt / accel-bias ambiguity and the weakly observable heading
-    // (docs/papers.md, Estimator). Bounds at about twice the measured values: wrong leg
-    // kinematics (the A1's on paper B's robot) gives X 0.38 m and fails them.
+    // Measured on this graph (seed 2): X 0.0090, Y 0.0046, Z 0.0056 m, roll 0.0030, pitch
+    // 0.0091, yaw 0.0056 rad (seeds 1 and 3: pitch 0.0095, 0.0102). Y and Z are held to paper
+    // B's Table 1, the rest to about 1.5x the measured value. Pitch was 0.02 before the stance
+    // windows (docs/papers.md, Estimator); wrong leg kinematics (the A1's on paper B's robot)
+    // gives X 0.38 m.
     let bounds = [
-        ("E_X", 0.02),
-        ("E_Y", 0.015),
-        ("E_Z", 0.03),
-        ("E_roll", 0.015),
-        ("E_pitch", 0.045),
-        ("E_yaw", 0.025),
+        ("E_X", 0.015),
+        ("E_Y", 0.0075),
+        ("E_Z", 0.0127),
+        ("E_roll", 0.0065),
+        ("E_pitch", 0.014),
+        ("E_yaw", 0.01),
     ];
     assert_within(&rows, &bounds);
 }

@@ -60,6 +60,12 @@ pub struct LegConfig {
     pub force_min: f64,
     /// From this reading on a stance foot gets full weight, N.
     pub force_full: f64,
+    /// A foot is not trusted until it has been flagged this long, s: the touch-down slide and
+    /// its spring-back (src/stance.rs). 0 trusts it at once.
+    pub settle_time: f64,
+    /// A foot whose reading falls this far below the highest of its last few readings is
+    /// unloading (lift-off) and not trusted, N. Above the reading noise (sim: 2 N).
+    pub unload_drop: f64,
     /// Chi-square gate on the 3-dof innovation (99.9 %: 16.27).
     pub gate_chi2: f64,
 }
@@ -72,6 +78,8 @@ impl Default for LegConfig {
             foot_velocity_std: 0.01,
             force_min: 15.0,
             force_full: 30.0,
+            settle_time: 0.08,
+            unload_drop: 8.0,
             gate_chi2: 16.27,
         }
     }
@@ -207,6 +215,8 @@ impl EstimatorConfig {
                 reason: "must be finite and above leg.force_min".into(),
             });
         }
+        non_negative("leg.settle_time", l.settle_time)?;
+        positive("leg.unload_drop", l.unload_drop)?;
         positive("leg.gate_chi2", l.gate_chi2)?;
         positive("gps.horizontal_std", self.gps.horizontal_std)?;
         positive("gps.vertical_std", self.gps.vertical_std)?;

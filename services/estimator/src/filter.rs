@@ -10,7 +10,7 @@ use crate::config::EstimatorConfig;
 use crate::error::EstimatorError;
 use crate::leg_odometry::{Vec12, leg_measurement};
 use crate::propagate::propagate;
-use crate::stance::force_weight;
+use crate::stance::StanceTracker;
 use crate::state::{BA, BG, Cov, NominalState, P, TH, V};
 use crate::stats::Stats;
 use crate::update::{Gate, Jac3, UpdateOutcome, update3};
@@ -38,8 +38,11 @@ pub struct Filter {
     /// Time of rejected samples not yet propagated over, s.
     pending_dt: f64,
     stats: Stats,
+    stance: StanceTracker,
     stance_confidence: [f64; LEGS],
     foot_world: [Vector3<f64>; LEGS],
+    /// This tick's foot points (base frame) and leg Jacobians, from the encoders.
+    legs: [(Vector3<f64>, Matrix3<f64>); LEGS],
     omega: Vector3<f64>,
     gps_rejections_in_row: u32,
 }
@@ -58,8 +61,10 @@ impl Filter {
             initialized: false,
             pending_dt: 0.0,
             stats: Stats::default(),
+            stance: StanceTracker::default(),
             stance_confidence: [0.0; LEGS],
             foot_world: [Vector3::zeros(); LEGS],
+            legs: [(Vector3::zeros(), Matrix3::zeros()); LEGS],
             omega: Vector3::zeros(),
             gps_rejections_in_row: 0,
         })
@@ -115,9 +120,10 @@ impl Filter {
         let w_m = Vector3::from(s.imu_angular_rate);
         let q = Vec12::from(s.joint_position);
         let qd = Vec12::from(s.joint_velocity);
+        self.legs = Leg::ALL.map(|leg| self.model.foot_position_and_jacobian(&q, leg));
         if !self.initialized {
             self.initialize(s, &f_m);
-            self.finish_tick(&q, &w_m);
+            self.finish_tick(&w_m);
             return StepOutcome::Initialized;
         }
         let dt = dt + std::mem::take(&mut self.pending_dt);
@@ -132,47 +138,33 @@ impl Filter {
                 &self.cfg.imu,
             );
         }
-        self.leg_updates(s, &q, &qd, &w_m, dt);
+        self.leg_updates(s, &qd, &w_m, dt);
         if s.gps_valid == 1 {
             self.gps_update(&Vector3::from(s.gps_position));
         }
-        self.finish_tick(&q, &w_m);
+        self.finish_tick(&w_m);
         StepOutcome::Updated
     }
 
-    fn leg_updates(
-        &mut self,
-        s: &SensorSample,
-        q: &Vec12,
-        qd: &Vec12,
-        w_m: &Vector3<f64>,
-        dt: f64,
-    ) {
+    fn leg_updates(&mut self, s: &SensorSample, qd: &Vec12, w_m: &Vector3<f64>, dt: f64) {
         let nd = self.cfg.imu.gyro_noise_density;
         // Per-sample gyro variance; a zero dt (repeated sample) is treated as a 1 ms sample.
         let gyro_var = nd * nd / dt.max(1e-3);
         for leg in Leg::ALL {
             let i = leg.index();
-            let weight = force_weight(
+            let weight = self.stance.weight(
+                i,
                 s.foot_contact[i] == 1,
                 s.foot_normal_force[i],
+                dt,
                 &self.cfg.leg,
             );
             self.stance_confidence[i] = 0.0;
             if weight <= 0.0 {
                 continue;
             }
-            let m = leg_measurement(
-                &self.model,
-                &self.x,
-                q,
-                qd,
-                w_m,
-                leg,
-                &self.cfg.leg,
-                gyro_var,
-                weight,
-            );
+            let (p, j) = &self.legs[i];
+            let m = leg_measurement(p, j, &self.x, qd, w_m, leg, &self.cfg.leg, gyro_var, weight);
             match update3(
                 &mut self.x,
                 &mut self.cov,
@@ -267,10 +259,9 @@ impl Filter {
     }
 
     /// Foot positions in the world and the bias-corrected rate, for the estimate.
-    fn finish_tick(&mut self, q: &Vec12, w_m: &Vector3<f64>) {
-        for leg in Leg::ALL {
-            self.foot_world[leg.index()] =
-                self.x.position + self.x.orientation * self.model.foot_position_base(q, leg);
+    fn finish_tick(&mut self, w_m: &Vector3<f64>) {
+        for (world, (base, _)) in self.foot_world.iter_mut().zip(&self.legs) {
+            *world = self.x.position + self.x.orientation * base;
         }
         self.omega = w_m - self.x.gyro_bias;
     }

@@ -3,7 +3,7 @@
 //! foot point and leg Jacobian from robot_model. Model: `z = R^T v + [p]x dbg + noise`.
 
 use nalgebra::{Matrix3, SVector, Vector3};
-use robot_model::{Leg, RobotModel};
+use robot_model::Leg;
 
 use crate::config::LegConfig;
 use crate::state::{BG, NominalState, TH, V, skew};
@@ -23,13 +23,15 @@ pub struct LegMeasurement {
     pub gate_noise: Matrix3<f64>,
 }
 
-/// Builds the measurement of `leg`. `gyro_var` is the per-sample gyro variance (rad/s)^2;
-/// `weight` in (0, 1] scales the trust (noise / weight).
+/// Builds the measurement of `leg`, whose foot point (base frame) and leg Jacobian at the
+/// measured joint angles are `p` and `j` (`RobotModel::foot_position_and_jacobian`).
+/// `gyro_var` is the per-sample gyro variance (rad/s)^2; `weight` in (0, 1] scales the trust
+/// (noise / weight).
 #[allow(clippy::too_many_arguments)]
 pub fn leg_measurement(
-    model: &RobotModel,
+    p: &Vector3<f64>,
+    j: &Matrix3<f64>,
     x: &NominalState,
-    q: &Vec12,
     qd: &Vec12,
     w_m: &Vector3<f64>,
     leg: Leg,
@@ -37,8 +39,7 @@ pub fn leg_measurement(
     gyro_var: f64,
     weight: f64,
 ) -> LegMeasurement {
-    let p = model.foot_position_base(q, leg);
-    let j = model.leg_jacobian(q, leg);
+    let (p, j) = (*p, *j);
     let j0 = leg.first_joint();
     let qd_leg = Vector3::new(qd[j0], qd[j0 + 1], qd[j0 + 2]);
     let w = w_m - x.gyro_bias;

@@ -59,10 +59,12 @@ pub fn update3(
     }
     let k = ph * s_inv;
     let dx: ErrVec = k * y;
-    // Joseph form (I - KH) P (I - KH)^T + K R K^T, factored so no 15x15x15 product is needed:
-    // M = P - K (H P) with H P = (P H^T)^T, then M - (M H^T) K^T.
-    let m = *cov - k * ph.transpose();
-    *cov = m - (m * h.transpose()) * k.transpose() + k * r * k.transpose();
+    // Joseph form (I - KH) P (I - KH)^T + K R K^T, expanded: P - K (PH^T)^T - (PH^T) K^T
+    // + K S K^T. The expansion holds for any K (it does not assume the optimal gain, which the
+    // short form P - K H P does), so it keeps the Joseph form's robustness to rounding in K,
+    // with two 15x3x15 products instead of four.
+    let kph = k * ph.transpose();
+    *cov += k * s * k.transpose() - kph - kph.transpose();
     symmetrize(cov);
     x.inject(&dx);
     let dtheta: Vector3<f64> = dx.fixed_rows::<3>(TH).into();

@@ -76,13 +76,14 @@ fn leg_jacobian_matches_finite_difference() {
     let w = Vector3::new(0.3, -0.2, 0.4);
     let cfg = LegConfig::default();
     let x0 = nominal();
-    let base = leg_measurement(&model, &x0, &q, &qd, &w, Leg::FL, &cfg, 1e-4, 1.0);
+    let (p, j) = model.foot_position_and_jacobian(&q, Leg::FL);
+    let base = leg_measurement(&p, &j, &x0, &qd, &w, Leg::FL, &cfg, 1e-4, 1.0);
     for k in 0..15 {
         let mut dx = ErrVec::zeros();
         dx[k] = 1e-6;
         let mut xp = x0;
         xp.inject(&dx);
-        let m = leg_measurement(&model, &xp, &q, &qd, &w, Leg::FL, &cfg, 1e-4, 1.0);
+        let m = leg_measurement(&p, &j, &xp, &qd, &w, Leg::FL, &cfg, 1e-4, 1.0);
         // innovation = z - h(x): its change is -H dx.
         let fd = (base.innovation - m.innovation) / 1e-6;
         let lin = base.jacobian.column(k);
