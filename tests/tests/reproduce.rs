@@ -148,14 +148,13 @@ fn paper_b_quick_reproduction_over_two_seeds_bears_out_its_findings() {
 }
 
 /// Paper B's claims our simulator does not bear out (docs/results.md), not asserted: on the
-/// estimate, on rugged ground, the fixed high stiffness (hp) holds the trunk best and recovers
-/// fastest, sawbc and sp do not settle within 0.02 rad, and sawbc beats sp only in yaw and
-/// pitch, by margins too thin to assert (a few per cent).
-const PAPER_B_NOT_REPRODUCED: [&str; 8] = [
+/// estimate, on rugged ground, the fixed high stiffness (hp) holds the trunk best, and the
+/// soft one (sp) recovers a little faster than sawbc (1.41 s against 1.48 s over seeds 1-3).
+/// sawbc does recover faster than hp (1.48 s against 1.77 s), and that is asserted.
+const PAPER_B_NOT_REPRODUCED: [&str; 7] = [
     "sawbc's roll deviation is below hp's",
     "sawbc's pitch deviation is below hp's",
     "sawbc's yaw deviation is below hp's",
-    "sawbc recovers from the push faster than hp",
     "sawbc's roll deviation is below sp's",
     "sawbc's pitch deviation is below sp's",
     "sawbc's yaw deviation is below sp's",

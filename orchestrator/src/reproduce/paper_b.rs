@@ -33,6 +33,8 @@ const RECOVERY_BAND: f64 = 0.02;
 /// the band over the window's last `SETTLED_S` for the run to count as recovered.
 const RECOVERY_WINDOW_S: f64 = 3.0;
 const SETTLED_S: f64 = 0.5;
+/// sawbc's gait period, for a recording whose diagnostics carry none, s.
+const DEFAULT_STEP_PERIOD_S: f64 = 0.45;
 /// Paper B's Table 2: std of roll, pitch, yaw in degrees for SI (sawbc), HP, SP.
 const PAPER_TABLE2: [[f64; 3]; 3] = [
     [1.6500, 2.2409, 0.6344],
@@ -60,9 +62,13 @@ pub struct VariantRun {
     pub fall: FallCheck,
     /// Std of the roll, pitch, yaw error (true minus commanded) over the walk, degrees.
     pub orientation_std_deg: [f64; 3],
-    /// From the push's start until the roll error stays within 0.02 rad, s (None: it did not
-    /// settle within the window).
+    /// From the push's start until the roll error, averaged over one gait cycle, stays within
+    /// 0.02 rad, s (None: it did not settle within the window). See [`gait_cycle_mean`].
     pub recovery_s: Option<f64>,
+    /// The same on the raw roll error, which the trot's own rocking can keep outside the band.
+    pub recovery_raw_s: Option<f64>,
+    /// Largest |roll error| over the 2 s before the push, rad: the gait's rocking.
+    pub rocking_before_push_rad: f64,
     pub paper_orientation_std_deg: [f64; 3],
     pub paper_recovery_s: f64,
 }
@@ -154,15 +160,25 @@ fn table1(data: &RunData) -> Result<Vec<ErrorRow>> {
 fn variant_run(i: usize, data: &RunData) -> VariantRun {
     let rows = data.rows();
     let mut spread = [Spread::default(); 3];
-    let mut last_outside: Option<f64> = None;
+    // (time after the push, roll error) from one gait cycle before the push to one after the
+    // window, enough for the centred mean at both ends.
+    let mut roll_after_push = Vec::new();
+    let mut step_period = DEFAULT_STEP_PERIOD_S;
+    let mut rocking = 0.0_f64;
     for r in rows.iter().filter(|r| r.t >= FROM_S) {
         let e = r.orientation_error();
         for (s, v) in spread.iter_mut().zip(e) {
             s.push(v.to_degrees());
         }
         let after_push = r.t - PUSH_AT_S;
-        if (0.0..RECOVERY_WINDOW_S).contains(&after_push) && e[0].abs() > RECOVERY_BAND {
-            last_outside = Some(after_push);
+        if (-2.0..0.0).contains(&after_push) {
+            rocking = rocking.max(e[0].abs());
+            if r.diagnostics.step_period > 0.0 {
+                step_period = r.diagnostics.step_period;
+            }
+        }
+        if (-step_period..RECOVERY_WINDOW_S + step_period).contains(&after_push) {
+            roll_after_push.push((after_push, e[0]));
         }
     }
     VariantRun {
@@ -170,13 +186,50 @@ fn variant_run(i: usize, data: &RunData) -> VariantRun {
         recording: data.path.clone(),
         fall: data.fall_check(),
         orientation_std_deg: spread.map(|s| s.std()),
-        recovery_s: match last_outside {
-            None => Some(0.0),
-            Some(t) if t <= RECOVERY_WINDOW_S - SETTLED_S => Some(t),
-            Some(_) => None,
-        },
+        recovery_s: recovery_time(&gait_cycle_mean(&roll_after_push, step_period)),
+        recovery_raw_s: recovery_time(&roll_after_push),
+        rocking_before_push_rad: rocking,
         paper_orientation_std_deg: PAPER_TABLE2[i],
         paper_recovery_s: PAPER_RECOVERY_S[i],
+    }
+}
+
+/// The centred mean of `(t, e)` over `period` around each sample (samples in time order).
+///
+/// **(choice)** Paper B's band is ±0.02 rad of roll error. Here, the trot alone rocks the
+/// trunk by about that much every step: the largest |roll error| in the 2 s before the push
+/// is 0.020-0.027 rad. The raw error then enters and leaves the band with the gait,
+/// whatever the push did. One gait cycle's mean removes the rocking at the step frequency and
+/// keeps the slower return from the push.
+pub fn gait_cycle_mean(samples: &[(f64, f64)], period: f64) -> Vec<(f64, f64)> {
+    let mut prefix = Vec::with_capacity(samples.len() + 1);
+    prefix.push(0.0);
+    for (_, e) in samples {
+        prefix.push(prefix[prefix.len() - 1] + e);
+    }
+    let half = 0.5 * period;
+    samples
+        .iter()
+        .map(|&(t, _)| {
+            let a = samples.partition_point(|(u, _)| *u < t - half);
+            let b = samples.partition_point(|(u, _)| *u <= t + half);
+            (t, (prefix[b] - prefix[a]) / (b - a) as f64)
+        })
+        .collect()
+}
+
+/// Time after the push (samples' `t`) of the last roll error outside the band within the
+/// window. It counts only if the error then stays inside for the window's last `SETTLED_S`.
+fn recovery_time(samples: &[(f64, f64)]) -> Option<f64> {
+    let last_outside = samples
+        .iter()
+        .filter(|(t, e)| (0.0..RECOVERY_WINDOW_S).contains(t) && e.abs() > RECOVERY_BAND)
+        .map(|(t, _)| *t)
+        .next_back();
+    match last_outside {
+        None => Some(0.0),
+        Some(t) if t <= RECOVERY_WINDOW_S - SETTLED_S => Some(t),
+        Some(_) => None,
     }
 }
 
@@ -309,13 +362,16 @@ impl Reproduction for PaperB {
         let _ = writeln!(
             md,
             "\n## Table 2 on `paper-b-rugged` with the 100 N lateral push at {PUSH_AT_S} s\n\n\
-             Std of the orientation error (true minus commanded) from t = {FROM_S} s, degrees; \
-             recovery: from the push's start until the roll error stays within 0.02 rad (it \
-             must be inside over the last {SETTLED_S} s of the {RECOVERY_WINDOW_S} s after the push).\n"
+             Std of the orientation error (true minus commanded) from t = {FROM_S} s, degrees. \
+             Recovery: from the push's start until the roll error, averaged over one gait cycle, \
+             stays within 0.02 rad (it must be inside over the last {SETTLED_S} s of the \
+             {RECOVERY_WINDOW_S} s after the push). The raw error's recovery and the gait's own \
+             rocking (largest |roll error| in the 2 s before the push) are beside it: where the \
+             rocking reaches 0.02 rad, the raw error cannot settle in the band.\n"
         );
         md.push_str(
-            "| method | fell | σ roll | σ pitch | σ yaw | recovery (s) | paper σ roll | paper σ pitch | paper σ yaw | paper recovery (s) |\n\
-             |---|---|---|---|---|---|---|---|---|---|\n",
+            "| method | fell | σ roll | σ pitch | σ yaw | recovery (s) | raw recovery (s) | rocking (rad) | paper σ roll | paper σ pitch | paper σ yaw | paper recovery (s) |\n\
+             |---|---|---|---|---|---|---|---|---|---|---|---|\n",
         );
         for r in &self.runs {
             let fell = r
@@ -324,14 +380,18 @@ impl Reproduction for PaperB {
                 .map_or("no".into(), |t| format!("at {t:.1} s"));
             let [a, b, c] = r.orientation_std_deg;
             let [pa, pb, pc] = r.paper_orientation_std_deg;
+            let recovery = |t: Option<f64>| {
+                t.map_or(format!("not within {RECOVERY_WINDOW_S} s"), |t| {
+                    format!("{t:.3}")
+                })
+            };
             let _ = writeln!(
                 md,
-                "| {} | {fell} | {a:.3} | {b:.3} | {c:.3} | {} | {pa:.3} | {pb:.3} | {pc:.3} | {:.3} |",
+                "| {} | {fell} | {a:.3} | {b:.3} | {c:.3} | {} | {} | {:.4} | {pa:.3} | {pb:.3} | {pc:.3} | {:.3} |",
                 r.variant,
-                r.recovery_s
-                    .map_or(format!("not within {RECOVERY_WINDOW_S} s"), |t| format!(
-                        "{t:.3}"
-                    )),
+                recovery(r.recovery_s),
+                recovery(r.recovery_raw_s),
+                r.rocking_before_push_rad,
                 r.paper_recovery_s
             );
         }
@@ -434,4 +494,43 @@ pub fn plot(out: &Path, recordings: &[RunData]) -> Result<Vec<PathBuf>> {
     plots::write_svg(&path, &panels)?;
     written.push(path);
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A trot's rocking (±0.025 rad at the gait period) on top of a push response that decays
+    /// from 0.2 rad with a 0.3 s time constant: it is inside 0.02 rad from 0.3 ln 10 = 0.69 s.
+    fn rocking_walk(period: f64) -> Vec<(f64, f64)> {
+        (-500..3500)
+            .map(|k| {
+                let t = k as f64 * 1e-3;
+                let push = if t >= 0.0 {
+                    0.2 * (-t / 0.3).exp()
+                } else {
+                    0.0
+                };
+                (t, 0.025 * (std::f64::consts::TAU * t / period).sin() + push)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_gait_cycle_mean_removes_the_rocking_and_keeps_the_return() {
+        let samples = rocking_walk(0.45);
+        // The rocking alone keeps the raw error leaving the band until the end.
+        assert_eq!(recovery_time(&samples), None);
+        let t = recovery_time(&gait_cycle_mean(&samples, 0.45)).expect("recovers");
+        // The mean of the decay over a centred cycle lags the decay itself a little.
+        assert!((0.6..0.85).contains(&t), "{t}");
+    }
+
+    #[test]
+    fn an_error_that_stays_out_does_not_recover_and_one_never_out_recovers_at_once() {
+        let out: Vec<(f64, f64)> = (0..3000).map(|k| (k as f64 * 1e-3, 0.05)).collect();
+        assert_eq!(recovery_time(&gait_cycle_mean(&out, 0.45)), None);
+        let calm: Vec<(f64, f64)> = (0..3000).map(|k| (k as f64 * 1e-3, 0.01)).collect();
+        assert_eq!(recovery_time(&calm), Some(0.0));
+    }
 }
