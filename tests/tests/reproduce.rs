@@ -147,16 +147,15 @@ fn paper_b_quick_reproduction_over_two_seeds_bears_out_its_findings() {
     assert!(md.contains("seed 2 | seed 3 |"), "{md}");
 }
 
-/// Paper B's claims our simulator does not bear out (docs/results.md), not asserted: on the
-/// estimate, on rugged ground, the fixed high stiffness (hp) holds the trunk best, and the
-/// soft one (sp) recovers a little faster than sawbc (1.41 s against 1.48 s over seeds 1-3).
-/// sawbc does recover faster than hp (1.48 s against 1.77 s), and that is asserted.
-const PAPER_B_NOT_REPRODUCED: [&str; 7] = [
+/// Paper B's claims not asserted (docs/results.md). On the estimate, on rugged ground, the
+/// fixed high stiffness (hp) holds the trunk best, on every axis. sawbc's yaw deviation and
+/// recovery beat sp's on every seed, but by 1-3 % and by 2-30 ms, too thin to assert.
+/// Asserted: sawbc recovers faster than hp (1.39 s against 1.77 s over seeds 1-3) and has a
+/// lower roll and pitch deviation than sp (8 % and 2-20 %).
+const PAPER_B_NOT_REPRODUCED: [&str; 5] = [
     "sawbc's roll deviation is below hp's",
     "sawbc's pitch deviation is below hp's",
     "sawbc's yaw deviation is below hp's",
-    "sawbc's roll deviation is below sp's",
-    "sawbc's pitch deviation is below sp's",
     "sawbc's yaw deviation is below sp's",
     "sawbc recovers from the push faster than sp",
 ];

@@ -59,7 +59,9 @@ pub struct SawbcParams {
     pub k_high: [f64; 6],
     /// D_com: N s/m, N m s/rad.
     pub d_com: [f64; 6],
-    /// Bounds of K_com,v (`sawbc`); K_soft + kv_min must stay > 0.
+    /// Bounds of K_com,v (`sawbc`); K_soft + kv_min must stay > 0. Default [0, K_high - K_soft]:
+    /// the adaptation stiffens from sp's spring up to hp's and relaxes back, never below
+    /// (docs/papers.md, Adaptive stiffness).
     pub kv_min: [f64; 6],
     pub kv_max: [f64; 6],
     /// gamma_1 per axis, as a rate (the step per tick is gamma_1 * dt).
@@ -80,7 +82,8 @@ pub struct SawbcParams {
     pub k_sw_soft: [f64; 3],
     pub k_sw_high: [f64; 3],
     pub d_sw: [f64; 3],
-    /// Bounds of K_sw,v.
+    /// Bounds of K_sw,v. Default [0, 150] N/m: like K_com,v, it never softens the swing leg
+    /// below its base.
     pub ksw_v_min: [f64; 3],
     pub ksw_v_max: [f64; 3],
     /// gamma_2 (rate) of the swing stiffness update.
@@ -118,7 +121,7 @@ impl Default for SawbcParams {
             k_soft,
             k_high,
             d_com: [330.0, 330.0, 330.0, 8.0, 21.0, 25.0],
-            kv_min: k_soft.map(|k| -0.4 * k),
+            kv_min: [0.0; 6],
             kv_max: std::array::from_fn(|i| k_high[i] - k_soft[i]),
             gamma1: [4.0e6, 4.0e6, 4.0e6, 4.0e4, 8.0e4, 4.0e4],
             b_ext: [1.0e-3, 1.0e-3, 1.0e-3, 0.1, 0.1, 0.1],
@@ -130,7 +133,7 @@ impl Default for SawbcParams {
             k_sw_soft: [300.0, 300.0, 300.0],
             k_sw_high: [400.0, 400.0, 400.0],
             d_sw: [10.0, 10.0, 10.0],
-            ksw_v_min: [-150.0; 3],
+            ksw_v_min: [0.0; 3],
             ksw_v_max: [150.0; 3],
             gamma2: 2.0e6,
             ksw_leak: 2.0,
