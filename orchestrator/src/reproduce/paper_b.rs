@@ -6,7 +6,7 @@ use super::experiment::Experiment;
 use super::plots::{self, Line, Panel};
 use super::seeds::Figure;
 use super::series::{RunData, roll_pitch_yaw};
-use super::stats::{FallCheck, Spread, improvement};
+use super::stats::{FallCheck, Spread, centred_mean, improvement};
 use super::{Finding, Reproduction};
 use crate::accuracy::PAPER_B_RMSE;
 use anyhow::Result;
@@ -194,28 +194,15 @@ fn variant_run(i: usize, data: &RunData) -> VariantRun {
     }
 }
 
-/// The centred mean of `(t, e)` over `period` around each sample (samples in time order).
+/// Roll error averaged over one gait cycle: [`centred_mean`] over the step period.
 ///
 /// **(choice)** Paper B's band is ±0.02 rad of roll error. Here, the trot alone rocks the
 /// trunk by about that much every step: the largest |roll error| in the 2 s before the push
-/// is 0.020-0.027 rad. The raw error then enters and leaves the band with the gait,
+/// is 0.019-0.028 rad (seeds 1-3). The raw error then enters and leaves the band with the gait,
 /// whatever the push did. One gait cycle's mean removes the rocking at the step frequency and
 /// keeps the slower return from the push.
-pub fn gait_cycle_mean(samples: &[(f64, f64)], period: f64) -> Vec<(f64, f64)> {
-    let mut prefix = Vec::with_capacity(samples.len() + 1);
-    prefix.push(0.0);
-    for (_, e) in samples {
-        prefix.push(prefix[prefix.len() - 1] + e);
-    }
-    let half = 0.5 * period;
-    samples
-        .iter()
-        .map(|&(t, _)| {
-            let a = samples.partition_point(|(u, _)| *u < t - half);
-            let b = samples.partition_point(|(u, _)| *u <= t + half);
-            (t, (prefix[b] - prefix[a]) / (b - a) as f64)
-        })
-        .collect()
+fn gait_cycle_mean(samples: &[(f64, f64)], period: f64) -> Vec<(f64, f64)> {
+    centred_mean(samples, period)
 }
 
 /// Time after the push (samples' `t`) of the last roll error outside the band within the

@@ -54,9 +54,38 @@ pub fn improvement(baseline: f64, ours: f64) -> f64 {
     (baseline - ours) / baseline
 }
 
+/// The mean of `(t, x)` over the `window` centred on each sample; `samples` in time order.
+pub fn centred_mean(samples: &[(f64, f64)], window: f64) -> Vec<(f64, f64)> {
+    let mut prefix = Vec::with_capacity(samples.len() + 1);
+    prefix.push(0.0);
+    for (_, x) in samples {
+        prefix.push(prefix[prefix.len() - 1] + x);
+    }
+    let half = 0.5 * window;
+    samples
+        .iter()
+        .map(|&(t, _)| {
+            let a = samples.partition_point(|(u, _)| *u < t - half);
+            let b = samples.partition_point(|(u, _)| *u <= t + half);
+            (t, (prefix[b] - prefix[a]) / (b - a) as f64)
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn centred_mean_keeps_a_ramp_inside_and_averages_what_the_window_holds() {
+        let ramp: Vec<(f64, f64)> = (0..=100).map(|k| (k as f64 * 0.01, k as f64)).collect();
+        let mean = centred_mean(&ramp, 0.2);
+        // Inside, the window is symmetric: the mean of a ramp is its middle value.
+        assert!((mean[50].1 - 50.0).abs() < 1e-9, "{:?}", mean[50]);
+        // At the start it holds samples 0..=10 only.
+        assert!((mean[0].1 - 5.0).abs() < 1e-9, "{:?}", mean[0]);
+        assert_eq!(mean.len(), ramp.len());
+    }
 
     #[test]
     fn spread_matches_the_two_pass_formula() {
