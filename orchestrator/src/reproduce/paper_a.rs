@@ -151,11 +151,15 @@ fn region_stats(rows: &[Row<'_>], mass: f64) -> Vec<RegionStats> {
 
 /// Mean C_m per region, one value per completed gait cycle, counted in the region of the
 /// cycle's middle tick (a cycle straddling a border counts where most of it was walked).
+/// Cycles before `WALKING_FROM_S` (stand-up, speed ramp) are left out, as in Table 2.
 fn region_complexity(data: &RunData) -> Vec<RegionComplexity> {
-    let region: HashMap<u64, u8> = data
+    let region: HashMap<u64, (u8, f64)> = data
         .truth
         .iter()
-        .map(|t| (t.header.origin_seq, t.terrain_region))
+        .map(|t| {
+            let time = t.header.sim_time_ns as f64 * 1e-9;
+            (t.header.origin_seq, (t.terrain_region, time))
+        })
         .collect();
     let mut means = [[Spread::default(); 3]; 4];
     let (mut last_cycle, mut cycle_start) = (0, 0);
@@ -167,7 +171,9 @@ fn region_complexity(data: &RunData) -> Vec<RegionComplexity> {
         let end = a.header.origin_seq;
         let middle = (cycle_start + end) / 2;
         cycle_start = end;
-        if let Some(&r @ 1..=4) = region.get(&middle) {
+        if let Some(&(r @ 1..=4, time)) = region.get(&middle)
+            && time >= WALKING_FROM_S
+        {
             for (m, c) in means[r as usize - 1].iter_mut().zip(a.complexity) {
                 m.push(c);
             }

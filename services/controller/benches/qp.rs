@@ -260,6 +260,7 @@ fn tick_timing(label: &str, robot: &str, controller: &mut dyn WholeBody) {
     )
     .expect("plant");
     let (mut tick_ns, mut qp_ns) = (Vec::new(), Vec::new());
+    let mut max_iterations = 0;
     for tick in 0..5000 {
         let s = *plant.state();
         let input = ControlInput {
@@ -277,6 +278,7 @@ fn tick_timing(label: &str, robot: &str, controller: &mut dyn WholeBody) {
         if tick > 500 {
             tick_ns.push(elapsed);
             qp_ns.push(out.diagnostics.qp_solve_wall_ns);
+            max_iterations = max_iterations.max(out.diagnostics.qp_iterations);
         }
         let c = out.command;
         let act = Actuation {
@@ -295,7 +297,11 @@ fn tick_timing(label: &str, robot: &str, controller: &mut dyn WholeBody) {
         0,
     );
     if qp_ns.iter().any(|&ns| ns > 0) {
-        report("  of which QP solve", qp_ns, 0);
+        report(
+            "  of which QP solve (iters: the most)",
+            qp_ns,
+            max_iterations,
+        );
     }
 }
 

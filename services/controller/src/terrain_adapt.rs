@@ -79,6 +79,9 @@ pub struct Adaptation {
     pub period: f64,
     /// (1 + D_sigma) per world axis on the virtual-model force.
     pub force_scale: Vector3<f64>,
+    /// The same scaling on the virtual-model moment, per world axis: a moment about one axis
+    /// comes from the foot forces along the other two, so it takes the mean of their factors.
+    pub moment_scale: Vector3<f64>,
     /// Disturbance compensation F_c, world frame, N.
     pub compensation: Vector3<f64>,
 }
@@ -157,10 +160,14 @@ impl TerrainAdapt {
         let compensation = Vector3::from_fn(|i, _| {
             (self.momentum_sigma[i] * self.disturbance[i]).clamp(-limit, limit)
         });
+        let force_scale = Vector3::from_fn(|i, _| 1.0 + self.foothold_sigma[i]);
+        let moment_scale =
+            Vector3::from_fn(|i, _| 0.5 * (force_scale[(i + 1) % 3] + force_scale[(i + 2) % 3]));
         Adaptation {
             velocity_scale: [1.0 - c[0], 1.0 - c[1]],
             period: period * (1.0 - mean_c).max(self.params.min_period_ratio),
-            force_scale: Vector3::from_fn(|i, _| 1.0 + self.foothold_sigma[i]),
+            force_scale,
+            moment_scale,
             compensation,
         }
     }
@@ -187,6 +194,7 @@ mod tests {
         assert_eq!(a.velocity_scale, [1.0, 1.0]);
         assert_eq!(a.period, 0.45);
         assert_eq!(a.force_scale, Vector3::new(1.0, 1.0, 1.0));
+        assert_eq!(a.moment_scale, Vector3::new(1.0, 1.0, 1.0));
         assert_eq!(a.compensation, Vector3::zeros());
     }
 
@@ -202,12 +210,15 @@ mod tests {
             "T_fc = (1 - mean C_m) T_f"
         );
         assert!((a.force_scale - Vector3::new(1.4, 1.0, 1.2)).norm() < 1e-12);
+        // Roll from the y and z forces, pitch from x and z, yaw from x and y.
+        assert!((a.moment_scale - Vector3::new(1.1, 1.3, 1.2)).norm() < 1e-12);
         // Saturated: C_m clamped at 0.5, period at 70 %.
         t.set_assessment(&assessment([0.9, f64::NAN, 0.9], [5.0; 3], [0.0; 3]));
         let a = t.adaptation(0.5, 12.0);
         assert_eq!(a.velocity_scale, [0.5, 1.0]);
         assert!((a.period - 0.35).abs() < 1e-12);
         assert_eq!(a.force_scale, Vector3::new(2.0, 2.0, 2.0));
+        assert_eq!(a.moment_scale, Vector3::new(2.0, 2.0, 2.0));
     }
 
     #[test]

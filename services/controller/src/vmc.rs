@@ -319,13 +319,15 @@ impl Vmc {
         );
         let inertia_w = r_wb * anchor.inertia * r_wb.transpose();
         let com = input.position + r_wb * self.model.center_of_mass_base(&input.q);
-        // Paper A: b = F_vm - M g + F_c, with terrain-vmc's F_vm scaled by (1 + D_sigma).
+        // Paper A: b = [F_vm - M g + F_c; T_vm], with terrain-vmc's stance forces scaled by
+        // (1 + D_sigma): the virtual wrench F_vm, T_vm, not the weight (a constant push).
         let mut force_des = self.mass * acc_des;
+        let mut torque_des = inertia_w * ang_acc_des;
         if let Some(a) = adaptation {
             force_des = force_des.component_mul(&a.force_scale) + a.compensation;
+            torque_des = torque_des.component_mul(&a.moment_scale);
         }
         let force_des = force_des + self.mass * Vector3::new(0.0, 0.0, GRAVITY_Z);
-        let torque_des = inertia_w * ang_acc_des;
         let b = Vector6::new(
             force_des.x,
             force_des.y,

@@ -108,11 +108,14 @@ fn check_terrain_vmc(scenario: Scenario, params: VmcParams, seconds: f64, min_di
     assert!(r.min_height_ratio > 0.6 && r.max_roll < 0.6 && r.max_pitch < 0.6);
     assert_eq!(r.qp_failures, 0, "QP fell back");
     assert!(r.max_clearance > 0.04, "feet barely left the ground");
-    // The terrain shortens the gait period below T_f = 0.45 s: more steps than vmc's.
+    // Rough terrain shortens the gait period below T_f = 0.45 s: more steps than vmc's. Flat
+    // ground scores about 0 (paper A's region 1: mean C_m 0.04), so the period stays.
     let vmc_cycles = (seconds / params.gait_period) as u32;
-    assert!(
-        r.liftoffs.iter().all(|&n| n > vmc_cycles + vmc_cycles / 20),
-        "period not adapted: {:?} lift-offs vs {vmc_cycles} cycles at T_f",
+    let adapted = r.liftoffs.iter().all(|&n| n > vmc_cycles + vmc_cycles / 20);
+    assert_eq!(
+        adapted,
+        scenario != Scenario::Flat,
+        "{:?} lift-offs vs {vmc_cycles} cycles at T_f",
         r.liftoffs
     );
 }

@@ -36,14 +36,21 @@ pub struct ComplexityEstimator {
     /// Touch-downs folded into `xy_offset` per leg.
     xy_offset_count: [usize; 4],
     xy_valid: [bool; 4],
+    /// The leg's offset was known before this cycle's touch-down (its first touch-down only
+    /// sets the offset, so its residual is 0 by construction, not evidence of flat ground).
+    xy_known: [bool; 4],
     /// Normalized z change vs the leg's previous touch-down.
     z_error: [f64; 4],
     z_valid: [bool; 4],
     /// Height of each leg's last touch-down, m (None before the first).
     last_touchdown_z: [Option<f64>; 4],
     momentum_error: Ring<[f64; 3]>,
-    foothold_history: Ring<[f64; 3]>,
-    momentum_history: Ring<[f64; 3]>,
+    /// Momentum ticks pushed since the first cycle with foothold evidence (saturating), so a
+    /// momentum spread counts only once its window holds walking alone, not the stand-up.
+    stepping_ticks: Option<usize>,
+    /// D_m of the last cycles, per axis `None` where the cycle had no evidence.
+    foothold_history: Ring<[Option<f64>; 3]>,
+    momentum_history: Ring<[Option<f64>; 3]>,
     last: CycleComplexity,
 }
 
@@ -71,21 +78,18 @@ fn weighted_mean_std(values: &[f64; 4], valid: &[bool; 4], weights: &[f64; 4]) -
     (mean, (var / wsum).sqrt())
 }
 
-/// `(value - min) / max(max - min, floor)` over the window, clamped to [0, 1]: where the value
-/// sits in the window's range, so a steady level (gait sway, tracking offset) scores 0.
-fn normalize(history: &Ring<[f64; 3]>, value: [f64; 3], floor: f64) -> [f64; 3] {
+/// `(value - min) / max(max - min, floor)` over the window's values, clamped to [0, 1]: where
+/// the value sits in the window's range, so a steady level (gait sway, tracking offset) scores 0.
+/// `None` entries (cycles without evidence on that axis) are not part of the range.
+fn normalize(history: &Ring<[Option<f64>; 3]>, value: [f64; 3], floor: f64) -> [f64; 3] {
     let mut out = [0.0; 3];
     for (axis, o) in out.iter_mut().enumerate() {
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for h in history.iter() {
-            lo = lo.min(h[axis]);
-            hi = hi.max(h[axis]);
+        for v in history.iter().filter_map(|h| h[axis]) {
+            lo = lo.min(v);
+            hi = hi.max(v);
         }
-        let (lo, range) = if history.is_empty() {
-            (0.0, 0.0)
-        } else {
-            (lo, hi - lo)
-        };
+        let (lo, range) = if lo <= hi { (lo, hi - lo) } else { (0.0, 0.0) };
         *o = ((value[axis] - lo) / range.max(floor)).clamp(0.0, 1.0);
     }
     out
@@ -97,6 +101,7 @@ impl ComplexityEstimator {
         cfg.validate()?;
         Ok(Self {
             momentum_error: Ring::new(cfg.momentum_window + 1),
+            stepping_ticks: None,
             foothold_history: Ring::new(cfg.normalization_cycles),
             momentum_history: Ring::new(cfg.normalization_cycles),
             cfg,
@@ -104,6 +109,7 @@ impl ComplexityEstimator {
             xy_offset: [[0.0; 2]; 4],
             xy_offset_count: [0; 4],
             xy_valid: [false; 4],
+            xy_known: [false; 4],
             z_error: [0.0; 4],
             z_valid: [false; 4],
             last_touchdown_z: [None; 4],
@@ -126,6 +132,7 @@ impl ComplexityEstimator {
         ];
         let offset = &mut self.xy_offset[leg];
         let count = &mut self.xy_offset_count[leg];
+        self.xy_known[leg] = *count > 0;
         if *count == 0 {
             *offset = error;
         }
@@ -145,6 +152,9 @@ impl ComplexityEstimator {
 
     /// One tick's centroidal linear momentum, desired and actual (kg m/s).
     pub fn push_momentum(&mut self, desired: [f64; 3], actual: [f64; 3]) {
+        if let Some(n) = &mut self.stepping_ticks {
+            *n = n.saturating_add(1);
+        }
         self.momentum_error.push([
             desired[0] - actual[0],
             desired[1] - actual[1],
@@ -187,9 +197,29 @@ impl ComplexityEstimator {
             }
         }
 
-        // The current cycle is part of its own normalization window.
-        self.foothold_history.push(d_big);
-        self.momentum_history.push(d_small);
+        // The current cycle is part of its own normalization window, on an axis only with
+        // evidence: a spread needs two touch-downs measured against a known reference (the
+        // leg's landing offset for x, y; its previous touch-down height for z). A cycle
+        // without it (the first steps) has D_m = 0 by construction, and as the window's
+        // minimum it would inflate every D_sigma for the next normalization_cycles cycles.
+        let count =
+            |valid: &[bool; 4], other: &[bool; 4]| (0..4).filter(|&l| valid[l] && other[l]).count();
+        let xy_evidence = count(&self.xy_valid, &self.xy_known) >= 2;
+        let weighted: [bool; 4] = std::array::from_fn(|l| self.cfg.leg_weights[l] > 0.0);
+        let z_evidence = count(&self.z_valid, &weighted) >= 2;
+        self.foothold_history.push([
+            xy_evidence.then_some(d_big[0]),
+            xy_evidence.then_some(d_big[1]),
+            z_evidence.then_some(d_big[2]),
+        ]);
+        let momentum_evidence = self
+            .stepping_ticks
+            .is_some_and(|n| n > self.cfg.momentum_window);
+        self.momentum_history
+            .push(d_small.map(|d| momentum_evidence.then_some(d)));
+        if xy_evidence && self.stepping_ticks.is_none() {
+            self.stepping_ticks = Some(0);
+        }
         let fs = normalize(&self.foothold_history, d_big, self.cfg.foothold_range_floor);
         let ms = normalize(
             &self.momentum_history,
@@ -209,6 +239,7 @@ impl ComplexityEstimator {
             touchdowns: self.xy_valid.iter().filter(|v| **v).count(),
         };
         self.xy_valid = [false; 4];
+        self.xy_known = [false; 4];
         self.z_valid = [false; 4];
         self.last
     }
@@ -258,7 +289,7 @@ mod tests {
             assert_eq!(c.foothold_sigma[0], 0.0);
         }
         // Leg 0 lands 3 cm further: residuals 0.3, 0, 0, 0 -> D_m = 0.3 sqrt(3) / 4; the
-        // window {0, 0, D_m} puts it at the top of its range: D_sigma = 1, C_m = 0.5.
+        // window {0, D_m} (c1 set the offsets and carries no evidence) puts it at the top of its range: D_sigma = 1, C_m = 0.5.
         let c3 = cycle_x(&mut est, [0.05, -0.02, 0.01, -0.01]);
         let d = 0.3 * 3f64.sqrt() / 4.0;
         assert!((c3.foothold_spread[0] - d).abs() < 1e-12, "{c3:?}");
@@ -274,9 +305,55 @@ mod tests {
         assert_eq!(est.last(), c4);
     }
 
+    /// Two cycles of steady steps: the first sets each leg's offset, the second is the first
+    /// with foothold evidence, from which on momentum spreads count.
+    fn start_stepping(est: &mut ComplexityEstimator) {
+        for _ in 0..2 {
+            cycle_x(est, [0.02, -0.02, 0.01, -0.01]);
+        }
+    }
+
+    #[test]
+    fn the_stand_before_walking_sets_no_momentum_minimum() {
+        let mut est = ComplexityEstimator::new(cfg()).expect("cfg");
+        let sway = |est: &mut ComplexityEstimator, a: f64| {
+            for v in [a, -a, a, -a] {
+                est.push_momentum([v, 0.0, 0.0], [0.0; 3]);
+            }
+        };
+        // Standing: no sway, no steps.
+        sway(&mut est, 0.0);
+        assert_eq!(est.end_cycle().momentum_sigma[0], 0.0);
+        start_stepping(&mut est);
+        // Walking sways by 1: the first full window of it is the steady level, not the top of
+        // a range that starts at the stand's 0. A larger sway then stands out.
+        sway(&mut est, 1.0);
+        let walking = est.end_cycle();
+        assert!((walking.momentum_spread[0] - 1.0).abs() < 1e-12);
+        assert_eq!(walking.momentum_sigma[0], 0.0);
+        sway(&mut est, 1.5);
+        assert_eq!(est.end_cycle().momentum_sigma[0], 1.0);
+    }
+
+    #[test]
+    fn the_first_steps_set_no_minimum_for_the_cycles_after_them() {
+        let mut est = ComplexityEstimator::new(cfg()).expect("cfg");
+        // The first touch-downs only set each leg's offset: D_m = 0, no evidence.
+        let first = cycle_x(&mut est, [0.02, -0.02, 0.01, -0.01]);
+        assert_eq!(first.foothold_spread[0], 0.0);
+        // The first measured spread is the window's only value, so it is the steady level
+        // (D_sigma 0), not the top of a range that starts at the first cycle's 0.
+        let second = cycle_x(&mut est, [0.03, -0.02, 0.01, -0.01]);
+        assert!(second.foothold_spread[0] > 0.04, "{second:?}");
+        assert_eq!(second.foothold_sigma[0], 0.0);
+        // z: the first cycle had no previous heights, the second is z's first evidence.
+        assert_eq!(second.foothold_sigma[2], 0.0);
+    }
+
     #[test]
     fn momentum_spread_matches_hand_computation() {
         let mut est = ComplexityEstimator::new(cfg()).expect("cfg");
+        start_stepping(&mut est);
         // q = 3: the window holds 4 ticks.
         for _ in 0..4 {
             est.push_momentum([0.0; 3], [0.0; 3]);
