@@ -289,7 +289,8 @@ mod tests {
             assert_eq!(c.foothold_sigma[0], 0.0);
         }
         // Leg 0 lands 3 cm further: residuals 0.3, 0, 0, 0 -> D_m = 0.3 sqrt(3) / 4; the
-        // window {0, D_m} (c1 set the offsets and carries no evidence) puts it at the top of its range: D_sigma = 1, C_m = 0.5.
+        // window {0, D_m} (c1 only set the offsets and is no evidence) puts it at the top of
+        // its range: D_sigma = 1, C_m = 0.5.
         let c3 = cycle_x(&mut est, [0.05, -0.02, 0.01, -0.01]);
         let d = 0.3 * 3f64.sqrt() / 4.0;
         assert!((c3.foothold_spread[0] - d).abs() < 1e-12, "{c3:?}");
