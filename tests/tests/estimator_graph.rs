@@ -126,6 +126,48 @@ fn walking_up_the_slope_with_sawbc_the_estimate_tracks_the_truth() {
     assert_within(&rows, &bounds);
 }
 
+/// The default trot at a 0.3 s gait period: 0.139 s of stance, of which a fixed 0.08 s
+/// settle left too little.
+#[test]
+fn a_faster_trot_keeps_enough_stance_for_leg_odometry() {
+    let scratch = Scratch::new("accuracy-fast-trot");
+    let graph = scratch.write(
+        "g.toml",
+        r#"clock = "lockstep"
+duration_s = 20.0
+seed = 1
+[[node]]
+name = "plant"
+kind = "sim_plant"
+rate_hz = 1000.0
+[[node]]
+name = "estimator"
+kind = "estimator"
+rate_hz = 1000.0
+[[node]]
+name = "controller"
+kind = "controller"
+rate_hz = 500.0
+[node.params]
+variant = "vmc"
+[node.params.vmc]
+gait_period = 0.3
+"#,
+    );
+    let rows = table1(&graph);
+    // Measured: X 0.0092 m, pitch 0.0023 rad, settling for 0.4 of the stance; with the fixed
+    // 0.08 s (`settle_fraction = 1`), X 0.0174 and pitch 0.0093. The rest as on the default.
+    let bounds = [
+        ("E_X", 0.0135),
+        ("E_Y", 0.0075),
+        ("E_Z", 0.0127),
+        ("E_roll", 0.0065),
+        ("E_pitch", 0.004),
+        ("E_yaw", 0.01),
+    ];
+    assert_within(&rows, &bounds);
+}
+
 #[test]
 fn a_graph_without_an_estimator_is_refused() {
     let scratch = Scratch::new("accuracy-none");

@@ -63,6 +63,10 @@ pub struct LegConfig {
     /// A foot is not trusted until it has been flagged this long, s: the touch-down slide and
     /// its spring-back (src/stance.rs). 0 trusts it at once.
     pub settle_time: f64,
+    /// A faster gait settles for at most this fraction of the foot's previous stance, so
+    /// that a short stance keeps some trusted samples (0.4 of the default trot's measured
+    /// 0.21 s stance is above `settle_time`, which then applies). In (0, 1].
+    pub settle_fraction: f64,
     /// A foot whose reading falls this far below the highest of its last few readings is
     /// unloading (lift-off) and not trusted, N. Above the reading noise (sim: 2 N).
     pub unload_drop: f64,
@@ -79,6 +83,7 @@ impl Default for LegConfig {
             force_min: 15.0,
             force_full: 30.0,
             settle_time: 0.08,
+            settle_fraction: 0.4,
             unload_drop: 8.0,
             gate_chi2: 16.27,
         }
@@ -216,6 +221,12 @@ impl EstimatorConfig {
             });
         }
         non_negative("leg.settle_time", l.settle_time)?;
+        if !(l.settle_fraction > 0.0 && l.settle_fraction <= 1.0) {
+            return Err(EstimatorError::Config {
+                field: "leg.settle_fraction".into(),
+                reason: format!("{} must be in (0, 1]", l.settle_fraction),
+            });
+        }
         positive("leg.unload_drop", l.unload_drop)?;
         positive("leg.gate_chi2", l.gate_chi2)?;
         positive("gps.horizontal_std", self.gps.horizontal_std)?;

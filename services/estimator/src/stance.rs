@@ -7,8 +7,10 @@
 //! windows move the foot at 0.05-0.26 m/s, and treated as stance they bias the measured
 //! trunk velocity by about 7 mm/s, which the filter pays for with an accel-bias and pitch
 //! offset (docs/papers.md, Estimator). So the weight is
-//! - zero until the foot has been flagged for `settle_time` (a flag that drops for less than
-//!   [`CHATTER_S`], noise about the threshold, does not start it again);
+//! - zero until the foot has been flagged for `settle_time`, or for `settle_fraction` of the
+//!   longest of its last [`STANCE_HISTORY`] stances if that is shorter (a faster gait keeps
+//!   part of its stance; a flag that drops for less than [`CHATTER_S`], noise about the
+//!   threshold, does not start it again);
 //! - zero while the force is unloading: the reading has fallen more than `unload_drop`
 //!   below the highest of the last [`UNLOAD_SAMPLES`] readings;
 //! - otherwise the force ramp from `force_min` to `force_full`.
@@ -21,6 +23,10 @@ use crate::config::LegConfig;
 
 /// Readings the unloading test looks back over (4 ms at sim_plant's 1 kHz).
 pub const UNLOAD_SAMPLES: usize = 4;
+/// Stances the settle time looks back over: it follows the longest, so a bounce at touch-down
+/// (20-50 ms contacts on rough ground) does not shorten it, while a faster gait does within
+/// this many steps.
+pub const STANCE_HISTORY: usize = 4;
 /// A flag that drops for less than this is chatter, not a lift-off, s. A swing lasts
 /// 0.1 s or more; reading noise about the threshold flips the flag for a sample or two.
 pub const CHATTER_S: f64 = 0.01;
@@ -40,6 +46,9 @@ pub struct StanceTracker {
     flagged_for: [Option<f64>; LEGS],
     /// Time since the flag dropped, s (0 while flagged).
     unflagged_for: [f64; LEGS],
+    /// Lengths of the foot's last [`STANCE_HISTORY`] stances, s (0: none yet), cyclic.
+    stances: [[f64; STANCE_HISTORY]; LEGS],
+    next_stance: [usize; LEGS],
     /// The last readings of each flagged foot, newest at `next - 1` (cyclic).
     recent: [[f64; UNLOAD_SAMPLES]; LEGS],
     /// How many entries of `recent` are this stance's readings (at most UNLOAD_SAMPLES).
@@ -54,7 +63,11 @@ impl StanceTracker {
         if !flag {
             self.unflagged_for[leg] += dt;
             if self.unflagged_for[leg] >= CHATTER_S {
-                self.flagged_for[leg] = None;
+                if let Some(t) = self.flagged_for[leg].take() {
+                    // The chatter window's samples after the drop are not stance.
+                    self.stances[leg][self.next_stance[leg]] = t - (self.unflagged_for[leg] - dt);
+                    self.next_stance[leg] = (self.next_stance[leg] + 1) % STANCE_HISTORY;
+                }
                 self.filled[leg] = 0;
             } else if let Some(t) = &mut self.flagged_for[leg] {
                 *t += dt;
@@ -72,7 +85,13 @@ impl StanceTracker {
         self.recent[leg][self.next[leg]] = force;
         self.next[leg] = (self.next[leg] + 1) % UNLOAD_SAMPLES;
         self.filled[leg] = (self.filled[leg] + 1).min(UNLOAD_SAMPLES);
-        if flagged_for < cfg.settle_time || unloading {
+        let longest = self.stances[leg].iter().fold(0.0, |a: f64, &b| a.max(b));
+        let settle = if longest > 0.0 {
+            cfg.settle_time.min(cfg.settle_fraction * longest)
+        } else {
+            cfg.settle_time
+        };
+        if flagged_for < settle || unloading {
             return 0.0;
         }
         force_weight(true, force, cfg)
@@ -111,6 +130,75 @@ mod tests {
         assert_eq!(t.weight(0, true, 60.0, DT, &cfg), 0.0);
         // Other feet are their own.
         assert_eq!(t.weight(1, true, 60.0, DT, &cfg), 0.0);
+    }
+
+    /// Keeps foot 0 flagged for `more` samples after its last landing's 100, then lifts it
+    /// off for 30 ms before each of `bounces` 10 ms touches and once more, and returns the
+    /// weights of its next landing.
+    fn land_again(t: &mut StanceTracker, cfg: &LegConfig, more: usize, bounces: usize) -> Vec<f64> {
+        let mut flag = |on: bool, samples: usize| {
+            for _ in 0..samples {
+                t.weight(0, on, if on { 60.0 } else { 0.0 }, DT, cfg);
+            }
+        };
+        flag(true, more);
+        for _ in 0..bounces {
+            flag(false, 30);
+            flag(true, 10);
+        }
+        flag(false, 30);
+        (0..100).map(|_| t.weight(0, true, 60.0, DT, cfg)).collect()
+    }
+
+    /// Samples before the first full weight.
+    fn settling(weights: &[f64]) -> usize {
+        weights
+            .iter()
+            .position(|&w| w == 1.0)
+            .unwrap_or(weights.len())
+    }
+
+    #[test]
+    fn a_short_stance_settles_for_a_fraction_of_it() {
+        let cfg = LegConfig {
+            settle_time: 0.08,
+            settle_fraction: 0.4,
+            unload_drop: 8.0,
+            ..LegConfig::default()
+        };
+        let mut t = StanceTracker::default();
+        // No stance seen yet: the whole settle time.
+        let first: Vec<f64> = (0..100)
+            .map(|_| t.weight(0, true, 60.0, DT, &cfg))
+            .collect();
+        assert!(
+            (79..=81).contains(&settling(&first)),
+            "{}",
+            settling(&first)
+        );
+        // After a 0.14 s stance (a 0.3 s trot): 0.4 * 0.14 = 56 ms.
+        let fast = land_again(&mut t, &cfg, 40, 0);
+        assert!((55..=57).contains(&settling(&fast)), "{}", settling(&fast));
+        // After a 0.21 s stance (the default trot): 84 ms, so the settle time's 80 ms.
+        let slow = land_again(&mut t, &cfg, 110, 0);
+        assert!((79..=81).contains(&settling(&slow)), "{}", settling(&slow));
+        // A 0.21 s stance and a 10 ms bounce: the longest counts, still 80 ms.
+        let bounced = land_again(&mut t, &cfg, 110, 1);
+        assert!(
+            (79..=81).contains(&settling(&bounced)),
+            "{}",
+            settling(&bounced)
+        );
+        // Once every remembered stance is 0.14 s, 56 ms again.
+        for _ in 0..STANCE_HISTORY - 1 {
+            land_again(&mut t, &cfg, 40, 0);
+        }
+        let fast_again = land_again(&mut t, &cfg, 40, 0);
+        assert!(
+            (55..=57).contains(&settling(&fast_again)),
+            "{}",
+            settling(&fast_again)
+        );
     }
 
     #[test]
