@@ -98,12 +98,22 @@ const PAPER_A_NOT_REPRODUCED: [&str; 5] = [
     "terrain-vmc's roll deviation is below zmp's in region 4",
 ];
 
-/// Paper B over two seeds: each seed's tables in `seed-<N>/`, their spread in summary.json.
+/// A results document with hand-written prose around paper B's blocks.
+const RESULTS_DOC: &str = "# Results\n\nProse before.\n\n\
+<!-- kennel reproduce paper-b summary -->\nstale\n<!-- end kennel reproduce -->\n\n\
+Prose between.\n\n\
+<!-- kennel reproduce paper-b seed 3 -->\nstale\n<!-- end kennel reproduce -->\n\n\
+Prose after.\n";
+
+/// Paper B over two seeds: each seed's tables in `seed-<N>/`, their spread in summary.json,
+/// and both written into a results document between its markers (`--results-doc`).
 #[test]
 fn paper_b_quick_reproduction_over_two_seeds_bears_out_its_findings() {
     let scratch = Scratch::new("reproduce-b");
     let out_dir = scratch.0.join("results");
     let out_arg = out_dir.to_str().expect("utf-8");
+    std::fs::create_dir_all(scratch.0.join("doc")).expect("doc dir");
+    let doc = scratch.write("doc/results.md", RESULTS_DOC);
     let out = kennel(&[
         "reproduce",
         "paper-b",
@@ -112,8 +122,29 @@ fn paper_b_quick_reproduction_over_two_seeds_bears_out_its_findings() {
         "2,3",
         "--out",
         out_arg,
+        "--results-doc",
+        doc.to_str().expect("utf-8"),
     ]);
     assert!(out.status.success(), "{}", text(&out));
+    let written = std::fs::read_to_string(&doc).expect("results doc");
+    assert!(!written.contains("stale"), "{written}");
+    for prose in ["Prose before.", "Prose between.", "Prose after."] {
+        assert!(written.contains(prose), "{written}");
+    }
+    assert!(
+        written.contains("| figure | seed 2 | seed 3 |"),
+        "{written}"
+    );
+    assert!(written.contains("## Paper B (seed 3, quick)"), "{written}");
+    assert!(
+        written.contains("](results/paper-b/orientation.svg)"),
+        "{written}"
+    );
+    let plot = doc
+        .parent()
+        .expect("dir")
+        .join("results/paper-b/orientation.svg");
+    assert!(plot.exists(), "{}", plot.display());
     for seed in [2, 3] {
         let dir = out_dir.join(format!("seed-{seed}"));
         let json = check_results(&dir);

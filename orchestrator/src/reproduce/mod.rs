@@ -2,6 +2,7 @@
 //! every run, and writes the paper's tables (markdown and JSON, beside the paper's numbers),
 //! its plots (SVG) and whether each of its findings holds here, into a results folder.
 
+mod doc;
 mod experiment;
 mod paper_a;
 mod paper_b;
@@ -53,6 +54,12 @@ pub struct ReproduceArgs {
     /// Analyse the recordings already in the results folder instead of running again.
     #[arg(long)]
     pub from_recordings: bool,
+    /// Also write the tables into FILE (e.g. docs/results.md) between its
+    /// `<!-- kennel reproduce <paper> summary -->` / `<!-- kennel reproduce <paper> seed N -->`
+    /// and `<!-- end kennel reproduce -->` markers, and copy that seed's plots to
+    /// `results/<paper>/` beside it. The text around the markers is left alone.
+    #[arg(long, value_name = "FILE")]
+    pub results_doc: Option<PathBuf>,
 }
 
 /// One of a paper's claims, and whether our runs bear it out.
@@ -101,17 +108,27 @@ pub fn run(args: ReproduceArgs) -> Result<()> {
     if let Some(s) = args.seed.iter().find(|s| !seen.insert(**s)) {
         bail!("--seed: seed {s} is given twice");
     }
+    if let Some(doc) = &args.results_doc
+        && !doc.is_file()
+    {
+        bail!("--results-doc {}: no such file", doc.display());
+    }
     if let [seed] = args.seed[..] {
         // One seed: its tables at the top of the results folder.
-        reproduce_seed(&args, seed, &out)?;
+        let outcome = reproduce_seed(&args, seed, &out)?;
+        if let Some(doc) = &args.results_doc {
+            doc::update(doc, args.paper.name(), None, &[outcome.report])?;
+        }
         return Ok(());
     }
     let mut figures = Vec::new();
     let mut findings = Vec::new();
+    let mut reports = Vec::new();
     for &seed in &args.seed {
         let outcome = reproduce_seed(&args, seed, &out.join(format!("seed-{seed}")))?;
-        figures.push(outcome.0);
-        findings.push(outcome.1);
+        figures.push(outcome.figures);
+        findings.push(outcome.findings);
+        reports.push(outcome.report);
     }
     let views: Vec<&[Finding]> = findings.iter().map(Vec::as_slice).collect();
     let summary = seeds::summarize(args.paper.name(), &args.seed, &figures, &views);
@@ -129,16 +146,23 @@ pub fn run(args: ReproduceArgs) -> Result<()> {
         md_path.display(),
         json_path.display()
     );
+    if let Some(doc) = &args.results_doc {
+        doc::update(doc, args.paper.name(), Some(&markdown), &reports)?;
+    }
     Ok(())
 }
 
+/// What one seed's reproduction gives back: its headline figures, its findings, and its
+/// tables and plots.
+struct SeedOutcome {
+    figures: Vec<seeds::Figure>,
+    findings: Vec<Finding>,
+    report: doc::SeedReport,
+}
+
 /// One seed's reproduction into `out`: runs (or reads) its recordings, writes its tables and
-/// plots, and returns its figures and findings.
-fn reproduce_seed(
-    args: &ReproduceArgs,
-    seed: u64,
-    out: &Path,
-) -> Result<(Vec<seeds::Figure>, Vec<Finding>)> {
+/// plots, and returns what it found.
+fn reproduce_seed(args: &ReproduceArgs, seed: u64, out: &Path) -> Result<SeedOutcome> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let experiments = match args.paper {
         Paper::PaperA => paper_a::experiments(seed, args.quick)?,
@@ -198,7 +222,15 @@ fn reproduce_seed(
             .join(", "),
         out.display()
     );
-    Ok((figures, findings))
+    Ok(SeedOutcome {
+        figures,
+        findings,
+        report: doc::SeedReport {
+            seed,
+            markdown,
+            plots,
+        },
+    })
 }
 
 type Report = (String, String, (usize, usize), Vec<PathBuf>);
