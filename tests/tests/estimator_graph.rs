@@ -133,26 +133,14 @@ fn a_faster_trot_keeps_enough_stance_for_leg_odometry() {
     let scratch = Scratch::new("accuracy-fast-trot");
     let graph = scratch.write(
         "g.toml",
-        r#"clock = "lockstep"
-duration_s = 20.0
-seed = 1
-[[node]]
-name = "plant"
-kind = "sim_plant"
-rate_hz = 1000.0
-[[node]]
-name = "estimator"
-kind = "estimator"
-rate_hz = 1000.0
-[[node]]
-name = "controller"
-kind = "controller"
-rate_hz = 500.0
-[node.params]
-variant = "vmc"
-[node.params.vmc]
-gait_period = 0.3
-"#,
+        &stack_graph(
+            20.0,
+            1,
+            "a1",
+            "",
+            "vmc",
+            "[node.params.vmc]\ngait_period = 0.3\n",
+        ),
     );
     let rows = table1(&graph);
     // Measured: X 0.0092 m, pitch 0.0023 rad, settling for 0.4 of the stance; with the fixed
