@@ -83,6 +83,8 @@ pub fn update(
         .unwrap_or(Path::new("."))
         .join("results")
         .join(paper);
+    // Copied only once every block is in place, so a refused document leaves nothing behind.
+    let mut plots_from = None;
     for s in seeds {
         let block = format!("seed {}", s.seed);
         let mut body = demote(&s.markdown);
@@ -95,20 +97,12 @@ pub fn update(
         let Some(new) = splice(&doc, &marker(paper, &block), &body).map_err(bad)? else {
             continue;
         };
-        if filled.iter().any(|f| f.starts_with("seed")) {
+        if plots_from.is_some() {
             bail!(bad(format!(
                 "more than one seed block for {paper}: its plots have one folder"
             )));
         }
-        std::fs::create_dir_all(&plot_dir)
-            .with_context(|| format!("creating {}", plot_dir.display()))?;
-        for p in &s.plots {
-            if let Some(name) = p.file_name() {
-                let to = plot_dir.join(name);
-                std::fs::copy(p, &to)
-                    .with_context(|| format!("copying {} to {}", p.display(), to.display()))?;
-            }
-        }
+        plots_from = Some(&s.plots);
         doc = new;
         filled.push(block);
     }
@@ -124,6 +118,17 @@ pub fn update(
         bail!(bad(format!(
             "none of this run's blocks is marked ({wanted})"
         )));
+    }
+    if let Some(plots) = plots_from {
+        std::fs::create_dir_all(&plot_dir)
+            .with_context(|| format!("creating {}", plot_dir.display()))?;
+        for p in plots {
+            if let Some(name) = p.file_name() {
+                let to = plot_dir.join(name);
+                std::fs::copy(p, &to)
+                    .with_context(|| format!("copying {} to {}", p.display(), to.display()))?;
+            }
+        }
     }
     std::fs::write(doc_path, doc).with_context(|| format!("writing {}", doc_path.display()))?;
     println!(
@@ -182,6 +187,24 @@ mod tests {
             "{msg}"
         );
         assert_eq!(std::fs::read_to_string(&path).expect("read"), "# Results\n");
+        // A closed summary block but an unclosed seed block: refused, no plot copied.
+        let text = format!(
+            "{}\nold\n{END}\n{}\nno end\n",
+            marker("paper-a", "summary"),
+            marker("paper-a", "seed 2")
+        );
+        std::fs::write(&path, &text).expect("write");
+        let plot = dir.join("plot.svg");
+        std::fs::write(&plot, "<svg/>").expect("plot");
+        let seed = SeedReport {
+            seed: 2,
+            markdown: "# t\n- [plot.svg](plot.svg)\n".into(),
+            plots: vec![plot],
+        };
+        let err = update(&path, "paper-a", Some("# t\nbody"), &[seed]).expect_err("unclosed");
+        assert!(format!("{err:#}").contains("paper-a seed 2"), "{err:#}");
+        assert_eq!(std::fs::read_to_string(&path).expect("read"), text);
+        assert!(!dir.join("results").exists());
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
