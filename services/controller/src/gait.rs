@@ -136,9 +136,64 @@ impl Gait {
     }
 }
 
+/// Early touch-down: a foot past `after` of its swing (0..1) that senses contact has landed
+/// (the ground is higher than predicted). It supports the body from then until its scheduled
+/// stance, so the swing law does not pull a landed foot along the rest of its spline and
+/// lift it off again. Latched per swing; `after` >= 1 keeps the contacts purely scheduled.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct EarlyTouchdown {
+    touched: [bool; LEGS],
+}
+
+impl EarlyTouchdown {
+    /// This tick's support legs: scheduled stance, or landed early.
+    pub fn support(&mut self, gait: &Gait, contact: &[bool; LEGS], after: f64) -> [bool; LEGS] {
+        let scheduled = gait.stance();
+        for (i, touched) in self.touched.iter_mut().enumerate() {
+            if scheduled[i] {
+                *touched = false;
+            } else if contact[i] && gait.swing_progress(i) > after {
+                *touched = true;
+            }
+        }
+        std::array::from_fn(|i| scheduled[i] || self.touched[i])
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_late_swing_contact_supports_until_the_scheduled_stance() {
+        let mut gait = Gait::trot();
+        gait.start();
+        let mut early = EarlyTouchdown::default();
+        let swinging = |g: &Gait| (0..LEGS).find(|&i| !g.is_stance(i)).expect("a swing leg");
+        let leg = swinging(&gait);
+        let mut contact = [true; LEGS];
+        contact[leg] = false;
+        // Contact early in the swing is a scuff, not a landing.
+        let mut scuff = contact;
+        scuff[leg] = true;
+        assert!(!early.support(&gait, &scuff, 0.5)[leg]);
+        // Late in the swing it is a landing, and it stays one after the contact flickers.
+        while gait.swing_progress(leg) <= 0.6 {
+            gait.advance(0.005);
+        }
+        assert!(early.support(&gait, &scuff, 0.5)[leg]);
+        assert!(early.support(&gait, &contact, 0.5)[leg]);
+        assert!(!EarlyTouchdown::default().support(&gait, &scuff, 1.0)[leg]);
+        // Through the scheduled stance and into the next swing the latch is gone.
+        while !gait.is_stance(leg) {
+            gait.advance(0.005);
+        }
+        assert!(early.support(&gait, &contact, 0.5)[leg]);
+        while gait.is_stance(leg) {
+            gait.advance(0.005);
+        }
+        assert!(!early.support(&gait, &contact, 0.5)[leg]);
+    }
 
     #[test]
     fn trot_alternates_diagonal_pairs() {

@@ -118,9 +118,10 @@ fn run_with(
 
 /// The walking checks shared with tests/walk.rs: no fall, `min_distance` covered at a cruise
 /// speed of 0.3-0.5 m/s, no QP fallback, and every foot lifting off at least once per gait
-/// cycle (slack max(5, cycles / 10)). Unlike vmc, these variants' rear feet bounce at
-/// touch-down on rough ground and slopes (up to 1.6x the cycles for hp on the slope, see
-/// docs/papers.md): the upper bound only rules out hopping in place.
+/// cycle (slack max(5, cycles / 10)) and at most 1.5 times per cycle. A foot that lands in
+/// the last tenth of its swing supports the body at once (`early_contact_after`); without
+/// that, hp's rear feet bounced at touch-down on paper-b-slope, 225 and 216 lift-offs in 122
+/// cycles (docs/papers.md). With it the most is hp's 175.
 fn check_walk(name: &str, r: &WalkResult, p: &SawbcParams, seconds: f64, min_distance: f64) {
     assert!(r.fell_at.is_none(), "{name} fell: {r:?}");
     assert!(
@@ -140,7 +141,7 @@ fn check_walk(name: &str, r: &WalkResult, p: &SawbcParams, seconds: f64, min_dis
     assert!(
         r.liftoffs
             .iter()
-            .all(|&n| n + slack >= cycles && n <= 2 * cycles),
+            .all(|&n| n + slack >= cycles && 2 * n <= 3 * cycles),
         "{name}: lift-offs {:?} for {cycles} cycles",
         r.liftoffs
     );

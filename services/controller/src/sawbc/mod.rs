@@ -5,7 +5,9 @@
 //! T_com,d = M Ẍ_d + D Ė + (K_0 + K_v) E + T_g on the trunk, the whole-body QP over
 //! [a, F] ([`wbc_qp`]) with the friction pyramid in the support-plane frame, stance torques
 //! τ = -J^T R^T F, swing feet on an impedance K_sw = K_sw,0 + K_sw,v to the gait's swing
-//! spline. docs/papers.md "Controller: paper B" gives each formula and reading.
+//! spline. The stance legs are the gait's, plus feet that landed in the last tenth of their
+//! swing ([`crate::gait::EarlyTouchdown`]). docs/papers.md "Controller: paper B" gives each
+//! formula and reading.
 
 pub mod observer;
 pub mod params;
@@ -18,7 +20,7 @@ use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, TerrainAss
 
 use crate::diagnostics::{self, LegDiagnostics, TrunkDiagnostics};
 use crate::error::ControllerError;
-use crate::gait::Gait;
+use crate::gait::{EarlyTouchdown, Gait};
 use crate::ground::GroundPlane;
 use crate::input::ControlInput;
 use crate::leg_command::{swing_joint_targets, write_leg};
@@ -50,6 +52,7 @@ pub struct Sawbc {
     mode: StiffnessMode,
     mass: f64,
     gait: Gait,
+    early: EarlyTouchdown,
     qp: WbcQp,
     profile: SwingProfile,
     anchor: Option<Anchor>,
@@ -144,6 +147,7 @@ impl Sawbc {
             mode,
             mass,
             gait,
+            early: EarlyTouchdown::default(),
             qp,
             profile: SwingProfile::new(),
             anchor: None,
@@ -299,7 +303,10 @@ impl Sawbc {
         let rh = r_head.into_inner();
 
         // Feet, the support plane and the trunk references on it.
-        let stance = self.gait.stance();
+        let scheduled = self.gait.stance();
+        let stance = self
+            .early
+            .support(&self.gait, &input.contact, p.early_contact_after);
         let mut foot_b = [Vector3::zeros(); LEGS];
         let mut foot_w = [Vector3::zeros(); LEGS];
         for leg in Leg::ALL {
@@ -467,7 +474,7 @@ impl Sawbc {
                 foot: &foot_w[i],
                 force: &qp.forces[i],
                 phase: self.gait.leg_phase(i),
-                stance: stance[i],
+                stance: scheduled[i],
             };
             diagnostics::write_leg(&mut diagnostics, i, &leg_diagnostics);
         }

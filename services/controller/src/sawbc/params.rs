@@ -99,6 +99,9 @@ pub struct SawbcParams {
     pub stance_joint_kd: f64,
     /// Time constant of the ground-plane slope filter ([`crate::ground::GroundPlane`]), s.
     pub ground_time_constant: f64,
+    /// A swing foot sensing contact after this swing progress (0..1) counts as landed
+    /// ([`crate::gait::EarlyTouchdown`]); 1 or more: never (purely scheduled contacts).
+    pub early_contact_after: f64,
     pub qp: WbcQpParams,
 }
 
@@ -142,6 +145,7 @@ impl Default for SawbcParams {
             swing_joint_kd: 2.0,
             stance_joint_kd: 0.8,
             ground_time_constant: 0.2,
+            early_contact_after: 0.9,
             qp: WbcQpParams::default(),
         }
     }
@@ -195,6 +199,7 @@ impl SawbcParams {
                 self.swing_joint_kd,
                 self.stance_joint_kd,
                 self.ground_time_constant,
+                self.early_contact_after,
             ],
         ];
         if all.iter().any(|s| s.iter().any(|v| !v.is_finite())) {
@@ -240,6 +245,9 @@ impl SawbcParams {
             .any(|v| *v < 0.0)
         {
             return bad("gamma / b_ext / leaks / observer_gain", "must be >= 0");
+        }
+        if self.early_contact_after < 0.0 {
+            return bad("early_contact_after", "must be >= 0");
         }
         if self.ground_time_constant <= 0.0 {
             return bad("ground_time_constant", "must be > 0");

@@ -30,7 +30,7 @@ use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, TerrainAss
 
 use crate::diagnostics::{self, LegDiagnostics, TrunkDiagnostics};
 use crate::error::ControllerError;
-use crate::gait::Gait;
+use crate::gait::{EarlyTouchdown, Gait};
 use crate::ground::GroundPlane;
 use crate::input::ControlInput;
 use crate::leg_command::{swing_joint_targets, write_leg};
@@ -70,8 +70,7 @@ pub struct Zmp {
     swing_start: [Vector3<f64>; LEGS],
     foothold: [Vector3<f64>; LEGS],
     last: Option<ZmpDistribution>,
-    /// Legs that touched down before their scheduled stance (latched for that swing).
-    touched: [bool; LEGS],
+    early: EarlyTouchdown,
 }
 
 fn clamp3(v: Vector3<f64>, limit: &[f64; 3]) -> Vector3<f64> {
@@ -100,7 +99,7 @@ impl Zmp {
             swing_start: [Vector3::zeros(); LEGS],
             foothold: [Vector3::zeros(); LEGS],
             last: None,
-            touched: [false; LEGS],
+            early: EarlyTouchdown::default(),
             params,
         })
     }
@@ -216,17 +215,10 @@ impl Zmp {
 
         // Feet, and the support plane through their last stance points.
         let scheduled = self.gait.stance();
-        // Early touch-down: a foot in the second half of its swing that senses contact has
-        // landed (a slope or bump higher than the plane predicted). It supports the body from
-        // then until its scheduled stance, and its point re-fits the plane at once.
-        for (i, touched) in self.touched.iter_mut().enumerate() {
-            if scheduled[i] {
-                *touched = false;
-            } else if input.contact[i] && self.gait.swing_progress(i) > p.early_contact_after {
-                *touched = true;
-            }
-        }
-        let stance: [bool; LEGS] = std::array::from_fn(|i| scheduled[i] || self.touched[i]);
+        // A foot that landed early supports the body, and its point re-fits the plane at once.
+        let stance = self
+            .early
+            .support(&self.gait, &input.contact, p.early_contact_after);
         let mut foot_b = [Vector3::zeros(); LEGS];
         let mut foot_w = [Vector3::zeros(); LEGS];
         for leg in Leg::ALL {
