@@ -10,6 +10,7 @@
 pub mod config;
 pub mod contact;
 pub mod error;
+pub mod joint_stop;
 pub mod plant;
 pub mod push;
 pub mod sensors;

@@ -4,6 +4,7 @@
 
 use crate::contact::ContactOutput;
 use crate::error::ConfigError;
+use crate::joint_stop::JointStop;
 use crate::sensors::{EncoderSample, FootContactSample, GpsSample, ImuSample};
 use crate::{N_FEET, N_JOINTS, PlantWorld, PlantWorldConfig};
 use nalgebra::{SVector, UnitQuaternion, Vector3};
@@ -72,6 +73,10 @@ pub struct PhysicsConfig {
     /// (gear ratio about 9) add about 0.01, the Menagerie's value; without it the light calf
     /// makes the explicit PD and friction terms unstable at millisecond substeps.
     pub armature: f64,
+    /// The joints' end stops at the URDF's position limits ([`crate::joint_stop`]): stiffness,
+    /// N m / rad past the limit (0: no stops), and damping, N m s / rad.
+    pub joint_stop_stiffness: f64,
+    pub joint_stop_damping: f64,
 }
 
 impl Default for PhysicsConfig {
@@ -82,6 +87,10 @@ impl Default for PhysicsConfig {
             safe_mode_damping: 4.0,
             passive_joints: true,
             armature: 0.01,
+            // Stable at the 0.5 ms substep: the calf's ~0.015 kg m² about the knee gives
+            // ~260 rad/s against a limit of 4000 rad/s.
+            joint_stop_stiffness: 1000.0,
+            joint_stop_damping: 5.0,
         }
     }
 }
@@ -106,6 +115,9 @@ pub struct Plant {
     time: f64,
     substeps: u32,
     effort_limit: [f64; N_JOINTS],
+    lower_limit: [f64; N_JOINTS],
+    upper_limit: [f64; N_JOINTS],
+    stop: JointStop,
     /// Last applied joint torque (after clamping), N m.
     applied_torque: Vec12,
     /// World-frame base acceleration averaged over the last tick (velocity change / tick), as
@@ -150,6 +162,21 @@ impl Plant {
                 reason: "must be zero or positive".into(),
             });
         }
+        let stop = JointStop {
+            stiffness: physics.joint_stop_stiffness,
+            damping: physics.joint_stop_damping,
+        };
+        for (field, v) in [
+            ("physics.joint_stop_stiffness", stop.stiffness),
+            ("physics.joint_stop_damping", stop.damping),
+        ] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(ConfigError::Invalid {
+                    field: field.into(),
+                    reason: "must be zero or positive".into(),
+                });
+            }
+        }
         let mut model = model;
         model.set_armature([physics.armature; N_JOINTS]);
         let mut world_config = world_config.clone();
@@ -158,6 +185,7 @@ impl Plant {
         let world = PlantWorld::new(&world_config, tick_dt)?;
         let state = initial_state(&model, &world, initial);
         let effort_limit = model.effort_limits();
+        let model_limits = (model.lower_limits(), model.upper_limits());
         let mut plant = Self {
             model,
             world,
@@ -171,6 +199,9 @@ impl Plant {
             time: 0.0,
             substeps: substeps as u32,
             effort_limit,
+            lower_limit: model_limits.0,
+            upper_limit: model_limits.1,
+            stop,
             applied_torque: Vec12::zeros(),
             base_acc_world: Vector3::zeros(),
             contacts: [ContactOutput::default(); N_FEET],
@@ -246,7 +277,17 @@ impl Plant {
             let about_origin = push_moment + self.state.base_pos.cross(&push_force);
             ext.add_wrench(BodyId::BASE, push_force, about_origin);
         }
-        let total = tau + self.model.passive_torques(&self.state.qd, &self.passive);
+        let mut total = tau + self.model.passive_torques(&self.state.qd, &self.passive);
+        for j in 0..N_JOINTS {
+            let (q, qd) = (self.state.q[j], self.state.qd[j]);
+            // Inside the range nothing is added, so a run that never reaches a stop is the
+            // same to the last bit as one without stops.
+            if !(self.lower_limit[j]..=self.upper_limit[j]).contains(&q) {
+                total[j] += self
+                    .stop
+                    .torque(q, qd, self.lower_limit[j], self.upper_limit[j]);
+            }
+        }
         let acc = self.model.forward_dynamics(&self.state, &total, &ext);
         self.state = robot_model::integrate_semi_implicit(&self.state, &acc, dt);
         self.time += dt;

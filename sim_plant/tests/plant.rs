@@ -1,5 +1,6 @@
 //! The plant as a whole: a dropped A1 settles under a joint PD stand on every scenario, the
-//! same seed gives identical outputs, and a bad command puts it in its safe damping mode.
+//! same seed gives identical outputs, a bad command puts it in its safe damping mode, and the
+//! joints stop at their limits.
 
 use robot_model::RobotModel;
 use sim_plant::terrain::{Scenario, TerrainConfig};
@@ -166,6 +167,59 @@ fn commanded_torque_is_clamped_to_the_effort_limit() {
     for (t, l) in p.applied_torque().iter().zip(limits) {
         assert!(t.abs() <= l + 1e-12, "{t} exceeds {l}");
     }
+}
+
+/// Standing, the front-right knee is driven hard towards straight (q_des = -0.2 rad, past its
+/// -0.916 rad limit) for 1 s: the end stop holds it near the limit. Without stops the same
+/// command straightens it far past it.
+#[test]
+fn a_knee_driven_past_its_limit_stops_there() {
+    let knee_limit = model().upper_limits()[2];
+    let run = |physics: PhysicsConfig| {
+        let mut p = Plant::new(
+            model(),
+            &world(Scenario::Flat, 1),
+            physics,
+            &InitialState::default(),
+            TICK,
+        )
+        .expect("plant builds");
+        let mut command = stand();
+        command.q_des[2] = -0.2;
+        let mut straightest = f64::NEG_INFINITY;
+        for _ in 0..1000 {
+            p.advance(Some(&command));
+            straightest = straightest.max(p.state().q[2]);
+        }
+        straightest
+    };
+    let with_stops = run(PhysicsConfig::default());
+    // 33.5 N m of effort against 1000 N m/rad: at most ~0.034 rad past the limit.
+    assert!(with_stops < knee_limit + 0.04, "knee reached {with_stops}");
+    let without = run(PhysicsConfig {
+        joint_stop_stiffness: 0.0,
+        joint_stop_damping: 0.0,
+        ..PhysicsConfig::default()
+    });
+    assert!(without > knee_limit + 0.3, "knee reached {without}");
+}
+
+#[test]
+fn a_negative_joint_stop_is_refused_naming_the_field() {
+    let physics = PhysicsConfig {
+        joint_stop_damping: -1.0,
+        ..PhysicsConfig::default()
+    };
+    let e = Plant::new(
+        model(),
+        &world(Scenario::Flat, 0),
+        physics,
+        &InitialState::default(),
+        TICK,
+    )
+    .err()
+    .expect("negative damping");
+    assert!(e.to_string().contains("physics.joint_stop_damping"), "{e}");
 }
 
 #[test]

@@ -121,7 +121,7 @@ fn run_with(
 /// cycle (slack max(5, cycles / 10)) and at most 1.5 times per cycle. A foot that lands in
 /// the last tenth of its swing supports the body at once (`early_contact_after`); without
 /// that, hp's rear feet bounced at touch-down on paper-b-slope, 225 and 216 lift-offs in 122
-/// cycles (docs/papers.md). With it the most is hp's 175.
+/// cycles (docs/papers.md). With it, and with the plant's joint end stops, the most is 138.
 fn check_walk(name: &str, r: &WalkResult, p: &SawbcParams, seconds: f64, min_distance: f64) {
     assert!(r.fell_at.is_none(), "{name} fell: {r:?}");
     assert!(
