@@ -13,14 +13,16 @@ pub struct JointStop {
 }
 
 impl JointStop {
-    /// Torque of the stops on a joint at `q` moving at `qd` with range [`lower`, `upper`].
-    pub fn torque(&self, q: f64, qd: f64, lower: f64, upper: f64) -> f64 {
+    /// Torque of the stops on a joint at `q` moving at `qd` with range [`lower`, `upper`];
+    /// `None` inside the range, where nothing is to be added (so a run that never reaches a
+    /// stop is the same to the last bit as one without stops).
+    pub fn torque(&self, q: f64, qd: f64, lower: f64, upper: f64) -> Option<f64> {
         if q > upper {
-            -self.stiffness * (q - upper) - self.damping * qd.max(0.0)
+            Some(-self.stiffness * (q - upper) - self.damping * qd.max(0.0))
         } else if q < lower {
-            -self.stiffness * (q - lower) - self.damping * qd.min(0.0)
+            Some(-self.stiffness * (q - lower) - self.damping * qd.min(0.0))
         } else {
-            0.0
+            None
         }
     }
 }
@@ -36,18 +38,20 @@ mod tests {
 
     #[test]
     fn acts_only_past_the_range_and_pushes_back_into_it() {
-        assert_eq!(STOP.torque(-1.5, 3.0, -2.7, -0.9), 0.0);
-        assert_eq!(STOP.torque(-0.9, 3.0, -2.7, -0.9), 0.0);
+        assert_eq!(STOP.torque(-1.5, 3.0, -2.7, -0.9), None);
+        assert_eq!(STOP.torque(-0.9, 3.0, -2.7, -0.9), None);
+        let torque = |q, qd| STOP.torque(q, qd, -2.7, -0.9).expect("past a limit");
         // 0.1 rad past the upper limit, moving out at 2 rad/s: spring and damper push back.
-        assert!((STOP.torque(-0.8, 2.0, -2.7, -0.9) - (-100.0 - 10.0)).abs() < 1e-9);
+        assert!((torque(-0.8, 2.0) - (-100.0 - 10.0)).abs() < 1e-9);
         // Past the lower limit the push is upwards.
-        assert!((STOP.torque(-2.8, -2.0, -2.7, -0.9) - (100.0 + 10.0)).abs() < 1e-9);
+        assert!((torque(-2.8, -2.0) - (100.0 + 10.0)).abs() < 1e-9);
     }
 
     #[test]
     fn the_damper_does_not_hold_a_joint_leaving_the_stop() {
         // Moving back into the range: the spring alone.
-        assert!((STOP.torque(-0.8, -2.0, -2.7, -0.9) + 100.0).abs() < 1e-9);
-        assert!((STOP.torque(-2.8, 2.0, -2.7, -0.9) - 100.0).abs() < 1e-9);
+        let torque = |q, qd| STOP.torque(q, qd, -2.7, -0.9).expect("past a limit");
+        assert!((torque(-0.8, -2.0) + 100.0).abs() < 1e-9);
+        assert!((torque(-2.8, 2.0) - 100.0).abs() < 1e-9);
     }
 }

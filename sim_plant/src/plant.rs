@@ -280,12 +280,11 @@ impl Plant {
         let mut total = tau + self.model.passive_torques(&self.state.qd, &self.passive);
         for j in 0..N_JOINTS {
             let (q, qd) = (self.state.q[j], self.state.qd[j]);
-            // Inside the range nothing is added, so a run that never reaches a stop is the
-            // same to the last bit as one without stops.
-            if !(self.lower_limit[j]..=self.upper_limit[j]).contains(&q) {
-                total[j] += self
-                    .stop
-                    .torque(q, qd, self.lower_limit[j], self.upper_limit[j]);
+            if let Some(t) = self
+                .stop
+                .torque(q, qd, self.lower_limit[j], self.upper_limit[j])
+            {
+                total[j] += t;
             }
         }
         let acc = self.model.forward_dynamics(&self.state, &total, &ext);
