@@ -50,8 +50,62 @@ impl RobotModel {
             .ok_or(IkError::OutsideJointLimits { leg })
     }
 
+    /// Like [`RobotModel::inverse_kinematics_near`], but a target reachable only outside the
+    /// joint limits gets the exact solution clamped into them: of the solutions, the one that
+    /// needs the least clamping (then the one closest to `q_ref`). The posture is continuous as
+    /// the target crosses a limit, so a joint controller tracking it does not jump there.
+    /// Returns the angles and whether they were clamped. A target out of reach is still an
+    /// error.
+    pub fn inverse_kinematics_clamped(
+        &self,
+        leg: Leg,
+        foot_base: &Vector3<f64>,
+        q_ref: &Vector3<f64>,
+    ) -> Result<(Vector3<f64>, bool), IkError> {
+        match self.inverse_kinematics_near(leg, foot_base, q_ref) {
+            Ok(q) => return Ok((q, false)),
+            Err(IkError::OutsideJointLimits { .. }) => {}
+            Err(e) => return Err(e),
+        }
+        let (raw, n) = self.raw_solutions(leg, foot_base)?;
+        let limits = &self.limits[leg.first_joint()..leg.first_joint() + 3];
+        raw[..n]
+            .iter()
+            .map(|q| clamp_limits(q, limits))
+            .min_by(|(qa, va), (qb, vb)| {
+                va.total_cmp(vb).then_with(|| {
+                    (qa - q_ref)
+                        .norm_squared()
+                        .total_cmp(&(qb - q_ref).norm_squared())
+                })
+            })
+            .map(|(q, _)| (q, true))
+            .ok_or(IkError::Unreachable { leg })
+    }
+
     /// All solutions within limits (at most 4), in preference order.
     fn ik_candidates(
+        &self,
+        leg: Leg,
+        target: &Vector3<f64>,
+    ) -> Result<([Vector3<f64>; 4], usize), IkError> {
+        let (raw, n) = self.raw_solutions(leg, target)?;
+        let limits = &self.limits[leg.first_joint()..leg.first_joint() + 3];
+        let mut out = [Vector3::zeros(); 4];
+        let mut count = 0;
+        for q in &raw[..n] {
+            if let Some(q) = fit_limits(q, limits)
+                && !out[..count].iter().any(|o| (o - q).amax() < 1e-12)
+            {
+                out[count] = q;
+                count += 1;
+            }
+        }
+        Ok((out, count))
+    }
+
+    /// Every exact solution (at most 4), in preference order, ignoring the joint limits.
+    fn raw_solutions(
         &self,
         leg: Leg,
         target: &Vector3<f64>,
@@ -94,7 +148,6 @@ impl RobotModel {
         let n = a.hypot(b);
         let phi = b.atan2(a);
 
-        let limits = &self.limits[j0..j0 + 3];
         let mut out = [Vector3::zeros(); 4];
         let mut count = 0;
         let mut reachable = false;
@@ -116,13 +169,8 @@ impl RobotModel {
                 let vz = c.z - s3 * f.x + c3 * f.z;
                 // Ry(θ) turns the x-z angle by -θ.
                 let th2 = vz.atan2(vx) - gz.atan2(gx);
-                let q = [th1 * sign[0], th2 * sign[1], th3 * sign[2]];
-                if let Some(q) = fit_limits(q, limits)
-                    && !out[..count].iter().any(|o| (o - q).amax() < 1e-12)
-                {
-                    out[count] = q;
-                    count += 1;
-                }
+                out[count] = Vector3::new(th1 * sign[0], th2 * sign[1], th3 * sign[2]);
+                count += 1;
             }
         }
         if !reachable {
@@ -132,21 +180,45 @@ impl RobotModel {
     }
 }
 
+/// The multiples of 2π an angle may be shifted by to meet its limits.
+fn shifts(angle: f64) -> [f64; 5] {
+    let base = (angle + PI).rem_euclid(TAU) - PI;
+    [
+        base,
+        base + TAU,
+        base - TAU,
+        base + 2.0 * TAU,
+        base - 2.0 * TAU,
+    ]
+}
+
+/// Each angle shifted by 2π to its limits' nearest, then clamped into them, and the squared
+/// clamping distance.
+fn clamp_limits(q: &Vector3<f64>, limits: &[JointLimits]) -> (Vector3<f64>, f64) {
+    let mut out = Vector3::zeros();
+    let mut violation = 0.0;
+    for k in 0..3 {
+        let (lo, hi) = (limits[k].lower, limits[k].upper);
+        let (clamped, distance) = shifts(q[k])
+            .into_iter()
+            .map(|v| {
+                let c = v.clamp(lo, hi);
+                (c, (v - c).abs())
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap_or((q[k].clamp(lo, hi), f64::INFINITY));
+        out[k] = clamped;
+        violation += distance * distance;
+    }
+    (out, violation)
+}
+
 /// Shifts each angle by a multiple of 2π into its limits, if possible.
-fn fit_limits(q: [f64; 3], limits: &[JointLimits]) -> Option<Vector3<f64>> {
+fn fit_limits(q: &Vector3<f64>, limits: &[JointLimits]) -> Option<Vector3<f64>> {
     let mut out = Vector3::zeros();
     for k in 0..3 {
         let (lo, hi) = (limits[k].lower - LIMIT_TOL, limits[k].upper + LIMIT_TOL);
-        let base = (q[k] + PI).rem_euclid(TAU) - PI;
-        out[k] = [
-            base,
-            base + TAU,
-            base - TAU,
-            base + 2.0 * TAU,
-            base - 2.0 * TAU,
-        ]
-        .into_iter()
-        .find(|v| (lo..=hi).contains(v))?;
+        out[k] = shifts(q[k]).into_iter().find(|v| (lo..=hi).contains(v))?;
     }
     Some(out)
 }

@@ -95,6 +95,68 @@ fn inverse_kinematics_round_trip() {
     }
 }
 
+/// A target reachable only past a joint limit gets the exact solution clamped into the limits,
+/// continuously as the target crosses the limit; inside the limits it is the exact solution.
+#[test]
+fn clamped_inverse_kinematics_is_continuous_across_a_limit() {
+    for robot in ["a1", "paper-b"] {
+        let m = load(robot);
+        let leg = Leg::RR;
+        let j0 = leg.first_joint();
+        let limits = &m.joint_limits()[j0..j0 + 3];
+        // Straighten the knee from inside its range to 0.3 rad past its straightest angle,
+        // with the thigh fixed: the foot moves down and out of the reachable postures.
+        let knee_max = limits[2].upper;
+        let mut q = SVector::<f64, 12>::zeros();
+        q[j0 + 1] = 0.8;
+        let mut previous: Option<Vector3<f64>> = None;
+        let mut clamped_seen = false;
+        for step in 0..=120 {
+            let knee = knee_max - 0.3 + 0.6 * step as f64 / 120.0;
+            q[j0 + 2] = knee;
+            let p = m.foot_position_base(&q, leg);
+            let q_ref = Vector3::new(0.0, 0.8, knee_max - 0.3);
+            let (sol, clamped) = m
+                .inverse_kinematics_clamped(leg, &p, &q_ref)
+                .expect("in reach");
+            for k in 0..3 {
+                assert!(
+                    (limits[k].lower - 1e-9..=limits[k].upper + 1e-9).contains(&sol[k]),
+                    "{robot}: joint {k} = {} outside its limits",
+                    sol[k]
+                );
+            }
+            if knee <= knee_max - 1e-6 {
+                assert!(!clamped, "{robot}: knee {knee} is inside the range");
+                assert!(
+                    (sol - Vector3::new(0.0, 0.8, knee)).amax() < 1e-7,
+                    "{robot}: {sol}"
+                );
+            } else if knee > knee_max + 1e-6 {
+                assert!(clamped, "{robot}: knee {knee} is past the range");
+                assert!(
+                    (sol[2] - knee_max).abs() < 1e-12,
+                    "{robot}: knee held at its limit"
+                );
+                clamped_seen = true;
+            }
+            if let Some(prev) = previous {
+                assert!(
+                    (sol - prev).amax() < 0.02,
+                    "{robot}: posture jumps from {prev} to {sol} at knee {knee}"
+                );
+            }
+            previous = Some(sol);
+        }
+        assert!(clamped_seen);
+        let far = Vector3::new(0.0, -0.13, -0.9);
+        assert_eq!(
+            m.inverse_kinematics_clamped(leg, &far, &Vector3::zeros()),
+            Err(IkError::Unreachable { leg })
+        );
+    }
+}
+
 #[test]
 fn inverse_kinematics_errors() {
     let m = load("a1");

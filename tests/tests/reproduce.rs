@@ -183,10 +183,11 @@ fn paper_b_quick_reproduction_over_two_seeds_bears_out_its_findings() {
 }
 
 /// Paper B's claims not asserted (docs/results.md). On the estimate, on rugged ground, the
-/// fixed high stiffness (hp) holds the trunk best, on every axis. sawbc's yaw deviation beats
-/// sp's on every seed but by 0.3-1 %, too thin to assert, and sp recovers from the push faster
-/// than sawbc (1.19 s against 1.37 s over seeds 1-3). Asserted: sawbc recovers faster than hp
-/// (1.37 s against 1.73 s) and has a lower roll and pitch deviation than sp (9 % and 8 %).
+/// fixed high stiffness (hp) holds the trunk best, on every axis. sawbc's and sp's yaw
+/// deviations are equal within 1 % (sawbc lower on one seed of three), and sp recovers from
+/// the push faster than sawbc on the mean (1.23 s against 1.39 s over seeds 1-3). Asserted:
+/// sawbc recovers faster than hp (1.39 s against 1.92 s) and has a lower roll and pitch
+/// deviation than sp (7 % and 9 %).
 const PAPER_B_NOT_REPRODUCED: [&str; 5] = [
     "sawbc's roll deviation is below hp's",
     "sawbc's pitch deviation is below hp's",
