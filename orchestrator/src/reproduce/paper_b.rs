@@ -9,7 +9,7 @@ use super::series::{RunData, roll_pitch_yaw};
 use super::stats::{FallCheck, Spread, centred_mean, improvement};
 use super::{Finding, Reproduction};
 use crate::accuracy::PAPER_B_RMSE;
-use anyhow::Result;
+use anyhow::{Result, bail};
 use estimator::accuracy::{PoseSample, Table1Accumulator};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -22,8 +22,9 @@ const OURS: usize = 0;
 /// aftermath (full: well into the randomized section).
 const SLOPE_S: (f64, f64) = (55.0, 25.0);
 const RUGGED_S: (f64, f64) = (45.0, 20.0);
-/// Paper B's push: 100 N along +y for 0.2 s, here at this time (on the 0.2 rad ramp).
-const PUSH_AT_S: f64 = 12.0;
+/// Paper B's push: 100 N along +y for 0.2 s, on the 0.2 rad ramp, from this time plus a third
+/// of a gait cycle per seed (`push_start`).
+const PUSH_FROM_S: f64 = 12.0;
 const PUSH: (f64, f64) = (100.0, 0.2);
 /// Errors before this are the filter's start-up and the stand-up, s.
 const FROM_S: f64 = 3.0;
@@ -59,6 +60,8 @@ pub struct ErrorRow {
 pub struct VariantRun {
     pub variant: String,
     pub recording: String,
+    /// When the push started, s (from the recording).
+    pub push_at_s: f64,
     pub fall: FallCheck,
     /// Std of the roll, pitch, yaw error (true minus commanded) over the walk, degrees.
     pub orientation_std_deg: [f64; 3],
@@ -85,6 +88,23 @@ pub struct PaperB {
     pub findings: Vec<Finding>,
 }
 
+/// When the push starts in the runs of `seed`, s: 12 s, plus 0, 1/3 or 2/3 of sawbc's gait
+/// cycle for seeds 1, 2, 3 (and again from 4). **(choice)** The recovery depends strongly on
+/// the gait phase the push meets (which feet are in stance, how far into it). With the same
+/// start on every seed, the seeds only vary the sensor noise and sample one phase.
+pub fn push_start(seed: u64) -> f64 {
+    PUSH_FROM_S + ((seed + 2) % 3) as f64 * DEFAULT_STEP_PERIOD_S / 3.0
+}
+
+/// The first instant the plant applied a push, s, read back from the recording.
+fn recorded_push_start(data: &RunData) -> Result<f64> {
+    data.truth
+        .iter()
+        .find(|g| g.push_force.iter().any(|f| *f != 0.0))
+        .map(|g| g.header.sim_time_ns as f64 * 1e-9)
+        .ok_or_else(|| anyhow::anyhow!("{}: the recording has no push", data.path))
+}
+
 fn pick(quick: bool, (full, short): (f64, f64)) -> f64 {
     if quick { short } else { full }
 }
@@ -102,7 +122,7 @@ pub fn experiments(seed: u64, quick: bool) -> Result<Vec<Experiment>> {
         e.set("name", format!("paper-b-rugged-{variant}"));
         e.set_param("plant", &["terrain", "scenario"], "paper-b-rugged")?;
         let mut push = toml::Table::new();
-        push.insert("start".into(), PUSH_AT_S.into());
+        push.insert("start".into(), push_start(seed).into());
         push.insert("duration".into(), PUSH.1.into());
         push.insert(
             "force".into(),
@@ -157,7 +177,8 @@ fn table1(data: &RunData) -> Result<Vec<ErrorRow>> {
         .collect())
 }
 
-fn variant_run(i: usize, data: &RunData) -> VariantRun {
+fn variant_run(i: usize, data: &RunData) -> Result<VariantRun> {
+    let push_at = recorded_push_start(data)?;
     let rows = data.rows();
     let mut spread = [Spread::default(); 3];
     // (time after the push, roll error) from one gait cycle before the push to one after the
@@ -170,7 +191,7 @@ fn variant_run(i: usize, data: &RunData) -> VariantRun {
         for (s, v) in spread.iter_mut().zip(e) {
             s.push(v.to_degrees());
         }
-        let after_push = r.t - PUSH_AT_S;
+        let after_push = r.t - push_at;
         if (-2.0..0.0).contains(&after_push) {
             rocking = rocking.max(e[0].abs());
             if r.diagnostics.step_period > 0.0 {
@@ -181,9 +202,10 @@ fn variant_run(i: usize, data: &RunData) -> VariantRun {
             roll_after_push.push((after_push, e[0]));
         }
     }
-    VariantRun {
+    Ok(VariantRun {
         variant: VARIANTS[i].to_string(),
         recording: data.path.clone(),
+        push_at_s: push_at,
         fall: data.fall_check(),
         orientation_std_deg: spread.map(|s| s.std()),
         recovery_s: recovery_time(&gait_cycle_mean(&roll_after_push, step_period)),
@@ -191,7 +213,7 @@ fn variant_run(i: usize, data: &RunData) -> VariantRun {
         rocking_before_push_rad: rocking,
         paper_orientation_std_deg: PAPER_TABLE2[i],
         paper_recovery_s: PAPER_RECOVERY_S[i],
-    }
+    })
 }
 
 /// Roll error averaged over one gait cycle: [`centred_mean`] over the step period.
@@ -264,7 +286,7 @@ pub fn analyse(seed: u64, quick: bool, recordings: &[RunData]) -> Result<PaperB>
         .iter()
         .enumerate()
         .map(|(i, d)| variant_run(i, d))
-        .collect();
+        .collect::<Result<_>>()?;
     let speedup = |other: usize| {
         let ours = match (runs[other].recovery_s, runs[OURS].recovery_s) {
             (Some(theirs), Some(ours)) => improvement(theirs, ours),
@@ -346,9 +368,10 @@ impl Reproduction for PaperB {
                 r.error, r.unit, r.max, r.min, r.mean, r.rmse, r.paper_rmse
             );
         }
+        let push_at = self.runs.first().map_or(f64::NAN, |r| r.push_at_s);
         let _ = writeln!(
             md,
-            "\n## Table 2 on `paper-b-rugged` with the 100 N lateral push at {PUSH_AT_S} s\n\n\
+            "\n## Table 2 on `paper-b-rugged` with the 100 N lateral push at {push_at:.2} s\n\n\
              Std of the orientation error (true minus commanded) from t = {FROM_S} s, degrees. \
              Recovery: from the push's start until the roll error, averaged over one gait cycle, \
              stays within 0.02 rad (it must be inside over the last {SETTLED_S} s of the \
@@ -454,7 +477,11 @@ pub fn plot(out: &Path, recordings: &[RunData]) -> Result<Vec<PathBuf>> {
     plots::write_svg(&path, &panels)?;
     written.push(path);
 
-    let push_band = [(PUSH_AT_S, PUSH_AT_S + PUSH.1, "push".to_string())];
+    let push_at = match runs.first() {
+        Some(d) => recorded_push_start(d)?,
+        None => bail!("paper B: no rugged recordings to plot"),
+    };
+    let push_band = [(push_at, push_at + PUSH.1, "push".to_string())];
     let panels: Vec<Panel<'_>> = ["roll", "pitch", "yaw"]
         .iter()
         .enumerate()
@@ -501,6 +528,19 @@ mod tests {
                 (t, 0.025 * (std::f64::consts::TAU * t / period).sin() + push)
             })
             .collect()
+    }
+
+    #[test]
+    fn seeds_one_to_three_push_at_three_phases_of_the_gait_cycle() {
+        let starts: Vec<f64> = (1..=4).map(push_start).collect();
+        let third = DEFAULT_STEP_PERIOD_S / 3.0;
+        for (k, s) in starts[..3].iter().enumerate() {
+            assert!(
+                (s - (PUSH_FROM_S + k as f64 * third)).abs() < 1e-12,
+                "{starts:?}"
+            );
+        }
+        assert_eq!(starts[3], starts[0]);
     }
 
     #[test]
