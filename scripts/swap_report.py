@@ -9,6 +9,7 @@
 - ticks_without_command: ground-truth ticks after the first commanded one that applied none
   (in realtime a loaded machine makes a command miss its deadline now and then);
 - ticks_without_command_at_switches: of those, the ones within 20 ticks of a switch;
+- ticks_near_switches: how many ticks are within 20 ticks of a switch;
 - max_torque_step_at_switch / max_torque_step_elsewhere: largest |tau_k - tau_(k-1)| of any
   joint (N m, the plant's applied torque) at a switch tick, and at every other tick.
 """
@@ -62,6 +63,7 @@ print(json.dumps({
     "ticks": len(ticks) - first,
     "ticks_without_command": without,
     "ticks_without_command_at_switches": without_at_switches,
+    "ticks_near_switches": len(near),
     "max_torque_step_at_switch": at_switch,
     "max_torque_step_elsewhere": elsewhere,
 }))

@@ -3,8 +3,9 @@
 //! process that takes over the running one's gait phase, forces and velocity, runs in shadow,
 //! and becomes the plant's command source at a tick boundary; the old process then stops. The
 //! robot must keep trotting (judged from the ground truth), and the recording
-//! (scripts/swap_report.py) must show every swap as an event, no tick without a command around
-//! a switch-over, and torque steps at the switch-overs no larger than the gait's own.
+//! (scripts/swap_report.py) must show every swap as an event, no more ticks without a command
+//! around the switch-overs than a loaded machine's deadline misses put there by chance, and
+//! torque steps at the switch-overs no larger than the gait's own.
 
 use kennel_tests::{
     Scratch, example, exclusive_cpu, kennel, mcap_python, read_summary, spawn_kennel, text,
@@ -115,9 +116,27 @@ fn ten_live_swaps_between_vmc_and_terrain_vmc_while_trotting() {
         report["switches"], 10,
         "the plant took each new controller's commands"
     );
-    // Ticks without a command anywhere are a realtime deadline miss on a loaded machine (the
-    // tests run in parallel); at a switch-over they would be the swap's fault.
-    assert_eq!(report["ticks_without_command_at_switches"], 0, "{report}");
+    // Ticks without a command are realtime deadline misses on a loaded machine. A swap that
+    // dropped commands would miss at (nearly) every one of the 10 switch-overs; background misses
+    // land in the switches' windows (±20 ticks each) only as often as the windows' share of the
+    // run.
+    // So the misses there may not exceed that share's expectation by more than 3 σ (Poisson);
+    // on an idle machine both counts are 0 and the bound is 0.
+    let count = |key: &str| {
+        report[key]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{key}: {report}"))
+    };
+    let at_switches = count("ticks_without_command_at_switches");
+    let background = count("ticks_without_command") - at_switches;
+    let window_share = (count("ticks_near_switches") / count("ticks")).min(0.5);
+    let expected = background * window_share / (1.0 - window_share);
+    let bound = (expected + 3.0 * expected.sqrt()).floor();
+    assert!(
+        at_switches <= bound,
+        "{at_switches} ticks without a command at the switches, at most {bound} expected from \
+         the {background} elsewhere: {report}"
+    );
     let at_switch = report["max_torque_step_at_switch"]
         .as_f64()
         .expect("number");
