@@ -184,16 +184,14 @@ fn paper_b_quick_reproduction_over_two_seeds_bears_out_its_findings() {
 
 /// Paper B's claims not asserted (docs/results.md). On the estimate, on rugged ground, the
 /// fixed high stiffness (hp) holds the trunk best in pitch and yaw, and in roll on most seeds.
-/// The recovery depends on the gait phase the push meets, which the seed sets (a third of a
-/// cycle apart): sawbc recovers first at one phase of three, hp and sp at the other two (seeds
-/// 1-6: sawbc 1.35 s, hp 1.46 s, sp 1.27 s on the mean). sawbc's yaw deviation is below sp's on
-/// 5 of 6 seeds, by 2-15 %, too thin to assert. Asserted: sawbc has a lower roll and pitch
-/// deviation than sp (12 % and 5 % on the mean).
-const PAPER_B_NOT_REPRODUCED: [&str; 6] = [
+/// sawbc's roll deviation is below sp's on 5 of 6 seeds (seed 3: 1.82° against 1.81°) and its
+/// yaw deviation on 4 of 6, too thin to assert. Asserted: sawbc recovers from the push faster
+/// than hp (6 of 6 seeds, 26 % on the mean) and than sp (5 of 6, 15 %), and has a lower pitch
+/// deviation than sp (6 of 6).
+const PAPER_B_NOT_REPRODUCED: [&str; 5] = [
     "sawbc's roll deviation is below hp's",
     "sawbc's pitch deviation is below hp's",
     "sawbc's yaw deviation is below hp's",
-    "sawbc recovers from the push faster than hp",
+    "sawbc's roll deviation is below sp's",
     "sawbc's yaw deviation is below sp's",
-    "sawbc recovers from the push faster than sp",
 ];

@@ -182,14 +182,18 @@ impl Sawbc {
         }
     }
 
-    /// D_com of the mode: `d_com` for `sawbc` and `sp`; for `hp` scaled by the square root of
-    /// its stiffness ratio, so that its higher stiffness keeps sp's damping ratio
-    /// (ζ = D / 2√(K M)) instead of ringing.
+    /// D_com of the mode: `d_com` for `sp`; for `hp` and `sawbc` scaled by the square root of
+    /// their stiffness over sp's (for `sawbc`, K_0 + K_v now), so that a stiffer impedance
+    /// keeps sp's damping ratio (ζ = D / 2√(K M)) instead of ringing.
     pub fn damping(&self) -> [f64; 6] {
         let p = &self.params;
         match self.mode {
             StiffnessMode::FixedHigh => {
                 std::array::from_fn(|i| p.d_com[i] * (p.k_high[i] / p.k_soft[i]).sqrt())
+            }
+            StiffnessMode::Adaptive => {
+                let kv = self.k_com.kv();
+                std::array::from_fn(|i| p.d_com[i] * ((p.k_soft[i] + kv[i]) / p.k_soft[i]).sqrt())
             }
             _ => p.d_com,
         }
