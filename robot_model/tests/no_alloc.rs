@@ -43,6 +43,13 @@ fn dynamics_and_kinematics_do_not_allocate() {
         checksum += model.leg_jacobian(&s.q, leg).sum();
         let p = model.foot_position_base(&s.q, leg);
         checksum += model.inverse_kinematics(leg, &p).map_or(0.0, |q| q.sum());
+        // The knee 0.2 rad straighter than its limit allows, so the clamped branch runs.
+        let mut straight = s.q;
+        straight[leg.first_joint() + 2] = model.upper_limits()[leg.first_joint() + 2] + 0.2;
+        let past_limit = model.foot_position_base(&straight, leg);
+        checksum += model
+            .inverse_kinematics_clamped(leg, &past_limit, &Vector3::zeros())
+            .map_or(0.0, |(q, clamped)| q.sum() + f64::from(u8::from(clamped)));
     }
     checksum += model.center_of_mass_world(&s).sum();
     checksum += model.composite_inertia(&s.q).mass;
