@@ -39,15 +39,7 @@ impl RobotModel {
         q_ref: &Vector3<f64>,
     ) -> Result<Vector3<f64>, IkError> {
         let (candidates, n) = self.ik_candidates(leg, foot_base)?;
-        candidates[..n]
-            .iter()
-            .min_by(|a, b| {
-                (*a - q_ref)
-                    .norm_squared()
-                    .total_cmp(&(*b - q_ref).norm_squared())
-            })
-            .copied()
-            .ok_or(IkError::OutsideJointLimits { leg })
+        nearest(&candidates[..n], q_ref).ok_or(IkError::OutsideJointLimits { leg })
     }
 
     /// Like [`RobotModel::inverse_kinematics_near`], but a target reachable only outside the
@@ -62,13 +54,12 @@ impl RobotModel {
         foot_base: &Vector3<f64>,
         q_ref: &Vector3<f64>,
     ) -> Result<(Vector3<f64>, bool), IkError> {
-        match self.inverse_kinematics_near(leg, foot_base, q_ref) {
-            Ok(q) => return Ok((q, false)),
-            Err(IkError::OutsideJointLimits { .. }) => {}
-            Err(e) => return Err(e),
-        }
         let (raw, n) = self.raw_solutions(leg, foot_base)?;
         let limits = &self.limits[leg.first_joint()..leg.first_joint() + 3];
+        let (candidates, m) = within_limits(&raw[..n], limits);
+        if let Some(q) = nearest(&candidates[..m], q_ref) {
+            return Ok((q, false));
+        }
         raw[..n]
             .iter()
             .map(|q| clamp_limits(q, limits))
@@ -91,17 +82,7 @@ impl RobotModel {
     ) -> Result<([Vector3<f64>; 4], usize), IkError> {
         let (raw, n) = self.raw_solutions(leg, target)?;
         let limits = &self.limits[leg.first_joint()..leg.first_joint() + 3];
-        let mut out = [Vector3::zeros(); 4];
-        let mut count = 0;
-        for q in &raw[..n] {
-            if let Some(q) = fit_limits(q, limits)
-                && !out[..count].iter().any(|o| (o - q).amax() < 1e-12)
-            {
-                out[count] = q;
-                count += 1;
-            }
-        }
-        Ok((out, count))
+        Ok(within_limits(&raw[..n], limits))
     }
 
     /// Every exact solution (at most 4), in preference order, ignoring the joint limits.
@@ -178,6 +159,33 @@ impl RobotModel {
         }
         Ok((out, count))
     }
+}
+
+/// The solutions that fit the limits (shifted by 2π where needed), without duplicates, in order.
+fn within_limits(raw: &[Vector3<f64>], limits: &[JointLimits]) -> ([Vector3<f64>; 4], usize) {
+    let mut out = [Vector3::zeros(); 4];
+    let mut count = 0;
+    for q in raw {
+        if let Some(q) = fit_limits(q, limits)
+            && !out[..count].iter().any(|o| (o - q).amax() < 1e-12)
+        {
+            out[count] = q;
+            count += 1;
+        }
+    }
+    (out, count)
+}
+
+/// The solution closest to `q_ref`; the first of equals.
+fn nearest(solutions: &[Vector3<f64>], q_ref: &Vector3<f64>) -> Option<Vector3<f64>> {
+    solutions
+        .iter()
+        .min_by(|a, b| {
+            (*a - q_ref)
+                .norm_squared()
+                .total_cmp(&(*b - q_ref).norm_squared())
+        })
+        .copied()
 }
 
 /// The multiples of 2π an angle may be shifted by to meet its limits.
