@@ -133,7 +133,7 @@ fn observe(
         while let Some(e) = estimate_rx.try_receive()? {
             let tick = e.header.origin_seq;
             let i = (tick % RING as u64) as usize;
-            if tick >= from_tick && ticks[i] == tick {
+            if tick >= from_tick && ticks[i] == tick && e.aligned == 1 {
                 let estimate = PoseSample {
                     position: e.position,
                     orientation: e.orientation,

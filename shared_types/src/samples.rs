@@ -126,6 +126,11 @@ crate::wire_sample! {
         pub rejected_samples: u64,
         /// Measurement updates rejected by the outlier gate so far.
         pub gated_updates: u64,
+        /// 1 once the filter has levelled itself from a sample taken at rest and tracks the
+        /// robot; 0 before (every other field is a placeholder): consumers must not act on it.
+        pub aligned: u8,
+        /// Explicit padding, always 0.
+        pub reserved: [u8; 7],
     }
 }
 

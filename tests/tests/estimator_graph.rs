@@ -1,8 +1,9 @@
 //! The estimator as a process in a real lockstep graph: `kennel accuracy` prints paper B's
 //! Table 1 for the run, and the errors stay within bounds we can defend.
 
-use kennel_tests::{Scratch, kennel, stack_graph, text};
+use kennel_tests::{Scratch, kennel, mcap_python, read_mcap, run_recorded, stack_graph, text};
 use std::path::Path;
+use std::process::Command;
 
 /// `kennel accuracy GRAPH --from 2 --json`: the six rows of Table 1.
 fn table1(graph: &Path) -> Vec<serde_json::Value> {
@@ -171,3 +172,86 @@ fn a_graph_without_an_estimator_is_refused() {
         text(&out)
     );
 }
+
+/// An estimator that has not levelled itself publishes placeholders (`aligned = 0`) to keep
+/// the lockstep ticks moving; nothing acts on them. Here it never aligns (no sample's specific
+/// force is within 1e-12 of g): the controller only damps the joints (no torque, no position
+/// gain), so the robot sinks; the recorder draws no `/odom`; and the run completes with every
+/// tick's estimate recorded.
+#[test]
+fn an_estimate_that_is_not_aligned_is_not_acted_on() {
+    let scratch = Scratch::new("unaligned");
+    let graph = r#"clock = "lockstep"
+duration_s = 0.5
+seed = 1
+[[node]]
+name = "plant"
+kind = "sim_plant"
+rate_hz = 1000.0
+[[node]]
+name = "estimator"
+kind = "estimator"
+rate_hz = 1000.0
+[node.params.filter]
+init = { rest_tolerance = 1e-12 }
+[[node]]
+name = "controller"
+kind = "controller"
+rate_hz = 500.0
+[node.params]
+variant = "vmc"
+"#;
+    let path = scratch.write("g.toml", graph);
+    let mcap = scratch.0.join("run.mcap");
+    run_recorded(&path, &mcap);
+    let rec = read_mcap(&mcap, false);
+    assert_eq!(rec["errors"], serde_json::Value::Array(vec![]), "{rec}");
+    let channels = &rec["channels"];
+    let count = |topic: &str| {
+        channels[topic]["count"]
+            .as_u64()
+            .unwrap_or_else(|| panic!("no channel {topic} in {channels}"))
+    };
+    assert_eq!(count("/kennel/ground_truth"), 500);
+    assert_eq!(count("/kennel/estimate"), 500);
+    assert_eq!(count("/kennel/joint_command"), 250);
+    assert_eq!(count("/odom"), 0);
+    let commands = Command::new(mcap_python())
+        .arg("-c")
+        .arg(COMMANDS_AND_HEIGHT)
+        .arg(&mcap)
+        .output()
+        .expect("python runs");
+    assert!(commands.status.success(), "{}", text(&commands));
+    let report: serde_json::Value = serde_json::from_slice(&commands.stdout).expect("JSON");
+    assert_eq!(report["max_kp"], 0.0, "{report}");
+    assert_eq!(report["max_abs_tau_ff"], 0.0, "{report}");
+    assert_eq!(report["min_kd"], 4.0, "{report}");
+    // Standing needs the position gains or torques: 0.5 s of damping alone lets it sink.
+    let (start, end) = (
+        report["start_height"].as_f64().expect("height"),
+        report["end_height"].as_f64().expect("height"),
+    );
+    assert!(end < start - 0.05, "{start} m -> {end} m");
+}
+
+/// Prints the recorded joint commands' largest kp and |tau_ff|, smallest kd, and the trunk's
+/// first and last true height.
+const COMMANDS_AND_HEIGHT: &str = r#"
+import json, sys
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+kp, tau, kd, heights = 0.0, 0.0, float("inf"), []
+with open(sys.argv[1], "rb") as f:
+    reader = make_reader(f, decoder_factories=[DecoderFactory()])
+    for _, channel, _, m in reader.iter_decoded_messages(
+            topics=["/kennel/joint_command", "/kennel/ground_truth"]):
+        if channel.topic == "/kennel/joint_command":
+            kp = max(kp, max(m.kp))
+            tau = max(tau, max(abs(t) for t in m.tau_ff))
+            kd = min(kd, min(m.kd))
+        else:
+            heights.append(m.base_position[2])
+print(json.dumps({"max_kp": kp, "max_abs_tau_ff": tau, "min_kd": kd,
+                  "start_height": heights[0], "end_height": heights[-1]}))
+"#;

@@ -35,7 +35,12 @@ impl RunData {
         let playback = Playback::read(&name)?;
         let data = Self {
             truth: playback.decode(topics::GROUND_TRUTH)?,
-            estimates: playback.decode(topics::ESTIMATE)?,
+            // Before alignment an estimate is a placeholder, not a belief to score.
+            estimates: playback
+                .decode::<Estimate>(topics::ESTIMATE)?
+                .into_iter()
+                .filter(|e| e.aligned == 1)
+                .collect(),
             terrain: playback.decode(topics::TERRAIN)?,
             diagnostics: playback.decode(topics::CONTROLLER_DIAGNOSTICS)?,
             path: name,

@@ -72,6 +72,10 @@ pub struct LegConfig {
     pub unload_drop: f64,
     /// Chi-square gate on the 3-dof innovation (99.9 %: 16.27).
     pub gate_chi2: f64,
+    /// After every weighted foot has been gated this long, s, the next updates are applied
+    /// anyway: a slip gates one or two feet for a few ms, while all of them disagreeing for
+    /// longer means the state has drifted and the gate would keep it drifting.
+    pub max_gated_s: f64,
 }
 
 impl Default for LegConfig {
@@ -86,6 +90,7 @@ impl Default for LegConfig {
             settle_fraction: 0.4,
             unload_drop: 8.0,
             gate_chi2: 16.27,
+            max_gated_s: 0.05,
         }
     }
 }
@@ -120,7 +125,8 @@ impl Default for GpsConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct InitConfig {
-    /// Start position when the first sample carries no GPS fix, m.
+    /// Ground point under the base when the first sample carries no GPS fix, m: the base
+    /// starts above it by the legs' height.
     pub position: [f64; 3],
     /// Start heading, rad (yaw is not observable from gravity).
     pub yaw: f64,
@@ -129,6 +135,10 @@ pub struct InitConfig {
     pub velocity_std: f64,
     /// Roll and pitch std after levelling from one accelerometer sample, rad.
     pub tilt_std: f64,
+    /// The filter levels itself from the first sample whose specific-force norm is within
+    /// this fraction of g; a sample in free fall or at an impact cannot show which way is
+    /// down (a realtime estimator may start while the robot lands).
+    pub rest_tolerance: f64,
     pub yaw_std: f64,
     pub accel_bias_std: f64,
     pub gyro_bias_std: f64,
@@ -142,6 +152,7 @@ impl Default for InitConfig {
             position_std: 1.0,
             velocity_std: 0.1,
             tilt_std: 0.02,
+            rest_tolerance: 0.1,
             yaw_std: 0.01,
             accel_bias_std: 0.05,
             gyro_bias_std: 0.005,
@@ -229,6 +240,7 @@ impl EstimatorConfig {
         }
         positive("leg.unload_drop", l.unload_drop)?;
         positive("leg.gate_chi2", l.gate_chi2)?;
+        positive("leg.max_gated_s", l.max_gated_s)?;
         positive("gps.horizontal_std", self.gps.horizontal_std)?;
         positive("gps.vertical_std", self.gps.vertical_std)?;
         positive("gps.gate_chi2", self.gps.gate_chi2)?;
@@ -250,6 +262,12 @@ impl EstimatorConfig {
         positive("init.position_std", n.position_std)?;
         positive("init.velocity_std", n.velocity_std)?;
         positive("init.tilt_std", n.tilt_std)?;
+        if !(n.rest_tolerance > 0.0 && n.rest_tolerance < 1.0) {
+            return Err(EstimatorError::Config {
+                field: "init.rest_tolerance".into(),
+                reason: format!("{} must be in (0, 1)", n.rest_tolerance),
+            });
+        }
         positive("init.yaw_std", n.yaw_std)?;
         positive("init.accel_bias_std", n.accel_bias_std)?;
         positive("init.gyro_bias_std", n.gyro_bias_std)?;

@@ -20,7 +20,10 @@ use crate::update::{Gate, Jac3, UpdateOutcome, update3};
 pub enum StepOutcome {
     /// The sample had a non-finite field and was dropped (its time is carried over).
     Rejected,
-    /// The first good sample set the initial state.
+    /// Not aligned yet, and this sample's specific force is not gravity (free fall, an
+    /// impact): it cannot show which way is down, so it was not used.
+    AwaitingRest,
+    /// The first good sample at rest set the initial state.
     Initialized,
     /// Propagated and updated.
     Updated,
@@ -45,10 +48,12 @@ pub struct Filter {
     legs: [(Vector3<f64>, Matrix3<f64>); LEGS],
     omega: Vector3<f64>,
     gps_rejections_in_row: u32,
+    /// How long every weighted foot's update has been gated (or forced), s; 0 once one passes.
+    legs_gated_for: f64,
 }
 
 impl Filter {
-    /// A filter that initializes itself from its first good sample.
+    /// A filter that initializes itself from its first good sample taken at rest.
     pub fn new(cfg: EstimatorConfig, model: RobotModel) -> Result<Self, EstimatorError> {
         cfg.validate()?;
         let gravity = Vector3::new(0.0, 0.0, -cfg.gravity);
@@ -67,6 +72,7 @@ impl Filter {
             legs: [(Vector3::zeros(), Matrix3::zeros()); LEGS],
             omega: Vector3::zeros(),
             gps_rejections_in_row: 0,
+            legs_gated_for: 0.0,
         })
     }
 
@@ -122,6 +128,10 @@ impl Filter {
         let qd = Vec12::from(s.joint_velocity);
         self.legs = Leg::ALL.map(|leg| self.model.foot_position_and_jacobian(&q, leg));
         if !self.initialized {
+            if !self.at_rest(&f_m) {
+                self.stats.samples_awaiting_rest += 1;
+                return StepOutcome::AwaitingRest;
+            }
             self.initialize(s, &f_m);
             self.finish_tick(&w_m);
             return StepOutcome::Initialized;
@@ -150,6 +160,13 @@ impl Filter {
         let nd = self.cfg.imu.gyro_noise_density;
         // Per-sample gyro variance; a zero dt (repeated sample) is treated as a 1 ms sample.
         let gyro_var = nd * nd / dt.max(1e-3);
+        // A slipping foot is gated for a few ticks; every stance foot disagreeing with the
+        // state for this long means the state is wrong, and gating would lock the legs out
+        // for good while it drifts further (as GPS's forced fixes). Forced updates go on until
+        // one would have passed the gate.
+        let chi2 = self.cfg.leg.gate_chi2;
+        let forced = self.legs_gated_for >= self.cfg.leg.max_gated_s;
+        let (mut passed, mut gated) = (false, false);
         for leg in Leg::ALL {
             let i = leg.index();
             let weight = self.stance.weight(
@@ -165,21 +182,36 @@ impl Filter {
             }
             let (p, j) = &self.legs[i];
             let m = leg_measurement(p, j, &self.x, qd, w_m, leg, &self.cfg.leg, gyro_var, weight);
+            let gate = Gate {
+                chi2: if forced { f64::INFINITY } else { chi2 },
+                noise: &m.gate_noise,
+            };
             match update3(
                 &mut self.x,
                 &mut self.cov,
                 &m.innovation,
                 &m.jacobian,
                 &m.noise,
-                Some(Gate {
-                    chi2: self.cfg.leg.gate_chi2,
-                    noise: &m.gate_noise,
-                }),
+                Some(gate),
             ) {
-                UpdateOutcome::Applied { .. } => self.stance_confidence[i] = weight,
-                UpdateOutcome::Gated { .. } => self.stats.gated_leg_updates += 1,
+                UpdateOutcome::Applied { nis } => {
+                    self.stance_confidence[i] = weight;
+                    passed |= nis <= chi2;
+                    if forced {
+                        self.stats.forced_leg_updates += 1;
+                    }
+                }
+                UpdateOutcome::Gated { .. } => {
+                    self.stats.gated_leg_updates += 1;
+                    gated = true;
+                }
                 UpdateOutcome::Singular => {}
             }
+        }
+        if passed {
+            self.legs_gated_for = 0.0;
+        } else if gated || forced {
+            self.legs_gated_for += dt;
         }
     }
 
@@ -215,24 +247,29 @@ impl Filter {
         }
     }
 
+    /// Whether a specific force can be gravity alone: its norm within `init.rest_tolerance`
+    /// of g. One read in free fall (near 0) or at an impact points anywhere.
+    fn at_rest(&self, f_m: &Vector3<f64>) -> bool {
+        (f_m.norm() - self.cfg.gravity).abs() <= self.cfg.init.rest_tolerance * self.cfg.gravity
+    }
+
     /// Levels the base from the accelerometer (roll, pitch), takes the configured heading,
-    /// the GPS fix if this sample has one (else the configured start) and zero velocity.
+    /// the GPS fix if this sample has one (else the base above the configured ground point
+    /// by the legs' height) and zero velocity.
     fn initialize(&mut self, s: &SensorSample, f_m: &Vector3<f64>) {
         let n = self.cfg.init;
         // At rest the specific force is R^T (0, 0, g): the world z axis seen in the base frame.
-        let (roll, pitch) = if f_m.norm() > 1e-6 {
-            (f_m.y.atan2(f_m.z), (-f_m.x).atan2(f_m.y.hypot(f_m.z)))
-        } else {
-            (0.0, 0.0)
-        };
+        let roll = f_m.y.atan2(f_m.z);
+        let pitch = (-f_m.x).atan2(f_m.y.hypot(f_m.z));
+        let orientation = UnitQuaternion::from_euler_angles(roll, pitch, n.yaw);
         let gps = s.gps_valid == 1;
         self.x = NominalState {
             position: if gps {
                 Vector3::from(s.gps_position)
             } else {
-                Vector3::from(n.position)
+                Vector3::from(n.position) + self.height_above_feet(s, &orientation)
             },
-            orientation: UnitQuaternion::from_euler_angles(roll, pitch, n.yaw),
+            orientation,
             ..NominalState::default()
         };
         let g = &self.cfg.gps;
@@ -258,6 +295,26 @@ impl Filter {
         self.pending_dt = 0.0;
     }
 
+    /// The base above the ground its feet stand on, world z: the mean depth of the flagged
+    /// feet's soles (all four if none is flagged) below the base, levelled by `orientation`.
+    fn height_above_feet(
+        &self,
+        s: &SensorSample,
+        orientation: &UnitQuaternion<f64>,
+    ) -> Vector3<f64> {
+        let any = s.foot_contact.contains(&1);
+        let (mut depth, mut feet) = (0.0, 0.0);
+        for leg in Leg::ALL {
+            if any && s.foot_contact[leg.index()] != 1 {
+                continue;
+            }
+            let foot = orientation * self.legs[leg.index()].0;
+            depth += -foot.z + self.model.foot_radius(leg);
+            feet += 1.0;
+        }
+        Vector3::new(0.0, 0.0, depth / feet)
+    }
+
     /// Foot positions in the world and the bias-corrected rate, for the estimate.
     fn finish_tick(&mut self, w_m: &Vector3<f64>) {
         for (world, (base, _)) in self.foot_world.iter_mut().zip(&self.legs) {
@@ -279,6 +336,7 @@ impl Filter {
             stance_confidence: self.stance_confidence,
             rejected_samples: self.stats.rejected_samples,
             gated_updates: self.stats.gated_updates(),
+            aligned: u8::from(self.initialized),
             ..Estimate::default()
         };
         for (k, d) in e.covariance_diagonal.iter_mut().enumerate() {

@@ -13,6 +13,11 @@ pub struct Stats {
     pub forced_gps_updates: u64,
     /// GPS fixes applied.
     pub gps_updates: u64,
+    /// Foot velocity updates applied despite the gate after every stance foot had been gated
+    /// for `leg.max_gated_s`.
+    pub forced_leg_updates: u64,
+    /// Samples before alignment whose specific force was not gravity (free fall, impacts).
+    pub samples_awaiting_rest: u64,
 }
 
 impl Stats {

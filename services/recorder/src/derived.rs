@@ -158,6 +158,10 @@ impl DerivedChannels {
         e: &Estimate,
         mut emit: impl FnMut(Encoded<'_>) -> Result<(), RecorderError>,
     ) -> Result<(), RecorderError> {
+        // Before alignment the fields are placeholders, not a pose to draw.
+        if e.aligned == 0 {
+            return Ok(());
+        }
         let c = &e.covariance_diagonal;
         let linear_base = rotate_inverse(&e.orientation, &e.velocity);
         // Diagonals only: position and attitude variances; the velocity variance is the

@@ -68,6 +68,8 @@ float64[12] foot_position
 float64[4] stance_confidence
 uint64 rejected_samples
 uint64 gated_updates
+uint8 aligned
+uint8[7] reserved
 ";
 
 const TERRAIN_ASSESSMENT: &str = "\

@@ -21,6 +21,10 @@ kennel_runtime::count_allocations!();
 /// Ticks without a new sample of the old controller after which a swap's hand-over is over.
 const TAKEOVER_QUIET_TICKS: u32 = 10;
 
+/// Joint damping commanded while there is no state to act on, N m s/rad: sim_plant's own safe
+/// mode, sent explicitly so that a lockstep tick still gets its command.
+const NO_STATE_KD: f64 = 4.0;
+
 /// The node's parameters: the variant, the instance id, and one table per variant.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -116,6 +120,10 @@ impl<C: WholeBody> Task for WholeBodyTask<C> {
         ) else {
             return Ok(());
         };
+        // A filter that has not levelled itself yet has no state to act on.
+        if estimate.aligned != 1 {
+            return self.damp(ctx);
+        }
         if let Some(handle) = &self.takeover {
             let newest = ctx.input(handle).copied();
             match (newest, self.taken_over_seq) {
@@ -144,10 +152,10 @@ impl<C: WholeBody> Task for WholeBodyTask<C> {
         }
         self.apply_motion_command(ctx);
         let terrain = self.terrain.as_ref().and_then(|t| ctx.input(t).copied());
-        // A non-finite estimate is not acted on: no command, so the plant damps safely.
+        // A non-finite estimate is not acted on.
         let Some(input) = ControlInput::from_estimate(&estimate, &sensor) else {
             self.rejected += 1;
-            return Ok(());
+            return self.damp(ctx);
         };
         if let Some(course) = &mut self.course {
             let (_, _, yaw) = input.orientation.euler_angles();
@@ -171,6 +179,22 @@ impl<C: WholeBody> Task for WholeBodyTask<C> {
 }
 
 impl<C: WholeBody> WholeBodyTask<C> {
+    /// Joint damping and empty diagnostics, stamped with this instance: what the plant's safe
+    /// mode would do, published so that consumers waiting in lockstep still get their tick.
+    fn damp(&mut self, ctx: &mut StepContext<'_>) -> Result<(), TaskError> {
+        let command = JointCommand {
+            kd: [NO_STATE_KD; shared_types::JOINTS],
+            controller_instance: self.instance,
+            ..JointCommand::default()
+        };
+        ctx.publish(&self.command, command)?;
+        let diagnostics = ControllerDiagnostics {
+            controller_instance: self.instance,
+            ..ControllerDiagnostics::default()
+        };
+        ctx.publish(&self.diagnostics, diagnostics)
+    }
+
     /// The newest operator command addressed to this node, once. One the orchestrator checked
     /// but this variant still refuses (or a velocity while a course sets it) counts as a
     /// rejected input and changes nothing.

@@ -117,6 +117,7 @@ fn true_estimate(plant: &Plant) -> Estimate {
         velocity: s.base_lin_vel.into(),
         orientation: [q.w, q.x, q.y, q.z],
         angular_velocity: s.base_ang_vel.into(),
+        aligned: 1,
         ..Estimate::default()
     };
     for (i, foot) in plant.model().foot_positions_world(s).iter().enumerate() {

@@ -30,7 +30,11 @@ struct TerrainTask {
 
 impl Task for TerrainTask {
     fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), TaskError> {
-        let estimate = ctx.input(&self.estimate).copied();
+        // An estimate from a filter that has not levelled itself yet is no estimate.
+        let estimate = ctx
+            .input(&self.estimate)
+            .copied()
+            .filter(|e| e.aligned == 1);
         let contact = ctx.input(&self.sensor).map(|s| s.foot_contact);
         let diagnostics = ctx.input(&self.diagnostics).copied();
         // Evaluate only with all three inputs; otherwise republish the last assessment so the

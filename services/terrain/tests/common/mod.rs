@@ -65,6 +65,7 @@ impl Trot {
             slope: 0.0,
         };
         t.estimate.orientation = [1.0, 0.0, 0.0, 0.0];
+        t.estimate.aligned = 1;
         for leg in 0..4 {
             for a in 0..2 {
                 t.diagnostics.desired_foothold[3 * leg + a] = NOMINAL[leg][a];
