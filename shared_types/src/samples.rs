@@ -197,6 +197,12 @@ crate::wire_sample! {
         pub gait_phase: [f64; LEGS],
         /// Current step (gait) period, s.
         pub step_period: f64,
+        /// Stiffness of the trunk's Cartesian impedance this tick (sawbc: K_com,0 + K_com,v;
+        /// hp, sp: fixed), heading frame: x, y, z in N/m, then roll, pitch, yaw in N m/rad; 0
+        /// for a variant without one.
+        pub impedance_stiffness: [f64; 6],
+        /// Its damping, same frame: N s/m, then N m s/rad; 0 for a variant without one.
+        pub impedance_damping: [f64; 6],
         /// QP solve time on the wall clock, ns (a `*_wall_ns` field: not part of lockstep
         /// determinism).
         pub qp_solve_wall_ns: u64,

@@ -507,6 +507,32 @@ pub fn plot(out: &Path, recordings: &[RunData]) -> Result<Vec<PathBuf>> {
     let path = out.join("orientation.svg");
     plots::write_svg(&path, &panels)?;
     written.push(path);
+
+    // The impedance each variant used: sawbc's adaptation against hp's and sp's fixed values.
+    let panels: Vec<Panel<'_>> = [(1, "lateral (y)", "N/m"), (3, "roll", "N m/rad")]
+        .iter()
+        .map(|&(axis, name, unit)| Panel {
+            title: format!("paper-b-rugged: {name} stiffness of the trunk impedance"),
+            x_label: "t (s)",
+            y_label: unit,
+            lines: runs
+                .iter()
+                .zip(VARIANTS)
+                .map(|(d, v)| {
+                    let rows = d.rows();
+                    let points = rows
+                        .iter()
+                        .filter(|r| r.t >= FROM_S)
+                        .map(|r| (r.t, r.diagnostics.impedance_stiffness[axis]));
+                    Line::new(v, plots::thin(points, 5))
+                })
+                .collect(),
+            bands: &push_band,
+        })
+        .collect();
+    let path = out.join("stiffness.svg");
+    plots::write_svg(&path, &panels)?;
+    written.push(path);
     Ok(written)
 }
 

@@ -49,6 +49,13 @@ impl WholeBody for Recorder {
     ) -> ControlOutput {
         let out = self.inner.tick(t, input, terrain, instance);
         let (roll, pitch, yaw) = input.orientation.euler_angles();
+        // What the recording shows is the impedance the tick used.
+        let (k, d) = (
+            out.diagnostics.impedance_stiffness,
+            out.diagnostics.impedance_damping,
+        );
+        assert_eq!(k, self.inner.stiffness(), "t = {t}");
+        assert_eq!(d, self.inner.damping(), "t = {t}");
         self.log.push(Sample {
             t,
             roll,
@@ -57,10 +64,7 @@ impl WholeBody for Recorder {
             kv: self.inner.stiffness_variation(),
             ext: self.inner.external_wrench(),
             roll_d: self.inner.probe().roll_pitch_des[0],
-            damping_ratio_sq: {
-                let (d, k) = (self.inner.damping(), self.inner.stiffness());
-                std::array::from_fn(|a| d[a] * d[a] / k[a])
-            },
+            damping_ratio_sq: std::array::from_fn(|a| d[a] * d[a] / k[a]),
         });
         out
     }

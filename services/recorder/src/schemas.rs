@@ -105,6 +105,8 @@ float64[3] disturbance_force
 float64[12] foot_force
 float64[4] gait_phase
 float64 step_period
+float64[6] impedance_stiffness
+float64[6] impedance_damping
 uint64 qp_solve_wall_ns
 uint32 qp_iterations
 uint32 qp_status

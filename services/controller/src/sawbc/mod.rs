@@ -363,10 +363,13 @@ impl Sawbc {
             self.k_com.update(&e, &e_dot, &p.d_com, &t_ext, dt);
         }
         let k = self.stiffness();
+        let d = self.damping();
+        diagnostics.impedance_stiffness = k;
+        diagnostics.impedance_damping = d;
 
         // Cartesian impedance: T_com,d = M Ẍ_d + D Ė + (K_0 + K_v) E + T_g.
         let fb = mul(&k, &e);
-        let damp = mul(&self.damping(), &e_dot);
+        let damp = mul(&d, &e_dot);
         let fb_h: [f64; 6] =
             std::array::from_fn(|i| (fb[i] + damp[i]).clamp(-p.wrench_limit[i], p.wrench_limit[i]));
         let fb_h = Vector6::from(fb_h);
