@@ -5,7 +5,7 @@
 use super::experiment::Experiment;
 use super::plots::{self, Line, Panel};
 use super::seeds::Figure;
-use super::series::{RunData, roll_pitch_yaw};
+use super::series::{Row, RunData, roll_pitch_yaw};
 use super::stats::{FallCheck, Spread, centred_mean, improvement};
 use super::{Finding, Reproduction};
 use crate::accuracy::PAPER_B_RMSE;
@@ -489,18 +489,7 @@ pub fn plot(out: &Path, recordings: &[RunData]) -> Result<Vec<PathBuf>> {
             title: format!("paper-b-rugged: {name} error (true minus commanded)"),
             x_label: "t (s)",
             y_label: "rad",
-            lines: runs
-                .iter()
-                .zip(VARIANTS)
-                .map(|(d, v)| {
-                    let rows = d.rows();
-                    let points = rows
-                        .iter()
-                        .filter(|r| r.t >= FROM_S)
-                        .map(|r| (r.t, r.orientation_error()[axis]));
-                    Line::new(v, plots::thin(points, 5))
-                })
-                .collect(),
+            lines: variant_lines(runs, |r| r.orientation_error()[axis]),
             bands: &push_band,
         })
         .collect();
@@ -515,18 +504,7 @@ pub fn plot(out: &Path, recordings: &[RunData]) -> Result<Vec<PathBuf>> {
             title: format!("paper-b-rugged: {name} stiffness of the trunk impedance"),
             x_label: "t (s)",
             y_label: unit,
-            lines: runs
-                .iter()
-                .zip(VARIANTS)
-                .map(|(d, v)| {
-                    let rows = d.rows();
-                    let points = rows
-                        .iter()
-                        .filter(|r| r.t >= FROM_S)
-                        .map(|r| (r.t, r.diagnostics.impedance_stiffness[axis]));
-                    Line::new(v, plots::thin(points, 5))
-                })
-                .collect(),
+            lines: variant_lines(runs, |r| r.diagnostics.impedance_stiffness[axis]),
             bands: &push_band,
         })
         .collect();
@@ -534,6 +512,21 @@ pub fn plot(out: &Path, recordings: &[RunData]) -> Result<Vec<PathBuf>> {
     plots::write_svg(&path, &panels)?;
     written.push(path);
     Ok(written)
+}
+
+/// One line per variant's rugged run: `value` of every row from `FROM_S` on, thinned.
+fn variant_lines(runs: &[RunData], value: impl Fn(&Row<'_>) -> f64) -> Vec<Line> {
+    runs.iter()
+        .zip(VARIANTS)
+        .map(|(d, v)| {
+            let rows = d.rows();
+            let points = rows
+                .iter()
+                .filter(|r| r.t >= FROM_S)
+                .map(|r| (r.t, value(r)));
+            Line::new(v, plots::thin(points, 5))
+        })
+        .collect()
 }
 
 #[cfg(test)]
