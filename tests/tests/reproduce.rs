@@ -168,8 +168,34 @@ fn paper_b_quick_reproduction_over_two_seeds_bears_out_its_findings() {
             .expect("summary.json is JSON");
     assert_eq!(summary["seeds"], serde_json::json!([2, 3]));
     let figures = summary["figures"].as_array().expect("figures");
-    // σ roll / pitch / yaw and recovery of three variants, and six ErKF RMSEs.
-    assert_eq!(figures.len(), 18, "{summary:#}");
+    // σ roll / pitch / yaw and recovery of three variants, sawbc's speed-up over sp and hp,
+    // and six ErKF RMSEs.
+    assert_eq!(figures.len(), 20, "{summary:#}");
+    let figure = |name: &str| {
+        figures
+            .iter()
+            .find(|f| f["name"] == name)
+            .unwrap_or_else(|| panic!("no figure {name}: {summary:#}"))
+    };
+    for (other, paper_percent) in [("sp", 32.8), ("hp", 49.8)] {
+        let speedup = figure(&format!("sawbc's recovery speed-up over {other} (%)"));
+        let paper = speedup["paper"].as_f64().expect("paper speed-up");
+        assert!((paper - paper_percent).abs() < 0.1, "{speedup}");
+        for seed in 0..2 {
+            let recovery =
+                |v: &str| figure(&format!("{v} recovery (s)"))["per_seed"][seed].as_f64();
+            let expected = match (recovery("sawbc"), recovery(other)) {
+                (Some(ours), Some(theirs)) => Some(100.0 * (theirs - ours) / theirs),
+                _ => None,
+            };
+            let got = speedup["per_seed"][seed].as_f64();
+            match (expected, got) {
+                (Some(e), Some(g)) => assert!((e - g).abs() < 1e-9, "{speedup}"),
+                (None, None) => {}
+                _ => panic!("speed-up and recoveries disagree: {speedup}"),
+            }
+        }
+    }
     for f in figures {
         assert_eq!(f["per_seed"].as_array().map(Vec::len), Some(2), "{f}");
         if let (Some(min), Some(mean), Some(max)) =
@@ -188,10 +214,10 @@ fn paper_b_quick_reproduction_over_two_seeds_bears_out_its_findings() {
 
 /// Paper B's claims not asserted (docs/results.md). On the estimate, on rugged ground, the
 /// fixed high stiffness (hp) holds the trunk best in pitch and yaw, and in roll on most seeds.
-/// sawbc's roll deviation is below sp's on 5 of 6 seeds (seed 3: 1.82° against 1.81°) and its
-/// yaw deviation on 4 of 6, too thin to assert. Asserted: sawbc recovers from the push faster
-/// than hp (6 of 6 seeds, 26 % on the mean) and than sp (5 of 6, 15 %), and has a lower pitch
-/// deviation than sp (6 of 6).
+/// sawbc's roll deviation is below sp's on every seed of six, but by 0.01° on seed 3 (1.82°
+/// against 1.83°), and its yaw deviation on 4 of 6: too thin to assert. Asserted: sawbc
+/// recovers from the push faster than hp (6 of 6 seeds, 26 % on the mean) and than sp (5 of 6,
+/// 15 %), and has a lower pitch deviation than sp (6 of 6).
 const PAPER_B_NOT_REPRODUCED: [&str; 5] = [
     "sawbc's roll deviation is below hp's",
     "sawbc's pitch deviation is below hp's",

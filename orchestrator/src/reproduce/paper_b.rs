@@ -313,8 +313,8 @@ impl Reproduction for PaperB {
         &self.findings
     }
 
-    /// Per variant, σ of roll, pitch and yaw (degrees) and the recovery time (s); then the
-    /// ErKF's RMSE per axis.
+    /// Per variant, σ of roll, pitch and yaw (degrees) and the recovery time (s); sawbc's
+    /// recovery speed-up over sp and hp (%, the goals); then the ErKF's RMSE per axis.
     fn figures(&self) -> Vec<Figure> {
         let mut out = Vec::new();
         for r in &self.runs {
@@ -329,6 +329,13 @@ impl Reproduction for PaperB {
                 name: format!("{} recovery (s)", r.variant),
                 ours: r.recovery_s.unwrap_or(f64::NAN),
                 paper: r.paper_recovery_s,
+            });
+        }
+        for (over, [ours, paper]) in &self.recovery_speedup {
+            out.push(Figure {
+                name: format!("sawbc's recovery speed-up {over} (%)"),
+                ours: 100.0 * ours,
+                paper: 100.0 * paper,
             });
         }
         for row in &self.table1 {
