@@ -142,6 +142,20 @@ pub struct InitConfig {
     pub yaw_std: f64,
     pub accel_bias_std: f64,
     pub gyro_bias_std: f64,
+    /// The robot starts standing on level ground: over the first `level_window` s after
+    /// alignment the feet's plane (on the ticks all four are flagged) measures roll and
+    /// pitch, which tells the accelerometer's bias from a tilt (a straight walk cannot).
+    /// Off by default: on a sloped start it would report the slope as a tilt.
+    pub level_ground: bool,
+    /// How long the start window averages the feet's plane, s.
+    pub level_window: f64,
+    /// Std of the window's tilt reading (the ground's flatness and the legs' kinematic
+    /// error), rad.
+    pub level_tilt_std: f64,
+    /// The reading is not used if the feet's mean plane and the mean specific force disagree
+    /// about down by more than this, rad: more than a bias explains, so the ground is not
+    /// level.
+    pub level_max_mismatch: f64,
 }
 
 impl Default for InitConfig {
@@ -156,6 +170,10 @@ impl Default for InitConfig {
             yaw_std: 0.01,
             accel_bias_std: 0.05,
             gyro_bias_std: 0.005,
+            level_ground: false,
+            level_window: 0.3,
+            level_tilt_std: 0.002,
+            level_max_mismatch: 0.02,
         }
     }
 }
@@ -262,6 +280,9 @@ impl EstimatorConfig {
         positive("init.position_std", n.position_std)?;
         positive("init.velocity_std", n.velocity_std)?;
         positive("init.tilt_std", n.tilt_std)?;
+        positive("init.level_window", n.level_window)?;
+        positive("init.level_tilt_std", n.level_tilt_std)?;
+        positive("init.level_max_mismatch", n.level_max_mismatch)?;
         if !(n.rest_tolerance > 0.0 && n.rest_tolerance < 1.0) {
             return Err(EstimatorError::Config {
                 field: "init.rest_tolerance".into(),

@@ -9,6 +9,7 @@ use shared_types::{Estimate, LEGS, SensorSample};
 use crate::config::EstimatorConfig;
 use crate::error::EstimatorError;
 use crate::leg_odometry::{Vec12, leg_measurement};
+use crate::level;
 use crate::propagate::propagate;
 use crate::stance::StanceTracker;
 use crate::state::{BA, BG, Cov, NominalState, P, TH, V};
@@ -50,6 +51,8 @@ pub struct Filter {
     gps_rejections_in_row: u32,
     /// How long every weighted foot's update has been gated (or forced), s; 0 once one passes.
     legs_gated_for: f64,
+    /// The level-ground start window while it runs (`init.level_ground`).
+    level: Option<level::LevelWindow>,
 }
 
 impl Filter {
@@ -73,6 +76,7 @@ impl Filter {
             omega: Vector3::zeros(),
             gps_rejections_in_row: 0,
             legs_gated_for: 0.0,
+            level: None,
         })
     }
 
@@ -149,6 +153,9 @@ impl Filter {
             );
         }
         self.leg_updates(s, &qd, &w_m, dt);
+        if self.level.is_some() {
+            self.level_update(s, &f_m, dt);
+        }
         if s.gps_valid == 1 {
             self.gps_update(&Vector3::from(s.gps_position));
         }
@@ -293,6 +300,43 @@ impl Filter {
         self.cov = cov;
         self.initialized = true;
         self.pending_dt = 0.0;
+        self.level = n
+            .level_ground
+            .then(|| level::LevelWindow::new(n.level_window));
+    }
+
+    /// Runs the start window; at its end, one tilt update from the feet's plane, unless the
+    /// plane and the mean specific force disagreed by more than a bias explains or a foot
+    /// is up at that tick.
+    fn level_update(&mut self, s: &SensorSample, f_m: &Vector3<f64>, dt: f64) {
+        let Some(window) = self.level.as_mut() else {
+            return;
+        };
+        let normal = s
+            .foot_contact
+            .iter()
+            .all(|&c| c == 1)
+            .then(|| level::support_normal(&self.legs.map(|(p, _)| p)))
+            .flatten();
+        window.add(normal.as_ref(), f_m, dt);
+        if !window.is_done() {
+            return;
+        }
+        let mismatch = window.mismatch();
+        self.level = None;
+        let n = &self.cfg.init;
+        match (normal, mismatch) {
+            (Some(n_b), Some(m)) if m <= n.level_max_mismatch => {
+                let noise = Matrix3::identity() * n.level_tilt_std.powi(2);
+                let (y, h) = level::measurement(&n_b, &self.x);
+                if let UpdateOutcome::Applied { .. } =
+                    update3(&mut self.x, &mut self.cov, &y, &h, &noise, None)
+                {
+                    self.stats.level_ground_updates += 1;
+                }
+            }
+            _ => self.stats.level_ground_refused += 1,
+        }
     }
 
     /// The base above the ground its feet stand on, world z: the mean depth of the flagged

@@ -13,6 +13,7 @@ pub mod config;
 pub mod error;
 pub mod filter;
 pub mod leg_odometry;
+pub mod level;
 pub mod propagate;
 pub mod stance;
 pub mod state;

@@ -18,6 +18,12 @@ pub struct Stats {
     pub forced_leg_updates: u64,
     /// Samples before alignment whose specific force was not gravity (free fall, impacts).
     pub samples_awaiting_rest: u64,
+    /// Level-ground tilt updates applied (`init.level_ground`).
+    pub level_ground_updates: u64,
+    /// Start windows in which the feet's plane disagreed with the accelerometer by more than
+    /// `init.level_max_mismatch`, or the four feet were down for less than half of it, so
+    /// the level-ground measurement was not used.
+    pub level_ground_refused: u64,
 }
 
 impl Stats {

@@ -52,7 +52,16 @@ impl Task for EstimatorTask {
             None => self.nominal_dt,
         };
         if let Some(sample) = ctx.input(&self.sensor).copied() {
+            let refused = self.filter.stats().level_ground_refused;
             self.filter.step(&sample, dt);
+            if self.filter.stats().level_ground_refused > refused {
+                // Once, at the start window's end: the graph said level ground, the legs not.
+                eprintln!(
+                    "estimator: init.level_ground ignored: the feet's plane and the \
+                     accelerometer disagree by more than init.level_max_mismatch, or the feet \
+                     were not all down for half of init.level_window"
+                );
+            }
             self.last_ns = Some(now);
         }
         ctx.publish(&self.estimate, self.filter.estimate())
