@@ -264,6 +264,7 @@ mod tests {
             normalization_cycles: 3,
             foothold_range_floor: 1e-3,
             momentum_range_floor: 1e-3,
+            min_air_time: 0.05,
         }
     }
 

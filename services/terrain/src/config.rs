@@ -42,6 +42,10 @@ pub struct ComplexityConfig {
     pub foothold_range_floor: f64,
     /// Floor on d_max - d_min, kg m/s.
     pub momentum_range_floor: f64,
+    /// A contact that rises less than this long after the foot's last contact fell is not a
+    /// touch-down, s: a foot that scuffs the ground as it lifts off (or bounces on landing)
+    /// has not ended a swing, and its distance to the new swing's target is no terrain.
+    pub min_air_time: f64,
 }
 
 impl Default for ComplexityConfig {
@@ -55,6 +59,7 @@ impl Default for ComplexityConfig {
             normalization_cycles: 20,
             foothold_range_floor: 0.2,
             momentum_range_floor: 1.0,
+            min_air_time: 0.05,
         }
     }
 }
@@ -135,6 +140,12 @@ impl ComplexityConfig {
         }
         if !(self.momentum_range_floor.is_finite() && self.momentum_range_floor > 0.0) {
             return Err(invalid("complexity.momentum_range_floor", "must be > 0"));
+        }
+        if !(self.min_air_time.is_finite() && self.min_air_time >= 0.0) {
+            return Err(invalid(
+                "complexity.min_air_time",
+                "must be finite and >= 0",
+            ));
         }
         Ok(())
     }

@@ -29,6 +29,9 @@ pub struct EvaluatorStats {
     pub support_fallbacks: u64,
     /// Completed gait cycles.
     pub cycles: u64,
+    /// Contact rises not counted as touch-downs (less than `complexity.min_air_time` in the
+    /// air: lift-off scuffs, landing bounces).
+    pub ignored_touchdowns: u64,
 }
 
 /// A phase drop larger than this is a wrap-around (1 -> 0), not jitter.
@@ -42,6 +45,8 @@ pub struct Evaluator {
     tci: TciEstimator,
     prev_phase: Option<f64>,
     prev_contact: Option<[bool; 4]>,
+    /// Sim time of each foot's last contact fall, ns.
+    lifted_at_ns: [Option<u64>; 4],
     /// Each leg's desired foothold at its last tick of scheduled swing (the controller reports
     /// the foot itself as desired once the leg is scheduled in stance).
     swing_target: [Option<[f64; 3]>; 4],
@@ -68,6 +73,7 @@ impl Evaluator {
             cfg,
             prev_phase: None,
             prev_contact: None,
+            lifted_at_ns: [None; 4],
             swing_target: [None; 4],
             normal: [0.0, 0.0, 1.0],
             assessment: TerrainAssessment {
@@ -116,9 +122,22 @@ impl Evaluator {
                 self.swing_target[leg] = Some(desired);
             }
         }
+        let now_ns = estimate.header.sim_time_ns;
+        let min_air_ns = (self.cfg.complexity.min_air_time * 1e9) as u64;
         if let Some(prev) = self.prev_contact {
             for leg in 0..4 {
+                if prev[leg] && !contact[leg] {
+                    self.lifted_at_ns[leg] = Some(now_ns);
+                }
                 if contact[leg] && !prev[leg] {
+                    // Only the end of an air phase seen from its start counts: the plant's
+                    // first landing (its feet start touching unloaded) is no swing's end.
+                    let airborne = self.lifted_at_ns[leg]
+                        .is_some_and(|t| now_ns.saturating_sub(t) >= min_air_ns);
+                    if !airborne {
+                        self.stats.ignored_touchdowns += 1;
+                        continue;
+                    }
                     let i = 3 * leg;
                     self.complexity.touchdown(
                         leg,

@@ -91,6 +91,62 @@ fn touchdowns_are_compared_with_the_swing_target_not_the_stance_foot() {
     assert!(positive > 0, "rough footholds never gave a foothold spread");
 }
 
+/// A foot (leg 0) that scuffs the ground 3 ms into its swing raises the contact flag while the
+/// controller's target is already the next foothold, 0.2 m ahead. That is no touch-down: with
+/// the air-time rule C_m is what it is without the scuffs; without it (0 s) it is not.
+#[test]
+fn a_lift_off_scuff_is_not_a_touchdown() {
+    let run = |min_air_time: f64, scuff: bool| {
+        let mut cfg = TerrainConfig::default();
+        cfg.complexity.min_air_time = min_air_time;
+        let mut ev = Evaluator::new(cfg).expect("config");
+        let mut trot = Trot::new(FLAT, 5);
+        let mut lifted = [None; 4];
+        let mut sum = [0.0; 3];
+        for k in 0..20 * CYCLE {
+            let stance_before = trot.diagnostics.stance;
+            trot.tick(k);
+            let mut contact = trot.contact;
+            let mut diagnostics = trot.diagnostics;
+            for leg in 0..4 {
+                if stance_before[leg] == 1 && trot.diagnostics.stance[leg] == 0 {
+                    lifted[leg] = Some(k);
+                }
+                if lifted[leg].is_some_and(|t| k >= t + 3) {
+                    diagnostics.desired_foothold[3 * leg] += 0.2;
+                    if scuff && leg == 0 && lifted[leg] == Some(k - 3) {
+                        contact[leg] = 1;
+                    }
+                }
+            }
+            let a = *ev
+                .step(&trot.estimate, &contact, &diagnostics)
+                .expect("finite");
+            for i in 0..3 {
+                sum[i] += a.complexity[i];
+            }
+        }
+        (sum, ev.stats().ignored_touchdowns)
+    };
+    let (clean, ignored_clean) = run(0.05, false);
+    let (scuffed, ignored) = run(0.05, true);
+    let (counted, _) = run(0.0, true);
+    // The synthetic trot starts with legs 1 and 2 in the air: their first landing ends no
+    // air phase the evaluator saw begin.
+    assert_eq!(ignored_clean, 2);
+    assert!(
+        ignored >= ignored_clean + 18,
+        "one scuff per swing of leg 0: {ignored}"
+    );
+    assert_eq!(clean, scuffed, "the scuffs changed C_m");
+    // Counted, the scuffs move C_m (how far on which axis depends on the range
+    // normalization, which adapts to a scuff in every cycle).
+    assert!(
+        (0..3).any(|i| (counted[i] - clean[i]).abs() > 0.1 * clean[i]),
+        "{counted:?} vs {clean:?}"
+    );
+}
+
 #[test]
 fn a_slope_tilts_the_support_normal_and_the_desired_pitch() {
     let mut ev = Evaluator::new(TerrainConfig::default()).expect("config");

@@ -77,6 +77,8 @@ impl Trot {
 
     /// Advances to tick `k` (fills estimate, contact, diagnostics).
     pub fn tick(&mut self, k: u64) {
+        // 1 kHz, as the cycle length says.
+        self.estimate.header.sim_time_ns = k * 1_000_000;
         let phase = (k % CYCLE) as f64 / CYCLE as f64;
         for leg in 0..4 {
             let offset = if leg == 0 || leg == 3 { 0.0 } else { 0.5 };
