@@ -358,8 +358,8 @@ fn recovers_from_the_lateral_push_and_stiffness_adapts() {
     print_ranking("flat", &stats);
     // Paper B's recovery time: sawbc gets its roll error back within 0.02 rad before sp (the
     // same controller without the adaptation), and its roll standard deviation is below sp's.
-    // hp is not compared: this one push at one gait phase puts hp 4 ms ahead, the full graph's
-    // pushes at three phases put sawbc ahead of both (docs/results.md).
+    // hp is not compared: this one push at one gait phase puts hp 4 ms ahead, and on the full
+    // graph each of the three push phases has a different first (docs/results.md).
     let [si, hp, sp] = stats;
     assert!(
         si[3] < sp[3],

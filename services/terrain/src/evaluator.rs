@@ -84,8 +84,10 @@ impl Evaluator {
         })
     }
 
-    /// One tick. `foot_contact` are the sensor's contact flags (1 = contact). On error the
-    /// inputs are ignored and the previous assessment stays.
+    /// One tick. `foot_contact` are the sensor's contact flags (1 = contact). A foot's air
+    /// time (`complexity.min_air_time`) is timed by `estimate.header.sim_time_ns`, which the
+    /// runtime stamps; a caller outside it must set it. On error the inputs are ignored and
+    /// the previous assessment stays.
     pub fn step(
         &mut self,
         estimate: &Estimate,

@@ -123,6 +123,8 @@ fn true_estimate(plant: &Plant) -> Estimate {
     for (i, foot) in plant.model().foot_positions_world(s).iter().enumerate() {
         estimate.foot_position[3 * i..3 * i + 3].copy_from_slice(foot.as_slice());
     }
+    // The runtime stamps every sample; the evaluator times a foot's air phase by it.
+    estimate.header.sim_time_ns = (plant.time() * 1e9).round() as u64;
     estimate
 }
 
