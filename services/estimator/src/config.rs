@@ -147,14 +147,15 @@ pub struct InitConfig {
     /// pitch, which tells the accelerometer's bias from a tilt (a straight walk cannot).
     /// Off by default: on a sloped start it would report the slope as a tilt.
     pub level_ground: bool,
-    /// How long the start window averages the feet's plane, s.
+    /// How long the start window runs after alignment, s: it averages how far the feet's
+    /// plane and the accelerometer disagree, and ends with the one tilt update.
     pub level_window: f64,
     /// Std of the window's tilt reading (the ground's flatness and the legs' kinematic
     /// error), rad.
     pub level_tilt_std: f64,
-    /// The reading is not used if the feet's mean plane and the mean specific force disagree
-    /// about down by more than this, rad: more than a bias explains, so the ground is not
-    /// level.
+    /// The feet are not believed if, over the window, they disagree with the specific force
+    /// about down by more than this on the mean, rad: more than a bias explains, so the
+    /// ground is not level.
     pub level_max_mismatch: f64,
 }
 
