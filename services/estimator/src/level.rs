@@ -43,7 +43,7 @@ pub fn measurement(n_b: &Vector3<f64>, x: &NominalState) -> (Vector3<f64>, Jac3)
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LevelWindow {
     /// Time left, s.
-    pub left: f64,
+    left: f64,
     disagreement_sum: Vector3<f64>,
     ticks: u32,
     all_ticks: u32,

@@ -14,7 +14,8 @@ fn filter_with(level_ground: bool) -> Filter {
 }
 
 /// Roll/pitch error (rad) and accelerometer-bias error (m/s^2) after `seconds` of the sway on
-/// flat ground, the filter joining at `start` s, with the plant's default IMU (initial bias (0.05, -0.04, 0.08) m/s^2);
+/// flat ground, the filter joining at `start` s, with the plant's default IMU (initial bias
+/// (0.05, -0.04, 0.08) m/s^2);
 /// `tilt_accel` rotates every accelerometer reading about x by that angle, as a slope under
 /// the feet would tilt gravity against their plane.
 fn run_sway(f: &mut Filter, start: f64, seconds: f64, tilt_accel: f64) -> (f64, f64) {
@@ -34,12 +35,19 @@ fn run_sway(f: &mut Filter, start: f64, seconds: f64, tilt_accel: f64) -> (f64, 
     (e[6].hypot(e[7]), Vector3::new(e[9], e[10], 0.0).norm())
 }
 
+/// The same run with the flag off and on (joining after the landing): each filter with its
+/// tilt and bias errors.
+fn off_and_on(seconds: f64, tilt_accel: f64) -> [(Filter, f64, f64); 2] {
+    [false, true].map(|level_ground| {
+        let mut f = filter_with(level_ground);
+        let (tilt, bias) = run_sway(&mut f, 0.05, seconds, tilt_accel);
+        (f, tilt, bias)
+    })
+}
+
 #[test]
 fn standing_on_level_ground_the_feet_separate_tilt_from_accelerometer_bias() {
-    let mut off = filter_with(false);
-    let (tilt_off, bias_off) = run_sway(&mut off, 0.05, 4.0, 0.0);
-    let mut on = filter_with(true);
-    let (tilt_on, bias_on) = run_sway(&mut on, 0.05, 4.0, 0.0);
+    let [(off, tilt_off, bias_off), (on, tilt_on, bias_on)] = off_and_on(4.0, 0.0);
     println!(
         "tilt error {tilt_off:.4} -> {tilt_on:.4} rad, horizontal bias error {bias_off:.4} -> \
          {bias_on:.4} m/s^2"
@@ -65,10 +73,7 @@ fn standing_on_level_ground_the_feet_separate_tilt_from_accelerometer_bias() {
 #[test]
 fn on_ground_that_is_not_level_the_feet_are_not_believed() {
     // 0.05 rad between the feet's plane and gravity: more than a bias explains.
-    let mut on = filter_with(true);
-    let (tilt_on, _) = run_sway(&mut on, 0.05, 2.0, 0.05);
-    let mut off = filter_with(false);
-    let (tilt_off, _) = run_sway(&mut off, 0.05, 2.0, 0.05);
+    let [(_, tilt_off, _), (on, tilt_on, _)] = off_and_on(2.0, 0.05);
     println!("tilt error {tilt_off:.4} (off) and {tilt_on:.4} rad (on, refused)");
     assert_eq!(on.stats().level_ground_refused, 1);
     assert_eq!(on.stats().level_ground_updates, 0);
