@@ -31,7 +31,8 @@
 //! Featherstone's body-coordinate formulation, on fixed-size arrays: no heap allocation per call.
 //! Checked against Pinocchio (tests/pinocchio.rs). Passive damping/friction:
 //! [`RobotModel::passive_torques`]. Integrators: [`RobotModel::step_rk4`] and
-//! [`RobotModel::step_semi_implicit_euler`] (see [`integrator`]).
+//! [`RobotModel::step_semi_implicit_euler`] (see [`integrator`]). The ground under the feet
+//! (support planes, for the controllers, the estimator and the terrain evaluator): [`support`].
 
 // The tree recursions index several parallel per-body arrays by body number; index loops say
 // that more plainly than zipped iterators.
@@ -50,6 +51,7 @@ mod rnea;
 pub mod shipped;
 pub mod spatial;
 mod state;
+pub mod support;
 mod urdf;
 
 pub use error::{IkError, ModelError};

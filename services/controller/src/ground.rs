@@ -2,7 +2,8 @@
 //! the last touch-down point of each foot (the MIT Cheetah / unitree_guide approach). It gives
 //! the swing feet their landing height, the friction pyramid its axis and the body its slope.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
+use robot_model::support::{height_plane, height_plane_normal};
 use shared_types::LEGS;
 
 #[derive(Debug, Clone, Copy)]
@@ -36,16 +37,7 @@ impl GroundPlane {
     /// (0: keep, 1: jump), which filters the step-to-step jitter of single touch-downs.
     /// Degenerate point sets (collinear feet) keep the previous slopes.
     pub fn refit(&mut self, blend: f64) {
-        let mut ata = Matrix3::zeros();
-        let mut atz = Vector3::zeros();
-        for p in &self.points {
-            let row = Vector3::new(1.0, p.x, p.y);
-            ata += row * row.transpose();
-            atz += row * p.z;
-        }
-        if let Some(beta) = ata.try_inverse().map(|inv| inv * atz)
-            && beta.iter().all(|v| v.is_finite())
-        {
+        if let Some(beta) = height_plane(&self.points) {
             for axis in 0..2 {
                 self.slope[axis] += blend.clamp(0.0, 1.0) * (beta[axis + 1] - self.slope[axis]);
             }
@@ -62,7 +54,7 @@ impl GroundPlane {
 
     /// Upward unit normal.
     pub fn normal(&self) -> Vector3<f64> {
-        Vector3::new(-self.slope[0], -self.slope[1], 1.0).normalize()
+        height_plane_normal(self.slope)
     }
 
     /// Pitch and roll (rad) of a body of heading `yaw` lying on the plane (ZYX Euler: pitch

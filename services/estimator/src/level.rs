@@ -7,26 +7,17 @@
 //! axis). With Sola's local error `R = R_nom Exp(dtheta)`, `R^T e_z = g_b + [g_b]x dtheta`,
 //! `g_b = R_nom^T e_z`.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
+use robot_model::support::{height_plane, height_plane_normal};
 use shared_types::LEGS;
 
 use crate::state::{NominalState, TH, skew};
 use crate::update::Jac3;
 
-/// Unit normal (pointing up, base frame) of the least-squares plane `z = a x + b y + c`
-/// through the four foot points; `None` if the feet are degenerate (collinear).
+/// Unit normal (pointing up, base frame) of the least-squares plane through the four foot
+/// points; `None` if the feet are degenerate (collinear).
 pub fn support_normal(feet: &[Vector3<f64>; LEGS]) -> Option<Vector3<f64>> {
-    // Normal equations of the plane fit in (a, b, c).
-    let mut ata = Matrix3::zeros();
-    let mut atz = Vector3::zeros();
-    for f in feet {
-        let row = Vector3::new(f.x, f.y, 1.0);
-        ata += row * row.transpose();
-        atz += row * f.z;
-    }
-    let abc = ata.try_inverse()? * atz;
-    let n = Vector3::new(-abc.x, -abc.y, 1.0);
-    n.try_normalize(f64::EPSILON)
+    height_plane(feet).map(|beta| height_plane_normal([beta.y, beta.z]))
 }
 
 /// Innovation and Jacobian of the measured support normal `n_b` against the state.

@@ -4,8 +4,8 @@
 use crate::complexity::ComplexityEstimator;
 use crate::config::{ConfigError, TerrainConfig};
 use crate::orientation::optimal_orientation;
-use crate::support::support_normal;
 use crate::tci::{TciEstimator, support_angles};
+use robot_model::support::support_normal;
 use shared_types::{ControllerDiagnostics, Estimate, TerrainAssessment};
 use thiserror::Error;
 

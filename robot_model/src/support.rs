@@ -1,6 +1,15 @@
-//! The support-plane normal from the stance feet (world frame, unit, pointing up): a
-//! least-squares plane through >= 3 feet, or for 2 feet (a trot's diagonal pair) the normal
-//! perpendicular to their line that is closest to the body z axis.
+//! The ground under the feet, from the feet alone (no vision), for every node that needs it:
+//!
+//! - [`height_plane`]: the least-squares plane `z = c + s_x x + s_y y` through foot points.
+//!   It gives a height at any (x, y), so it serves where a landing height is needed (the
+//!   controllers' ground) and where the feet's tilt is read against the accelerometer (the
+//!   estimator's level-ground start). It needs three feet not on one line.
+//! - [`support_normal`]: the support plane's unit normal (pointing up) from the stance feet,
+//!   a total-least-squares plane through >= 3 feet, or for 2 feet (a trot's diagonal pair) the
+//!   normal perpendicular to their line that is closest to the body z axis. It is what the
+//!   terrain evaluator's TAAC orientation needs on every tick of a trot.
+//!
+//! Both are frame-agnostic: the points and the result share one frame.
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use thiserror::Error;
@@ -24,6 +33,35 @@ pub enum SupportError {
 
 /// Squared distance (m^2) below which a spread is treated as zero.
 const TINY: f64 = 1e-10;
+
+/// Relative determinant below which the height plane's normal equations count as singular.
+const SINGULAR: f64 = 1e-12;
+
+/// The least-squares plane `z = c + s_x x + s_y y` through `points`, as `[c, s_x, s_y]`;
+/// `None` if the points do not fix a plane (fewer than three, or all on one line) or are
+/// not finite.
+pub fn height_plane(points: &[Vector3<f64>]) -> Option<Vector3<f64>> {
+    // Normal equations of the fit in (c, s_x, s_y).
+    let mut ata = Matrix3::zeros();
+    let mut atz = Vector3::zeros();
+    for p in points {
+        let row = Vector3::new(1.0, p.x, p.y);
+        ata += row * row.transpose();
+        atz += row * p.z;
+    }
+    // Collinear points make the normal equations singular, but rounding can leave a tiny
+    // determinant that an exact-zero test would accept: compare it with the matrix's scale.
+    if ata.determinant().abs() <= SINGULAR * ata.trace().powi(3) {
+        return None;
+    }
+    let beta = ata.try_inverse()? * atz;
+    beta.iter().all(|v| v.is_finite()).then_some(beta)
+}
+
+/// Upward unit normal of the plane `z = c + s_x x + s_y y` with `slope = [s_x, s_y]`.
+pub fn height_plane_normal(slope: [f64; 2]) -> Vector3<f64> {
+    Vector3::new(-slope[0], -slope[1], 1.0).normalize()
+}
 
 /// Normal perpendicular to `line` closest to `body_z`: remove `body_z`'s component along it.
 fn normal_from_line(
@@ -116,6 +154,30 @@ mod tests {
         for i in 0..3 {
             assert!((a[i] - b[i]).abs() < 1e-9, "{a:?} vs {b:?}");
         }
+    }
+
+    #[test]
+    fn feet_on_a_known_plane_give_its_heights_and_normal() {
+        let n = Vector3::new(0.2, -0.3, 1.0).normalize();
+        let f = feet_on_plane(n, 0.05);
+        let points: Vec<Vector3<f64>> = (0..4)
+            .map(|leg| Vector3::new(f[3 * leg], f[3 * leg + 1], f[3 * leg + 2]))
+            .collect();
+        let beta = height_plane(&points).expect("plane");
+        // n . p = 0.05 solved for z: c = 0.05 / n_z, s = -n_xy / n_z.
+        assert_close(
+            [beta.x, beta.y, beta.z],
+            Vector3::new(0.05 / n.z, -n.x / n.z, -n.y / n.z),
+        );
+        assert_close(height_plane_normal([beta.y, beta.z]).into(), n);
+        // Three feet fix it too; two, or four on a line, do not.
+        assert!(height_plane(&points[..3]).is_some());
+        assert!(height_plane(&points[..2]).is_none());
+        let line = [0.0, 0.1, 0.2, 0.3].map(|x| Vector3::new(x, 0.0, -0.3));
+        assert!(height_plane(&line).is_none());
+        let mut nan = points.clone();
+        nan[1].z = f64::NAN;
+        assert!(height_plane(&nan).is_none());
     }
 
     #[test]
