@@ -80,17 +80,22 @@ fn weighted_mean_std(values: &[f64; 4], valid: &[bool; 4], weights: &[f64; 4]) -
 
 /// `(value - min) / max(max - min, floor)` over the window's values, clamped to [0, 1]: where
 /// the value sits in the window's range, so a steady level (gait sway, tracking offset) scores 0.
-/// `None` entries (cycles without evidence on that axis) are not part of the range.
-fn normalize(history: &Ring<[Option<f64>; 3]>, value: [f64; 3], floor: f64) -> [f64; 3] {
+/// `None` entries (cycles without evidence on that axis) are not part of the range, and a
+/// current cycle without evidence scores 0: its spread (the stand-up's or the first steps')
+/// says nothing about the terrain.
+fn normalize(history: &Ring<[Option<f64>; 3]>, value: [Option<f64>; 3], floor: f64) -> [f64; 3] {
     let mut out = [0.0; 3];
     for (axis, o) in out.iter_mut().enumerate() {
+        let Some(value) = value[axis] else {
+            continue;
+        };
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         for v in history.iter().filter_map(|h| h[axis]) {
             lo = lo.min(v);
             hi = hi.max(v);
         }
         let (lo, range) = if lo <= hi { (lo, hi - lo) } else { (0.0, 0.0) };
-        *o = ((value[axis] - lo) / range.max(floor)).clamp(0.0, 1.0);
+        *o = ((value - lo) / range.max(floor)).clamp(0.0, 1.0);
     }
     out
 }
@@ -207,23 +212,28 @@ impl ComplexityEstimator {
         let xy_evidence = count(&self.xy_valid, &self.xy_known) >= 2;
         let weighted: [bool; 4] = std::array::from_fn(|l| self.cfg.leg_weights[l] > 0.0);
         let z_evidence = count(&self.z_valid, &weighted) >= 2;
-        self.foothold_history.push([
+        let foothold_entry = [
             xy_evidence.then_some(d_big[0]),
             xy_evidence.then_some(d_big[1]),
             z_evidence.then_some(d_big[2]),
-        ]);
+        ];
+        self.foothold_history.push(foothold_entry);
         let momentum_evidence = self
             .stepping_ticks
             .is_some_and(|n| n > self.cfg.momentum_window);
-        self.momentum_history
-            .push(d_small.map(|d| momentum_evidence.then_some(d)));
+        let momentum_entry = d_small.map(|d| momentum_evidence.then_some(d));
+        self.momentum_history.push(momentum_entry);
         if xy_evidence && self.stepping_ticks.is_none() {
             self.stepping_ticks = Some(0);
         }
-        let fs = normalize(&self.foothold_history, d_big, self.cfg.foothold_range_floor);
+        let fs = normalize(
+            &self.foothold_history,
+            foothold_entry,
+            self.cfg.foothold_range_floor,
+        );
         let ms = normalize(
             &self.momentum_history,
-            d_small,
+            momentum_entry,
             self.cfg.momentum_range_floor,
         );
         let mut c = [0.0; 3];
@@ -335,6 +345,20 @@ mod tests {
         assert_eq!(walking.momentum_sigma[0], 0.0);
         sway(&mut est, 1.5);
         assert_eq!(est.end_cycle().momentum_sigma[0], 1.0);
+    }
+
+    #[test]
+    fn a_cycle_without_evidence_scores_no_complexity() {
+        let mut est = ComplexityEstimator::new(cfg()).expect("cfg");
+        // The speed ramp before the first steps: a large momentum error, but no window of
+        // it after stepping began, so nothing to compare it with.
+        for v in [3.0, -3.0, 3.0, -3.0] {
+            est.push_momentum([v, v, v], [0.0; 3]);
+        }
+        let ramp = est.end_cycle();
+        assert!(ramp.momentum_spread[0] > 2.0, "{ramp:?}");
+        assert_eq!(ramp.momentum_sigma, [0.0; 3]);
+        assert_eq!(ramp.complexity, [0.0; 3]);
     }
 
     #[test]
