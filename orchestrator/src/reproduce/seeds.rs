@@ -22,6 +22,9 @@ pub struct FigureSpread {
     /// In the order of [`Summary::seeds`]; NaN where a seed has no value (null in JSON).
     pub per_seed: Vec<f64>,
     pub mean: f64,
+    /// Half-width of the mean's 95 % confidence interval (Student's t over the seeds that have
+    /// a value); NaN with fewer than two.
+    pub ci95: f64,
     pub min: f64,
     pub max: f64,
     pub paper: f64,
@@ -72,10 +75,12 @@ pub fn summarize(
                             known.iter().copied().fold(f64::NEG_INFINITY, f64::max),
                         )
                     };
+                    let ci95 = confidence_half_width(&known, mean);
                     FigureSpread {
                         name: f.name.clone(),
                         per_seed,
                         mean,
+                        ci95,
                         min,
                         max,
                         paper: f.paper,
@@ -109,6 +114,32 @@ pub fn summarize(
     }
 }
 
+/// Student's t, two-sided 95 %, for `df` degrees of freedom (the usual table to 30, then the
+/// first term of its expansion about the normal's 1.96, within 0.003 of the table).
+fn t95(df: usize) -> f64 {
+    const TABLE: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+        2.052, 2.048, 2.045, 2.042,
+    ];
+    match df {
+        0 => f64::NAN,
+        1..=30 => TABLE[df - 1],
+        _ => 1.96 + 2.372 / df as f64,
+    }
+}
+
+/// Half-width of the 95 % confidence interval of the mean of `values`: how far the mean of
+/// this many seeds can be from the figure's true mean over all seeds.
+fn confidence_half_width(values: &[f64], mean: f64) -> f64 {
+    let n = values.len();
+    if n < 2 {
+        return f64::NAN;
+    }
+    let variance = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+    t95(n - 1) * (variance / n as f64).sqrt()
+}
+
 /// Three significant digits or so, whatever the unit (percent, degrees, metres).
 fn cell(v: f64) -> String {
     match v.abs() {
@@ -125,8 +156,9 @@ impl Summary {
         let seeds: Vec<String> = self.seeds.iter().map(u64::to_string).collect();
         let mut md = format!(
             "# {} over seeds {}\n\nEach seed's own tables are in `seed-<N>/`. A figure is the mean \
-             over the seeds that have it, with its range; \"–\": none (e.g. no recovery).\n\n\
-             | figure |{} mean | min | max | paper |\n|---|{}---|---|---|---|\n",
+             over the seeds that have it, with the half-width of its 95 % confidence interval \
+             (Student's t) and its range; \"–\": none (e.g. no recovery, or one seed).\n\n\
+             | figure |{} mean | ± 95 % | min | max | paper |\n|---|{}---|---|---|---|---|\n",
             self.paper,
             seeds.join(", "),
             seeds
@@ -143,9 +175,10 @@ impl Summary {
                 .collect();
             let _ = writeln!(
                 md,
-                "| {} |{per} {} | {} | {} | {} |",
+                "| {} |{per} {} | {} | {} | {} | {} |",
                 f.name,
                 cell(f.mean),
+                cell(f.ci95),
                 cell(f.min),
                 cell(f.max),
                 cell(f.paper)
@@ -184,17 +217,28 @@ mod tests {
         let s = summarize("paper-a", &[1, 2, 3], &figures, &[&f1, &f2, &f3]);
         let a = &s.figures[0];
         assert!((a.mean - 0.5).abs() < 1e-12 && a.min == 0.2 && a.max == 0.9);
+        // Sample sd sqrt(0.13), t = 4.303 for 2 degrees of freedom.
+        assert!(
+            (a.ci95 - 4.303 * (0.13f64 / 3.0).sqrt()).abs() < 1e-12,
+            "{}",
+            a.ci95
+        );
         // A seed without a value is left out of the mean, not counted as zero.
         let b = &s.figures[1];
         assert!((b.mean - 2.0).abs() < 1e-12 && b.min == 1.0 && b.per_seed[0].is_nan());
+        assert!(
+            (b.ci95 - 12.706 * (2.0f64 / 2.0).sqrt()).abs() < 1e-12,
+            "{}",
+            b.ci95
+        );
         assert_eq!((s.findings[0].holds_in, s.findings[0].of), (2, 3));
         assert_eq!(s.findings[1].holds_in, 1);
         let md = s.markdown();
         assert!(
-            md.contains("| a | 0.200 | 0.400 | 0.900 | 0.500 | 0.200 | 0.900 | 0.500 |"),
+            md.contains("| a | 0.200 | 0.400 | 0.900 | 0.500 | 0.896 | 0.200 | 0.900 | 0.500 |"),
             "{md}"
         );
-        assert!(md.contains("| b | – | 1.00 | 3.00 | 2.00 |"), "{md}");
+        assert!(md.contains("| b | – | 1.00 | 3.00 | 2.00 | 12.7 |"), "{md}");
         assert!(md.contains("- x: holds in 2 of 3"), "{md}");
     }
 }
