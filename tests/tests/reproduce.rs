@@ -85,13 +85,19 @@ fn paper_a_quick_reproduction_bears_out_its_findings() {
     check_findings(&json, &PAPER_A_NOT_REPRODUCED);
 }
 
-/// Paper A's claims our simulator does not bear out (docs/results.md): our `zmp` baseline holds
-/// the trunk's roll better than both VMC variants in every region.
-const PAPER_A_NOT_REPRODUCED: [&str; 4] = [
+/// Paper A's claims not asserted (docs/results.md, seeds 1-12). Our `zmp` baseline holds the
+/// trunk's roll better than both VMC variants in every region on every seed. On flat ground
+/// (region 1) terrain-vmc's roll deviation is below vmc's on 9 of 12 seeds only (-27 % to +29 %):
+/// the quick run's one seed is a coin with those odds. C_m in z puts region 3 above region 2 on
+/// 5 of 12 (the two read 0.28-0.31 on every seed). Asserted: regions 2 and 3 (12 of 12),
+/// region 4 (11 of 12), the y-momentum findings and C_m's order in x and y (12 of 12).
+const PAPER_A_NOT_REPRODUCED: [&str; 6] = [
+    "terrain-vmc's roll deviation is below vmc's in region 1",
     "terrain-vmc's roll deviation is below zmp's in region 1",
     "terrain-vmc's roll deviation is below zmp's in region 2",
     "terrain-vmc's roll deviation is below zmp's in region 3",
     "terrain-vmc's roll deviation is below zmp's in region 4",
+    "C_m[z] is ordered region 3 > region 2 > regions 1 and 4",
 ];
 
 /// A results document with hand-written prose around paper B's blocks.
@@ -208,14 +214,14 @@ fn paper_b_quick_reproduction_over_two_seeds_bears_out_its_findings() {
     assert!(md.contains("seed 2 | seed 3 |"), "{md}");
 }
 
-/// Paper B's claims not asserted (docs/results.md). On the estimate, on rugged ground, the
-/// fixed high stiffness (hp) holds the trunk best in roll, pitch and yaw on every seed.
-/// sawbc's roll deviation is below sp's on 5 of 6 seeds and its yaw deviation on 4 of 6: too
-/// thin to assert. sawbc recovers from the push faster than hp on 4 of 6 seeds, 5 % on the
-/// mean, and hp is the faster at the push phase of seeds 2 and 5 (0.71 s against 0.76 s on
-/// seed 2, one of the test's). Asserted: sawbc has a lower pitch deviation than sp (6 of 6),
-/// and recovers faster than sp on the test's seeds 2 and 3 (by 50-60 %; at the phase of seeds
-/// 1 and 4 sp is the faster).
+/// Paper B's claims not asserted (docs/results.md, seeds 1-12). On the estimate, on rugged
+/// ground, the fixed high stiffness (hp) holds the trunk best in roll, pitch and yaw on every
+/// seed. sawbc's roll deviation is below sp's on 10 of 12 seeds and its yaw deviation on 8 of
+/// 12: too thin to assert. sawbc recovers from the push faster than hp on 9 of 12 seeds, 6 % on
+/// the mean, and hp is the faster at the push phase of seeds 2, 5 and 8 (0.70 s against 0.76 s
+/// on seed 2, one of the test's). Asserted: sawbc has a lower pitch deviation than sp (12 of
+/// 12), and recovers faster than sp on the test's seeds 2 and 3 (by 50-60 %; it does on all 8
+/// seeds of their two push phases, and at the phase of seeds 1, 4, 7 and 10 sp is the faster).
 const PAPER_B_NOT_REPRODUCED: [&str; 6] = [
     "sawbc's roll deviation is below hp's",
     "sawbc's pitch deviation is below hp's",
