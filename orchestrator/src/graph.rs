@@ -23,6 +23,8 @@ pub const KINDS: &[(&str, &str)] = &[
 pub const RECORDER_KIND: &str = "recorder";
 /// The kind whose node is the run's clock.
 pub const PLANT_KIND: &str = "sim_plant";
+/// The kind that publishes the estimate; restarted, it resumes from its predecessor's last.
+pub const ESTIMATOR_KIND: &str = "estimator";
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -1,16 +1,17 @@
 //! One run of a graph: launch, wait for ready, start, watch, stop in order, reap, clean up.
 
-use crate::graph::{ResolvedGraph, ResolvedNode};
+use crate::graph::{ESTIMATOR_KIND, ResolvedGraph, ResolvedNode};
 use crate::launch::{self, NodeProcess};
 use crate::motion_request::{self, Request as MotionRequest};
 use crate::request;
 use crate::run_dir::{self, RunDir};
 use crate::summary::{NodeSummary, RunSummary, state_name};
 use anyhow::{Context, Result, anyhow, bail};
+use estimator::{RESUME_PARAM_PATH, ResumeState};
 use kennel_runtime::{ClockMode, TopicPublisher, TopicService, TopicSubscriber};
 use shared_types::{
-    ALL_NODES, Control, ControlCommand, MOTION_VELOCITY, MotionCommand, NodeState, NodeStatus,
-    topics,
+    ALL_NODES, Control, ControlCommand, Estimate, MOTION_VELOCITY, MotionCommand, NodeState,
+    NodeStatus, topics,
 };
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -39,6 +40,10 @@ pub struct Supervisor {
     /// Per controller node, everything `kennel command` set so far: sent again to a process
     /// that replaces it (swap, restart), so the operator's command outlives the process.
     commanded: HashMap<String, MotionCommand>,
+    /// The estimate, watched when an estimator may be restarted (realtime, restart policy):
+    /// the last aligned one is what its successor resumes from.
+    estimate_rx: Option<TopicSubscriber<Estimate>>,
+    last_estimate: Option<ResumeState>,
     interrupted: Arc<AtomicBool>,
     /// Set once every node was told to start (observers that publish wait for it).
     started: Arc<AtomicBool>,
@@ -64,6 +69,17 @@ impl Supervisor {
         let status_rx = TopicService::open(&iceoryx, topics::NODE_STATUS, clock)?.subscriber()?;
         let control_tx = TopicService::open(&iceoryx, topics::CONTROL, clock)?.publisher()?;
         let motion_tx = TopicService::open(&iceoryx, topics::MOTION_COMMAND, clock)?.publisher()?;
+        // Restarts are realtime only, where the estimate's service keeps the newest samples:
+        // one more reader never holds the estimator back.
+        let restartable_estimator = graph
+            .nodes
+            .iter()
+            .any(|n| n.spec.kind.as_deref() == Some(ESTIMATOR_KIND) && n.spec.restart.is_some());
+        let estimate_rx = if clock == ClockMode::Realtime && restartable_estimator {
+            Some(TopicService::open(&iceoryx, topics::ESTIMATE, clock)?.subscriber()?)
+        } else {
+            None
+        };
         let interrupted = Arc::new(AtomicBool::new(false));
         signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&interrupted))?;
         signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&interrupted))?;
@@ -80,6 +96,8 @@ impl Supervisor {
             control_tx,
             motion_tx,
             commanded: HashMap::new(),
+            estimate_rx,
+            last_estimate: None,
             interrupted,
             started: Arc::new(AtomicBool::new(false)),
             _iceoryx: iceoryx,
@@ -168,6 +186,7 @@ impl Supervisor {
                 self.serve_command_requests()?;
             }
             self.drain_statuses()?;
+            self.keep_last_estimate()?;
             self.restart_dead_nodes()?;
             self.check_exits("during the run")?;
             if let Some((i, _)) = self
@@ -422,7 +441,18 @@ impl Supervisor {
             // The dead process's ports still count against the services' limits: remove them.
             kennel_runtime::remove_run_resources(&self.run.id);
             std::thread::sleep(Duration::from_secs_f64(policy.backoff_s));
-            let node = self.processes[i].node.clone();
+            let mut node = self.processes[i].node.clone();
+            if node.spec.kind.as_deref() == Some(ESTIMATOR_KIND) {
+                self.keep_last_estimate()?;
+                if let Some(state) = self.last_estimate {
+                    set_resume(&mut node.spec.params, &state)
+                        .with_context(|| format!("node '{name}': params"))?;
+                    eprintln!(
+                        "kennel: node '{name}' resumes from its last estimate (t = {:.3} s)",
+                        state.sim_time_ns as f64 * 1e-9
+                    );
+                }
+            }
             self.statuses[i] = None;
             self.processes[i] = launch::spawn(&self.graph, &node, &self.run.id, &self.run.path)?;
             self.wait_node_ready(i)?;
@@ -497,6 +527,19 @@ impl Supervisor {
             s.and_then(|s| NodeState::from_wire(s.state))
                 .is_some_and(|state| states.contains(&state))
         })
+    }
+
+    /// Reads the estimates that arrived and keeps the newest aligned one.
+    fn keep_last_estimate(&mut self) -> Result<()> {
+        let Some(rx) = &self.estimate_rx else {
+            return Ok(());
+        };
+        while let Some(e) = rx.try_receive()? {
+            if let Some(state) = ResumeState::from_estimate(&e, e.header.sim_time_ns) {
+                self.last_estimate = Some(state);
+            }
+        }
+        Ok(())
     }
 
     fn drain_statuses(&mut self) -> Result<()> {
@@ -721,4 +764,61 @@ pub fn run_graph<T, R>(
     let out = result?;
     clean?;
     Ok(out)
+}
+
+/// Writes `state` into an estimator's params at `filter.init.resume`, keeping what the graph
+/// set there.
+fn set_resume(params: &mut toml::Table, state: &ResumeState) -> Result<()> {
+    let (leaf, path) = RESUME_PARAM_PATH
+        .split_last()
+        .expect("the resume path is not empty");
+    let mut table = params;
+    for key in path {
+        table = table
+            .entry(key.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .ok_or_else(|| anyhow!("`{key}` is not a table"))?;
+    }
+    table.insert(
+        leaf.to_string(),
+        toml::Value::try_from(state).context("the last estimate as TOML")?,
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_resume_state_joins_the_estimators_own_init_params() {
+        let mut params: toml::Table =
+            toml::from_str("robot = \"a1\"\n[filter.init]\nlevel_ground = true\n").expect("toml");
+        let state = ResumeState {
+            sim_time_ns: 7_250_000_000,
+            position: [2.3, 0.05, 0.3],
+            velocity: [0.4, 0.0, 0.0],
+            orientation: [1.0, 0.0, 0.0, 0.0],
+            angular_velocity: [0.0; 3],
+            accel_bias: [0.05, -0.04, 0.08],
+            gyro_bias: [0.0; 3],
+            covariance_diagonal: [1e-4; 15],
+        };
+        set_resume(&mut params, &state).expect("set");
+        let init = &params["filter"]["init"];
+        assert_eq!(init["level_ground"].as_bool(), Some(true));
+        // What the restarted estimator reads back.
+        let back: estimator::InitConfig = init.clone().try_into().expect("init config");
+        assert_eq!(back.resume, Some(state));
+        assert!(back.level_ground);
+
+        let mut empty = toml::Table::new();
+        set_resume(&mut empty, &state).expect("set");
+        assert!(empty["filter"]["init"]["resume"].is_table());
+
+        let mut wrong: toml::Table = toml::from_str("filter = 3\n").expect("toml");
+        let e = set_resume(&mut wrong, &state).expect_err("filter is no table");
+        assert!(e.to_string().contains("`filter` is not a table"), "{e}");
+    }
 }

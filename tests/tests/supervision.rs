@@ -1,7 +1,10 @@
 //! A node killed with SIGKILL mid-run is detected, the plant goes safe, the node is restarted
-//! per its policy, and the run completes.
+//! per its policy, and the run completes. A restarted estimator resumes from its
+//! predecessor's last estimate, so the robot walks on.
 
-use kennel_tests::{Scratch, binary, node_pid, read_summary, run_of, text};
+use kennel_recorder::playback::Playback;
+use kennel_tests::{Scratch, binary, exclusive_cpu, node_pid, read_summary, run_of, text};
+use shared_types::{Estimate, GroundTruth, topics};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -105,6 +108,7 @@ fn wait_node_pid(kennel_pid: u32, node: &str, not: Option<u32>) -> u32 {
 /// with an error naming it, every other process reaped.
 #[test]
 fn each_node_kind_killed_in_turn_is_restarted_and_a_killed_plant_ends_the_run() {
+    let _cpu = exclusive_cpu();
     let scratch = Scratch::new("supervision-kinds");
     let restart = "restart = { limit = 2, backoff_s = 0.05 }";
     let graph = scratch.write(
@@ -185,4 +189,90 @@ fn each_node_kind_killed_in_turn_is_restarted_and_a_killed_plant_ends_the_run() 
             "pid {pid} survived the run"
         );
     }
+}
+
+fn roll(q: &[f64; 4]) -> f64 {
+    let [w, x, y, z] = *q;
+    (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y))
+}
+
+/// The shipped realtime trot: its estimator is SIGKILLed while the robot walks. The restarted
+/// estimator takes the last estimate kennel kept, so the estimate goes on without a jump and
+/// the robot neither falls nor stops. (A cold start there took the configured start point,
+/// jumped 2.3 m at the first GPS fix, and the controller's footholds with it: the robot fell.)
+#[test]
+fn an_estimator_killed_mid_walk_resumes_and_the_robot_walks_on() {
+    let _cpu = exclusive_cpu();
+    let scratch = Scratch::new("supervision-resume");
+    let recording = scratch.0.join("run.mcap");
+    let graph = kennel_tests::workspace_root().join("graphs/trot-realtime.toml");
+    let child = Command::new(binary("kennel"))
+        .args([
+            "run",
+            graph.to_str().expect("utf-8"),
+            "--duration",
+            "7",
+            "--record",
+            recording.to_str().expect("utf-8"),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("kennel run");
+    let pid = wait_node_pid(child.id(), "estimator", None);
+    // Walking by then: the stand and the speed ramp take 1.5 s.
+    std::thread::sleep(Duration::from_millis(3500));
+    // SAFETY: SIGKILL to the estimator process this test's run started.
+    assert_eq!(unsafe { libc::kill(pid as i32, libc::SIGKILL) }, 0);
+    let out = child.wait_with_output().expect("kennel finishes");
+    let log = text(&out);
+    assert!(out.status.success(), "{log}");
+    assert!(
+        log.contains("node 'estimator' resumes from its last estimate"),
+        "{log}"
+    );
+    assert!(
+        log.contains("estimator: resumed from the estimate of"),
+        "{log}"
+    );
+
+    let playback = Playback::read(recording.to_str().expect("utf-8")).expect("recording");
+    let estimates: Vec<Estimate> = playback.decode(topics::ESTIMATE).expect("estimates");
+    let aligned: Vec<&Estimate> = estimates.iter().filter(|e| e.aligned == 1).collect();
+    let at = |e: &Estimate| e.header.sim_time_ns as f64 * 1e-9;
+    // The restart shows as a gap in the estimates; across it, and everywhere, the estimated
+    // position moves as the estimated velocity carries it, to a few centimetres (the trot's
+    // velocity swings over the 80-90 ms gap; a cold start jumped 2.3 m).
+    let (gap, jump) = aligned.windows(2).fold((0.0f64, 0.0f64), |(gap, jump), w| {
+        let dt = at(w[1]) - at(w[0]);
+        let off = (0..3)
+            .map(|k| (w[1].position[k] - w[0].position[k] - w[0].velocity[k] * dt).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        (gap.max(dt), jump.max(off))
+    });
+    eprintln!("restart gap {gap:.3} s, largest position step beyond v dt {jump:.4} m");
+    assert!(
+        gap > 0.03,
+        "no restart in the estimates: largest gap {gap} s"
+    );
+    assert!(jump < 0.05, "the estimate jumped by {jump} m");
+
+    let truth: Vec<GroundTruth> = playback.decode(topics::GROUND_TRUTH).expect("ground truth");
+    let walking: Vec<&GroundTruth> = truth
+        .iter()
+        .filter(|g| g.header.sim_time_ns as f64 * 1e-9 > 1.0)
+        .collect();
+    for g in &walking {
+        let t = g.header.sim_time_ns as f64 * 1e-9;
+        assert!(
+            g.base_position[2] > 0.2 && roll(&g.base_orientation).abs() < 0.3,
+            "the robot fell at {t:.3} s: height {:.3} m, roll {:.3} rad",
+            g.base_position[2],
+            roll(&g.base_orientation)
+        );
+    }
+    let (first, last) = (walking.first().expect("ran"), walking.last().expect("ran"));
+    let walked = last.base_position[0] - first.base_position[0];
+    assert!(walked > 1.5, "walked only {walked:.2} m");
 }

@@ -5,6 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{EstimatorError, non_negative, positive};
+use crate::resume::ResumeState;
 
 /// Continuous-time IMU noise (Allan parameters), the sim's `[sensors.imu]` defaults.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -157,6 +158,10 @@ pub struct InitConfig {
     /// about down by more than this on the mean, rad: more than a bias explains, so the
     /// ground is not level.
     pub level_max_mismatch: f64,
+    /// Resume from this state instead of aligning at rest (a restarted estimator: the
+    /// supervisor writes its predecessor's last estimate here). The first good sample takes
+    /// it, carried to that sample's time; the level-ground window is skipped.
+    pub resume: Option<ResumeState>,
 }
 
 impl Default for InitConfig {
@@ -175,6 +180,7 @@ impl Default for InitConfig {
             level_window: 0.3,
             level_tilt_std: 0.002,
             level_max_mismatch: 0.02,
+            resume: None,
         }
     }
 }
@@ -281,6 +287,14 @@ impl EstimatorConfig {
         positive("init.position_std", n.position_std)?;
         positive("init.velocity_std", n.velocity_std)?;
         positive("init.tilt_std", n.tilt_std)?;
+        if n.resume.is_some_and(|r| !r.is_valid()) {
+            return Err(EstimatorError::Config {
+                field: "init.resume".into(),
+                reason: "every field must be finite, the orientation a quaternion and the \
+                         variances non-negative"
+                    .into(),
+            });
+        }
         positive("init.level_window", n.level_window)?;
         positive("init.level_tilt_std", n.level_tilt_std)?;
         positive("init.level_max_mismatch", n.level_max_mismatch)?;

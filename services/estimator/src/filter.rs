@@ -11,6 +11,7 @@ use crate::error::EstimatorError;
 use crate::leg_odometry::{Vec12, leg_measurement};
 use crate::level;
 use crate::propagate::propagate;
+use crate::resume::ResumeState;
 use crate::stance::StanceTracker;
 use crate::state::{BA, BG, Cov, NominalState, P, TH, V};
 use crate::stats::Stats;
@@ -26,6 +27,8 @@ pub enum StepOutcome {
     AwaitingRest,
     /// The first good sample at rest set the initial state.
     Initialized,
+    /// The first good sample took the configured resume state (`init.resume`).
+    Resumed,
     /// Propagated and updated.
     Updated,
 }
@@ -132,6 +135,11 @@ impl Filter {
         let qd = Vec12::from(s.joint_velocity);
         self.legs = Leg::ALL.map(|leg| self.model.foot_position_and_jacobian(&q, leg));
         if !self.initialized {
+            if let Some(r) = self.cfg.init.resume {
+                self.resume(s, &r);
+                self.finish_tick(&w_m);
+                return StepOutcome::Resumed;
+            }
             if !self.at_rest(&f_m) {
                 self.stats.samples_awaiting_rest += 1;
                 return StepOutcome::AwaitingRest;
@@ -258,6 +266,19 @@ impl Filter {
     /// of g. One read in free fall (near 0) or at an impact points anywhere.
     fn at_rest(&self, f_m: &Vector3<f64>) -> bool {
         (f_m.norm() - self.cfg.gravity).abs() <= self.cfg.init.rest_tolerance * self.cfg.gravity
+    }
+
+    /// Takes over a predecessor's state, carried to this sample's time (a restart mid-walk:
+    /// no rest to align at, and the level-ground window does not apply).
+    fn resume(&mut self, s: &SensorSample, r: &ResumeState) {
+        let gap_ns = s.header.sim_time_ns.saturating_sub(r.sim_time_ns);
+        let (x, cov) = r.at(gap_ns as f64 * 1e-9);
+        self.x = x;
+        self.cov = cov;
+        self.initialized = true;
+        self.pending_dt = 0.0;
+        self.level = None;
+        self.stats.resumed_after_ns = Some(gap_ns);
     }
 
     /// Levels the base from the accelerometer (roll, pitch), takes the configured heading,

@@ -24,6 +24,9 @@ pub struct Stats {
     /// `init.level_max_mismatch`, or the four feet were down for less than half of it, so
     /// the level-ground measurement was not used.
     pub level_ground_refused: u64,
+    /// Set when the filter resumed from `init.resume`: how long before the first sample that
+    /// state was taken, ns.
+    pub resumed_after_ns: Option<u64>,
 }
 
 impl Stats {

@@ -13,7 +13,7 @@
 //! ```
 
 use anyhow::{Context, Result};
-use estimator::{EstimatorConfig, Filter};
+use estimator::{EstimatorConfig, Filter, StepOutcome};
 use kennel_runtime::{InputHandle, Lag, Node, OutputHandle, StepContext, Task, TaskError};
 use serde::Deserialize;
 use shared_types::{Estimate, SensorSample, topics};
@@ -53,7 +53,14 @@ impl Task for EstimatorTask {
         };
         if let Some(sample) = ctx.input(&self.sensor).copied() {
             let refused = self.filter.stats().level_ground_refused;
-            self.filter.step(&sample, dt);
+            if let StepOutcome::Resumed = self.filter.step(&sample, dt) {
+                let gap_ns = self.filter.stats().resumed_after_ns.unwrap_or(0);
+                eprintln!(
+                    "estimator: resumed from the estimate of {:.3} s before this sample \
+                     (init.resume), not aligned at rest",
+                    gap_ns as f64 * 1e-9
+                );
+            }
             if self.filter.stats().level_ground_refused > refused {
                 // Once, at the start window's end: the graph said level ground, the legs not.
                 eprintln!(
