@@ -25,6 +25,8 @@ pub const RECORDER_KIND: &str = "recorder";
 pub const PLANT_KIND: &str = "sim_plant";
 /// The kind that publishes the estimate; restarted, it resumes from its predecessor's last.
 pub const ESTIMATOR_KIND: &str = "estimator";
+/// The kind that commands the joints; restarted, it takes over its predecessor's gait.
+pub const CONTROLLER_KIND: &str = "controller";
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -184,7 +186,7 @@ pub fn revalidate(source: &str, text: &str, graph: Graph) -> Result<ResolvedGrap
 }
 
 /// Kinds that model the robot and take its `params.robot` (default "a1").
-const ROBOT_KINDS: [&str; 3] = [PLANT_KIND, "estimator", "controller"];
+const ROBOT_KINDS: [&str; 3] = [PLANT_KIND, ESTIMATOR_KIND, CONTROLLER_KIND];
 
 /// Every node that models the robot must model the plant's: an estimator or controller with
 /// another robot's legs runs without an error but acts on wrong kinematics.
@@ -270,7 +272,7 @@ fn validate(mut graph: Graph, source: &str, text: &str) -> Result<ResolvedGraph,
         let Some(node) = graph.nodes.iter().find(|n| n.name == swap.node) else {
             return Err(err(format!("{at}: no node named \"{}\"", swap.node)));
         };
-        if node.kind.as_deref() != Some("controller") {
+        if node.kind.as_deref() != Some(CONTROLLER_KIND) {
             return Err(err(format!(
                 "{at}: only a node of kind \"controller\" can be swapped"
             )));

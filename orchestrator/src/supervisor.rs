@@ -1,17 +1,18 @@
 //! One run of a graph: launch, wait for ready, start, watch, stop in order, reap, clean up.
 
-use crate::graph::{ESTIMATOR_KIND, ResolvedGraph, ResolvedNode};
+use crate::graph::{CONTROLLER_KIND, ESTIMATOR_KIND, ResolvedGraph, ResolvedNode};
 use crate::launch::{self, NodeProcess};
 use crate::motion_request::{self, Request as MotionRequest};
 use crate::request;
 use crate::run_dir::{self, RunDir};
 use crate::summary::{NodeSummary, RunSummary, state_name};
 use anyhow::{Context, Result, anyhow, bail};
+use controller::resume::{ControllerResume, RESUME_PARAM};
 use estimator::{RESUME_PARAM_PATH, ResumeState};
 use kennel_runtime::{ClockMode, TopicPublisher, TopicService, TopicSubscriber};
 use shared_types::{
-    ALL_NODES, Control, ControlCommand, Estimate, MOTION_VELOCITY, MotionCommand, NodeState,
-    NodeStatus, topics,
+    ALL_NODES, Control, ControlCommand, ControllerDiagnostics, Estimate, MOTION_VELOCITY,
+    MotionCommand, NodeState, NodeStatus, topics,
 };
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -44,6 +45,9 @@ pub struct Supervisor {
     /// the last aligned one is what its successor resumes from.
     estimate_rx: Option<TopicSubscriber<Estimate>>,
     last_estimate: Option<ResumeState>,
+    /// The same for a restartable controller: its last walking diagnostics.
+    diagnostics_rx: Option<TopicSubscriber<ControllerDiagnostics>>,
+    last_diagnostics: Option<ControllerResume>,
     interrupted: Arc<AtomicBool>,
     /// Set once every node was told to start (observers that publish wait for it).
     started: Arc<AtomicBool>,
@@ -69,14 +73,25 @@ impl Supervisor {
         let status_rx = TopicService::open(&iceoryx, topics::NODE_STATUS, clock)?.subscriber()?;
         let control_tx = TopicService::open(&iceoryx, topics::CONTROL, clock)?.publisher()?;
         let motion_tx = TopicService::open(&iceoryx, topics::MOTION_COMMAND, clock)?.publisher()?;
-        // Restarts are realtime only, where the estimate's service keeps the newest samples:
-        // one more reader never holds the estimator back.
-        let restartable_estimator = graph
-            .nodes
-            .iter()
-            .any(|n| n.spec.kind.as_deref() == Some(ESTIMATOR_KIND) && n.spec.restart.is_some());
-        let estimate_rx = if clock == ClockMode::Realtime && restartable_estimator {
+        // Restarts are realtime only, where the services keep the newest samples: one more
+        // reader never holds a node back.
+        let restartable = |kind: &str| {
+            clock == ClockMode::Realtime
+                && graph
+                    .nodes
+                    .iter()
+                    .any(|n| n.spec.kind.as_deref() == Some(kind) && n.spec.restart.is_some())
+        };
+        let estimate_rx = if restartable(ESTIMATOR_KIND) {
             Some(TopicService::open(&iceoryx, topics::ESTIMATE, clock)?.subscriber()?)
+        } else {
+            None
+        };
+        let diagnostics_rx = if restartable(CONTROLLER_KIND) {
+            Some(
+                TopicService::open(&iceoryx, topics::CONTROLLER_DIAGNOSTICS, clock)?
+                    .subscriber()?,
+            )
         } else {
             None
         };
@@ -98,6 +113,8 @@ impl Supervisor {
             commanded: HashMap::new(),
             estimate_rx,
             last_estimate: None,
+            diagnostics_rx,
+            last_diagnostics: None,
             interrupted,
             started: Arc::new(AtomicBool::new(false)),
             _iceoryx: iceoryx,
@@ -186,7 +203,7 @@ impl Supervisor {
                 self.serve_command_requests()?;
             }
             self.drain_statuses()?;
-            self.keep_last_estimate()?;
+            self.keep_last_states()?;
             self.restart_dead_nodes()?;
             self.check_exits("during the run")?;
             if let Some((i, _)) = self
@@ -442,17 +459,8 @@ impl Supervisor {
             kennel_runtime::remove_run_resources(&self.run.id);
             std::thread::sleep(Duration::from_secs_f64(policy.backoff_s));
             let mut node = self.processes[i].node.clone();
-            if node.spec.kind.as_deref() == Some(ESTIMATOR_KIND) {
-                self.keep_last_estimate()?;
-                if let Some(state) = self.last_estimate {
-                    set_resume(&mut node.spec.params, &state)
-                        .with_context(|| format!("node '{name}': params"))?;
-                    eprintln!(
-                        "kennel: node '{name}' resumes from its last estimate (t = {:.3} s)",
-                        state.sim_time_ns as f64 * 1e-9
-                    );
-                }
-            }
+            self.keep_last_states()?;
+            self.hand_over_last_state(&mut node)?;
             self.statuses[i] = None;
             self.processes[i] = launch::spawn(&self.graph, &node, &self.run.id, &self.run.path)?;
             self.wait_node_ready(i)?;
@@ -529,15 +537,62 @@ impl Supervisor {
         })
     }
 
-    /// Reads the estimates that arrived and keeps the newest aligned one.
-    fn keep_last_estimate(&mut self) -> Result<()> {
-        let Some(rx) = &self.estimate_rx else {
-            return Ok(());
-        };
-        while let Some(e) = rx.try_receive()? {
-            if let Some(state) = ResumeState::from_estimate(&e, e.header.sim_time_ns) {
-                self.last_estimate = Some(state);
+    /// Reads the estimates and diagnostics that arrived and keeps the newest of each that a
+    /// successor could resume from.
+    fn keep_last_states(&mut self) -> Result<()> {
+        if let Some(rx) = &self.estimate_rx {
+            while let Some(e) = rx.try_receive()? {
+                if let Some(state) = ResumeState::from_estimate(&e, e.header.sim_time_ns) {
+                    self.last_estimate = Some(state);
+                }
             }
+        }
+        if let Some(rx) = &self.diagnostics_rx {
+            while let Some(d) = rx.try_receive()? {
+                if let Some(state) = ControllerResume::from_diagnostics(&d, d.header.sim_time_ns) {
+                    self.last_diagnostics = Some(state);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Gives a node about to be restarted its predecessor's last state: an estimator the last
+    /// estimate, a controller its last walking diagnostics (if they are its own instance's).
+    fn hand_over_last_state(&self, node: &mut ResolvedNode) -> Result<()> {
+        let name = node.spec.name.clone();
+        let params = &mut node.spec.params;
+        match node.spec.kind.as_deref() {
+            Some(ESTIMATOR_KIND) => {
+                if let Some(state) = self.last_estimate {
+                    let value = toml::Value::try_from(state).context("the last estimate")?;
+                    set_param(params, &RESUME_PARAM_PATH, value)
+                        .with_context(|| format!("node '{name}': params"))?;
+                    eprintln!(
+                        "kennel: node '{name}' resumes from its last estimate (t = {:.3} s)",
+                        state.sim_time_ns as f64 * 1e-9
+                    );
+                }
+            }
+            Some(CONTROLLER_KIND) => {
+                let instance = params
+                    .get("instance")
+                    .and_then(toml::Value::as_integer)
+                    .map_or(1, |i| i as u64);
+                if let Some(state) = self
+                    .last_diagnostics
+                    .filter(|d| d.controller_instance == instance)
+                {
+                    let value = toml::Value::try_from(state).context("the last diagnostics")?;
+                    set_param(params, &[RESUME_PARAM], value)
+                        .with_context(|| format!("node '{name}': params"))?;
+                    eprintln!(
+                        "kennel: node '{name}' takes over its last gait (t = {:.3} s)",
+                        state.sim_time_ns as f64 * 1e-9
+                    );
+                }
+            }
+            _ => {}
         }
         Ok(())
     }
@@ -766,24 +821,20 @@ pub fn run_graph<T, R>(
     Ok(out)
 }
 
-/// Writes `state` into an estimator's params at `filter.init.resume`, keeping what the graph
-/// set there.
-fn set_resume(params: &mut toml::Table, state: &ResumeState) -> Result<()> {
-    let (leaf, path) = RESUME_PARAM_PATH
+/// Writes `value` into `params` at `path` (nested tables), keeping what the graph set around it.
+fn set_param(params: &mut toml::Table, path: &[&str], value: toml::Value) -> Result<()> {
+    let (leaf, tables) = path
         .split_last()
-        .expect("the resume path is not empty");
+        .ok_or_else(|| anyhow!("empty param path"))?;
     let mut table = params;
-    for key in path {
+    for key in tables {
         table = table
             .entry(key.to_string())
             .or_insert_with(|| toml::Value::Table(toml::Table::new()))
             .as_table_mut()
             .ok_or_else(|| anyhow!("`{key}` is not a table"))?;
     }
-    table.insert(
-        leaf.to_string(),
-        toml::Value::try_from(state).context("the last estimate as TOML")?,
-    );
+    table.insert(leaf.to_string(), value);
     Ok(())
 }
 
@@ -805,7 +856,8 @@ mod tests {
             gyro_bias: [0.0; 3],
             covariance_diagonal: [1e-4; 15],
         };
-        set_resume(&mut params, &state).expect("set");
+        let value = || toml::Value::try_from(state).expect("as TOML");
+        set_param(&mut params, &RESUME_PARAM_PATH, value()).expect("set");
         let init = &params["filter"]["init"];
         assert_eq!(init["level_ground"].as_bool(), Some(true));
         // What the restarted estimator reads back.
@@ -814,11 +866,11 @@ mod tests {
         assert!(back.level_ground);
 
         let mut empty = toml::Table::new();
-        set_resume(&mut empty, &state).expect("set");
+        set_param(&mut empty, &RESUME_PARAM_PATH, value()).expect("set");
         assert!(empty["filter"]["init"]["resume"].is_table());
 
         let mut wrong: toml::Table = toml::from_str("filter = 3\n").expect("toml");
-        let e = set_resume(&mut wrong, &state).expect_err("filter is no table");
+        let e = set_param(&mut wrong, &RESUME_PARAM_PATH, value()).expect_err("no table");
         assert!(e.to_string().contains("`filter` is not a table"), "{e}");
     }
 }

@@ -196,12 +196,15 @@ fn roll(q: &[f64; 4]) -> f64 {
     (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y))
 }
 
-/// The shipped realtime trot: its estimator is SIGKILLed while the robot walks. The restarted
-/// estimator takes the last estimate kennel kept, so the estimate goes on without a jump and
-/// the robot neither falls nor stops. (A cold start there took the configured start point,
-/// jumped 2.3 m at the first GPS fix, and the controller's footholds with it: the robot fell.)
+/// The shipped realtime trot: its estimator, then its controller, is SIGKILLed while the
+/// robot walks. The restarted estimator takes the last estimate kennel kept, so the estimate
+/// goes on without a jump; the restarted controller takes over the last gait kennel kept, as
+/// in a swap. The robot neither falls nor stops. (Cold, a restarted estimator took the
+/// configured start point and jumped 2.3 m at the first GPS fix, and the controller's
+/// footholds with it; a restarted controller stood up from the walking pose, legs mid-stride.
+/// Either way the robot fell.)
 #[test]
-fn an_estimator_killed_mid_walk_resumes_and_the_robot_walks_on() {
+fn an_estimator_or_controller_killed_mid_walk_takes_over_and_the_robot_walks_on() {
     let _cpu = exclusive_cpu();
     let scratch = Scratch::new("supervision-resume");
     let recording = scratch.0.join("run.mcap");
@@ -211,7 +214,7 @@ fn an_estimator_killed_mid_walk_resumes_and_the_robot_walks_on() {
             "run",
             graph.to_str().expect("utf-8"),
             "--duration",
-            "7",
+            "9",
             "--record",
             recording.to_str().expect("utf-8"),
         ])
@@ -219,22 +222,25 @@ fn an_estimator_killed_mid_walk_resumes_and_the_robot_walks_on() {
         .stderr(Stdio::piped())
         .spawn()
         .expect("kennel run");
-    let pid = wait_node_pid(child.id(), "estimator", None);
-    // Walking by then: the stand and the speed ramp take 1.5 s.
-    std::thread::sleep(Duration::from_millis(3500));
-    // SAFETY: SIGKILL to the estimator process this test's run started.
-    assert_eq!(unsafe { libc::kill(pid as i32, libc::SIGKILL) }, 0);
+    // Walking by the first kill: the stand and the speed ramp take 1.5 s.
+    for (node, after_ms) in [("estimator", 3500), ("controller", 2500)] {
+        let pid = wait_node_pid(child.id(), node, None);
+        std::thread::sleep(Duration::from_millis(after_ms));
+        // SAFETY: SIGKILL to a node process this test's run started.
+        assert_eq!(unsafe { libc::kill(pid as i32, libc::SIGKILL) }, 0);
+        wait_node_pid(child.id(), node, Some(pid));
+    }
     let out = child.wait_with_output().expect("kennel finishes");
     let log = text(&out);
     assert!(out.status.success(), "{log}");
-    assert!(
-        log.contains("node 'estimator' resumes from its last estimate"),
-        "{log}"
-    );
-    assert!(
-        log.contains("estimator: resumed from the estimate of"),
-        "{log}"
-    );
+    for said in [
+        "node 'estimator' resumes from its last estimate",
+        "estimator: resumed from the estimate of",
+        "node 'controller' takes over its last gait",
+        "controller: resumed the gait of instance 1",
+    ] {
+        assert!(log.contains(said), "no \"{said}\" in\n{log}");
+    }
 
     let playback = Playback::read(recording.to_str().expect("utf-8")).expect("recording");
     let estimates: Vec<Estimate> = playback.decode(topics::ESTIMATE).expect("estimates");
@@ -274,5 +280,7 @@ fn an_estimator_killed_mid_walk_resumes_and_the_robot_walks_on() {
     }
     let (first, last) = (walking.first().expect("ran"), walking.last().expect("ran"));
     let walked = last.base_position[0] - first.base_position[0];
-    assert!(walked > 1.5, "walked only {walked:.2} m");
+    eprintln!("walked {walked:.2} m");
+    // About 2.5 m in the 8 s after the stand; a fallen robot rolls in place.
+    assert!(walked > 2.2, "walked only {walked:.2} m");
 }

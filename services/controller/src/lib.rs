@@ -14,6 +14,7 @@ pub mod input;
 pub mod leg_command;
 pub mod motion;
 pub mod qp;
+pub mod resume;
 pub mod sawbc;
 pub mod stand;
 pub mod swing;

@@ -2,6 +2,7 @@
 
 use anyhow::{Context, Result};
 use controller::course::{CourseFollower, CourseParams};
+use controller::resume::ControllerResume;
 use controller::sawbc::{Sawbc, SawbcParams, StiffnessMode};
 use controller::stand::{Stand, StandParams};
 use controller::variant::Variant;
@@ -37,6 +38,10 @@ struct Params {
     /// newest diagnostics give the gait phase, forces and commanded velocity).
     #[serde(default)]
     takeover_from: Option<u64>,
+    /// Set by the orchestrator for a restart: the dead predecessor's last diagnostics (its
+    /// gait, forces and commanded velocity), taken over as in a swap.
+    #[serde(default)]
+    resume: Option<ControllerResume>,
     /// Robot model: "a1", "paper-b" (embedded URDFs) or a URDF path. Must match the plant's.
     #[serde(default = "default_robot")]
     robot: String,
@@ -97,6 +102,10 @@ struct WholeBodyTask<C: WholeBody> {
     terrain: Option<InputHandle<TerrainAssessment>>,
     /// A swap: the running instance's diagnostics, followed until it stops.
     takeover: Option<InputHandle<ControllerDiagnostics>>,
+    /// A restart: the dead predecessor's state, taken over at the first tick with a state.
+    resume: Option<ControllerResume>,
+    /// The resume was taken over this tick: its gait timing ends after the tick.
+    resumed: bool,
     /// Seq of the last diagnostics sample taken over, and ticks since one arrived.
     taken_over_seq: Option<u64>,
     quiet_ticks: u32,
@@ -150,6 +159,23 @@ impl<C: WholeBody> Task for WholeBodyTask<C> {
                 }
             }
         }
+        if let Some(r) = self.resume.take() {
+            let now = ctx.sim_time_ns();
+            let from = r.diagnostics_at(now, &sensor.foot_contact);
+            if self.controller.take_over(&from) {
+                self.resumed = true;
+                eprintln!(
+                    "controller: resumed the gait of instance {} from {:.3} s before (params.resume)",
+                    r.controller_instance,
+                    now.saturating_sub(r.sim_time_ns) as f64 * 1e-9
+                );
+            } else {
+                eprintln!(
+                    "controller: this variant cannot take over a walking robot: params.resume \
+                     ignored, it starts from a stand"
+                );
+            }
+        }
         self.apply_motion_command(ctx);
         let terrain = self.terrain.as_ref().and_then(|t| ctx.input(t).copied());
         // A non-finite estimate is not acted on.
@@ -165,6 +191,10 @@ impl<C: WholeBody> Task for WholeBodyTask<C> {
         let out = self
             .controller
             .tick(ctx.sim_time(), &input, terrain.as_ref(), self.instance);
+        if std::mem::take(&mut self.resumed) {
+            // The dead controller sends no more diagnostics to keep in step with.
+            self.controller.end_take_over();
+        }
         ctx.publish(&self.command, out.command)?;
         ctx.publish(&self.diagnostics, out.diagnostics)
     }
@@ -223,6 +253,7 @@ impl<C: WholeBody> WholeBodyTask<C> {
 struct Setup {
     instance: u64,
     takeover_from: Option<u64>,
+    resume: Option<ControllerResume>,
     course: Option<CourseParams>,
 }
 
@@ -231,6 +262,7 @@ impl Setup {
         Self {
             instance: params.instance,
             takeover_from: params.takeover_from,
+            resume: params.resume,
             course: params.course.clone(),
         }
     }
@@ -241,6 +273,7 @@ fn run_whole_body<C: WholeBody>(mut node: Node, controller: C, setup: Setup) -> 
     let Setup {
         instance,
         takeover_from,
+        resume,
         course,
     } = setup;
     let course = course
@@ -271,6 +304,8 @@ fn run_whole_body<C: WholeBody>(mut node: Node, controller: C, setup: Setup) -> 
     let diagnostics = node.output(topics::CONTROLLER_DIAGNOSTICS)?;
     let task = WholeBodyTask {
         takeover,
+        resume,
+        resumed: false,
         taken_over_seq: None,
         quiet_ticks: 0,
         motion,
