@@ -196,6 +196,8 @@ pub struct RobotModel {
     /// Foot point in the calf body frame.
     pub(crate) foot_offsets: [Vector3<f64>; 4],
     pub(crate) foot_radii: [f64; 4],
+    /// Corners of the trunk's collision box, base frame (the base link's first `<box>`).
+    pub(crate) trunk_corners: Option<[Vector3<f64>; 8]>,
     pub(crate) limits: [JointLimits; JOINT_COUNT],
     pub(crate) armature: [f64; JOINT_COUNT],
     pub(crate) gravity: Vector3<f64>,
@@ -261,6 +263,12 @@ impl RobotModel {
     /// Foot contact-sphere radius (m).
     pub fn foot_radius(&self, leg: Leg) -> f64 {
         self.foot_radii[leg.index()]
+    }
+
+    /// Corners of the trunk's collision box in the base frame (m), if the URDF gives the base
+    /// link a `<box>` collision: where a fallen robot's trunk meets the ground.
+    pub fn trunk_corners(&self) -> Option<&[Vector3<f64>; 8]> {
+        self.trunk_corners.as_ref()
     }
 
     pub fn joint_limits(&self) -> &[JointLimits; JOINT_COUNT] {

@@ -49,6 +49,25 @@ fn pose_position(pose: &Pose) -> Vector3<f64> {
     Vector3::new(pose.xyz[0], pose.xyz[1], pose.xyz[2])
 }
 
+/// The eight corners of the first `<box>` collision of `link`, in the link's frame; `None`
+/// without one (or with a degenerate one).
+fn box_corners(link: &urdf_rs::Link) -> Option<[Vector3<f64>; 8]> {
+    link.collision.iter().find_map(|c| {
+        let urdf_rs::Geometry::Box { size } = &c.geometry else {
+            return None;
+        };
+        if !(size.iter().all(|v| v.is_finite() && *v > 0.0) && pose_is_finite(&c.origin)) {
+            return None;
+        }
+        let (rot, pos) = (pose_rotation(&c.origin), pose_position(&c.origin));
+        let half = Vector3::new(size[0], size[1], size[2]) / 2.0;
+        Some(std::array::from_fn(|k| {
+            let sign = |bit: usize| if k & (1 << bit) == 0 { -1.0 } else { 1.0 };
+            pos + rot * Vector3::new(sign(0) * half.x, sign(1) * half.y, sign(2) * half.z)
+        }))
+    })
+}
+
 fn pose_is_finite(pose: &Pose) -> bool {
     pose.xyz
         .iter()
@@ -361,6 +380,7 @@ fn build(text: &str, path: Option<&Path>) -> Result<RobotModel, ModelError> {
         foot_radii[leg.index()] = foot.radius;
     }
 
+    let trunk_corners = box_corners(&links[bodies[order_bodies[0]].link]);
     let total_mass = inertias.iter().map(|i| i.mass).sum();
     Ok(RobotModel {
         name: robot.name.clone(),
@@ -372,6 +392,7 @@ fn build(text: &str, path: Option<&Path>) -> Result<RobotModel, ModelError> {
         inertias,
         foot_offsets,
         foot_radii,
+        trunk_corners,
         limits,
         armature: [0.0; JOINT_COUNT],
         gravity: GRAVITY,

@@ -300,3 +300,35 @@ fn split_calf_matches_the_mjcf_merged_calf() {
         assert!((ia.inertia_com - ib.inertia_com).amax() < 1e-8);
     }
 }
+
+#[test]
+fn the_trunk_box_gives_eight_corners_in_the_base_frame() {
+    for (robot, half) in [
+        ("a1", [0.125, 0.04, 0.057]),
+        ("paper-b", [0.2725, 0.1575, 0.06]),
+    ] {
+        let m = robot_model::load_robot(robot).expect("shipped robot");
+        let corners = m.trunk_corners().expect("a trunk box");
+        for axis in 0..3 {
+            let (lo, hi) = corners
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), c| {
+                    (l.min(c[axis]), h.max(c[axis]))
+                });
+            assert!(
+                (hi - half[axis]).abs() < 1e-12 && (lo + half[axis]).abs() < 1e-12,
+                "{robot}"
+            );
+        }
+        // All eight are distinct.
+        for (i, a) in corners.iter().enumerate() {
+            assert!(
+                corners[i + 1..].iter().all(|b| (a - b).norm() > 1e-6),
+                "{robot}"
+            );
+        }
+    }
+    // The mini quadruped's trunk has no collision box: no corners (feet-only contact).
+    let m = RobotModel::from_urdf_str(&mini_quadruped()).expect("mini quadruped");
+    assert!(m.trunk_corners().is_none());
+}

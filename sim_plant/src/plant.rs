@@ -2,7 +2,7 @@
 //! PD-plus-feed-forward actuation, passive joint friction, pushes and sensors, stepped at a
 //! fixed physics substep. IPC-free: the `sim_plant` binary drives it tick by tick.
 
-use crate::contact::ContactOutput;
+use crate::contact::{ContactOutput, ContactParams};
 use crate::error::ConfigError;
 use crate::joint_stop::JointStop;
 use crate::sensors::{EncoderSample, FootContactSample, GpsSample, ImuSample};
@@ -265,6 +265,23 @@ impl Plant {
                 ext.add_point_force(BodyId::foot(leg), out.force, p);
             }
             self.contacts[leg.index()] = out;
+        }
+        if let Some(corners) = self.model.trunk_corners() {
+            // A fallen robot lies on its trunk: its box's corners meet the ground as points
+            // (the foot model with no radius). Walking, they never touch.
+            let trunk = ContactParams {
+                foot_radius: 0.0,
+                ..self.world.contact
+            };
+            let r = self.state.base_quat.to_rotation_matrix();
+            for (corner, c) in self.world.trunk.iter_mut().zip(corners) {
+                let p = self.state.base_pos + r * c;
+                let v = self.state.base_lin_vel + r * self.state.base_ang_vel.cross(c);
+                let out = corner.step(&trunk, &self.world.terrain, &p, &v);
+                if out.in_contact {
+                    ext.add_point_force(BodyId::BASE, out.force, p);
+                }
+            }
         }
         let (push_force, push_moment) = self
             .world

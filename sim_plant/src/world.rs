@@ -1,8 +1,11 @@
 //! Everything of the physics world that the plant builds once at start-up from a
-//! [`PlantWorldConfig`]: the terrain, the contact model with one state per foot, the
-//! sensors and the push schedule.
+//! [`PlantWorldConfig`]: the terrain, the contact model with one state per foot (and per
+//! corner of the trunk), the sensors and the push schedule.
 
 use crate::N_FEET;
+
+/// Corners of the trunk's collision box.
+pub const TRUNK_CORNERS: usize = 8;
 use crate::config::PlantWorldConfig;
 use crate::contact::{ContactParams, FootContact};
 use crate::error::ConfigError;
@@ -17,6 +20,8 @@ pub struct PlantWorld {
     pub contact: ContactParams,
     /// Contact state of each foot, in the plant's leg order.
     pub feet: [FootContact; N_FEET],
+    /// Contact state of each corner of the trunk's collision box (robot_model's order).
+    pub trunk: [FootContact; TRUNK_CORNERS],
     pub sensors: Sensors,
     pub pushes: PushSchedule,
 }
@@ -29,6 +34,7 @@ impl PlantWorld {
             terrain: Terrain::new(&cfg.terrain)?,
             contact: cfg.contact,
             feet: [FootContact::new(); N_FEET],
+            trunk: [FootContact::new(); TRUNK_CORNERS],
             sensors: Sensors::new(&cfg.sensors, sample_period)?,
             pushes: cfg.pushes.clone(),
         })

@@ -293,3 +293,56 @@ fn a_push_at_the_trunk_origin_does_not_yaw_a_robot_far_from_the_world_origin() {
         "the push moved the robot sideways"
     );
 }
+
+/// A robot knocked over lies on its trunk: the corners of the URDF's trunk box meet the
+/// ground. (With contacts at the feet only, a fallen trunk sank through the floor: seen at
+/// -0.17 m in a recorded fall.)
+#[test]
+fn a_knocked_over_robot_lies_on_its_trunk_not_under_the_floor() {
+    let mut cfg = world(Scenario::Flat, 1);
+    // 0.3 s of 400 N sideways at the top of the trunk: over it goes.
+    cfg.pushes.pushes.push(sim_plant::push::Push {
+        start: 0.5,
+        duration: 0.3,
+        force: [0.0, 400.0, 0.0],
+        point: [0.0, 0.0, 0.05],
+    });
+    let mut p = Plant::new(
+        model(),
+        &cfg,
+        PhysicsConfig::default(),
+        &InitialState::default(),
+        TICK,
+    )
+    .expect("plant builds");
+    let corners = *p.model().trunk_corners().expect("the A1's trunk has a box");
+    let (mut lowest, mut resting, mut max_roll) = (f64::INFINITY, f64::INFINITY, 0.0f64);
+    for k in 0..3000 {
+        p.advance(Some(&stand()));
+        let s = p.state();
+        let r = s.base_quat.to_rotation_matrix();
+        let low = corners
+            .iter()
+            .map(|c| (s.base_pos + r * c).z)
+            .fold(f64::INFINITY, f64::min);
+        lowest = lowest.min(low);
+        if k >= 2500 {
+            resting = resting.min(low);
+        }
+        max_roll = max_roll.max(s.base_quat.euler_angles().0.abs());
+    }
+    println!(
+        "lowest trunk corner {lowest:.4} m (at rest {resting:.4} m), largest roll {max_roll:.2} rad"
+    );
+    assert!(max_roll > 1.0, "the push did not knock it over: {max_roll}");
+    // The foot contact's compliance lets the landing corner in by about 2 cm at the 2 m/s
+    // impact, and by a few millimetres under the trunk's weight at rest.
+    assert!(
+        lowest > -0.03,
+        "a trunk corner went {lowest} m under the floor"
+    );
+    assert!(
+        resting > -0.005,
+        "at rest a trunk corner is {resting} m under the floor"
+    );
+}
