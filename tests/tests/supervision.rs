@@ -264,6 +264,13 @@ fn an_estimator_or_controller_killed_mid_walk_takes_over_and_the_robot_walks_on(
     );
     assert!(jump < 0.05, "the estimate jumped by {jump} m");
 
+    // About 2.5 m in the 8 s after the stand; a fallen robot rolls in place.
+    assert_walked_on(&playback, 0.2, 2.2);
+}
+
+/// Neither fell (trunk below `min_height` m or rolled past 0.3 rad) after the first second nor
+/// stopped: walked at least `min_walked` m forward.
+fn assert_walked_on(playback: &Playback, min_height: f64, min_walked: f64) {
     let truth: Vec<GroundTruth> = playback.decode(topics::GROUND_TRUTH).expect("ground truth");
     let walking: Vec<&GroundTruth> = truth
         .iter()
@@ -272,7 +279,7 @@ fn an_estimator_or_controller_killed_mid_walk_takes_over_and_the_robot_walks_on(
     for g in &walking {
         let t = g.header.sim_time_ns as f64 * 1e-9;
         assert!(
-            g.base_position[2] > 0.2 && roll(&g.base_orientation).abs() < 0.3,
+            g.base_position[2] > min_height && roll(&g.base_orientation).abs() < 0.3,
             "the robot fell at {t:.3} s: height {:.3} m, roll {:.3} rad",
             g.base_position[2],
             roll(&g.base_orientation)
@@ -281,6 +288,52 @@ fn an_estimator_or_controller_killed_mid_walk_takes_over_and_the_robot_walks_on(
     let (first, last) = (walking.first().expect("ran"), walking.last().expect("ran"));
     let walked = last.base_position[0] - first.base_position[0];
     eprintln!("walked {walked:.2} m");
-    // About 2.5 m in the 8 s after the stand; a fallen robot rolls in place.
-    assert!(walked > 2.2, "walked only {walked:.2} m");
+    assert!(walked > min_walked, "walked only {walked:.2} m");
+}
+
+/// The same for paper B's robot under sawbc: its controller, killed mid-walk, takes over the
+/// last gait. (Cold, it stood up from the walking pose and tipped over: roll 0.48 rad 4 s later.)
+#[test]
+fn a_killed_sawbc_takes_over_its_gait_and_paper_bs_robot_walks_on() {
+    let _cpu = exclusive_cpu();
+    let scratch = Scratch::new("supervision-sawbc");
+    let recording = scratch.0.join("run.mcap");
+    let graph = scratch.write(
+        "g.toml",
+        "clock = \"realtime\"\nduration_s = 7.0\n\
+         [[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 1000.0\n\
+         [node.params]\nrobot = \"paper-b\"\n\
+         [[node]]\nname = \"estimator\"\nkind = \"estimator\"\nrate_hz = 1000.0\n\
+         [node.params]\nrobot = \"paper-b\"\n\
+         [[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n\
+         [[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 500.0\n\
+         restart = { limit = 2, backoff_s = 0.05 }\n\
+         [node.params]\nvariant = \"sawbc\"\nrobot = \"paper-b\"\n",
+    );
+    let child = Command::new(binary("kennel"))
+        .args([
+            "run",
+            graph.to_str().expect("utf-8"),
+            "--record",
+            recording.to_str().expect("utf-8"),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("kennel run");
+    let pid = wait_node_pid(child.id(), "controller", None);
+    std::thread::sleep(Duration::from_millis(3500));
+    // SAFETY: SIGKILL to the controller process this test's run started.
+    assert_eq!(unsafe { libc::kill(pid as i32, libc::SIGKILL) }, 0);
+    let out = child.wait_with_output().expect("kennel finishes");
+    let log = text(&out);
+    assert!(out.status.success(), "{log}");
+    assert!(
+        log.contains("controller: resumed the gait of instance 1"),
+        "{log}"
+    );
+    let playback = Playback::read(recording.to_str().expect("utf-8")).expect("recording");
+    // Paper B's robot stands 0.27 m high and walks 0.4 m/s: about 2 m in the 6 s after the
+    // stand.
+    assert_walked_on(&playback, 0.18, 1.5);
 }

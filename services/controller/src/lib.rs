@@ -18,6 +18,7 @@ pub mod resume;
 pub mod sawbc;
 pub mod stand;
 pub mod swing;
+pub mod takeover;
 pub mod terrain_adapt;
 pub mod variant;
 pub mod vmc;

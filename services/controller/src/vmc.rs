@@ -10,10 +10,11 @@ use crate::diagnostics::{self, LegDiagnostics, TrunkDiagnostics};
 use crate::error::ControllerError;
 use crate::gait::Gait;
 use crate::ground::GroundPlane;
-use crate::input::{ControlInput, Vec12};
+use crate::input::ControlInput;
 use crate::leg_command::{swing_joint_targets, write_leg};
 use crate::qp::{ForceQp, QpOutput, tuned_settings};
 use crate::swing::{SwingProfile, foothold};
+use crate::takeover::{Handover, ground_points};
 use crate::terrain_adapt::TerrainAdapt;
 use crate::vmc_params::VmcParams;
 use crate::whole_body::{ControlOutput, WholeBody};
@@ -117,76 +118,47 @@ impl Vmc {
         if let Some(a) = self.anchor {
             return a;
         }
-        let handover = self.take_over.take();
-        let feet_b = Leg::ALL.map(|leg| self.model.foot_position_base(&input.q, leg));
+        let (_, _, yaw) = input.orientation.euler_angles();
+        let handover = self
+            .take_over
+            .take()
+            .map(|d| Handover::new(&d, &self.model, &self.params.stand_pose, self.mass, yaw));
         // A fresh start stands: the measured feet are the nominal ones. Taking over mid-stride
-        // the legs are displaced by the walk, so the nominal feet come from `stand_pose`, and
-        // only the stance feet are on the ground.
+        // the legs are displaced by the walk, and only the stance feet are on the ground.
+        let feet_b = Leg::ALL.map(|leg| self.model.foot_position_base(&input.q, leg));
         let (nominal_foot, on_ground) = match &handover {
-            Some(d) => {
-                let stand = Vec12::from_fn(|j, _| self.params.stand_pose[j % 3]);
-                let on_ground = if d.stance.iter().any(|&s| s != 0) {
-                    d.stance.map(|s| s != 0)
-                } else {
-                    [true; LEGS]
-                };
-                (
-                    Leg::ALL.map(|leg| self.model.foot_position_base(&stand, leg)),
-                    on_ground,
-                )
-            }
+            Some(h) => (h.nominal_foot, h.on_ground),
             None => (feet_b, [true; LEGS]),
         };
-        let (mut ground, mut n_ground) = (0.0, 0.0);
         for leg in Leg::ALL {
             let foot = input.position + r_wb * feet_b[leg.index()];
             self.swing_start[leg.index()] = foot;
             self.foothold[leg.index()] = foot;
-            self.ground_z[leg.index()] = foot.z;
-            if on_ground[leg.index()] {
-                ground += foot.z;
-                n_ground += 1.0;
-            }
         }
-        let ground = ground / n_ground;
-        let mut plane_points = self.swing_start;
-        for leg in Leg::ALL {
-            if !on_ground[leg.index()] {
-                self.ground_z[leg.index()] = ground;
-                plane_points[leg.index()].z = ground;
-            }
+        let (ground, plane_points) = ground_points(&self.swing_start, &on_ground);
+        for (z, p) in self.ground_z.iter_mut().zip(&plane_points) {
+            *z = p.z;
         }
         self.ground = GroundPlane::new(plane_points);
         let inertia = match self.params.inertia {
             Some(d) => diag(&d),
             None => self.model.composite_inertia(&input.q).inertia_com,
         };
-        let (_, _, yaw) = input.orientation.euler_angles();
         self.p_des = input.position;
         self.yaw_des = yaw;
         let mut t_start = t;
-        if let Some(d) = handover {
+        if let Some(h) = handover {
             // Walking already: no stand phase, the gait at the old controller's phase, its
             // forces as x_pre and its commanded velocity as the ramp's start.
             t_start = t - self.params.stand_time;
-            self.gait.resume_at(d.gait_phase[0]);
-            if d.step_period.is_finite() && d.step_period > 0.05 {
-                let _ = self.gait.set_timing(d.step_period, self.params.duty_factor);
+            self.gait.resume_at(h.leg0_phase);
+            if let Some(period) = h.period {
+                let _ = self.gait.set_timing(period, self.params.duty_factor);
             }
-            let forces: [Vector3<f64>; LEGS] = std::array::from_fn(|i| {
-                Vector3::new(
-                    d.foot_force[3 * i],
-                    d.foot_force[3 * i + 1],
-                    d.foot_force[3 * i + 2],
-                )
-            });
-            self.qp.set_previous(forces);
-            self.previous_foot_force = forces.iter().sum();
-            let v_world =
-                Vector3::new(d.desired_momentum[0], d.desired_momentum[1], 0.0) / self.mass;
-            let v_heading = Rotation3::from_axis_angle(&Vector3::z_axis(), -yaw) * v_world;
-            if v_heading.iter().all(|v| v.is_finite()) {
-                self.v_cmd = [v_heading.x, v_heading.y];
+            self.qp.set_previous(h.forces);
+            self.previous_foot_force = h.forces.iter().sum();
+            if let Some(v) = h.velocity {
+                self.v_cmd = v;
             }
         }
         let anchor = Anchor {

@@ -26,6 +26,7 @@ use crate::input::ControlInput;
 use crate::leg_command::{swing_joint_targets, write_leg};
 use crate::qp::tuned_settings;
 use crate::swing::{SwingProfile, foothold};
+use crate::takeover::{Handover, ground_points};
 use crate::whole_body::{ControlOutput, WholeBody};
 use observer::WrenchObserver;
 pub use params::{SawbcParams, StiffnessMode};
@@ -56,6 +57,8 @@ pub struct Sawbc {
     qp: WbcQp,
     profile: SwingProfile,
     anchor: Option<Anchor>,
+    /// A walking robot's state to take over at the first tick (a swap or a restart).
+    take_over: Option<ControllerDiagnostics>,
     p_des: Vector3<f64>,
     yaw_des: f64,
     v_cmd: [f64; 2],
@@ -151,6 +154,7 @@ impl Sawbc {
             qp,
             profile: SwingProfile::new(),
             anchor: None,
+            take_over: None,
             p_des: Vector3::zeros(),
             yaw_des: 0.0,
             v_cmd: [0.0; 2],
@@ -233,19 +237,44 @@ impl Sawbc {
         if let Some(a) = self.anchor {
             return a;
         }
-        let nominal_foot = Leg::ALL.map(|leg| self.model.foot_position_base(&input.q, leg));
+        let (_, _, yaw) = input.orientation.euler_angles();
+        let handover = self
+            .take_over
+            .take()
+            .map(|d| Handover::new(&d, &self.model, &self.params.stand_pose, self.mass, yaw));
+        // A fresh start stands: the measured feet are the nominal ones. Taking over mid-stride
+        // the legs are displaced by the walk, and only the stance feet are on the ground.
+        let feet_b = Leg::ALL.map(|leg| self.model.foot_position_base(&input.q, leg));
+        let (nominal_foot, on_ground) = match &handover {
+            Some(h) => (h.nominal_foot, h.on_ground),
+            None => (feet_b, [true; LEGS]),
+        };
         for leg in Leg::ALL {
-            let foot = input.position + r_wb * nominal_foot[leg.index()];
+            let foot = input.position + r_wb * feet_b[leg.index()];
             self.swing_start[leg.index()] = foot;
             self.foothold[leg.index()] = foot;
         }
-        self.plane = GroundPlane::new(self.swing_start);
-        let (_, _, yaw) = input.orientation.euler_angles();
+        let (_, plane_points) = ground_points(&self.swing_start, &on_ground);
+        self.plane = GroundPlane::new(plane_points);
         self.p_des = input.position;
         self.yaw_des = yaw;
         let ground = self.plane.height(input.position.x, input.position.y);
+        let mut t_start = t;
+        if let Some(h) = handover {
+            // Walking already: no stand phase, the gait at the old controller's phase, its
+            // forces as the QP's previous ones and its commanded velocity as the ramp's start.
+            t_start = t - self.params.stand_time;
+            self.gait.resume_at(h.leg0_phase);
+            if let Some(period) = h.period {
+                let _ = self.gait.set_timing(period, self.params.duty_factor);
+            }
+            self.qp.set_previous_forces(h.forces);
+            if let Some(v) = h.velocity {
+                self.v_cmd = v;
+            }
+        }
         let anchor = Anchor {
-            t_start: t,
+            t_start,
             t_last: t,
             height: self.params.body_height.unwrap_or(input.position.z - ground),
             nominal_foot,
@@ -532,6 +561,25 @@ impl WholeBody for Sawbc {
 
     fn gait_timing(&self) -> (f64, f64) {
         (self.params.gait_period, self.params.duty_factor)
+    }
+
+    fn take_over(&mut self, from: &ControllerDiagnostics) -> bool {
+        if self.anchor.is_none() {
+            self.take_over = Some(*from);
+        } else if from.step_period.is_finite() && from.step_period > 0.05 {
+            // In shadow: the old controller's gait is the one the robot walks.
+            self.gait.resume_at(from.gait_phase[0]);
+            let _ = self
+                .gait
+                .set_timing(from.step_period, self.params.duty_factor);
+        }
+        true
+    }
+
+    fn end_take_over(&mut self) {
+        let _ = self
+            .gait
+            .set_timing(self.params.gait_period, self.params.duty_factor);
     }
 
     /// All three modes follow the TAAC orientation, so they differ only in stiffness.

@@ -99,6 +99,9 @@ pub struct SawbcParams {
     pub stance_joint_kd: f64,
     /// Time constant of the ground-plane slope filter ([`crate::ground::GroundPlane`]), s.
     pub ground_time_constant: f64,
+    /// Joint angles (hip, thigh, calf) of the standing pose, rad: the nominal feet when taking
+    /// over a walking robot (a fresh start measures them instead).
+    pub stand_pose: [f64; 3],
     /// A swing foot sensing contact after this swing progress (0..1) counts as landed
     /// ([`crate::gait::EarlyTouchdown`]); 1 or more: never (purely scheduled contacts).
     pub early_contact_after: f64,
@@ -145,6 +148,7 @@ impl Default for SawbcParams {
             swing_joint_kd: 2.0,
             stance_joint_kd: 0.8,
             ground_time_constant: 0.2,
+            stand_pose: [0.0, 0.8, -1.6],
             early_contact_after: 0.9,
             qp: WbcQpParams::default(),
         }
@@ -182,6 +186,7 @@ impl SawbcParams {
             &self.ksw_v_min,
             &self.ksw_v_max,
             &self.foothold_gain,
+            &self.stand_pose,
             &[
                 self.gait_period,
                 self.duty_factor,

@@ -324,6 +324,14 @@ fn nominal_problem() -> WbcProblem {
 }
 
 impl WbcQp {
+    /// Sets the previous solution's forces (world, N), e.g. another controller's when taking
+    /// over a walking robot; the previous accelerations stay.
+    pub fn set_previous_forces(&mut self, forces: [Vector3<f64>; LEGS]) {
+        if forces.iter().all(|f| f.iter().all(|v| v.is_finite())) {
+            self.prev_forces = forces;
+        }
+    }
+
     /// Builds the 15 solvers for a robot of `mass` kg (allocates; call once).
     pub fn new(
         params: WbcQpParams,

@@ -1,0 +1,82 @@
+//! Taking over a walking robot from another controller's diagnostics (a live swap, or a
+//! restart's last diagnostics): what the new controller's first tick needs, the same for every
+//! variant that can.
+
+use nalgebra::{Rotation3, Vector3};
+use robot_model::{Leg, RobotModel};
+use shared_types::{ControllerDiagnostics, LEGS};
+
+/// The state a controller starts from when it takes over mid-stride.
+#[derive(Debug, Clone, Copy)]
+pub struct Handover {
+    /// Nominal feet (base frame) from the standing pose: mid-stride the measured legs are
+    /// displaced by the walk.
+    pub nominal_foot: [Vector3<f64>; LEGS],
+    /// The feet on the ground (the predecessor's stance, or all four if it had none).
+    pub on_ground: [bool; LEGS],
+    /// Leg 0's gait phase and the step period, if it is one a gait can have.
+    pub leg0_phase: f64,
+    pub period: Option<f64>,
+    /// The predecessor's stance forces, world frame, N: the new QP's previous solution.
+    pub forces: [Vector3<f64>; LEGS],
+    /// The velocity it commanded, heading frame (forward, left), m/s.
+    pub velocity: Option<[f64; 2]>,
+}
+
+impl Handover {
+    /// From the predecessor's diagnostics `d`, for a robot of `mass` kg standing in
+    /// `stand_pose` (hip, thigh, calf) and heading `yaw`.
+    pub fn new(
+        d: &ControllerDiagnostics,
+        model: &RobotModel,
+        stand_pose: &[f64; 3],
+        mass: f64,
+        yaw: f64,
+    ) -> Self {
+        let stand = nalgebra::SVector::<f64, 12>::from_fn(|j, _| stand_pose[j % 3]);
+        let on_ground = if d.stance.iter().any(|&s| s != 0) {
+            d.stance.map(|s| s != 0)
+        } else {
+            [true; LEGS]
+        };
+        let forces = std::array::from_fn(|i| {
+            Vector3::new(
+                d.foot_force[3 * i],
+                d.foot_force[3 * i + 1],
+                d.foot_force[3 * i + 2],
+            )
+        });
+        let v_world = Vector3::new(d.desired_momentum[0], d.desired_momentum[1], 0.0) / mass;
+        let v = Rotation3::from_axis_angle(&Vector3::z_axis(), -yaw) * v_world;
+        Self {
+            nominal_foot: Leg::ALL.map(|leg| model.foot_position_base(&stand, leg)),
+            on_ground,
+            leg0_phase: d.gait_phase[0],
+            period: (d.step_period.is_finite() && d.step_period > 0.05).then_some(d.step_period),
+            forces,
+            velocity: v.iter().all(|x| x.is_finite()).then_some([v.x, v.y]),
+        }
+    }
+}
+
+/// The ground under the robot from its feet (world frame) when only `on_ground` of them are
+/// down: their mean height, and the four points for the ground plane with the lifted feet put
+/// at that height.
+pub fn ground_points(
+    feet: &[Vector3<f64>; LEGS],
+    on_ground: &[bool; LEGS],
+) -> (f64, [Vector3<f64>; LEGS]) {
+    let (sum, n) = feet
+        .iter()
+        .zip(on_ground)
+        .filter(|(_, down)| **down)
+        .fold((0.0, 0.0), |(s, n), (f, _)| (s + f.z, n + 1.0));
+    let ground = sum / n;
+    let mut points = *feet;
+    for (p, down) in points.iter_mut().zip(on_ground) {
+        if !down {
+            p.z = ground;
+        }
+    }
+    (ground, points)
+}
