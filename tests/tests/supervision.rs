@@ -3,9 +3,8 @@
 //! predecessor's last estimate, so the robot walks on.
 
 use kennel_recorder::playback::Playback;
-use kennel_tests::{Scratch, binary, exclusive_cpu, node_pid, read_summary, run_of, text};
+use kennel_tests::{Scratch, exclusive_cpu, node_pid, read_summary, run_of, spawn_kennel, text};
 use shared_types::{Estimate, GroundTruth, topics};
-use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 fn monotonic_ns() -> u64 {
@@ -29,17 +28,12 @@ fn a_killed_controller_is_detected_restarted_and_the_run_completes() {
          [node.params]\nvariant = \"stand\"\n",
     );
     let summary = scratch.0.join("s.json");
-    let child = Command::new(binary("kennel"))
-        .args([
-            "run",
-            graph.to_str().expect("utf-8"),
-            "--summary-json",
-            summary.to_str().expect("utf-8"),
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("kennel run");
+    let child = spawn_kennel(&[
+        "run",
+        graph.to_str().expect("utf-8"),
+        "--summary-json",
+        summary.to_str().expect("utf-8"),
+    ]);
     let deadline = Instant::now() + Duration::from_secs(10);
     let pid = loop {
         if let Some(pid) = run_of(child.id()).and_then(|run| node_pid(&run, "controller")) {
@@ -123,17 +117,12 @@ fn each_node_kind_killed_in_turn_is_restarted_and_a_killed_plant_ends_the_run() 
         ),
     );
     let summary = scratch.0.join("s.json");
-    let child = Command::new(binary("kennel"))
-        .args([
-            "run",
-            graph.to_str().expect("utf-8"),
-            "--summary-json",
-            summary.to_str().expect("utf-8"),
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("kennel run");
+    let child = spawn_kennel(&[
+        "run",
+        graph.to_str().expect("utf-8"),
+        "--summary-json",
+        summary.to_str().expect("utf-8"),
+    ]);
     for node in ["estimator", "terrain", "controller"] {
         let pid = wait_node_pid(child.id(), node, None);
         std::thread::sleep(Duration::from_millis(800));
@@ -161,12 +150,7 @@ fn each_node_kind_killed_in_turn_is_restarted_and_a_killed_plant_ends_the_run() 
     assert!(s["nodes"][0]["fault_events"].as_u64().expect("faults") >= 1);
 
     // The plant: killed, the run ends with an error that names it, nothing is left running.
-    let child = Command::new(binary("kennel"))
-        .args(["run", graph.to_str().expect("utf-8")])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("kennel run");
+    let child = spawn_kennel(&["run", graph.to_str().expect("utf-8")]);
     let kennel_pid = child.id();
     let plant = wait_node_pid(kennel_pid, "plant", None);
     let others: Vec<u32> = ["estimator", "terrain", "controller"]
@@ -209,19 +193,14 @@ fn an_estimator_or_controller_killed_mid_walk_takes_over_and_the_robot_walks_on(
     let scratch = Scratch::new("supervision-resume");
     let recording = scratch.0.join("run.mcap");
     let graph = kennel_tests::workspace_root().join("graphs/trot-realtime.toml");
-    let child = Command::new(binary("kennel"))
-        .args([
-            "run",
-            graph.to_str().expect("utf-8"),
-            "--duration",
-            "9",
-            "--record",
-            recording.to_str().expect("utf-8"),
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("kennel run");
+    let child = spawn_kennel(&[
+        "run",
+        graph.to_str().expect("utf-8"),
+        "--duration",
+        "9",
+        "--record",
+        recording.to_str().expect("utf-8"),
+    ]);
     // Walking by the first kill: the stand and the speed ramp take 1.5 s.
     for (node, after_ms) in [("estimator", 3500), ("controller", 2500)] {
         let pid = wait_node_pid(child.id(), node, None);
@@ -310,17 +289,12 @@ fn a_killed_sawbc_takes_over_its_gait_and_paper_bs_robot_walks_on() {
          restart = { limit = 2, backoff_s = 0.05 }\n\
          [node.params]\nvariant = \"sawbc\"\nrobot = \"paper-b\"\n",
     );
-    let child = Command::new(binary("kennel"))
-        .args([
-            "run",
-            graph.to_str().expect("utf-8"),
-            "--record",
-            recording.to_str().expect("utf-8"),
-        ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("kennel run");
+    let child = spawn_kennel(&[
+        "run",
+        graph.to_str().expect("utf-8"),
+        "--record",
+        recording.to_str().expect("utf-8"),
+    ]);
     let pid = wait_node_pid(child.id(), "controller", None);
     std::thread::sleep(Duration::from_millis(3500));
     // SAFETY: SIGKILL to the controller process this test's run started.
