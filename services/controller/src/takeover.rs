@@ -2,9 +2,59 @@
 //! restart's last diagnostics): what the new controller's first tick needs, the same for every
 //! variant that can.
 
-use nalgebra::{Rotation3, Vector3};
+use nalgebra::{Matrix3, Rotation3, Vector3};
 use robot_model::{Leg, RobotModel};
 use shared_types::{ControllerDiagnostics, LEGS};
+
+use crate::gait::Gait;
+use crate::input::ControlInput;
+
+/// What a walking controller's first tick starts from: the feet, and the predecessor's state
+/// when it takes over.
+#[derive(Debug, Clone, Copy)]
+pub struct Start {
+    /// Heading at the first tick, rad.
+    pub yaw: f64,
+    pub handover: Option<Handover>,
+    /// Nominal feet, base frame: the measured ones on a fresh start (the robot stands), the
+    /// standing pose's when taking over mid-stride (the legs are displaced by the walk).
+    pub nominal_foot: [Vector3<f64>; LEGS],
+    /// The measured feet, world frame.
+    pub feet: [Vector3<f64>; LEGS],
+    /// Mean height of the feet on the ground, and the ground plane's points ([`ground_points`]).
+    pub ground: f64,
+    pub plane_points: [Vector3<f64>; LEGS],
+}
+
+impl Start {
+    /// At `input` (`r_wb` its base-to-world rotation), taking over from `take_over` if given.
+    pub fn new(
+        model: &RobotModel,
+        input: &ControlInput,
+        r_wb: &Matrix3<f64>,
+        take_over: Option<ControllerDiagnostics>,
+        stand_pose: &[f64; 3],
+        mass: f64,
+    ) -> Self {
+        let (_, _, yaw) = input.orientation.euler_angles();
+        let handover = take_over.map(|d| Handover::new(&d, model, stand_pose, mass, yaw));
+        let feet_b = Leg::ALL.map(|leg| model.foot_position_base(&input.q, leg));
+        let (nominal_foot, on_ground) = match &handover {
+            Some(h) => (h.nominal_foot, h.on_ground),
+            None => (feet_b, [true; LEGS]),
+        };
+        let feet = feet_b.map(|f| input.position + r_wb * f);
+        let (ground, plane_points) = ground_points(&feet, &on_ground);
+        Self {
+            yaw,
+            handover,
+            nominal_foot,
+            feet,
+            ground,
+            plane_points,
+        }
+    }
+}
 
 /// The state a controller starts from when it takes over mid-stride.
 #[derive(Debug, Clone, Copy)]
@@ -55,6 +105,16 @@ impl Handover {
             period: (d.step_period.is_finite() && d.step_period > 0.05).then_some(d.step_period),
             forces,
             velocity: v.iter().all(|x| x.is_finite()).then_some([v.x, v.y]),
+        }
+    }
+}
+
+impl Handover {
+    /// Puts `gait` at the predecessor's phase, walking, and at its period (with `duty`).
+    pub fn resume_gait(&self, gait: &mut Gait, duty: f64) {
+        gait.resume_at(self.leg0_phase);
+        if let Some(period) = self.period {
+            let _ = gait.set_timing(period, duty);
         }
     }
 }

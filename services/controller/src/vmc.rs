@@ -14,7 +14,7 @@ use crate::input::ControlInput;
 use crate::leg_command::{swing_joint_targets, write_leg};
 use crate::qp::{ForceQp, QpOutput, tuned_settings};
 use crate::swing::{SwingProfile, foothold};
-use crate::takeover::{Handover, ground_points};
+use crate::takeover::Start;
 use crate::terrain_adapt::TerrainAdapt;
 use crate::vmc_params::VmcParams;
 use crate::whole_body::{ControlOutput, WholeBody};
@@ -118,43 +118,32 @@ impl Vmc {
         if let Some(a) = self.anchor {
             return a;
         }
-        let (_, _, yaw) = input.orientation.euler_angles();
-        let handover = self
-            .take_over
-            .take()
-            .map(|d| Handover::new(&d, &self.model, &self.params.stand_pose, self.mass, yaw));
-        // A fresh start stands: the measured feet are the nominal ones. Taking over mid-stride
-        // the legs are displaced by the walk, and only the stance feet are on the ground.
-        let feet_b = Leg::ALL.map(|leg| self.model.foot_position_base(&input.q, leg));
-        let (nominal_foot, on_ground) = match &handover {
-            Some(h) => (h.nominal_foot, h.on_ground),
-            None => (feet_b, [true; LEGS]),
-        };
-        for leg in Leg::ALL {
-            let foot = input.position + r_wb * feet_b[leg.index()];
-            self.swing_start[leg.index()] = foot;
-            self.foothold[leg.index()] = foot;
-        }
-        let (ground, plane_points) = ground_points(&self.swing_start, &on_ground);
-        for (z, p) in self.ground_z.iter_mut().zip(&plane_points) {
+        let start = Start::new(
+            &self.model,
+            input,
+            r_wb,
+            self.take_over.take(),
+            &self.params.stand_pose,
+            self.mass,
+        );
+        self.swing_start = start.feet;
+        self.foothold = start.feet;
+        for (z, p) in self.ground_z.iter_mut().zip(&start.plane_points) {
             *z = p.z;
         }
-        self.ground = GroundPlane::new(plane_points);
+        self.ground = GroundPlane::new(start.plane_points);
         let inertia = match self.params.inertia {
             Some(d) => diag(&d),
             None => self.model.composite_inertia(&input.q).inertia_com,
         };
         self.p_des = input.position;
-        self.yaw_des = yaw;
+        self.yaw_des = start.yaw;
         let mut t_start = t;
-        if let Some(h) = handover {
+        if let Some(h) = start.handover {
             // Walking already: no stand phase, the gait at the old controller's phase, its
             // forces as x_pre and its commanded velocity as the ramp's start.
             t_start = t - self.params.stand_time;
-            self.gait.resume_at(h.leg0_phase);
-            if let Some(period) = h.period {
-                let _ = self.gait.set_timing(period, self.params.duty_factor);
-            }
+            h.resume_gait(&mut self.gait, self.params.duty_factor);
             self.qp.set_previous(h.forces);
             self.previous_foot_force = h.forces.iter().sum();
             if let Some(v) = h.velocity {
@@ -164,8 +153,11 @@ impl Vmc {
         let anchor = Anchor {
             t_start,
             t_last: t,
-            height: self.params.body_height.unwrap_or(input.position.z - ground),
-            nominal_foot,
+            height: self
+                .params
+                .body_height
+                .unwrap_or(input.position.z - start.ground),
+            nominal_foot: start.nominal_foot,
             inertia,
         };
         self.anchor = Some(anchor);

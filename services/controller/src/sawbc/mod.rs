@@ -26,7 +26,7 @@ use crate::input::ControlInput;
 use crate::leg_command::{swing_joint_targets, write_leg};
 use crate::qp::tuned_settings;
 use crate::swing::{SwingProfile, foothold};
-use crate::takeover::{Handover, ground_points};
+use crate::takeover::Start;
 use crate::whole_body::{ControlOutput, WholeBody};
 use observer::WrenchObserver;
 pub use params::{SawbcParams, StiffnessMode};
@@ -237,37 +237,26 @@ impl Sawbc {
         if let Some(a) = self.anchor {
             return a;
         }
-        let (_, _, yaw) = input.orientation.euler_angles();
-        let handover = self
-            .take_over
-            .take()
-            .map(|d| Handover::new(&d, &self.model, &self.params.stand_pose, self.mass, yaw));
-        // A fresh start stands: the measured feet are the nominal ones. Taking over mid-stride
-        // the legs are displaced by the walk, and only the stance feet are on the ground.
-        let feet_b = Leg::ALL.map(|leg| self.model.foot_position_base(&input.q, leg));
-        let (nominal_foot, on_ground) = match &handover {
-            Some(h) => (h.nominal_foot, h.on_ground),
-            None => (feet_b, [true; LEGS]),
-        };
-        for leg in Leg::ALL {
-            let foot = input.position + r_wb * feet_b[leg.index()];
-            self.swing_start[leg.index()] = foot;
-            self.foothold[leg.index()] = foot;
-        }
-        let (_, plane_points) = ground_points(&self.swing_start, &on_ground);
-        self.plane = GroundPlane::new(plane_points);
+        let start = Start::new(
+            &self.model,
+            input,
+            r_wb,
+            self.take_over.take(),
+            &self.params.stand_pose,
+            self.mass,
+        );
+        self.swing_start = start.feet;
+        self.foothold = start.feet;
+        self.plane = GroundPlane::new(start.plane_points);
         self.p_des = input.position;
-        self.yaw_des = yaw;
+        self.yaw_des = start.yaw;
         let ground = self.plane.height(input.position.x, input.position.y);
         let mut t_start = t;
-        if let Some(h) = handover {
+        if let Some(h) = start.handover {
             // Walking already: no stand phase, the gait at the old controller's phase, its
             // forces as the QP's previous ones and its commanded velocity as the ramp's start.
             t_start = t - self.params.stand_time;
-            self.gait.resume_at(h.leg0_phase);
-            if let Some(period) = h.period {
-                let _ = self.gait.set_timing(period, self.params.duty_factor);
-            }
+            h.resume_gait(&mut self.gait, self.params.duty_factor);
             self.qp.set_previous_forces(h.forces);
             if let Some(v) = h.velocity {
                 self.v_cmd = v;
@@ -277,7 +266,7 @@ impl Sawbc {
             t_start,
             t_last: t,
             height: self.params.body_height.unwrap_or(input.position.z - ground),
-            nominal_foot,
+            nominal_foot: start.nominal_foot,
             inertia: self.model.composite_inertia(&input.q).inertia_com,
         };
         self.anchor = Some(anchor);
