@@ -1,5 +1,6 @@
-//! Live controller swap in a realtime process graph: `vmc` -> `terrain-vmc` and back ten times
-//! while trotting (the graph's `[[swap]]` schedule). Each swap launches a new controller
+//! Live controller swap in a realtime process graph: ten swaps round paper A's three
+//! controllers, `vmc` -> `terrain-vmc` -> `zmp` -> `vmc` ..., while trotting (the graph's
+//! `[[swap]]` schedule). Each swap launches a new controller
 //! process that takes over the running one's gait phase, forces and velocity, runs in shadow,
 //! and becomes the plant's command source at a tick boundary; the old process then stops. The
 //! robot must keep trotting (judged from the ground truth), and the recording
@@ -48,7 +49,7 @@ rate_hz = 100.0
         monitor = example("truth_monitor").display()
     );
     for i in 0..swaps {
-        let to = if i % 2 == 0 { "terrain-vmc" } else { "vmc" };
+        let to = ["terrain-vmc", "zmp", "vmc"][i % 3];
         g += &format!(
             "[[swap]]\nnode = \"controller\"\nto = \"{to}\"\nat_s = {:.1}\n",
             2.0 + 0.8 * i as f64
@@ -70,7 +71,7 @@ fn monitor_value(log: &str, key: &str) -> f64 {
 }
 
 #[test]
-fn ten_live_swaps_between_vmc_and_terrain_vmc_while_trotting() {
+fn ten_live_swaps_round_vmc_terrain_vmc_and_zmp_while_trotting() {
     let _cpu = exclusive_cpu();
     let scratch = Scratch::new("swap");
     let path = scratch.write("g.toml", &graph(10));

@@ -62,6 +62,11 @@ pub struct Handover {
     /// Nominal feet (base frame) from the standing pose: mid-stride the measured legs are
     /// displaced by the walk.
     pub nominal_foot: [Vector3<f64>; LEGS],
+    /// The standing pose's base height above its feet, m, and its COM (base frame): the
+    /// heights to hold. Mid-stride (or after a restart's gap, in which the trunk sags) the
+    /// measured height is off by millimetres, and ten swaps in a row would add them up.
+    pub stand_height: f64,
+    pub stand_com: Vector3<f64>,
     /// The feet on the ground (the predecessor's stance, or all four if it had none).
     pub on_ground: [bool; LEGS],
     /// Leg 0's gait phase and the step period, if it is one a gait can have.
@@ -98,8 +103,11 @@ impl Handover {
         });
         let v_world = Vector3::new(d.desired_momentum[0], d.desired_momentum[1], 0.0) / mass;
         let v = Rotation3::from_axis_angle(&Vector3::z_axis(), -yaw) * v_world;
+        let nominal_foot = Leg::ALL.map(|leg| model.foot_position_base(&stand, leg));
         Self {
-            nominal_foot: Leg::ALL.map(|leg| model.foot_position_base(&stand, leg)),
+            nominal_foot,
+            stand_height: -nominal_foot.iter().map(|f| f.z).sum::<f64>() / LEGS as f64,
+            stand_com: model.center_of_mass_base(&stand),
             on_ground,
             leg0_phase: d.gait_phase[0],
             period: (d.step_period.is_finite() && d.step_period > 0.05).then_some(d.step_period),
@@ -116,6 +124,16 @@ impl Handover {
         if let Some(period) = self.period {
             let _ = gait.set_timing(period, duty);
         }
+    }
+}
+
+/// In shadow, before the switch-over: the old controller's gait is the one the robot walks, so
+/// `gait` follows its phase and period (`duty` is the new controller's). A sample without a
+/// gait (a standing or damping predecessor) is not followed.
+pub fn follow(gait: &mut Gait, from: &ControllerDiagnostics, duty: f64) {
+    if from.step_period.is_finite() && from.step_period > 0.05 {
+        gait.resume_at(from.gait_phase[0]);
+        let _ = gait.set_timing(from.step_period, duty);
     }
 }
 

@@ -14,7 +14,7 @@ use crate::input::ControlInput;
 use crate::leg_command::{swing_joint_targets, write_leg};
 use crate::qp::{ForceQp, QpOutput, tuned_settings};
 use crate::swing::{SwingProfile, foothold};
-use crate::takeover::Start;
+use crate::takeover::{self, Start};
 use crate::terrain_adapt::TerrainAdapt;
 use crate::vmc_params::VmcParams;
 use crate::whole_body::{ControlOutput, WholeBody};
@@ -153,10 +153,10 @@ impl Vmc {
         let anchor = Anchor {
             t_start,
             t_last: t,
-            height: self
-                .params
-                .body_height
-                .unwrap_or(input.position.z - start.ground),
+            height: self.params.body_height.unwrap_or(match start.handover {
+                Some(h) => h.stand_height,
+                None => input.position.z - start.ground,
+            }),
             nominal_foot: start.nominal_foot,
             inertia,
         };
@@ -439,13 +439,7 @@ impl WholeBody for Vmc {
         if self.anchor.is_none() {
             self.take_over = Some(*from);
         } else {
-            // In shadow: the old controller's gait is the one the robot walks.
-            self.gait.resume_at(from.gait_phase[0]);
-            if from.step_period.is_finite() && from.step_period > 0.05 {
-                let _ = self
-                    .gait
-                    .set_timing(from.step_period, self.params.duty_factor);
-            }
+            takeover::follow(&mut self.gait, from, self.params.duty_factor);
         }
         true
     }

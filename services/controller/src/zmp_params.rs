@@ -68,6 +68,9 @@ pub struct ZmpParams {
     /// A swing foot sensing contact after this swing progress (0..1) counts as landed;
     /// 1 or more: never (purely scheduled contacts).
     pub early_contact_after: f64,
+    /// Joint angles (hip, thigh, calf) of the standing pose, rad: the nominal feet when taking
+    /// over a walking robot (a fresh start measures them instead).
+    pub stand_pose: [f64; 3],
 }
 
 impl Default for ZmpParams {
@@ -104,6 +107,7 @@ impl Default for ZmpParams {
             swing_joint_kd: 2.0,
             stance_joint_kd: 0.8,
             early_contact_after: 0.5,
+            stand_pose: [0.0, 0.8, -1.6],
         }
     }
 }
@@ -122,6 +126,7 @@ impl ZmpParams {
             &self.swing_kp,
             &self.swing_kd,
             &self.foothold_gain,
+            &self.stand_pose,
             &[
                 self.yaw_rate,
                 self.max_accel,

@@ -26,7 +26,7 @@ use crate::input::ControlInput;
 use crate::leg_command::{swing_joint_targets, write_leg};
 use crate::qp::tuned_settings;
 use crate::swing::{SwingProfile, foothold};
-use crate::takeover::Start;
+use crate::takeover::{self, Start};
 use crate::whole_body::{ControlOutput, WholeBody};
 use observer::WrenchObserver;
 pub use params::{SawbcParams, StiffnessMode};
@@ -250,7 +250,6 @@ impl Sawbc {
         self.plane = GroundPlane::new(start.plane_points);
         self.p_des = input.position;
         self.yaw_des = start.yaw;
-        let ground = self.plane.height(input.position.x, input.position.y);
         let mut t_start = t;
         if let Some(h) = start.handover {
             // Walking already: no stand phase, the gait at the old controller's phase, its
@@ -265,7 +264,10 @@ impl Sawbc {
         let anchor = Anchor {
             t_start,
             t_last: t,
-            height: self.params.body_height.unwrap_or(input.position.z - ground),
+            height: self.params.body_height.unwrap_or(match start.handover {
+                Some(h) => h.stand_height,
+                None => input.position.z - self.plane.height(input.position.x, input.position.y),
+            }),
             nominal_foot: start.nominal_foot,
             inertia: self.model.composite_inertia(&input.q).inertia_com,
         };
@@ -555,12 +557,8 @@ impl WholeBody for Sawbc {
     fn take_over(&mut self, from: &ControllerDiagnostics) -> bool {
         if self.anchor.is_none() {
             self.take_over = Some(*from);
-        } else if from.step_period.is_finite() && from.step_period > 0.05 {
-            // In shadow: the old controller's gait is the one the robot walks.
-            self.gait.resume_at(from.gait_phase[0]);
-            let _ = self
-                .gait
-                .set_timing(from.step_period, self.params.duty_factor);
+        } else {
+            takeover::follow(&mut self.gait, from, self.params.duty_factor);
         }
         true
     }

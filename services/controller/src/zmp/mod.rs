@@ -35,6 +35,7 @@ use crate::ground::GroundPlane;
 use crate::input::ControlInput;
 use crate::leg_command::{swing_joint_targets, write_leg};
 use crate::swing::{SwingProfile, foothold};
+use crate::takeover::{self, Start};
 use crate::whole_body::{ControlOutput, WholeBody};
 use crate::zmp_params::ZmpParams;
 
@@ -71,6 +72,8 @@ pub struct Zmp {
     foothold: [Vector3<f64>; LEGS],
     last: Option<ZmpDistribution>,
     early: EarlyTouchdown,
+    /// A swap's or restart's predecessor, taken over at the first tick.
+    take_over: Option<ControllerDiagnostics>,
 }
 
 fn clamp3(v: Vector3<f64>, limit: &[f64; 3]) -> Vector3<f64> {
@@ -100,6 +103,7 @@ impl Zmp {
             foothold: [Vector3::zeros(); LEGS],
             last: None,
             early: EarlyTouchdown::default(),
+            take_over: None,
             params,
         })
     }
@@ -131,28 +135,44 @@ impl Zmp {
         if let Some(a) = self.anchor {
             return a;
         }
-        let nominal_foot = Leg::ALL.map(|leg| self.model.foot_position_base(&input.q, leg));
-        for leg in Leg::ALL {
-            let foot = input.position + r_wb * nominal_foot[leg.index()];
-            self.swing_start[leg.index()] = foot;
-            self.foothold[leg.index()] = foot;
-        }
-        self.ground = GroundPlane::new(self.swing_start);
+        let start = Start::new(
+            &self.model,
+            input,
+            r_wb,
+            self.take_over.take(),
+            &self.params.stand_pose,
+            self.mass,
+        );
+        self.swing_start = start.feet;
+        self.foothold = start.feet;
+        self.ground = GroundPlane::new(start.plane_points);
         let inertia = match self.params.inertia {
             Some(d) => diag(&d),
             None => self.model.composite_inertia(&input.q).inertia_com,
         };
         let com = input.position + r_wb * self.model.center_of_mass_base(&input.q);
-        let (_, _, yaw) = input.orientation.euler_angles();
         self.com_ref = Vector2::new(com.x, com.y);
-        self.yaw_des = yaw;
+        self.yaw_des = start.yaw;
+        let mut t_start = t;
+        if let Some(h) = start.handover {
+            // Walking already: no stand phase, the gait at the old controller's phase and its
+            // commanded velocity as the ramp's start.
+            t_start = t - self.params.stand_time;
+            h.resume_gait(&mut self.gait, self.params.duty_factor);
+            if let Some(v) = h.velocity {
+                self.v_cmd = v;
+            }
+        }
         let below = Vector3::new(com.x, com.y, self.ground.height(com.x, com.y));
-        let measured = self.ground.normal().dot(&(com - below));
+        let height = match start.handover {
+            Some(h) => h.stand_height + h.stand_com.z,
+            None => self.ground.normal().dot(&(com - below)),
+        };
         let anchor = Anchor {
-            t_start: t,
+            t_start,
             t_last: t,
-            height: self.params.com_height.unwrap_or(measured),
-            nominal_foot,
+            height: self.params.com_height.unwrap_or(height),
+            nominal_foot: start.nominal_foot,
             inertia,
         };
         self.anchor = Some(anchor);
@@ -408,6 +428,21 @@ impl WholeBody for Zmp {
 
     fn gait_timing(&self) -> (f64, f64) {
         (self.params.gait_period, self.params.duty_factor)
+    }
+
+    fn take_over(&mut self, from: &ControllerDiagnostics) -> bool {
+        if self.anchor.is_none() {
+            self.take_over = Some(*from);
+        } else {
+            takeover::follow(&mut self.gait, from, self.params.duty_factor);
+        }
+        true
+    }
+
+    fn end_take_over(&mut self) {
+        let _ = self
+            .gait
+            .set_timing(self.params.gait_period, self.params.duty_factor);
     }
 
     /// The ZMP distribution is closed-form: it cannot fail.
