@@ -370,6 +370,16 @@ fn validate(mut graph: Graph, source: &str, text: &str) -> Result<ResolvedGraph,
                         known.join(", ")
                     )));
                 };
+                let swaps: Vec<&Swap> =
+                    graph.swaps.iter().filter(|s| s.node == node.name).collect();
+                crate::node_check::check(
+                    kind,
+                    &node.params,
+                    1.0 / tick_rate_hz,
+                    graph.seed,
+                    &swaps,
+                )
+                .map_err(|m| err(format!("{at}: {m}")))?;
                 let program = find_builtin(exe).ok_or_else(|| {
                     err(format!("{at}: executable \"{exe}\" of kind \"{kind}\" not found beside kennel or on PATH; build the workspace (cargo build --workspace)"))
                 })?;

@@ -8,6 +8,7 @@ mod inspect;
 mod latency;
 mod launch;
 mod motion_request;
+mod node_check;
 mod record;
 mod replay;
 mod reproduce;

@@ -11,6 +11,7 @@ pub mod config;
 pub mod contact;
 pub mod error;
 pub mod joint_stop;
+pub mod node_params;
 pub mod plant;
 pub mod push;
 pub mod sensors;

@@ -158,6 +158,77 @@ fn node_with_bad_parameters_names_the_parameter() {
     );
 }
 
+/// `kennel check` builds every built-in node from its params with the node's own code: what a
+/// node would refuse at its start is refused for the graph file, naming the node and the
+/// field, before anything is launched. So is a swap to a variant that would not start.
+#[test]
+fn kennel_check_refuses_bad_node_parameters_naming_node_and_field() {
+    let plant = "[[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 100.0\n";
+    let cases: [(&str, String, &[&str]); 5] = [
+        (
+            "plant-dt",
+            format!("{plant}[node.params.physics]\ndt = 0.003\n"),
+            &[
+                "node[0] (name = \"plant\")",
+                "params.physics.dt",
+                "whole number of substeps",
+            ],
+        ),
+        (
+            "estimator-typo",
+            format!(
+                "{plant}[[node]]\nname = \"est\"\nkind = \"estimator\"\nrate_hz = 100.0\n\
+                 [node.params.filter.gps]\ngate_chi = 3.0\n"
+            ),
+            &["node[1] (name = \"est\")", "unknown field `gate_chi`"],
+        ),
+        (
+            "terrain-range",
+            format!(
+                "{plant}[[node]]\nname = \"ter\"\nkind = \"terrain\"\nrate_hz = 100.0\n\
+                 [node.params.complexity]\nmomentum_window = 0\n"
+            ),
+            &["node[1] (name = \"ter\")", "momentum_window"],
+        ),
+        (
+            "controller-range",
+            format!(
+                "{plant}[[node]]\nname = \"ctl\"\nkind = \"controller\"\nrate_hz = 100.0\n\
+                 [node.params]\nvariant = \"zmp\"\n[node.params.zmp]\nmu = -0.5\n"
+            ),
+            &["node[1] (name = \"ctl\")", "params.zmp", "mu"],
+        ),
+        (
+            "swap-target",
+            format!(
+                "{plant}[[node]]\nname = \"ctl\"\nkind = \"controller\"\nrate_hz = 100.0\n\
+                 [node.params]\nvariant = \"vmc\"\n[node.params.zmp]\nmu = -0.5\n\
+                 [[swap]]\nnode = \"ctl\"\nto = \"zmp\"\nat_s = 0.05\n"
+            ),
+            &[
+                "node[1] (name = \"ctl\")",
+                "swap at 0.05 s to \"zmp\"",
+                "params.zmp",
+            ],
+        ),
+    ];
+    for (tag, body, needles) in cases {
+        let scratch = Scratch::new(tag);
+        // The swap needs a realtime clock; the others are checked the same in either.
+        let header = HEADER.replace("lockstep", "realtime");
+        let path = scratch.write("graph.toml", &format!("{header}{body}"));
+        let out = kennel(&["check", path.to_str().expect("utf-8 path")]);
+        let message = text(&out);
+        assert!(!out.status.success(), "{tag}: accepted:\n{message}");
+        for needle in needles.iter().chain(&["graph.toml"]) {
+            assert!(
+                message.contains(needle),
+                "{tag}: lacks {needle:?}:\n{message}"
+            );
+        }
+    }
+}
+
 #[test]
 fn graph_without_a_clock() {
     let body = "[[node]]\nname = \"x\"\ncommand = [\"/bin/true\"]\nrate_hz = 100.0\n";

@@ -13,6 +13,7 @@ pub mod ground;
 pub mod input;
 pub mod leg_command;
 pub mod motion;
+pub mod node_params;
 pub mod qp;
 pub mod resume;
 pub mod sawbc;

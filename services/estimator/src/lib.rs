@@ -14,6 +14,7 @@ pub mod error;
 pub mod filter;
 pub mod leg_odometry;
 pub mod level;
+pub mod node_params;
 pub mod propagate;
 pub mod resume;
 pub mod stance;
@@ -25,6 +26,7 @@ pub use accuracy::{ErrorStats, PoseSample, Table1, Table1Accumulator, pose_error
 pub use config::{EstimatorConfig, GpsConfig, ImuNoise, InitConfig, LegConfig};
 pub use error::EstimatorError;
 pub use filter::{Filter, StepOutcome, sample_is_finite};
+pub use node_params::{NodeParams, NodeParamsError};
 pub use resume::{RESUME_PARAM_PATH, ResumeState};
 pub use state::{Cov, ErrVec, NominalState};
 pub use stats::Stats;

@@ -1,17 +1,12 @@
 //! The controller node: subscribes to what its variant needs and publishes joint commands.
 
-use anyhow::{Context, Result};
-use controller::course::{CourseFollower, CourseParams};
+use anyhow::Result;
+use controller::course::CourseFollower;
+use controller::node_params::{Built, NodeParams};
 use controller::resume::ControllerResume;
-use controller::sawbc::{Sawbc, SawbcParams, StiffnessMode};
-use controller::stand::{Stand, StandParams};
-use controller::variant::Variant;
-use controller::zmp::Zmp;
-use controller::zmp_params::ZmpParams;
-use controller::{ControlInput, Vmc, VmcParams, WholeBody};
+use controller::stand::Stand;
+use controller::{ControlInput, WholeBody};
 use kennel_runtime::{InputHandle, Lag, Node, OutputHandle, StepContext, Task, TaskError};
-use robot_model::RobotModel;
-use serde::Deserialize;
 use shared_types::{
     ALL_NODES, ControllerDiagnostics, Estimate, JointCommand, MotionCommand, SensorSample,
     TerrainAssessment, topics,
@@ -25,55 +20,6 @@ const TAKEOVER_QUIET_TICKS: u32 = 10;
 /// Joint damping commanded while there is no state to act on, N m s/rad: sim_plant's own safe
 /// mode, sent explicitly so that a lockstep tick still gets its command.
 const NO_STATE_KD: f64 = 4.0;
-
-/// The node's parameters: the variant, the instance id, and one table per variant.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct Params {
-    variant: Variant,
-    /// Id this instance stamps on its commands (the plant accepts only the active one).
-    #[serde(default = "default_instance")]
-    instance: u64,
-    /// Set by the orchestrator for a live swap: the instance this one takes over from (its
-    /// newest diagnostics give the gait phase, forces and commanded velocity).
-    #[serde(default)]
-    takeover_from: Option<u64>,
-    /// Set by the orchestrator for a restart: the dead predecessor's last diagnostics (its
-    /// gait, forces and commanded velocity), taken over as in a swap.
-    #[serde(default)]
-    resume: Option<ControllerResume>,
-    /// Robot model: "a1", "paper-b" (embedded URDFs) or a URDF path. Must match the plant's.
-    #[serde(default = "default_robot")]
-    robot: String,
-    /// Walk a path from its start to its end instead of the variant's fixed velocity command.
-    #[serde(default)]
-    course: Option<CourseParams>,
-    #[serde(default)]
-    stand: StandParams,
-    #[serde(default)]
-    vmc: VmcParams,
-    #[serde(default)]
-    zmp: ZmpParams,
-    /// Shared by `sawbc`, `hp` and `sp` (they differ only in the stiffness mode).
-    #[serde(default)]
-    sawbc: SawbcParams,
-}
-
-fn default_instance() -> u64 {
-    1
-}
-fn default_robot() -> String {
-    "a1".into()
-}
-
-fn load_robot(robot: &str) -> Result<RobotModel> {
-    let source = if robot_model::shipped_urdf(robot).is_some() {
-        format!("robots/{robot}.urdf (embedded)")
-    } else {
-        format!("params.robot = \"{robot}\"")
-    };
-    robot_model::load_robot(robot).context(source)
-}
 
 struct StandTask {
     stand: Stand,
@@ -254,18 +200,7 @@ struct Setup {
     instance: u64,
     takeover_from: Option<u64>,
     resume: Option<ControllerResume>,
-    course: Option<CourseParams>,
-}
-
-impl Setup {
-    fn of(params: &Params) -> Self {
-        Self {
-            instance: params.instance,
-            takeover_from: params.takeover_from,
-            resume: params.resume,
-            course: params.course.clone(),
-        }
-    }
+    course: Option<CourseFollower>,
 }
 
 /// Wires `controller` to its topics and runs it until the orchestrator stops the node.
@@ -276,10 +211,6 @@ fn run_whole_body<C: WholeBody>(mut node: Node, controller: C, setup: Setup) -> 
         resume,
         course,
     } = setup;
-    let course = course
-        .map(CourseFollower::new)
-        .transpose()
-        .context("params.course")?;
     let motion = node.input(topics::MOTION_COMMAND, Lag::Newest)?;
     let node_index = node.config().node_index;
     let estimate = node.input(topics::ESTIMATE, Lag::SameTick)?;
@@ -331,75 +262,29 @@ fn main() -> std::process::ExitCode {
 
 fn run() -> Result<()> {
     let mut node = Node::from_env()?;
-    let params: Params = node.params()?;
-    let setup = Setup::of(&params);
-    match params.variant {
-        Variant::Stand => {
+    let params: NodeParams = node.params()?;
+    let (built, course) = params.build()?;
+    let setup = Setup {
+        instance: params.instance,
+        takeover_from: params.takeover_from,
+        resume: params.resume,
+        course,
+    };
+    match built {
+        Built::Stand(stand) => {
             let sensor = node.input(topics::SENSOR, Lag::SameTick)?;
             let command = node.output(topics::JOINT_COMMAND)?;
             let task = StandTask {
-                stand: Stand::new(params.stand),
+                stand,
                 instance: params.instance,
                 sensor,
                 command,
             };
             node.run(task)?;
         }
-        Variant::Vmc => {
-            let model = load_robot(&params.robot)?;
-            let vmc = Vmc::new(model, params.vmc).context("params.vmc")?;
-            run_whole_body(node, vmc, setup)?;
-        }
-        Variant::TerrainVmc => {
-            let model = load_robot(&params.robot)?;
-            let vmc = Vmc::terrain_aware(model, params.vmc).context("params.vmc")?;
-            run_whole_body(node, vmc, setup)?;
-        }
-        Variant::Zmp => {
-            let model = load_robot(&params.robot)?;
-            let zmp = Zmp::new(model, params.zmp).context("params.zmp")?;
-            run_whole_body(node, zmp, setup)?;
-        }
-        Variant::Sawbc | Variant::Hp | Variant::Sp => {
-            let mode = match params.variant {
-                Variant::Hp => StiffnessMode::FixedHigh,
-                Variant::Sp => StiffnessMode::FixedSoft,
-                _ => StiffnessMode::Adaptive,
-            };
-            let model = load_robot(&params.robot)?;
-            let sawbc = Sawbc::new(model, params.sawbc, mode).context("params.sawbc")?;
-            run_whole_body(node, sawbc, setup)?;
-        }
+        Built::Vmc(vmc) => run_whole_body(node, *vmc, setup)?,
+        Built::Zmp(zmp) => run_whole_body(node, *zmp, setup)?,
+        Built::Sawbc(sawbc) => run_whole_body(node, *sawbc, setup)?,
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn vmc_params_parse_with_defaults_and_reject_unknown_fields() {
-        let text = "variant = \"vmc\"\n[vmc]\nvelocity = [0.3, 0.0]\n[vmc.qp]\nmu = 0.5\n";
-        let params: Params = toml::from_str(text).expect("parses");
-        assert_eq!(params.variant, Variant::Vmc);
-        assert_eq!(params.vmc.velocity, [0.3, 0.0]);
-        assert_eq!(params.vmc.qp.mu, 0.5);
-        assert_eq!(
-            params.vmc.gait_period, 0.45,
-            "unset fields keep unitree_guide's values"
-        );
-        assert_eq!(params.robot, "a1");
-        assert!(load_robot(&params.robot).is_ok());
-        let typo = "variant = \"vmc\"\n[vmc]\ngait_perid = 0.4\n";
-        let err = toml::from_str::<Params>(typo).err().map(|e| e.to_string());
-        assert!(err.is_some_and(|e| e.contains("gait_perid")));
-        let stand: Params = toml::from_str("variant = \"stand\"").expect("stand still parses");
-        assert_eq!(stand.variant, Variant::Stand);
-        let tv: Params =
-            toml::from_str("variant = \"terrain-vmc\"\n[vmc.terrain]\nmax_complexity = 0.4\n")
-                .expect("terrain-vmc parses");
-        assert_eq!(tv.variant, Variant::TerrainVmc);
-        assert_eq!(tv.vmc.terrain.max_complexity, 0.4);
-    }
 }

@@ -12,26 +12,12 @@
 //! gps = { gate_chi2 = 16.27 }
 //! ```
 
-use anyhow::{Context, Result};
-use estimator::{EstimatorConfig, Filter, StepOutcome};
+use anyhow::Result;
+use estimator::{Filter, NodeParams, StepOutcome};
 use kennel_runtime::{InputHandle, Lag, Node, OutputHandle, StepContext, Task, TaskError};
-use serde::Deserialize;
 use shared_types::{Estimate, SensorSample, topics};
 
 kennel_runtime::count_allocations!();
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct Params {
-    #[serde(default = "default_robot")]
-    robot: String,
-    #[serde(default)]
-    filter: EstimatorConfig,
-}
-
-fn default_robot() -> String {
-    "a1".into()
-}
 
 struct EstimatorTask {
     filter: Filter,
@@ -89,10 +75,8 @@ fn main() -> std::process::ExitCode {
 
 fn run() -> Result<()> {
     let mut node = Node::from_env()?;
-    let params: Params = node.params()?;
-    let model = robot_model::load_robot(&params.robot)
-        .with_context(|| format!("params.robot = \"{}\"", params.robot))?;
-    let filter = Filter::new(params.filter, model).context("params.filter")?;
+    let params: NodeParams = node.params()?;
+    let filter = params.build()?;
     let rate = node.config().rate_hz;
     let sensor = node.input(topics::SENSOR, Lag::SameTick)?;
     let estimate = node.output(topics::ESTIMATE)?;
@@ -104,24 +88,4 @@ fn run() -> Result<()> {
         nominal_dt: if rate > 0.0 { 1.0 / rate } else { 1e-3 },
     })?;
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn params_parse_with_defaults_and_reject_unknown_fields() {
-        let p: Params = toml::from_str("").expect("empty params");
-        assert_eq!(p.robot, "a1");
-        assert_eq!(p.filter, EstimatorConfig::default());
-        let p: Params = toml::from_str(
-            "robot = \"paper-b\"\n[filter.gps]\ngate_chi2 = 11.34\n[filter.leg]\nforce_full = 40.0\n",
-        )
-        .expect("params");
-        assert_eq!(p.filter.gps.gate_chi2, 11.34);
-        assert_eq!(p.filter.leg.force_full, 40.0);
-        assert!(robot_model::load_robot(&p.robot).is_ok());
-        assert!(toml::from_str::<Params>("robt = \"a1\"\n").is_err());
-    }
 }

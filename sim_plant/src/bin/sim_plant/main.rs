@@ -1,13 +1,12 @@
 //! The plant node: steps the simulated robot once per tick under the active controller's
 //! command and publishes what its sensors see (and, for evaluation only, the ground truth).
 
-mod params;
-
 use anyhow::{Context, Result};
 use kennel_runtime::{
     ClockMode, InputHandle, Lag, Node, OutputHandle, StepContext, Task, TaskError,
 };
 use shared_types::{GroundTruth, JointCommand, SensorSample, topics};
+use sim_plant::node_params::PlantParams;
 use sim_plant::{Plant, wire};
 
 kennel_runtime::count_allocations!();
@@ -83,19 +82,11 @@ fn main() -> std::process::ExitCode {
 
 fn run() -> Result<()> {
     let mut node = Node::from_env()?;
-    let params: params::PlantParams = node.params()?;
+    let params: PlantParams = node.params()?;
     let config = node.config().clone();
-    let model = params.load_robot().context("loading the robot model")?;
-    let tick_dt = 1.0 / config.plant_rate_hz;
-    let world = params.world_config(config.seed);
-    let plant = Plant::new(
-        model,
-        &world,
-        params.physics.clone(),
-        &params.initial,
-        tick_dt,
-    )
-    .with_context(|| format!("node '{}': invalid plant parameters", config.node_name))?;
+    let plant = params
+        .build(1.0 / config.plant_rate_hz, config.seed)
+        .with_context(|| format!("node '{}': invalid plant parameters", config.node_name))?;
     let command = if params.expect_command {
         // The plant accepts commands only from the active controller instance; a swap's
         // Activate moves it to the new one at a tick boundary.

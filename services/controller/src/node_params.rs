@@ -1,0 +1,181 @@
+//! A controller node's `[node.params]`: the variant, the instance id and one table per variant.
+//! Parsed and built here, so that the node and `kennel check` take the same path: a graph the
+//! check accepts is one the node starts with.
+
+use robot_model::{ModelError, RobotModel};
+use serde::Deserialize;
+use thiserror::Error;
+
+use crate::course::{CourseFollower, CourseParams};
+use crate::error::ControllerError;
+use crate::resume::ControllerResume;
+use crate::sawbc::{Sawbc, SawbcParams, StiffnessMode};
+use crate::stand::{Stand, StandParams};
+use crate::variant::Variant;
+use crate::vmc::Vmc;
+use crate::vmc_params::VmcParams;
+use crate::zmp::Zmp;
+use crate::zmp_params::ZmpParams;
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NodeParams {
+    pub variant: Variant,
+    /// Id this instance stamps on its commands (the plant accepts only the active one).
+    #[serde(default = "default_instance")]
+    pub instance: u64,
+    /// Set by the orchestrator for a live swap: the instance this one takes over from (its
+    /// newest diagnostics give the gait phase, forces and commanded velocity).
+    #[serde(default)]
+    pub takeover_from: Option<u64>,
+    /// Set by the orchestrator for a restart: the dead predecessor's last diagnostics (its
+    /// gait, forces and commanded velocity), taken over as in a swap.
+    #[serde(default)]
+    pub resume: Option<ControllerResume>,
+    /// Robot model: "a1", "paper-b" (embedded URDFs) or a URDF path. Must match the plant's.
+    #[serde(default = "default_robot")]
+    pub robot: String,
+    /// Walk a path from its start to its end instead of the variant's fixed velocity command.
+    #[serde(default)]
+    pub course: Option<CourseParams>,
+    #[serde(default)]
+    pub stand: StandParams,
+    #[serde(default)]
+    pub vmc: VmcParams,
+    #[serde(default)]
+    pub zmp: ZmpParams,
+    /// Shared by `sawbc`, `hp` and `sp` (they differ only in the stiffness mode).
+    #[serde(default)]
+    pub sawbc: SawbcParams,
+}
+
+fn default_instance() -> u64 {
+    1
+}
+
+fn default_robot() -> String {
+    "a1".into()
+}
+
+/// A node parameter that does not build, named by its place in `[node.params]`.
+#[derive(Debug, Error)]
+pub enum NodeParamsError {
+    #[error("params.robot = \"{robot}\": {source}")]
+    Robot { robot: String, source: ModelError },
+    #[error("params.{table}: {source}")]
+    Invalid {
+        table: &'static str,
+        source: ControllerError,
+    },
+}
+
+/// The controller a node runs, built from its parameters (boxed: the walking variants are
+/// kilobytes, built once at the start).
+pub enum Built {
+    Stand(Stand),
+    Vmc(Box<Vmc>),
+    Zmp(Box<Zmp>),
+    Sawbc(Box<Sawbc>),
+}
+
+impl NodeParams {
+    /// Builds the variant and its course follower, exactly as the node starts them.
+    pub fn build(&self) -> Result<(Built, Option<CourseFollower>), NodeParamsError> {
+        let invalid = |table| move |source| NodeParamsError::Invalid { table, source };
+        let course = self
+            .course
+            .clone()
+            .map(CourseFollower::new)
+            .transpose()
+            .map_err(invalid("course"))?;
+        let built = match self.variant {
+            Variant::Stand => Built::Stand(Stand::new(self.stand.clone())),
+            Variant::Vmc => Built::Vmc(Box::new(
+                Vmc::new(self.robot_model()?, self.vmc).map_err(invalid("vmc"))?,
+            )),
+            Variant::TerrainVmc => Built::Vmc(Box::new(
+                Vmc::terrain_aware(self.robot_model()?, self.vmc).map_err(invalid("vmc"))?,
+            )),
+            Variant::Zmp => Built::Zmp(Box::new(
+                Zmp::new(self.robot_model()?, self.zmp).map_err(invalid("zmp"))?,
+            )),
+            Variant::Sawbc | Variant::Hp | Variant::Sp => {
+                let mode = match self.variant {
+                    Variant::Hp => StiffnessMode::FixedHigh,
+                    Variant::Sp => StiffnessMode::FixedSoft,
+                    _ => StiffnessMode::Adaptive,
+                };
+                let model = self.robot_model()?;
+                Built::Sawbc(Box::new(
+                    Sawbc::new(model, self.sawbc, mode).map_err(invalid("sawbc"))?,
+                ))
+            }
+        };
+        Ok((built, course))
+    }
+
+    fn robot_model(&self) -> Result<RobotModel, NodeParamsError> {
+        robot_model::load_robot(&self.robot).map_err(|source| NodeParamsError::Robot {
+            robot: self.robot.clone(),
+            source,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn vmc_params_parse_with_defaults_and_reject_unknown_fields() {
+        let text = "variant = \"vmc\"\n[vmc]\nvelocity = [0.3, 0.0]\n[vmc.qp]\nmu = 0.5\n";
+        let params: NodeParams = toml::from_str(text).expect("parses");
+        assert_eq!(params.variant, Variant::Vmc);
+        assert_eq!(params.vmc.velocity, [0.3, 0.0]);
+        assert_eq!(params.vmc.qp.mu, 0.5);
+        assert_eq!(
+            params.vmc.gait_period, 0.45,
+            "unset fields keep unitree_guide's values"
+        );
+        assert_eq!(params.robot, "a1");
+        assert!(params.build().is_ok());
+        let typo = "variant = \"vmc\"\n[vmc]\ngait_perid = 0.4\n";
+        let err = toml::from_str::<NodeParams>(typo)
+            .err()
+            .map(|e| e.to_string());
+        assert!(err.is_some_and(|e| e.contains("gait_perid")));
+        let stand: NodeParams = toml::from_str("variant = \"stand\"").expect("stand still parses");
+        assert_eq!(stand.variant, Variant::Stand);
+        let tv: NodeParams =
+            toml::from_str("variant = \"terrain-vmc\"\n[vmc.terrain]\nmax_complexity = 0.4\n")
+                .expect("terrain-vmc parses");
+        assert_eq!(tv.variant, Variant::TerrainVmc);
+        assert_eq!(tv.vmc.terrain.max_complexity, 0.4);
+    }
+
+    /// What parses but does not build is named by its table: the value a node would refuse
+    /// at its start.
+    #[test]
+    fn a_value_out_of_range_or_a_missing_robot_is_named() {
+        let bad = |text: &str| {
+            let params: NodeParams = toml::from_str(text).expect("parses");
+            params
+                .build()
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default()
+        };
+        let zmp = bad("variant = \"zmp\"\n[zmp]\nmu = -1.0\n");
+        assert!(
+            zmp.starts_with("params.zmp: ") && zmp.contains("mu"),
+            "{zmp}"
+        );
+        let robot = bad("variant = \"vmc\"\nrobot = \"/nowhere/dog.urdf\"\n");
+        assert!(
+            robot.contains("params.robot = \"/nowhere/dog.urdf\""),
+            "{robot}"
+        );
+        let hp = bad("variant = \"hp\"\nrobot = \"paper-b\"\n[sawbc]\nbody_height = -1.0\n");
+        assert!(hp.starts_with("params.sawbc: "), "{hp}");
+    }
+}
