@@ -45,7 +45,8 @@ pub fn check(
     }
 }
 
-fn check_controller(params: &toml::Table) -> Result<(), String> {
+/// A controller node's params, as `kennel swap` also checks its target variant.
+pub fn check_controller(params: &toml::Table) -> Result<(), String> {
     parse::<controller::node_params::NodeParams>(params)?
         .build()
         .map(drop)

@@ -363,6 +363,9 @@ impl Supervisor {
         node.index = self.processes.len() as u32;
         let params = &mut node.spec.params;
         params.insert("variant".into(), toml::Value::String(swap.to.clone()));
+        // A variant that would not start is refused before anything is launched.
+        crate::node_check::check_controller(params)
+            .map_err(|e| anyhow!("swap of '{}' to \"{}\": {e}", swap.node, swap.to))?;
         params.insert("instance".into(), toml::Value::Integer(new_instance as i64));
         params.insert(
             "takeover_from".into(),

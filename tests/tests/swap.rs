@@ -226,4 +226,7 @@ fn kennel_swap_acts_on_a_running_graph_and_a_bad_request_leaves_it_running() {
     assert!(!missing.status.success());
     assert!(text(&missing).contains("no-such-run"), "{}", text(&missing));
     assert!(monitor_value(&log, "max_roll") < 0.6 && monitor_value(&log, "max_pitch") < 0.6);
+    // The refused variant was checked before a process was launched for it: no controller
+    // process started with it and died of its params.
+    assert!(!log.contains("invalid parameters"), "{log}");
 }
