@@ -10,6 +10,8 @@
   (in realtime a loaded machine makes a command miss its deadline now and then);
 - ticks_without_command_at_switches: of those, the ones within 20 ticks of a switch;
 - ticks_near_switches: how many ticks are within 20 ticks of a switch;
+- switches_with_ticks_without_command: how many switches have such a tick within 20 ticks (a
+  burst of misses from one scheduling hiccup counts once);
 - max_torque_step_at_switch / max_torque_step_elsewhere: largest |tau_k - tau_(k-1)| of any
   joint (N m, the plant's applied torque) at a switch tick, and at every other tick.
 """
@@ -48,6 +50,11 @@ near = set()
 for k in switch_ticks:
     near.update(range(max(first, k - WINDOW), min(len(ticks), k + WINDOW + 1)))
 without_at_switches = sum(1 for k in near if ticks[k][0] == NONE)
+switches_with_misses = sum(
+    1
+    for k in switch_ticks
+    if any(ticks[j][0] == NONE for j in range(max(first, k - WINDOW), min(len(ticks), k + WINDOW + 1)))
+)
 switches, at_switch, elsewhere = 0, 0.0, 0.0
 for k in range(first + 1, len(ticks)):
     (prev_seq, prev_tau), (seq, tau) = ticks[k - 1], ticks[k]
@@ -64,6 +71,7 @@ print(json.dumps({
     "ticks_without_command": without,
     "ticks_without_command_at_switches": without_at_switches,
     "ticks_near_switches": len(near),
+    "switches_with_ticks_without_command": switches_with_misses,
     "max_torque_step_at_switch": at_switch,
     "max_torque_step_elsewhere": elsewhere,
 }))

@@ -70,6 +70,26 @@ fn monitor_value(log: &str, key: &str) -> f64 {
         .unwrap_or_else(|| panic!("{key} in {line}"))
 }
 
+/// The smallest k with P(X <= k) >= p for X ~ Poisson(mean).
+fn poisson_quantile(mean: f64, p: f64) -> u32 {
+    let (mut k, mut term) = (0, (-mean).exp());
+    let mut cumulative = term;
+    while cumulative < p {
+        k += 1;
+        term *= mean / k as f64;
+        cumulative += term;
+    }
+    k
+}
+
+#[test]
+fn poisson_quantiles_are_the_textbook_ones() {
+    assert_eq!(poisson_quantile(0.0, 0.999), 0);
+    assert_eq!(poisson_quantile(0.25, 0.999), 3);
+    assert_eq!(poisson_quantile(1.0, 0.999), 5);
+    assert_eq!(poisson_quantile(3.0, 0.95), 6);
+}
+
 #[test]
 fn ten_live_swaps_round_vmc_terrain_vmc_and_zmp_while_trotting() {
     let _cpu = exclusive_cpu();
@@ -117,26 +137,26 @@ fn ten_live_swaps_round_vmc_terrain_vmc_and_zmp_while_trotting() {
         report["switches"], 10,
         "the plant took each new controller's commands"
     );
-    // Ticks without a command are realtime deadline misses on a loaded machine. A swap that
-    // dropped commands would miss at (nearly) every one of the 10 switch-overs; background misses
-    // land in the switches' windows (±20 ticks each) only as often as the windows' share of the
-    // run.
-    // So the misses there may not exceed that share's expectation by more than 3 σ (Poisson);
-    // on an idle machine both counts are 0 and the bound is 0.
+    // Ticks without a command are realtime deadline misses on a loaded machine, and come in
+    // bursts (one scheduling hiccup misses a few ticks in a row). A swap that dropped commands
+    // would miss at (nearly) every one of the 10 switch-overs; a background miss lands in a
+    // switch's window (±20 ticks) only as often as the windows' share of the run. So the
+    // switches with a miss nearby may not exceed what that share predicts from the misses
+    // elsewhere, at a false-alarm rate of 0.1 % (Poisson); on an idle machine the bound is 0.
     let count = |key: &str| {
         report[key]
             .as_f64()
             .unwrap_or_else(|| panic!("{key}: {report}"))
     };
-    let at_switches = count("ticks_without_command_at_switches");
-    let background = count("ticks_without_command") - at_switches;
+    let switches_hit = count("switches_with_ticks_without_command");
+    let background = count("ticks_without_command") - count("ticks_without_command_at_switches");
     let window_share = (count("ticks_near_switches") / count("ticks")).min(0.5);
     let expected = background * window_share / (1.0 - window_share);
-    let bound = (expected + 3.0 * expected.sqrt()).floor();
+    let bound = poisson_quantile(expected, 0.999) as f64;
     assert!(
-        at_switches <= bound,
-        "{at_switches} ticks without a command at the switches, at most {bound} expected from \
-         the {background} elsewhere: {report}"
+        switches_hit <= bound,
+        "{switches_hit} switches with ticks without a command, at most {bound} expected from \
+         the {background} misses elsewhere: {report}"
     );
     let at_switch = report["max_torque_step_at_switch"]
         .as_f64()
