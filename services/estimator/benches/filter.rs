@@ -5,7 +5,9 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use estimator::{EstimatorConfig, Filter};
+use estimator::propagate::propagate;
+use estimator::{Cov, EstimatorConfig, Filter, NominalState};
+use nalgebra::Vector3;
 use shared_types::SensorSample;
 use sim_plant::{InitialState, PhysicsConfig, Plant, PlantWorldConfig};
 
@@ -78,5 +80,21 @@ fn main() {
         gps.len(),
         percentile(&gps, 0.5) as f64 * 1e-3,
         percentile(&gps, 0.99) as f64 * 1e-3
+    );
+    // The covariance propagation alone: F P F^T over F's 3x3 blocks (most are 0 or I), the
+    // figure to hold against a dense 15x15 product (robot_model's dense_algebra bench).
+    let noise = EstimatorConfig::default().imu;
+    let gravity = Vector3::new(0.0, 0.0, -9.81);
+    let (mut x, mut cov) = (NominalState::default(), Cov::identity() * 1e-3);
+    let t0 = Instant::now();
+    for s in &samples {
+        let f_m = Vector3::from(s.imu_specific_force);
+        let w_m = Vector3::from(s.imu_angular_rate);
+        propagate(&mut x, &mut cov, &f_m, &w_m, DT, &gravity, &noise);
+    }
+    black_box(cov[(14, 14)]);
+    println!(
+        "  propagation alone (state and P <- F P F^T + Q): mean {:.2} us",
+        t0.elapsed().as_secs_f64() * 1e6 / samples.len() as f64
     );
 }

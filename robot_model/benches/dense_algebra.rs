@@ -1,0 +1,173 @@
+//! Where faer would replace nalgebra: the 18 x 18 mass matrix's Cholesky solve (forward
+//! dynamics by CRBA instead of ABA) and the error-state filter's 15 x 15 covariance products,
+//! each in nalgebra's fixed-size types (stack, unrolled) and in faer's dynamic matrices
+//! (preallocated, in place, so neither allocates in the timed loop).
+//!
+//!     cargo bench -p robot_model --bench dense_algebra
+//!
+//! Each figure is the median over 15 batches of the mean time per call, cycling through 64
+//! pre-generated random states, as in benches/dynamics.rs.
+
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt;
+use faer::{Mat, Par};
+use nalgebra::{SMatrix, SVector, UnitQuaternion, Vector3};
+use robot_model::{DOF, RobotModel, RobotState};
+
+struct Rng(u64);
+impl Rng {
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
+    }
+}
+
+fn time<F: FnMut(usize) -> f64>(name: &str, per_batch: usize, mut f: F) {
+    let mut sink = 0.0;
+    for i in 0..per_batch {
+        sink += f(i);
+    }
+    let mut samples: Vec<f64> = (0..15)
+        .map(|_| {
+            let t = Instant::now();
+            for i in 0..per_batch {
+                sink += f(i);
+            }
+            t.elapsed().as_secs_f64() / per_batch as f64
+        })
+        .collect();
+    samples.sort_by(f64::total_cmp);
+    black_box(sink);
+    println!(
+        "{name:<44} median {:>7.3} us   (min {:.3}, max {:.3})",
+        samples[7] * 1e6,
+        samples[0] * 1e6,
+        samples[14] * 1e6
+    );
+}
+
+/// The filter's state size: position, velocity, attitude, accelerometer and gyro biases.
+const ERR: usize = 15;
+
+fn main() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../robots/a1.urdf");
+    let model = match RobotModel::from_urdf_file(&path) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("{e}");
+            std::process::exit(1);
+        }
+    };
+    let mut rng = Rng(0x5eed);
+    let states: Vec<RobotState> = (0..64)
+        .map(|_| RobotState {
+            base_pos: Vector3::from_fn(|_, _| rng.uniform(-1.0, 1.0)),
+            base_quat: UnitQuaternion::from_euler_angles(
+                rng.uniform(-3.0, 3.0),
+                rng.uniform(-1.5, 1.5),
+                rng.uniform(-3.0, 3.0),
+            ),
+            base_lin_vel: Vector3::from_fn(|_, _| rng.uniform(-1.0, 1.0)),
+            base_ang_vel: Vector3::from_fn(|_, _| rng.uniform(-2.0, 2.0)),
+            q: SVector::from_fn(|j, _| [0.0, 0.9, -1.8][j % 3] + rng.uniform(-0.3, 0.3)),
+            qd: SVector::from_fn(|_, _| rng.uniform(-5.0, 5.0)),
+        })
+        .collect();
+    let masses: Vec<SMatrix<f64, DOF, DOF>> = states.iter().map(|s| model.mass_matrix(s)).collect();
+    let rhs: Vec<SVector<f64, DOF>> = (0..64)
+        .map(|_| SVector::from_fn(|_, _| rng.uniform(-20.0, 20.0)))
+        .collect();
+    // Covariances (symmetric positive definite) and transition matrices near identity.
+    let covs: Vec<SMatrix<f64, ERR, ERR>> = (0..64)
+        .map(|_| {
+            let a = SMatrix::<f64, ERR, ERR>::from_fn(|_, _| rng.uniform(-0.1, 0.1));
+            a * a.transpose() + SMatrix::identity() * 1e-3
+        })
+        .collect();
+    let transitions: Vec<SMatrix<f64, ERR, ERR>> = (0..64)
+        .map(|_| {
+            SMatrix::<f64, ERR, ERR>::identity() + SMatrix::from_fn(|_, _| rng.uniform(-1e-3, 1e-3))
+        })
+        .collect();
+    let n = 20_000;
+    println!("dense algebra, release build, one thread:");
+
+    time("18x18 Cholesky + solve, nalgebra (fixed)", n, |i| {
+        let k = i % 64;
+        black_box(masses[k])
+            .cholesky()
+            .map_or(0.0, |c| c.solve(&rhs[k])[17])
+    });
+    let mut m = Mat::<f64>::zeros(DOF, DOF);
+    let mut x = Mat::<f64>::zeros(DOF, 1);
+    let params = Default::default();
+    let mut factor_buf = MemBuffer::new(llt::factor::cholesky_in_place_scratch::<f64>(
+        DOF,
+        Par::Seq,
+        params,
+    ));
+    let mut solve_buf = MemBuffer::new(llt::solve::solve_in_place_scratch::<f64>(DOF, 1, Par::Seq));
+    time("18x18 Cholesky + solve, faer (in place)", n, |i| {
+        let k = i % 64;
+        let mass = black_box(&masses[k]);
+        for c in 0..DOF {
+            for r in 0..DOF {
+                m[(r, c)] = mass[(r, c)];
+            }
+            x[(c, 0)] = rhs[k][c];
+        }
+        let stack = MemStack::new(&mut factor_buf);
+        if llt::factor::cholesky_in_place(m.as_mut(), Default::default(), Par::Seq, stack, params)
+            .is_err()
+        {
+            return 0.0;
+        }
+        llt::solve::solve_in_place(
+            m.as_ref(),
+            x.as_mut(),
+            Par::Seq,
+            MemStack::new(&mut solve_buf),
+        );
+        x[(17, 0)]
+    });
+
+    time("15x15 F P F^T, nalgebra (fixed)", n, |i| {
+        let k = i % 64;
+        let p = black_box(&covs[k]);
+        let f = &transitions[k];
+        (f * p * f.transpose())[(14, 14)]
+    });
+    let to_faer = |a: &SMatrix<f64, ERR, ERR>| Mat::<f64>::from_fn(ERR, ERR, |r, c| a[(r, c)]);
+    let covs_f: Vec<Mat<f64>> = covs.iter().map(to_faer).collect();
+    let transitions_f: Vec<Mat<f64>> = transitions.iter().map(to_faer).collect();
+    let mut fp = Mat::<f64>::zeros(ERR, ERR);
+    let mut fpf = Mat::<f64>::zeros(ERR, ERR);
+    time("15x15 F P F^T, faer (into preallocated)", n, |i| {
+        let k = i % 64;
+        let p = black_box(&covs_f[k]);
+        let f = &transitions_f[k];
+        faer::linalg::matmul::matmul(
+            fp.as_mut(),
+            faer::Accum::Replace,
+            f.as_ref(),
+            p.as_ref(),
+            1.0,
+            Par::Seq,
+        );
+        faer::linalg::matmul::matmul(
+            fpf.as_mut(),
+            faer::Accum::Replace,
+            fp.as_ref(),
+            f.transpose(),
+            1.0,
+            Par::Seq,
+        );
+        fpf[(14, 14)]
+    });
+}
