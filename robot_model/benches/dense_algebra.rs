@@ -3,7 +3,7 @@
 //! each in nalgebra's fixed-size types (stack, unrolled) and in faer's dynamic matrices
 //! (preallocated, in place, so neither allocates in the timed loop).
 //!
-//!     cargo bench -p robot_model --bench dense_algebra
+//!     cargo bench -p robot_model --bench dense_algebra --features dense-algebra-bench
 //!
 //! Each figure is the median over 15 batches of the mean time per call, cycling through 64
 //! pre-generated random states, as in benches/dynamics.rs.
