@@ -5,7 +5,7 @@
 
 - activations: the orchestrator's Activate events on /kennel/control (one per swap);
 - switches: ticks where the applied command's source changed (its seq restarts with the new
-  controller process);
+  controller process), also across ticks without a command;
 - ticks_without_command: ground-truth ticks after the first commanded one that applied none
   (in realtime a loaded machine makes a command miss its deadline now and then);
 - ticks_without_command_at_switches: of those, the ones within 20 ticks of a switch;
@@ -55,15 +55,19 @@ switches_with_misses = sum(
     for k in switch_ticks
     if any(ticks[j][0] == NONE for j in range(max(first, k - WINDOW), min(len(ticks), k + WINDOW + 1)))
 )
-switches, at_switch, elsewhere = 0, 0.0, 0.0
+at_switch, elsewhere = 0.0, 0.0
+switch_set = set(switch_ticks)
 for k in range(first + 1, len(ticks)):
     (prev_seq, prev_tau), (seq, tau) = ticks[k - 1], ticks[k]
     step = max(abs(a - b) for a, b in zip(tau, prev_tau))
-    if seq != NONE and prev_seq != NONE and seq < prev_seq:
-        switches += 1
-        at_switch = max(at_switch, step)
+    if k in switch_set:
+        # A switch right after a tick without a command steps from the plant's safe-mode
+        # damping, not from the old controller: that step is not the swap's.
+        if prev_seq != NONE:
+            at_switch = max(at_switch, step)
     else:
         elsewhere = max(elsewhere, step)
+switches = len(switch_ticks)
 print(json.dumps({
     "activations": activations,
     "switches": switches,

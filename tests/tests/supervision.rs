@@ -274,20 +274,43 @@ fn assert_walked_on(playback: &Playback, min_height: f64, min_walked: f64) {
 /// last gait. (Cold, it stood up from the walking pose and tipped over: roll 0.48 rad 4 s later.)
 #[test]
 fn a_killed_sawbc_takes_over_its_gait_and_paper_bs_robot_walks_on() {
+    // Paper B's robot stands 0.27 m high and walks 0.4 m/s: about 2 m in the 6 s after the
+    // stand.
+    killed_controller_walks_on("supervision-sawbc", "paper-b", "sawbc", 0.18, 1.5);
+}
+
+/// And for paper A's zmp baseline on the A1, which could not take over before 2026-12-20 and
+/// started from a stand, mid-stride.
+#[test]
+fn a_killed_zmp_takes_over_its_gait_and_the_a1_walks_on() {
+    killed_controller_walks_on("supervision-zmp", "a1", "zmp", 0.2, 1.5);
+}
+
+/// Runs `variant` on `robot` in realtime for 7 s, kills its controller 3.5 s after it started,
+/// and asserts that the restarted process resumed the gait and the robot walked on.
+fn killed_controller_walks_on(
+    tag: &str,
+    robot: &str,
+    variant: &str,
+    min_height: f64,
+    min_walked: f64,
+) {
     let _cpu = exclusive_cpu();
-    let scratch = Scratch::new("supervision-sawbc");
+    let scratch = Scratch::new(tag);
     let recording = scratch.0.join("run.mcap");
     let graph = scratch.write(
         "g.toml",
-        "clock = \"realtime\"\nduration_s = 7.0\n\
-         [[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 1000.0\n\
-         [node.params]\nrobot = \"paper-b\"\n\
-         [[node]]\nname = \"estimator\"\nkind = \"estimator\"\nrate_hz = 1000.0\n\
-         [node.params]\nrobot = \"paper-b\"\n\
-         [[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n\
-         [[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 500.0\n\
-         restart = { limit = 2, backoff_s = 0.05 }\n\
-         [node.params]\nvariant = \"sawbc\"\nrobot = \"paper-b\"\n",
+        &format!(
+            "clock = \"realtime\"\nduration_s = 7.0\n\
+             [[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 1000.0\n\
+             [node.params]\nrobot = \"{robot}\"\n\
+             [[node]]\nname = \"estimator\"\nkind = \"estimator\"\nrate_hz = 1000.0\n\
+             [node.params]\nrobot = \"{robot}\"\n\
+             [[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n\
+             [[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 500.0\n\
+             restart = {{ limit = 2, backoff_s = 0.05 }}\n\
+             [node.params]\nvariant = \"{variant}\"\nrobot = \"{robot}\"\n"
+        ),
     );
     let child = spawn_kennel(&[
         "run",
@@ -307,7 +330,5 @@ fn a_killed_sawbc_takes_over_its_gait_and_paper_bs_robot_walks_on() {
         "{log}"
     );
     let playback = Playback::read(recording.to_str().expect("utf-8")).expect("recording");
-    // Paper B's robot stands 0.27 m high and walks 0.4 m/s: about 2 m in the 6 s after the
-    // stand.
-    assert_walked_on(&playback, 0.18, 1.5);
+    assert_walked_on(&playback, min_height, min_walked);
 }

@@ -6,8 +6,8 @@
 //! - **lockstep**: simulated time. A node acts on plant ticks `k` that are multiples of its rate
 //!   divisor; it steps once every required input covers tick `k - lag`. Deterministic and as
 //!   fast as the graph can go. Publishers wait for slow subscribers instead of dropping.
-//! - **realtime**: wall-clock paced by an iceoryx2 WaitSet interval; a node uses the newest
-//!   input it has, and overwritten samples are dropped.
+//! - **realtime**: wall-clock paced on an absolute schedule (`clock_nanosleep` until each
+//!   step is due); a node uses the newest input it has, and overwritten samples are dropped.
 
 pub mod alloc_count;
 mod cleanup;
@@ -17,6 +17,7 @@ mod endpoints;
 mod error;
 mod ipc;
 mod node;
+mod pacer;
 mod permissions;
 mod ports;
 mod signals;

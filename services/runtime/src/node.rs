@@ -1,4 +1,5 @@
 use crate::alloc_count;
+use crate::pacer::Pacer;
 use crate::ports::{Coverage, ErasedInput, ErasedOutput, InputPort, OutputPort, Stamp};
 use crate::signals::Termination;
 use crate::stats::LoopStats;
@@ -177,19 +178,8 @@ impl Node {
         let period_ns = config.divisor() * config.tick_ns();
         let steps = config.steps();
         runner.start_wall_ns = monotonic_ns();
-        // Realtime pacing: an iceoryx2 WaitSet interval (deadline-only wake-ups do not allocate).
-        let waitset = WaitSetBuilder::new()
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .map_err(|e| RuntimeError::ipc("creating the WaitSet", e))?;
-        let _interval = match config.clock {
-            ClockMode::Realtime => Some(
-                waitset
-                    .attach_interval(Duration::from_nanos(period_ns))
-                    .map_err(|e| RuntimeError::ipc("attaching the interval", e))?,
-            ),
-            ClockMode::Lockstep => None,
-        };
+        // Realtime pacing on an absolute schedule (crate::pacer says why not a WaitSet).
+        let mut pacer = Pacer::new(runner.start_wall_ns, period_ns);
         let mut step_index = 0_u64;
         let mut allocations_before_loop = (0_u64, 0_u64);
         loop {
@@ -199,9 +189,7 @@ impl Node {
             let tick = step_index * config.divisor();
             let ready = match config.clock {
                 ClockMode::Lockstep => self.wait_inputs_lockstep(runner, task, tick)?,
-                ClockMode::Realtime => {
-                    self.wait_period_realtime(&waitset, runner, task, period_ns)?
-                }
+                ClockMode::Realtime => self.wait_period_realtime(&mut pacer, runner)?,
             };
             if !ready {
                 // Stopped while waiting: the stop is consumed, so do not wait for another.
@@ -359,26 +347,21 @@ impl Node {
     }
 
     /// Realtime: waits for the next period; returns `false` when stopped.
-    fn wait_period_realtime<T: Task>(
+    fn wait_period_realtime(
         &mut self,
-        waitset: &WaitSet<ipc::Service>,
+        pacer: &mut Pacer,
         runner: &mut Runner,
-        task: &T,
-        period_ns: u64,
     ) -> Result<bool, RuntimeError> {
-        if runner.steps > 0 {
-            waitset
-                .wait_and_process_once_with_timeout(
-                    |_| CallbackProgression::Continue,
-                    Duration::from_nanos(2 * period_ns),
-                )
-                .map_err(|e| RuntimeError::ipc("waiting on the WaitSet", e))?;
-        }
-        runner.scheduled_ns = monotonic_ns();
+        runner.scheduled_ns = if runner.steps > 0 {
+            let (due, dropped) = pacer.wait();
+            runner.stats.deadline_misses += dropped;
+            due
+        } else {
+            runner.start_wall_ns
+        };
         if self.termination.requested() {
             return Ok(false);
         }
-        let _ = task;
         for input in &mut self.inputs {
             input.take_newest()?;
         }
