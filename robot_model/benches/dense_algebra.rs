@@ -8,77 +8,24 @@
 //! Each figure is the median over 15 batches of the mean time per call, cycling through 64
 //! pre-generated random states, as in benches/dynamics.rs.
 
-use std::hint::black_box;
-use std::path::PathBuf;
-use std::time::Instant;
+mod common;
 
+use std::hint::black_box;
+
+use common::{Rng, a1, random_states, time};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt;
 use faer::{Mat, Par};
-use nalgebra::{SMatrix, SVector, UnitQuaternion, Vector3};
-use robot_model::{DOF, RobotModel, RobotState};
-
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
-    }
-}
-
-fn time<F: FnMut(usize) -> f64>(name: &str, per_batch: usize, mut f: F) {
-    let mut sink = 0.0;
-    for i in 0..per_batch {
-        sink += f(i);
-    }
-    let mut samples: Vec<f64> = (0..15)
-        .map(|_| {
-            let t = Instant::now();
-            for i in 0..per_batch {
-                sink += f(i);
-            }
-            t.elapsed().as_secs_f64() / per_batch as f64
-        })
-        .collect();
-    samples.sort_by(f64::total_cmp);
-    black_box(sink);
-    println!(
-        "{name:<44} median {:>7.3} us   (min {:.3}, max {:.3})",
-        samples[7] * 1e6,
-        samples[0] * 1e6,
-        samples[14] * 1e6
-    );
-}
+use nalgebra::{SMatrix, SVector};
+use robot_model::{DOF, RobotState};
 
 /// The filter's state size: position, velocity, attitude, accelerometer and gyro biases.
 const ERR: usize = 15;
 
 fn main() {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../robots/a1.urdf");
-    let model = match RobotModel::from_urdf_file(&path) {
-        Ok(m) => m,
-        Err(e) => {
-            eprintln!("{e}");
-            std::process::exit(1);
-        }
-    };
+    let (_, model) = a1();
     let mut rng = Rng(0x5eed);
-    let states: Vec<RobotState> = (0..64)
-        .map(|_| RobotState {
-            base_pos: Vector3::from_fn(|_, _| rng.uniform(-1.0, 1.0)),
-            base_quat: UnitQuaternion::from_euler_angles(
-                rng.uniform(-3.0, 3.0),
-                rng.uniform(-1.5, 1.5),
-                rng.uniform(-3.0, 3.0),
-            ),
-            base_lin_vel: Vector3::from_fn(|_, _| rng.uniform(-1.0, 1.0)),
-            base_ang_vel: Vector3::from_fn(|_, _| rng.uniform(-2.0, 2.0)),
-            q: SVector::from_fn(|j, _| [0.0, 0.9, -1.8][j % 3] + rng.uniform(-0.3, 0.3)),
-            qd: SVector::from_fn(|_, _| rng.uniform(-5.0, 5.0)),
-        })
-        .collect();
+    let states: Vec<RobotState> = random_states(&mut rng, 64);
     let masses: Vec<SMatrix<f64, DOF, DOF>> = states.iter().map(|s| model.mass_matrix(s)).collect();
     let rhs: Vec<SVector<f64, DOF>> = (0..64)
         .map(|_| SVector::from_fn(|_, _| rng.uniform(-20.0, 20.0)))

@@ -62,6 +62,8 @@ pub use model::{
     RobotModel,
 };
 pub use passive::PassiveOptions;
-pub use shipped::{SHIPPED_URDFS, load_robot, shipped_urdf};
+pub use shipped::{
+    RobotParamError, SHIPPED_URDFS, default_robot, load_robot, load_robot_param, shipped_urdf,
+};
 pub use spatial::RigidInertia;
 pub use state::{Acceleration, ExternalForces, GeneralizedForce, RobotState};

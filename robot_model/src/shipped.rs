@@ -25,3 +25,24 @@ pub fn load_robot(name_or_path: &str) -> Result<RobotModel, ModelError> {
         None => RobotModel::from_urdf_file(Path::new(name_or_path)),
     }
 }
+
+/// The robot a node models when its params name none.
+pub fn default_robot() -> String {
+    "a1".into()
+}
+
+/// A node's `params.robot` that does not load.
+#[derive(Debug, thiserror::Error)]
+#[error("params.robot = \"{robot}\": {source}")]
+pub struct RobotParamError {
+    pub robot: String,
+    pub source: ModelError,
+}
+
+/// [`load_robot`] for a node's `params.robot`, the error naming the parameter.
+pub fn load_robot_param(robot: &str) -> Result<RobotModel, RobotParamError> {
+    load_robot(robot).map_err(|source| RobotParamError {
+        robot: robot.to_string(),
+        source,
+    })
+}

@@ -1,7 +1,7 @@
 //! The plant node's graph parameters, parsed and built here, so that the node and
 //! `kennel check` take the same path.
 
-use robot_model::{ModelError, RobotModel};
+use robot_model::RobotParamError;
 use serde::Deserialize;
 use thiserror::Error;
 
@@ -36,7 +36,7 @@ pub struct PlantParams {
 impl Default for PlantParams {
     fn default() -> Self {
         Self {
-            robot: "a1".into(),
+            robot: robot_model::default_robot(),
             expect_command: true,
             active_instance: 1,
             command_deadline_s: 0.01,
@@ -53,20 +53,13 @@ impl Default for PlantParams {
 /// A node parameter the plant cannot use, named by its place in `[node.params]`.
 #[derive(Debug, Error)]
 pub enum NodeParamsError {
-    #[error("params.robot = \"{robot}\": {source}")]
-    Robot { robot: String, source: ModelError },
+    #[error(transparent)]
+    Robot(#[from] RobotParamError),
     #[error("params.{0}")]
     Invalid(#[from] ConfigError),
 }
 
 impl PlantParams {
-    pub fn load_robot(&self) -> Result<RobotModel, NodeParamsError> {
-        robot_model::load_robot(&self.robot).map_err(|source| NodeParamsError::Robot {
-            robot: self.robot.clone(),
-            source,
-        })
-    }
-
     /// The plant of a run with ticks of `tick_dt` s and seed `run_seed`, exactly as the node
     /// starts it.
     pub fn build(&self, tick_dt: f64, run_seed: u64) -> Result<Plant, NodeParamsError> {
@@ -77,7 +70,7 @@ impl PlantParams {
             }
             .into());
         }
-        let model = self.load_robot()?;
+        let model = robot_model::load_robot_param(&self.robot)?;
         let world = self.world_config(run_seed);
         Ok(Plant::new(
             model,

@@ -2,7 +2,7 @@
 //! Parsed and built here, so that the node and `kennel check` take the same path: a graph the
 //! check accepts is one the node starts with.
 
-use robot_model::{ModelError, RobotModel};
+use robot_model::RobotParamError;
 use serde::Deserialize;
 use thiserror::Error;
 
@@ -33,7 +33,7 @@ pub struct NodeParams {
     #[serde(default)]
     pub resume: Option<ControllerResume>,
     /// Robot model: "a1", "paper-b" (embedded URDFs) or a URDF path. Must match the plant's.
-    #[serde(default = "default_robot")]
+    #[serde(default = "robot_model::default_robot")]
     pub robot: String,
     /// Walk a path from its start to its end instead of the variant's fixed velocity command.
     #[serde(default)]
@@ -53,15 +53,11 @@ fn default_instance() -> u64 {
     1
 }
 
-fn default_robot() -> String {
-    "a1".into()
-}
-
 /// A node parameter that does not build, named by its place in `[node.params]`.
 #[derive(Debug, Error)]
 pub enum NodeParamsError {
-    #[error("params.robot = \"{robot}\": {source}")]
-    Robot { robot: String, source: ModelError },
+    #[error(transparent)]
+    Robot(#[from] RobotParamError),
     #[error("params.{table}: {source}")]
     Invalid {
         table: &'static str,
@@ -91,13 +87,16 @@ impl NodeParams {
         let built = match self.variant {
             Variant::Stand => Built::Stand(Stand::new(self.stand.clone())),
             Variant::Vmc => Built::Vmc(Box::new(
-                Vmc::new(self.robot_model()?, self.vmc).map_err(invalid("vmc"))?,
+                Vmc::new(robot_model::load_robot_param(&self.robot)?, self.vmc)
+                    .map_err(invalid("vmc"))?,
             )),
             Variant::TerrainVmc => Built::Vmc(Box::new(
-                Vmc::terrain_aware(self.robot_model()?, self.vmc).map_err(invalid("vmc"))?,
+                Vmc::terrain_aware(robot_model::load_robot_param(&self.robot)?, self.vmc)
+                    .map_err(invalid("vmc"))?,
             )),
             Variant::Zmp => Built::Zmp(Box::new(
-                Zmp::new(self.robot_model()?, self.zmp).map_err(invalid("zmp"))?,
+                Zmp::new(robot_model::load_robot_param(&self.robot)?, self.zmp)
+                    .map_err(invalid("zmp"))?,
             )),
             Variant::Sawbc | Variant::Hp | Variant::Sp => {
                 let mode = match self.variant {
@@ -105,20 +104,13 @@ impl NodeParams {
                     Variant::Sp => StiffnessMode::FixedSoft,
                     _ => StiffnessMode::Adaptive,
                 };
-                let model = self.robot_model()?;
+                let model = robot_model::load_robot_param(&self.robot)?;
                 Built::Sawbc(Box::new(
                     Sawbc::new(model, self.sawbc, mode).map_err(invalid("sawbc"))?,
                 ))
             }
         };
         Ok((built, course))
-    }
-
-    fn robot_model(&self) -> Result<RobotModel, NodeParamsError> {
-        robot_model::load_robot(&self.robot).map_err(|source| NodeParamsError::Robot {
-            robot: self.robot.clone(),
-            source,
-        })
     }
 }
 

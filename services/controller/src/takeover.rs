@@ -127,14 +127,25 @@ impl Handover {
     }
 }
 
-/// In shadow, before the switch-over: the old controller's gait is the one the robot walks, so
+/// [`crate::WholeBody::take_over`] for a variant that keeps the predecessor in `pending` until
+/// its first tick (`started` false) builds its [`Start`] from it. Once started it is in
+/// shadow, before the switch-over: the old controller's gait is the one the robot walks, so
 /// `gait` follows its phase and period (`duty` is the new controller's). A sample without a
 /// gait (a standing or damping predecessor) is not followed.
-pub fn follow(gait: &mut Gait, from: &ControllerDiagnostics, duty: f64) {
-    if from.step_period.is_finite() && from.step_period > 0.05 {
+pub fn accept(
+    pending: &mut Option<ControllerDiagnostics>,
+    started: bool,
+    gait: &mut Gait,
+    from: &ControllerDiagnostics,
+    duty: f64,
+) -> bool {
+    if !started {
+        *pending = Some(*from);
+    } else if from.step_period.is_finite() && from.step_period > 0.05 {
         gait.resume_at(from.gait_phase[0]);
         let _ = gait.set_timing(from.step_period, duty);
     }
+    true
 }
 
 /// The ground under the robot from its feet (world frame) when only `on_ground` of them are

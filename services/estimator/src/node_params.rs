@@ -1,7 +1,7 @@
 //! An estimator node's `[node.params]`, parsed and built here, so that the node and
 //! `kennel check` take the same path.
 
-use robot_model::ModelError;
+use robot_model::RobotParamError;
 use serde::Deserialize;
 use thiserror::Error;
 
@@ -13,21 +13,17 @@ use crate::filter::Filter;
 #[serde(deny_unknown_fields)]
 pub struct NodeParams {
     /// Robot model: "a1", "paper-b" (embedded URDFs) or a URDF path. Must match the plant's.
-    #[serde(default = "default_robot")]
+    #[serde(default = "robot_model::default_robot")]
     pub robot: String,
     #[serde(default)]
     pub filter: EstimatorConfig,
 }
 
-fn default_robot() -> String {
-    "a1".into()
-}
-
 /// A node parameter that does not build, named by its place in `[node.params]`.
 #[derive(Debug, Error)]
 pub enum NodeParamsError {
-    #[error("params.robot = \"{robot}\": {source}")]
-    Robot { robot: String, source: ModelError },
+    #[error(transparent)]
+    Robot(#[from] RobotParamError),
     #[error("params.filter: {0}")]
     Filter(#[from] EstimatorError),
 }
@@ -35,11 +31,7 @@ pub enum NodeParamsError {
 impl NodeParams {
     /// The filter, exactly as the node starts it.
     pub fn build(&self) -> Result<Filter, NodeParamsError> {
-        let model =
-            robot_model::load_robot(&self.robot).map_err(|source| NodeParamsError::Robot {
-                robot: self.robot.clone(),
-                source,
-            })?;
+        let model = robot_model::load_robot_param(&self.robot)?;
         Ok(Filter::new(self.filter, model)?)
     }
 }

@@ -431,12 +431,9 @@ impl WholeBody for Zmp {
     }
 
     fn take_over(&mut self, from: &ControllerDiagnostics) -> bool {
-        if self.anchor.is_none() {
-            self.take_over = Some(*from);
-        } else {
-            takeover::follow(&mut self.gait, from, self.params.duty_factor);
-        }
-        true
+        let started = self.anchor.is_some();
+        let duty = self.params.duty_factor;
+        takeover::accept(&mut self.take_over, started, &mut self.gait, from, duty)
     }
 
     fn end_take_over(&mut self) {
