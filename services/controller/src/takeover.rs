@@ -118,11 +118,15 @@ impl Handover {
 }
 
 impl Handover {
-    /// Puts `gait` at the predecessor's phase, walking, and at its period (with `duty`).
-    pub fn resume_gait(&self, gait: &mut Gait, duty: f64) {
+    /// Walks on where the predecessor was: `gait` at its phase, walking, and at its period
+    /// (with `duty`), and the velocity ramp `v_cmd` from the velocity it commanded.
+    pub fn resume(&self, gait: &mut Gait, duty: f64, v_cmd: &mut [f64; 2]) {
         gait.resume_at(self.leg0_phase);
         if let Some(period) = self.period {
             let _ = gait.set_timing(period, duty);
+        }
+        if let Some(v) = self.velocity {
+            *v_cmd = v;
         }
     }
 }

@@ -255,11 +255,8 @@ impl Sawbc {
             // Walking already: no stand phase, the gait at the old controller's phase, its
             // forces as the QP's previous ones and its commanded velocity as the ramp's start.
             t_start = t - self.params.stand_time;
-            h.resume_gait(&mut self.gait, self.params.duty_factor);
+            h.resume(&mut self.gait, self.params.duty_factor, &mut self.v_cmd);
             self.qp.set_previous_forces(h.forces);
-            if let Some(v) = h.velocity {
-                self.v_cmd = v;
-            }
         }
         let anchor = Anchor {
             t_start,

@@ -158,10 +158,7 @@ impl Zmp {
             // Walking already: no stand phase, the gait at the old controller's phase and its
             // commanded velocity as the ramp's start.
             t_start = t - self.params.stand_time;
-            h.resume_gait(&mut self.gait, self.params.duty_factor);
-            if let Some(v) = h.velocity {
-                self.v_cmd = v;
-            }
+            h.resume(&mut self.gait, self.params.duty_factor, &mut self.v_cmd);
         }
         let below = Vector3::new(com.x, com.y, self.ground.height(com.x, com.y));
         let height = match start.handover {
