@@ -142,7 +142,7 @@ fn ten_live_swaps_round_vmc_terrain_vmc_and_zmp_while_trotting() {
     // would miss at (nearly) every one of the 10 switch-overs; a background miss lands in a
     // switch's window (±20 ticks) only as often as the windows' share of the run. So the
     // switches with a miss nearby may not exceed what that share predicts from the misses
-    // elsewhere, at a false-alarm rate of 0.1 % (Poisson); on an idle machine the bound is 0.
+    // elsewhere, at a false-alarm rate of 0.1 % (Poisson), and at least one.
     let count = |key: &str| {
         report[key]
             .as_f64()
@@ -152,7 +152,10 @@ fn ten_live_swaps_round_vmc_terrain_vmc_and_zmp_while_trotting() {
     let background = count("ticks_without_command") - count("ticks_without_command_at_switches");
     let window_share = (count("ticks_near_switches") / count("ticks")).min(0.5);
     let expected = background * window_share / (1.0 - window_share);
-    let bound = poisson_quantile(expected, 0.999) as f64;
+    // One hiccup can land on one switch even when nothing misses elsewhere (seen once in CI:
+    // a 9-tick gap at one of the 10 switches, no miss in the rest of the run); a swap that
+    // drops commands does so at nearly every switch. So one switch is always allowed.
+    let bound = poisson_quantile(expected, 0.999).max(1) as f64;
     assert!(
         switches_hit <= bound,
         "{switches_hit} switches with ticks without a command, at most {bound} expected from \
