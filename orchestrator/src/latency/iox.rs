@@ -166,21 +166,37 @@ fn drive(ends: &Ends, size: usize, wait: Wait, duration: Duration) -> Result<Mea
         }
         stamp_ping(&mut ping, seq);
         ends.send(&ping, wait)?;
-        let mut answered = false;
-        let got = ends.receive(wait, PONG_TIMEOUT, |pong| {
-            let (pong_seq, latency) = read_pong(pong);
-            if pong_seq == seq {
-                answered = true;
-                if seq >= WARMUP {
-                    measured.histogram.saturating_record(latency.max(1));
-                }
+        match await_pong(ends, wait, seq)? {
+            Some(latency) if seq >= WARMUP => {
+                measured.histogram.saturating_record(latency.max(1));
             }
-        })?;
-        if (!got || !answered) && seq >= WARMUP {
-            measured.lost += 1;
+            None if seq >= WARMUP => measured.lost += 1,
+            _ => {}
         }
         seq += 1;
     }
+}
+
+/// The one-way latency of ping `seq`, or `None` if its pong does not come within
+/// `PONG_TIMEOUT`. Pongs of earlier pings (the repeated connect pings, or a pong that came
+/// after its timeout) are skipped: taking one as the answer would leave every later ping
+/// reading its predecessor's pong, and the whole case would count as lost.
+fn await_pong(ends: &Ends, wait: Wait, seq: u64) -> Result<Option<u64>> {
+    let deadline = Instant::now() + PONG_TIMEOUT;
+    let mut latency = None;
+    while latency.is_none() {
+        let left = deadline.saturating_duration_since(Instant::now());
+        let got = ends.receive(wait, left, |pong| {
+            let (pong_seq, one_way) = read_pong(pong);
+            if pong_seq == seq {
+                latency = Some(one_way);
+            }
+        })?;
+        if !got {
+            break;
+        }
+    }
+    Ok(latency)
 }
 
 fn stop_ping(size: usize) -> Vec<u8> {

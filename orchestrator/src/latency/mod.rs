@@ -175,10 +175,10 @@ pub fn run(args: LatencyArgs) -> Result<()> {
     let mut results = Vec::new();
     for &size in &sizes {
         for wait in [Wait::Busy, Wait::Event] {
-            let measured = iox::measure(size, wait, duration)?;
+            let measured = answered(iox::measure(size, wait, duration)?, "iceoryx2", wait, size)?;
             results.push(measured.into_result("iceoryx2", wait, size));
         }
-        let measured = uds::measure(size, duration)?;
+        let measured = answered(uds::measure(size, duration)?, "uds", Wait::Event, size)?;
         results.push(measured.into_result("uds", Wait::Event, size));
     }
     if args.json {
@@ -189,9 +189,24 @@ pub fn run(args: LatencyArgs) -> Result<()> {
     Ok(())
 }
 
+/// A case in which no ping was answered has no latency to report: an error, not a row of zeros.
+fn answered(measured: Measured, transport: &str, wait: Wait, size: usize) -> Result<Measured> {
+    if measured.histogram.is_empty() {
+        bail!(
+            "{transport} ({} wait, {size} B): none of the measured pings was answered within \
+             {} ms ({} lost)",
+            wait.name(),
+            PONG_TIMEOUT.as_millis(),
+            measured.lost
+        );
+    }
+    Ok(measured)
+}
+
 fn print_table(results: &[CaseResult]) {
     println!(
-        "{:<9} {:<6} {:>9} {:>8} {:>5} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "{:<22} {:<9} {:<6} {:>9} {:>8} {:>5} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "hop",
         "transport",
         "wait",
         "bytes",
