@@ -19,6 +19,8 @@ pub const KINDS: &[(&str, &str)] = &[
     ("controller", "controller"),
     ("recorder", "recorder"),
 ];
+/// The kind that assesses the terrain.
+pub const TERRAIN_KIND: &str = "terrain";
 /// The kind that records the run; it is stopped last so it keeps every sample.
 pub const RECORDER_KIND: &str = "recorder";
 /// The kind whose node is the run's clock.
@@ -84,6 +86,8 @@ pub struct GraphNode {
     /// ... or an external command: program and arguments.
     pub command: Option<Vec<String>>,
     pub rate_hz: f64,
+    /// Realtime: where in its period the node steps, s (default by kind: [`default_phase`]).
+    pub phase_s: Option<f64>,
     /// Restart the node when it dies (realtime runs only).
     pub restart: Option<RestartPolicy>,
     #[serde(default)]
@@ -126,11 +130,28 @@ pub struct GraphError {
     pub message: String,
 }
 
+/// The phase in its period at which a realtime node of `kind` steps, as a fraction of the
+/// plant's tick: each consumer a quarter tick after its producer, so it reads the sample of the
+/// same tick (the plant's step, 2 substeps, takes well under that; docs/architecture.md,
+/// Realtime). The terrain evaluator steps with the estimator: its assessment moves over gait
+/// cycles, so one tick's age does not matter, and the estimator has the other core. The
+/// recorder, which takes every queued sample whenever it steps, comes last, out of the loop's way.
+pub fn default_phase(kind: Option<&str>) -> f64 {
+    match kind {
+        Some(ESTIMATOR_KIND | TERRAIN_KIND) => 0.25,
+        Some(CONTROLLER_KIND) => 0.5,
+        Some(RECORDER_KIND) => 0.75,
+        _ => 0.0,
+    }
+}
+
 /// A node ready to launch.
 #[derive(Debug, Clone)]
 pub struct ResolvedNode {
     pub index: u32,
     pub spec: GraphNode,
+    /// Realtime: the node's phase in its period, s (the graph's or its kind's default).
+    pub phase_s: f64,
     pub program: PathBuf,
     pub args: Vec<String>,
     pub is_plant: bool,
@@ -357,6 +378,16 @@ fn validate(mut graph: Graph, source: &str, text: &str) -> Result<ResolvedGraph,
                 tick_rate_hz / 2.0
             )));
         }
+        let period_s = divisor.round() / tick_rate_hz;
+        let phase_s = match node.phase_s {
+            Some(phase) if !(phase >= 0.0 && phase < period_s) => {
+                return Err(err(format!(
+                    "{at}: field phase_s = {phase}: must be in [0, {period_s}) s, the node's period"
+                )));
+            }
+            Some(phase) => phase,
+            None => default_phase(node.kind.as_deref()) / tick_rate_hz,
+        };
         let (program, args) = match (&node.kind, &node.command) {
             (Some(_), Some(_)) => {
                 return Err(err(format!("{at}: give either kind or command, not both")));
@@ -400,6 +431,7 @@ fn validate(mut graph: Graph, source: &str, text: &str) -> Result<ResolvedGraph,
         nodes.push(ResolvedNode {
             index: i as u32,
             spec: node.clone(),
+            phase_s,
             program,
             args,
             is_plant: node.kind.as_deref() == Some(PLANT_KIND),
@@ -481,6 +513,40 @@ mod tests {
             e.contains("g.toml") && e.contains("rate_hz = 30") && e.contains("must divide"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_phase_outside_the_nodes_period_is_refused_naming_the_node() {
+        // 10 Hz at a 100 Hz tick: the period is 0.1 s.
+        for phase in ["0.1", "-0.01", "nan"] {
+            let text = graph_with(&format!(
+                "[[node]]\nname = \"a\"\ncommand = [\"/bin/true\"]\nrate_hz = 10.0\nphase_s = {phase}\n"
+            ));
+            let e = parse("g.toml", &text).unwrap_err().to_string();
+            assert!(
+                e.contains("g.toml")
+                    && e.contains("node[0] (name = \"a\")")
+                    && e.contains("phase_s"),
+                "{phase}: {e}"
+            );
+        }
+        let text = graph_with(
+            "[[node]]\nname = \"a\"\ncommand = [\"/bin/true\"]\nrate_hz = 10.0\nphase_s = 0.095\n",
+        );
+        let graph = parse("g.toml", &text).expect("a phase inside the period");
+        assert_eq!(graph.nodes[0].phase_s, 0.095);
+    }
+
+    /// Each consumer of the control loop steps after its producer within the plant's tick.
+    #[test]
+    fn default_phases_follow_the_loop_from_plant_to_controller() {
+        let phase = |kind| default_phase(Some(kind));
+        assert_eq!(phase(PLANT_KIND), 0.0);
+        assert!(phase(ESTIMATOR_KIND) > phase(PLANT_KIND));
+        assert!(phase(CONTROLLER_KIND) > phase(ESTIMATOR_KIND));
+        assert!(phase(CONTROLLER_KIND) > phase(TERRAIN_KIND));
+        assert!(phase(RECORDER_KIND) > phase(CONTROLLER_KIND) && phase(RECORDER_KIND) < 1.0);
+        assert_eq!(default_phase(None), 0.0);
     }
 
     #[test]

@@ -70,6 +70,7 @@ pub fn spawn(
         wait: g.wait,
         heartbeat_s: g.heartbeat_s,
         stall_timeout_s: g.stall_timeout_s,
+        phase_s: node.phase_s,
         params: node.spec.params.clone(),
     };
     let config_path = run_dir.join(format!("{}.toml", node.spec.name));

@@ -4,10 +4,7 @@
 
 use serde::de::DeserializeOwned;
 
-use crate::graph::{CONTROLLER_KIND, ESTIMATOR_KIND, PLANT_KIND, Swap};
-
-/// Kind of the terrain evaluator.
-const TERRAIN_KIND: &str = "terrain";
+use crate::graph::{CONTROLLER_KIND, ESTIMATOR_KIND, PLANT_KIND, Swap, TERRAIN_KIND};
 
 /// Builds a node of `kind` from `params` as it would start in a run of ticks of `tick_dt` s
 /// and seed `seed`; a controller also with each variant `swaps` will start it as. Kinds

@@ -53,6 +53,11 @@ pub struct NodeConfig {
     pub heartbeat_s: f64,
     /// Lockstep: how long an input may be missing before the node fails, s.
     pub stall_timeout_s: f64,
+    /// Realtime: where in its period the node steps, s. Every realtime node's steps fall on
+    /// `k * period + phase_s` of CLOCK_MONOTONIC, so a consumer's phase after its producer's
+    /// reads the producer's sample of the same tick (docs/architecture.md, Realtime).
+    #[serde(default)]
+    pub phase_s: f64,
     /// Node-specific parameters from the graph.
     #[serde(default)]
     pub params: toml::Table,
@@ -96,7 +101,19 @@ impl NodeConfig {
                 self.rate_hz, self.plant_rate_hz
             ));
         }
+        let period_s = self.divisor() as f64 / self.plant_rate_hz;
+        if !(self.phase_s >= 0.0 && self.phase_s < period_s) {
+            return Err(format!(
+                "phase_s {} is outside [0, {period_s}) s, the node's period",
+                self.phase_s
+            ));
+        }
         Ok(())
+    }
+
+    /// Realtime: the node's phase within its period, ns.
+    pub fn phase_ns(&self) -> u64 {
+        (self.phase_s * 1e9).round() as u64
     }
 
     /// Plant ticks per step of this node.

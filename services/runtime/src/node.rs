@@ -177,9 +177,13 @@ impl Node {
         let config = self.config.clone();
         let period_ns = config.divisor() * config.tick_ns();
         let steps = config.steps();
-        runner.start_wall_ns = monotonic_ns();
-        // Realtime pacing on an absolute schedule (crate::pacer says why not a WaitSet).
-        let mut pacer = Pacer::new(runner.start_wall_ns, period_ns);
+        // Realtime pacing on an absolute schedule (crate::pacer says why not a WaitSet), at the
+        // node's phase of its period.
+        let mut pacer = Pacer::aligned(period_ns, config.phase_ns(), monotonic_ns());
+        runner.start_wall_ns = match config.clock {
+            ClockMode::Lockstep => monotonic_ns(),
+            ClockMode::Realtime => pacer.next_due_ns(),
+        };
         let mut step_index = 0_u64;
         let mut allocations_before_loop = (0_u64, 0_u64);
         loop {
@@ -352,13 +356,9 @@ impl Node {
         pacer: &mut Pacer,
         runner: &mut Runner,
     ) -> Result<bool, RuntimeError> {
-        runner.scheduled_ns = if runner.steps > 0 {
-            let (due, dropped) = pacer.wait();
-            runner.stats.deadline_misses += dropped;
-            due
-        } else {
-            runner.start_wall_ns
-        };
+        let (due, dropped) = pacer.wait();
+        runner.stats.deadline_misses += dropped;
+        runner.scheduled_ns = due;
         if self.termination.requested() {
             return Ok(false);
         }

@@ -23,12 +23,23 @@ pub(crate) struct Pacer {
 }
 
 impl Pacer {
-    /// A schedule whose first step is due at `start_ns` (the loop runs it at once).
-    pub(crate) fn new(start_ns: u64, period_ns: u64) -> Self {
+    /// A schedule whose steps are due at `k * period_ns + phase_ns` of CLOCK_MONOTONIC, the
+    /// first of them the earliest not before `now_ns`. Every node's schedule is laid on the
+    /// same clock's zero, so nodes whose periods are multiples of the plant's tick keep a
+    /// fixed phase to each other, whenever each was started or restarted.
+    pub(crate) fn aligned(period_ns: u64, phase_ns: u64, now_ns: u64) -> Self {
+        let period_ns = period_ns.max(1);
+        let phase_ns = phase_ns % period_ns;
+        let slots = now_ns.saturating_sub(phase_ns).div_ceil(period_ns);
         Self {
-            period_ns: period_ns.max(1),
-            next_ns: start_ns + period_ns.max(1),
+            period_ns,
+            next_ns: slots * period_ns + phase_ns,
         }
+    }
+
+    /// When the next step is due, ns.
+    pub(crate) fn next_due_ns(&self) -> u64 {
+        self.next_ns
     }
 
     /// Sleeps until the next step is due (not at all if it is overdue) and returns when it
@@ -81,9 +92,9 @@ mod tests {
     #[test]
     fn steps_are_due_on_an_absolute_schedule_and_never_early() {
         let period = 1_000_000;
-        let start = monotonic_ns();
-        let mut pacer = Pacer::new(start, period);
-        for k in 1..=50 {
+        let mut pacer = Pacer::aligned(period, 0, monotonic_ns());
+        let start = pacer.next_due_ns();
+        for k in 0..50 {
             let (due, _) = pacer.wait();
             assert!(monotonic_ns() >= due, "woke before step {k} was due");
             assert_eq!((due - start) % period, 0, "step {k} off the schedule");
@@ -97,11 +108,11 @@ mod tests {
     fn a_late_node_catches_up_and_a_stalled_one_drops_the_steps_it_owes() {
         // Long enough that this machine's own wake-up latency is not a stall.
         let period = 5_000_000;
-        let start = monotonic_ns();
-        let mut pacer = Pacer::new(start, period);
-        // Four and a half periods of work: steps 1 to 4 are overdue.
+        let mut pacer = Pacer::aligned(period, 0, monotonic_ns());
+        let start = pacer.next_due_ns();
+        // Step 0 and four and a half periods of work: steps 0 to 4 are overdue.
         sleep_until(start + 9 * period / 2);
-        for k in 1..=4 {
+        for k in 0..=4 {
             let (due, dropped) = pacer.wait();
             assert_eq!((due, dropped), (start + k * period, 0), "step {k}");
         }
@@ -112,5 +123,30 @@ mod tests {
         assert!(dropped > MAX_CATCH_UP, "dropped {dropped}");
         assert!(due <= monotonic_ns() && due + period > stalled);
         assert_eq!(pacer.next_ns, due + period);
+    }
+
+    /// The first step is the earliest slot of the node's phase not before now, and every
+    /// later one is on the same phase.
+    #[test]
+    fn a_schedule_keeps_its_phase_on_the_clocks_zero() {
+        let (period, phase) = (2_000_000, 500_000);
+        let at = |now| Pacer::aligned(period, phase, now).next_due_ns();
+        assert_eq!(at(0), phase);
+        assert_eq!(at(phase), phase);
+        assert_eq!(at(phase + 1), period + phase);
+        assert_eq!(at(7 * period + phase - 1), 7 * period + phase);
+        assert_eq!(at(7 * period + phase), 7 * period + phase);
+        assert_eq!(at(7 * period + phase + 1), 8 * period + phase);
+        // A phase of a period or more wraps into the period.
+        assert_eq!(
+            Pacer::aligned(period, period + phase, 0).next_due_ns(),
+            phase
+        );
+
+        let mut pacer = Pacer::aligned(period, phase, monotonic_ns());
+        for k in 0..20 {
+            let (due, _) = pacer.wait();
+            assert_eq!(due % period, phase, "step {k} off its phase");
+        }
     }
 }
