@@ -148,7 +148,7 @@ enum Commands {
 
 fn main() {
     if let Err(e) = real_main() {
-        eprintln!("kennel: error: {e:#}");
+        eprintln!("kennel: error: {}", kennel_runtime::error_chain(e.as_ref()));
         std::process::exit(1);
     }
 }

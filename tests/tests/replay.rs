@@ -40,4 +40,21 @@ fn replaying_the_estimator_and_the_controller_reproduces_their_outputs() {
     let out = kennel(&["replay", rec, "--node", "ghost"]);
     assert!(!out.status.success());
     assert!(text(&out).contains("no node 'ghost'"), "{}", text(&out));
+
+    // A recording cut short (a copy that stopped half-way) is refused naming the file, and
+    // the reason is said once.
+    let bytes = std::fs::read(&recording).expect("the recording");
+    let cut = scratch.0.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).expect("writing the cut copy");
+    let cut = cut.to_str().expect("utf-8");
+    let out = kennel(&["replay", cut, "--node", "estimator"]);
+    let log = text(&out);
+    assert!(!out.status.success(), "{log}");
+    let error = log
+        .lines()
+        .find(|l| l.starts_with("kennel: error:"))
+        .unwrap_or_else(|| panic!("no error line in {log}"));
+    assert!(error.contains("cut.mcap"), "{error}");
+    let reason = error.rsplit(": ").next().expect("a reason");
+    assert_eq!(error.matches(reason).count(), 1, "{error}");
 }

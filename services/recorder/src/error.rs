@@ -10,6 +10,11 @@ pub enum RecorderError {
     },
     #[error("MCAP: {0}")]
     Mcap(#[from] mcap::McapError),
+    #[error("{path}: {source}")]
+    McapFile {
+        path: String,
+        source: mcap::McapError,
+    },
     #[error("{path}: not an MCAP file (no magic bytes at its start)")]
     NotMcap { path: String },
     #[error("invalid recorder parameters: {0}")]
@@ -27,4 +32,14 @@ pub enum RecorderError {
         got: usize,
         want: usize,
     },
+}
+
+impl RecorderError {
+    /// An MCAP reading error of the file at `path`.
+    pub(crate) fn in_file(path: &str) -> impl Fn(mcap::McapError) -> Self + '_ {
+        move |source| Self::McapFile {
+            path: path.to_string(),
+            source,
+        }
+    }
 }

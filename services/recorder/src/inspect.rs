@@ -68,7 +68,10 @@ impl Inspection {
         let mut out = Self::default();
         // Chunks are counted on the raw records (the flattener below hides them); a cut
         // chunk at the end of a killed recording errors and is not counted.
-        for record in mcap::read::LinearReader::new_with_options(bytes, options)? {
+        let in_file = RecorderError::in_file(path);
+        for record in
+            mcap::read::LinearReader::new_with_options(bytes, options).map_err(&in_file)?
+        {
             match record {
                 Ok(Record::Chunk { .. }) => out.chunks += 1,
                 Ok(_) => {}
@@ -76,7 +79,7 @@ impl Inspection {
             }
         }
         let mut schemas = BTreeMap::new();
-        let reader = ChunkFlattener::new_with_options(bytes, options)?;
+        let reader = ChunkFlattener::new_with_options(bytes, options).map_err(&in_file)?;
         for record in reader {
             let record = match record {
                 Ok(r) => r,

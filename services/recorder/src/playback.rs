@@ -42,8 +42,9 @@ impl Playback {
         };
         let mut channels: BTreeMap<u16, String> = BTreeMap::new();
         let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
-        for record in ChunkFlattener::new(&bytes)? {
-            match record? {
+        let in_file = RecorderError::in_file(path);
+        for record in ChunkFlattener::new(&bytes).map_err(&in_file)? {
+            match record.map_err(&in_file)? {
                 Record::Schema { header, data } => {
                     schemas.insert(header.id, String::from_utf8_lossy(&data).into_owned());
                 }

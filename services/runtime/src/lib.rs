@@ -39,12 +39,70 @@ pub use task::{StepContext, Task};
 
 /// Exit code for a node's `main`: prints the error chain (no backtrace noise) to stderr, where
 /// the orchestrator shows it next to the node's name.
-pub fn exit_code<E: std::fmt::Display>(result: Result<(), E>) -> std::process::ExitCode {
+pub fn exit_code<E>(result: Result<(), E>) -> std::process::ExitCode
+where
+    E: Into<Box<dyn std::error::Error + Send + Sync>>,
+{
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_chain(e.into().as_ref()));
             std::process::ExitCode::FAILURE
         }
+    }
+}
+
+/// An error and its causes on one line, `a: b: c`, each cause's text once: a cause whose text
+/// the message already ends with (thiserror's `"{path}: {source}"`) is not repeated.
+pub fn error_chain(error: &(dyn std::error::Error + 'static)) -> String {
+    let mut text = error.to_string();
+    let mut cause = error.source();
+    while let Some(c) = cause {
+        let said = c.to_string();
+        if !text.ends_with(&said) {
+            text.push_str(": ");
+            text.push_str(&said);
+        }
+        cause = c.source();
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::error_chain;
+
+    #[derive(Debug, thiserror::Error)]
+    #[error("reading {path}: {source}")]
+    struct Said {
+        path: &'static str,
+        source: std::io::Error,
+    }
+
+    #[derive(Debug, thiserror::Error)]
+    #[error("node config")]
+    struct Unsaid {
+        #[source]
+        source: Said,
+    }
+
+    #[test]
+    fn each_cause_is_said_once() {
+        let io = || std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
+        let said = Said {
+            path: "a.toml",
+            source: io(),
+        };
+        assert_eq!(error_chain(&said), "reading a.toml: no such file");
+        let wrapped = Unsaid {
+            source: Said {
+                path: "a.toml",
+                source: io(),
+            },
+        };
+        assert_eq!(
+            error_chain(&wrapped),
+            "node config: reading a.toml: no such file"
+        );
     }
 }
