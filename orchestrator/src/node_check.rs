@@ -4,11 +4,13 @@
 
 use serde::de::DeserializeOwned;
 
-use crate::graph::{CONTROLLER_KIND, ESTIMATOR_KIND, PLANT_KIND, Swap, TERRAIN_KIND};
+use crate::graph::{
+    CONTROLLER_KIND, ESTIMATOR_KIND, PLANT_KIND, RECORDER_KIND, Swap, TERRAIN_KIND,
+};
 
 /// Builds a node of `kind` from `params` as it would start in a run of ticks of `tick_dt` s
-/// and seed `seed`; a controller also with each variant `swaps` will start it as. Kinds
-/// without a parameter check (the recorder, whose params kennel writes) pass.
+/// and seed `seed`; a controller also with each variant `swaps` will start it as. External
+/// commands (not a kind) have no parameter check.
 pub fn check(
     kind: &str,
     params: &toml::Table,
@@ -38,6 +40,10 @@ pub fn check(
             }
             Ok(())
         }
+        RECORDER_KIND => parse::<kennel_recorder::node_params::RecorderParams>(params)?
+            .build("check")
+            .map(drop)
+            .map_err(|e| e.to_string()),
         _ => Ok(()),
     }
 }

@@ -164,7 +164,7 @@ fn node_with_bad_parameters_names_the_parameter() {
 #[test]
 fn kennel_check_refuses_bad_node_parameters_naming_node_and_field() {
     let plant = "[[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 100.0\n";
-    let cases: [(&str, String, &[&str]); 5] = [
+    let cases: [(&str, String, &[&str]); 6] = [
         (
             "plant-dt",
             format!("{plant}[node.params.physics]\ndt = 0.003\n"),
@@ -210,6 +210,14 @@ fn kennel_check_refuses_bad_node_parameters_naming_node_and_field() {
                 "swap at 0.05 s to \"zmp\"",
                 "params.zmp",
             ],
+        ),
+        (
+            "recorder-level",
+            format!(
+                "{plant}[[node]]\nname = \"rec\"\nkind = \"recorder\"\nrate_hz = 100.0\n\
+                 [node.params]\npath = \"run.mcap\"\ncompression_level = 40\n"
+            ),
+            &["node[1] (name = \"rec\")", "params.compression_level"],
         ),
     ];
     for (tag, body, needles) in cases {

@@ -11,6 +11,7 @@ pub mod derived;
 mod error;
 pub mod inspect;
 mod loss;
+pub mod node_params;
 pub mod playback;
 mod raw;
 mod recording;

@@ -8,12 +8,10 @@ mod writer_thread;
 
 use anyhow::{Context, Result, bail};
 use inputs::Inputs;
+use kennel_recorder::node_params::RecorderParams;
 use kennel_recorder::run_info::RunInfo;
-use kennel_recorder::{
-    LOSSY_TOPICS, LossCounter, Recording, RecordingOptions, Sample, TopicCounts,
-};
+use kennel_recorder::{LOSSY_TOPICS, LossCounter, Recording, Sample, TopicCounts};
 use kennel_runtime::{ClockMode, NodeConfig, TopicService, monotonic_ns};
-use serde::Deserialize;
 use shared_types::{ALL_NODES, ControlCommand, NodeState, topics};
 use status::{Heartbeat, Peers, Progress};
 use std::sync::Arc;
@@ -27,25 +25,6 @@ kennel_runtime::count_allocations!();
 /// Longest block while waiting for samples: bounds the latency of stop and heartbeats, and of
 /// topics published without a plant tick.
 const WAIT_SLICE: Duration = Duration::from_millis(2);
-
-/// `[node.params]` of a recorder node (`kennel run --record` fills them in).
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct Params {
-    /// Output file; `{run_id}` is replaced by the run's id.
-    path: String,
-    /// Uncompressed chunk size, KiB.
-    #[serde(default)]
-    chunk_kib: Option<u64>,
-    /// zstd level.
-    #[serde(default)]
-    compression_level: Option<u32>,
-    /// Set by the orchestrator: the graph's origin and text, for metadata and attachments.
-    #[serde(default)]
-    graph_source: String,
-    #[serde(default)]
-    graph_text: String,
-}
 
 fn main() -> std::process::ExitCode {
     kennel_runtime::exit_code(run())
@@ -108,8 +87,8 @@ fn run() -> Result<()> {
     signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&termination))?;
     signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&termination))?;
     let config = NodeConfig::from_env()?;
-    let params: Params = config.params()?;
-    let path = params.path.replace("{run_id}", &config.run_id);
+    let params: RecorderParams = config.params()?;
+    let (path, options) = params.build(&config.run_id)?;
     let info = RunInfo {
         run_id: config.run_id.clone(),
         clock: format!("{:?}", config.clock).to_lowercase(),
@@ -119,13 +98,6 @@ fn run() -> Result<()> {
         graph_source: params.graph_source.clone(),
         graph_text: params.graph_text.clone(),
     };
-    let mut options = RecordingOptions::default();
-    if let Some(kib) = params.chunk_kib {
-        options.chunk_size = kib * 1024;
-    }
-    if let Some(level) = params.compression_level {
-        options.compression_level = level;
-    }
 
     let iceoryx = kennel_runtime::open_iceoryx_node(&config.run_id, &config.node_name)?;
     let inputs = Inputs::open(&iceoryx, config.clock)?;
