@@ -60,10 +60,15 @@ pub fn run(path: &Path, duration: Option<f64>, json: bool) -> Result<()> {
     resolved = graph::revalidate(&resolved.source, &resolved.text, g)?;
     let stop = Arc::new(AtomicBool::new(false));
     let observer_stop = Arc::clone(&stop);
+    let has_estimator = resolved
+        .nodes
+        .iter()
+        .any(|n| n.spec.kind.as_deref() == Some(graph::ESTIMATOR_KIND));
     let attach = move |run_id: &str, _started| {
         let (ready_tx, ready_rx) = std::sync::mpsc::channel();
         let run_id = run_id.to_string();
-        let handle = std::thread::spawn(move || observe(&run_id, &observer_stop, &ready_tx));
+        let handle =
+            std::thread::spawn(move || observe(&run_id, has_estimator, &observer_stop, &ready_tx));
         // Nothing is launched before the observer's subscriptions exist.
         match ready_rx.recv() {
             Ok(Ok(())) => Ok(handle),
@@ -190,6 +195,7 @@ fn record(m: &mut Measured, later: u64, earlier: u64) {
 
 fn observe(
     run_id: &str,
+    has_estimator: bool,
     stop: &AtomicBool,
     ready: &std::sync::mpsc::Sender<Result<()>>,
 ) -> Result<Hops> {
@@ -224,8 +230,15 @@ fn observe(
     let mut estimates = Ring::new();
     let mut commands = Ring::new();
     let mut last_applied: Option<u64> = None;
+    let mut received_commands = Vec::with_capacity(RING);
     while !stop.load(Ordering::Relaxed) {
         truth_rx.wait(Duration::from_millis(5))?;
+        // Commands first, then estimates: a command's estimate was published before it, so it
+        // is in the ring by the time the command is matched. In the other order an estimate
+        // published between the two reads left its command unmatched.
+        while let Some(c) = command_rx.try_receive()? {
+            received_commands.push(c.header);
+        }
         while let Some(e) = estimate_rx.try_receive()? {
             let h = e.header;
             estimates.put(h.origin_seq, h.publish_wall_ns, 0);
@@ -235,8 +248,7 @@ fn observe(
                 h.origin_wall_ns,
             );
         }
-        while let Some(c) = command_rx.try_receive()? {
-            let h = c.header;
+        for h in received_commands.drain(..) {
             commands.put(h.seq, h.publish_wall_ns, h.origin_wall_ns);
             match estimates.get(h.origin_seq) {
                 Some((estimate_published, _)) => record(
@@ -244,11 +256,14 @@ fn observe(
                     h.publish_wall_ns,
                     estimate_published,
                 ),
-                None => record(
+                // With an estimator, a command whose estimate was not seen (the controller's
+                // first ticks) is not a plant->controller hop.
+                None if !has_estimator => record(
                     &mut hops.plant_controller,
                     h.publish_wall_ns,
                     h.origin_wall_ns,
                 ),
+                None => {}
             }
         }
         while let Some(t) = truth_rx.try_receive()? {
