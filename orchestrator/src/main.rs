@@ -1,6 +1,7 @@
 //! `kennel`: launches a graph of node processes, records, swaps, and measures latency.
 
 mod accuracy;
+mod compare;
 mod course;
 mod dynamics;
 mod graph;
@@ -121,6 +122,10 @@ enum Commands {
         #[arg(long)]
         json: bool,
     },
+    /// Run one graph once per controller variant, in lockstep with the same seed, record each
+    /// run, and print how each walked: falls, distance, speed, orientation deviation, QP
+    /// failures.
+    Compare(compare::CompareArgs),
     /// Replay one node of a recorded lockstep run: a fresh process of it gets the recorded
     /// inputs, and its outputs must match the recorded ones bit for bit.
     Replay {
@@ -256,6 +261,7 @@ fn real_main() -> Result<()> {
         }),
         Commands::Inspect { file } => inspect::run(&file),
         Commands::Reproduce(args) => reproduce::run(args),
+        Commands::Compare(args) => compare::run(args),
         Commands::Latency(args) => latency::run(args),
         Commands::LatencyPeer(args) => latency::peer(args),
     }

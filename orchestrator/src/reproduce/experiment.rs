@@ -9,6 +9,8 @@ use std::path::{Path, PathBuf};
 pub struct Experiment {
     /// File stem of the recording, e.g. `terrain-vmc`.
     pub name: String,
+    /// What errors name the graph by.
+    source: String,
     graph: toml::Table,
 }
 
@@ -20,8 +22,21 @@ impl Experiment {
             .with_context(|| format!("reproduction graph {name}"))?;
         Ok(Self {
             name: name.to_string(),
+            source: format!("reproduction {name}"),
             graph,
         })
+    }
+
+    /// Names the graph in errors by `source` instead of the reproduction's name.
+    pub fn with_source(mut self, source: String) -> Self {
+        self.source = source;
+        self
+    }
+
+    /// Validates the graph as `kennel check` does, without running it.
+    pub fn check(&self) -> Result<()> {
+        graph::parse(&self.source, &self.text()?)?;
+        Ok(())
     }
 
     /// Sets a top-level key (`duration_s`, `seed`).
@@ -73,8 +88,7 @@ impl Experiment {
     /// Runs the graph to its end in lockstep, recording every topic to `dir/<name>.mcap`.
     pub fn run_recorded(&self, dir: &Path) -> Result<PathBuf> {
         let path = dir.join(format!("{}.mcap", self.name));
-        let source = format!("reproduction {}", self.name);
-        let resolved = graph::parse(&source, &self.text()?)?;
+        let resolved = graph::parse(&self.source, &self.text()?)?;
         let mut resolved = record::append_recorder(resolved, &path)?;
         record::inject_graph(&mut resolved);
         supervisor::run_to_end(resolved, None)?;

@@ -3,13 +3,13 @@
 //! its plots (SVG) and whether each of its findings holds here, into a results folder.
 
 mod doc;
-mod experiment;
+pub(crate) mod experiment;
 mod paper_a;
 mod paper_b;
 mod plots;
 mod seeds;
-mod series;
-mod stats;
+pub(crate) mod series;
+pub(crate) mod stats;
 
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -255,7 +255,7 @@ fn report(r: &impl Reproduction, plots: Vec<PathBuf>) -> Result<Report> {
 
 /// Runs every experiment in turn, with a progress line; Ctrl-C stops after the current run's
 /// nodes are stopped and its recording is finalized.
-fn run_all(experiments: &[experiment::Experiment], out: &Path) -> Result<Vec<PathBuf>> {
+pub(crate) fn run_all(experiments: &[experiment::Experiment], out: &Path) -> Result<Vec<PathBuf>> {
     let interrupted = Arc::new(AtomicBool::new(false));
     signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&interrupted))?;
     signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&interrupted))?;
@@ -272,12 +272,16 @@ fn run_all(experiments: &[experiment::Experiment], out: &Path) -> Result<Vec<Pat
         let path = e.run_recorded(out);
         bar.suspend(|| match &path {
             Ok(p) => eprintln!(
-                "kennel reproduce: {} done in {:.0} s: {}",
+                "kennel: {} done in {:.0} s: {}",
                 e.name,
                 started.elapsed().as_secs_f64(),
                 p.display()
             ),
-            Err(err) => eprintln!("kennel reproduce: {} failed: {err:#}", e.name),
+            Err(err) => eprintln!(
+                "kennel: {} failed: {}",
+                e.name,
+                kennel_runtime::error_chain(err.as_ref())
+            ),
         });
         recordings.push(path?);
         if interrupted.load(Ordering::Relaxed) {
