@@ -33,6 +33,10 @@ pub fn run(args: AccuracyArgs<'_>) -> Result<()> {
     let mut resolved = graph::load(args.graph)?;
     let mut g = resolved.graph.clone();
     g.clock = ClockMode::Lockstep;
+    // In lockstep a restarted node cannot rejoin its tick (a realtime graph's policies).
+    for node in &mut g.nodes {
+        node.restart = None;
+    }
     if let Some(d) = args.duration {
         g.duration_s = d;
     }

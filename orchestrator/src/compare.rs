@@ -12,7 +12,8 @@ use std::path::{Path, PathBuf};
 
 #[derive(Debug, clap::Args)]
 pub struct CompareArgs {
-    /// Graph file (the embedded default without it); run in lockstep whatever its clock.
+    /// Graph file (the embedded default without it); run in lockstep whatever its clock, and
+    /// without its nodes' restart policies.
     graph: Option<PathBuf>,
     /// Controller variants to run, comma separated (e.g. vmc,zmp,terrain-vmc).
     #[arg(long, value_delimiter = ',', required = true)]
@@ -105,6 +106,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
         let mut e = Experiment::from_graph_text(variant, &resolved.text)?
             .with_source(format!("{} with variant \"{variant}\"", resolved.source));
         e.set("clock", "lockstep");
+        e.without_restarts();
         e.set("duration_s", duration_s);
         e.set("seed", seed as i64);
         e.set_param(&args.node, &["variant"], variant.as_str())?;

@@ -74,3 +74,25 @@ fn a_misspelled_variant_is_named_and_nothing_runs() {
         out.display()
     );
 }
+
+/// A realtime graph with restart policies is compared in lockstep, the policies dropped.
+#[test]
+fn a_realtime_graph_with_restart_policies_is_compared_in_lockstep() {
+    let scratch = Scratch::new("compare-realtime");
+    let out = scratch.0.join("runs");
+    let run = kennel(&[
+        "compare",
+        "graphs/trot-realtime.toml",
+        "--variants",
+        "zmp",
+        "--duration",
+        "2",
+        "--from",
+        "1",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    let log = text(&run);
+    assert!(run.status.success(), "{log}");
+    assert!(log.contains("in lockstep") && log.contains("zmp"), "{log}");
+}

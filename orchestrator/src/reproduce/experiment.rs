@@ -80,6 +80,16 @@ impl Experiment {
         Ok(())
     }
 
+    /// Drops every node's restart policy: in lockstep a restarted node cannot rejoin its tick.
+    pub fn without_restarts(&mut self) {
+        let nodes = self.graph.get_mut("node").and_then(|n| n.as_array_mut());
+        for node in nodes.into_iter().flatten() {
+            if let Some(spec) = node.as_table_mut() {
+                spec.remove("restart");
+            }
+        }
+    }
+
     /// The graph file this experiment runs, as text (attached to its recording).
     pub fn text(&self) -> Result<String> {
         Ok(toml::to_string(&self.graph)?)
