@@ -31,12 +31,7 @@ pub struct AccuracyArgs<'a> {
 
 pub fn run(args: AccuracyArgs<'_>) -> Result<()> {
     let mut resolved = graph::load(args.graph)?;
-    let mut g = resolved.graph.clone();
-    g.clock = ClockMode::Lockstep;
-    // In lockstep a restarted node cannot rejoin its tick (a realtime graph's policies).
-    for node in &mut g.nodes {
-        node.restart = None;
-    }
+    let mut g = resolved.graph.clone().into_lockstep();
     if let Some(d) = args.duration {
         g.duration_s = d;
     }

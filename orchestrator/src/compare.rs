@@ -105,8 +105,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
     for variant in &args.variants {
         let mut e = Experiment::from_graph_text(variant, &resolved.text)?
             .with_source(format!("{} with variant \"{variant}\"", resolved.source));
-        e.set("clock", "lockstep");
-        e.without_restarts();
+        e.make_lockstep();
         e.set("duration_s", duration_s);
         e.set("seed", seed as i64);
         e.set_param(&args.node, &["variant"], variant.as_str())?;

@@ -58,6 +58,19 @@ pub struct Graph {
     pub swaps: Vec<Swap>,
 }
 
+impl Graph {
+    /// The graph with a lockstep clock, for the commands that need one whatever the file
+    /// says (accuracy, replay, compare). Restart policies are dropped: in lockstep a restarted
+    /// node cannot rejoin the tick it died in, so the check refuses them.
+    pub fn into_lockstep(mut self) -> Self {
+        self.clock = ClockMode::Lockstep;
+        for node in &mut self.nodes {
+            node.restart = None;
+        }
+        self
+    }
+}
+
 /// A live controller swap: at `at_s` a new process of `node` with variant `to` takes over the
 /// running one, runs in shadow for `shadow_s`, then becomes the plant's command source.
 #[derive(Debug, Clone, Deserialize)]

@@ -98,18 +98,17 @@ pub fn run(recording: &Path, node_name: &str) -> Result<()> {
             bail!("{path}: the recording has no '{topic}' samples to compare with");
         }
     }
-    let mut g = recorded.graph.clone();
     let tick_rate = number("tick_rate_hz")?;
-    g.clock = ClockMode::Lockstep;
+    let mut g = graph::Graph {
+        nodes: vec![node],
+        ..recorded.graph.clone()
+    }
+    .into_lockstep();
     g.seed = meta("seed")?
         .parse()
         .with_context(|| format!("{path}: kennel.run seed"))?;
     g.tick_rate_hz = Some(tick_rate);
     g.duration_s = number("ticks")? / tick_rate;
-    g.nodes = vec![graph::GraphNode {
-        restart: None,
-        ..node
-    }];
     let single = graph::revalidate(&source, &text, g)?;
 
     let feed = feed_in_tick_order(&playback, outputs)?;

@@ -80,8 +80,10 @@ impl Experiment {
         Ok(())
     }
 
-    /// Drops every node's restart policy: in lockstep a restarted node cannot rejoin its tick.
-    pub fn without_restarts(&mut self) {
+    /// Sets a lockstep clock and drops every node's restart policy, as
+    /// `graph::Graph::into_lockstep` does (this edits the graph's TOML, not the parsed graph).
+    pub fn make_lockstep(&mut self) {
+        self.set("clock", "lockstep");
         let nodes = self.graph.get_mut("node").and_then(|n| n.as_array_mut());
         for node in nodes.into_iter().flatten() {
             if let Some(spec) = node.as_table_mut() {
