@@ -358,3 +358,27 @@ fn restart_policies_are_checked() {
     let lockstep = "[[node]]\nname = \"x\"\ncommand = [\"/bin/true\"]\nrate_hz = 100.0\nrestart = { limit = 1 }\n";
     assert_fails_with("restart-lockstep", lockstep, &["field restart", "realtime"]);
 }
+
+/// The graphs the project ships are what users start from: each must pass `kennel check`
+/// (its structure and every built-in node's parameters as the node builds them).
+#[test]
+fn every_shipped_graph_passes_kennel_check() {
+    let dir = kennel_tests::workspace_root().join("graphs");
+    let mut graphs: Vec<_> = std::fs::read_dir(&dir)
+        .expect("graphs/")
+        .filter_map(|entry| entry.ok().map(|e| e.path()))
+        .filter(|path| path.extension().is_some_and(|ext| ext == "toml"))
+        .collect();
+    graphs.sort();
+    assert!(graphs.len() >= 6, "{graphs:?}");
+    for graph in &graphs {
+        let out = kennel(&["check", graph.to_str().expect("utf-8 path")]);
+        let message = text(&out);
+        assert!(out.status.success(), "{}:\n{message}", graph.display());
+        assert!(
+            message.contains(": ok ("),
+            "{}:\n{message}",
+            graph.display()
+        );
+    }
+}

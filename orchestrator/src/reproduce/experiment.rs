@@ -44,6 +44,19 @@ impl Experiment {
         self.graph.insert(key.to_string(), value.into());
     }
 
+    /// `params.<path>` of node `node`, if the graph sets it.
+    pub fn param(&self, node: &str, path: &[&str]) -> Option<&toml::Value> {
+        let spec = self
+            .graph
+            .get("node")?
+            .as_array()?
+            .iter()
+            .filter_map(|n| n.as_table())
+            .find(|n| n.get("name").and_then(|v| v.as_str()) == Some(node))?;
+        path.iter()
+            .try_fold(spec.get("params")?, |value, key| value.get(*key))
+    }
+
     /// Sets `params.<path>` of node `node`, creating the tables on the way.
     pub fn set_param(
         &mut self,

@@ -18,15 +18,16 @@ use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-const GRAPH: &str = include_str!("../../../graphs/sawbc-slope.toml");
+const SLOPE_GRAPH: &str = include_str!("../../../graphs/sawbc-slope.toml");
+const RUGGED_GRAPH: &str = include_str!("../../../graphs/sawbc-rugged.toml");
 pub const VARIANTS: [&str; 3] = ["sawbc", "hp", "sp"];
 const OURS: usize = 0;
 /// Run lengths, s: the slope run covers the whole slope; the rugged runs the push and its
 /// aftermath (full: well into the randomized section).
 const SLOPE_S: (f64, f64) = (55.0, 25.0);
 const RUGGED_S: (f64, f64) = (45.0, 20.0);
-/// Paper B's push: 100 N along +y for 0.2 s, on the 0.2 rad ramp, from this time plus a third
-/// of a gait cycle per seed (`push_start`).
+/// Paper B's push, `RUGGED_GRAPH`'s: 100 N along +y for 0.2 s, on the 0.2 rad ramp, from this
+/// time plus a third of a gait cycle per seed (`push_start`).
 const PUSH_FROM_S: f64 = 12.0;
 const PUSH: (f64, f64) = (100.0, 0.2);
 /// Errors before this are the filter's start-up and the stand-up, s.
@@ -95,29 +96,34 @@ fn pick(quick: bool, (full, short): (f64, f64)) -> f64 {
 }
 
 pub fn experiments(seed: u64, quick: bool) -> Result<Vec<Experiment>> {
-    let mut slope = Experiment::from_graph_text("erkf-slope", GRAPH)?;
+    let mut slope = Experiment::from_graph_text("erkf-slope", SLOPE_GRAPH)?;
     slope.set("seed", seed as i64);
     slope.set("duration_s", pick(quick, SLOPE_S));
     slope.set("name", "paper-b-erkf-slope");
     let mut out = vec![slope];
     for variant in VARIANTS {
-        let mut e = Experiment::from_graph_text(&format!("rugged-{variant}"), GRAPH)?;
+        let mut e = Experiment::from_graph_text(&format!("rugged-{variant}"), RUGGED_GRAPH)?;
         e.set("seed", seed as i64);
         e.set("duration_s", pick(quick, RUGGED_S));
         e.set("name", format!("paper-b-rugged-{variant}"));
-        e.set_param("plant", &["terrain", "scenario"], "paper-b-rugged")?;
-        let mut push = toml::Table::new();
+        let mut push = the_push(&e)?;
         push.insert("start".into(), push_start(seed).into());
-        push.insert("duration".into(), PUSH.1.into());
-        push.insert(
-            "force".into(),
-            toml::Value::Array(vec![0.0.into(), PUSH.0.into(), 0.0.into()]),
-        );
         e.set_param("plant", &["pushes"], toml::Value::Array(vec![push.into()]))?;
         e.set_param("controller", &["variant"], variant)?;
         out.push(e);
     }
     Ok(out)
+}
+
+/// The rugged graph's one push, to be moved to the seed's start.
+fn the_push(e: &Experiment) -> Result<toml::Table> {
+    match e.param("plant", &["pushes"]).and_then(|p| p.as_array()) {
+        Some(pushes) if pushes.len() == 1 => pushes[0]
+            .as_table()
+            .cloned()
+            .ok_or_else(|| anyhow::anyhow!("graphs/sawbc-rugged.toml: the push is not a table")),
+        _ => bail!("graphs/sawbc-rugged.toml: the plant needs exactly one [[node.params.pushes]]"),
+    }
 }
 
 fn table1(data: &RunData) -> Result<Vec<ErrorRow>> {
@@ -492,5 +498,27 @@ mod tests {
             );
         }
         assert_eq!(starts[3], starts[0]);
+    }
+
+    #[test]
+    fn the_rugged_graph_holds_paper_b_push_which_each_seed_moves() {
+        let runs = experiments(2, true).expect("paper B's experiments");
+        for run in &runs[1..] {
+            let push = the_push(run).expect("one push");
+            assert_eq!(push["start"].as_float(), Some(push_start(2)), "{push:?}");
+            assert_eq!(push["duration"].as_float(), Some(PUSH.1), "{push:?}");
+            let force: Vec<f64> = push["force"]
+                .as_array()
+                .expect("force")
+                .iter()
+                .filter_map(|v| v.as_float())
+                .collect();
+            assert_eq!(force, [0.0, PUSH.0, 0.0]);
+        }
+        let graph = Experiment::from_graph_text("rugged", RUGGED_GRAPH).expect("the graph");
+        assert_eq!(
+            the_push(&graph).expect("one push")["start"].as_float(),
+            Some(PUSH_FROM_S)
+        );
     }
 }
