@@ -215,13 +215,14 @@ fn paper_b_quick_reproduction_over_two_seeds_bears_out_its_findings() {
 }
 
 /// Paper B's claims not asserted (docs/results.md, seeds 1-12). On the estimate, on rugged
-/// ground, the fixed high stiffness (hp) holds the trunk best in roll, pitch and yaw on every
-/// seed. sawbc's roll deviation is below sp's on 10 of 12 seeds and its yaw deviation on 8 of
-/// 12: too thin to assert. sawbc recovers from the push faster than hp on 9 of 12 seeds, 6 % on
-/// the mean, and hp is the faster at the push phase of seeds 2, 5 and 8 (0.70 s against 0.76 s
-/// on seed 2, one of the test's). Asserted: sawbc has a lower pitch deviation than sp (12 of
-/// 12), and recovers faster than sp on the test's seeds 2 and 3 (by 50-60 %; it does on all 8
-/// seeds of their two push phases, and at the phase of seeds 1, 4, 7 and 10 sp is the faster).
+/// ground, the fixed high stiffness (hp) holds the trunk best in roll and pitch on every seed
+/// and in yaw on 11 of 12. sawbc's roll deviation is below sp's on 10 of 12 seeds and its yaw
+/// deviation on 11 of 12: too thin to assert on two. sawbc recovers from the push faster than
+/// hp on 6 of 12 seeds (each seed pushes at its own phase of the gait cycle), 11 % on the mean;
+/// on the test's seeds 2 and 3 it is level with hp (1.11 s against 1.12 s) and 4 % behind it.
+/// Asserted: sawbc has a lower pitch deviation than sp (12 of 12), and recovers faster than sp
+/// on the test's seeds 2 and 3 (by 33.5 % and 34.6 %; it does on 11 of 12 seeds, all but seed 1's
+/// phase 0).
 const PAPER_B_NOT_REPRODUCED: [&str; 6] = [
     "sawbc's roll deviation is below hp's",
     "sawbc's pitch deviation is below hp's",

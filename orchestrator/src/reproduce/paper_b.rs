@@ -27,7 +27,7 @@ const OURS: usize = 0;
 const SLOPE_S: (f64, f64) = (55.0, 25.0);
 const RUGGED_S: (f64, f64) = (45.0, 20.0);
 /// Paper B's push, `RUGGED_GRAPH`'s: 100 N along +y for 0.2 s, on the 0.2 rad ramp, from this
-/// time plus a third of a gait cycle per seed (`push_start`).
+/// time plus a phase of the gait cycle per seed (`push_start`).
 const PUSH_FROM_S: f64 = 12.0;
 const PUSH: (f64, f64) = (100.0, 0.2);
 /// Errors before this are the filter's start-up and the stand-up, s.
@@ -77,13 +77,20 @@ pub struct PaperB {
     pub findings: Vec<Finding>,
 }
 
-/// When the push starts in the runs of `seed`, s: 12 s, plus 0, 1/3 or 2/3 of sawbc's gait
-/// cycle for seeds 1, 2, 3 (and again from 4). **(choice)** The recovery depends strongly on
-/// the gait phase the push meets (which feet are in stance, how far into it). With the same
-/// start on every seed, the seeds only vary the sensor noise and sample one phase.
+/// When the push starts in the runs of `seed`, s: 12 s plus a fraction of sawbc's gait cycle,
+/// (seed - 1) times the golden ratio's fractional part, modulo 1, to the plant's millisecond:
+/// seed 1 pushes at 12 s, seed 2 0.618 of a cycle later, seed 3 0.236, ... **(choice)** The
+/// recovery depends strongly on the gait phase the push meets (which feet are in stance, how
+/// far into it). With the same start on every seed, the seeds would only vary the sensor noise
+/// and sample one phase; this sequence gives any number of seeds distinct phases spread evenly
+/// over the cycle, so a mean over seeds is a mean over the phase.
 pub fn push_start(seed: u64) -> f64 {
-    PUSH_FROM_S + ((seed + 2) % 3) as f64 * DEFAULT_STEP_PERIOD_S / 3.0
+    let phase = (seed.saturating_sub(1) as f64 * GOLDEN_FRACTION).fract();
+    PUSH_FROM_S + (phase * DEFAULT_STEP_PERIOD_S * 1000.0).round() / 1000.0
 }
+
+/// (sqrt(5) - 1) / 2.
+const GOLDEN_FRACTION: f64 = 0.618_033_988_749_894_9;
 
 /// The first instant the plant applied a push, s, read back from the recording.
 fn recorded_push_start(data: &RunData) -> Result<f64> {
@@ -488,16 +495,17 @@ mod tests {
     use super::*;
 
     #[test]
-    fn seeds_one_to_three_push_at_three_phases_of_the_gait_cycle() {
-        let starts: Vec<f64> = (1..=4).map(push_start).collect();
-        let third = DEFAULT_STEP_PERIOD_S / 3.0;
-        for (k, s) in starts[..3].iter().enumerate() {
-            assert!(
-                (s - (PUSH_FROM_S + k as f64 * third)).abs() < 1e-12,
-                "{starts:?}"
-            );
-        }
-        assert_eq!(starts[3], starts[0]);
+    fn twelve_seeds_push_at_twelve_phases_spread_over_the_gait_cycle() {
+        assert_eq!(push_start(1), PUSH_FROM_S);
+        let mut phases: Vec<f64> = (1..=12)
+            .map(|seed| (push_start(seed) - PUSH_FROM_S) / DEFAULT_STEP_PERIOD_S)
+            .collect();
+        assert!(phases.iter().all(|p| (0.0..1.0).contains(p)), "{phases:?}");
+        phases.sort_by(f64::total_cmp);
+        let mut gaps: Vec<f64> = phases.windows(2).map(|w| w[1] - w[0]).collect();
+        gaps.push(1.0 + phases[0] - phases[11]);
+        // Distinct, and no part of the cycle left out: with 12 even phases every gap is 1/12.
+        assert!(gaps.iter().all(|g| (0.05..0.15).contains(g)), "{phases:?}");
     }
 
     #[test]
