@@ -1,10 +1,13 @@
 //! `kennel compare [GRAPH] --variants a,b,...`: the same graph run once per controller variant,
 //! in lockstep with the same seed, so the variants see the same terrain, sensor noise and
 //! pushes; each run recorded, and one table of how each walked, judged from the ground truth.
+//! With several seeds (`--seed 1,2,3`) every seed is such a comparison, and each figure is
+//! also given over the seeds (mean, 95 % half-width, range), as `kennel reproduce` does.
 
 use crate::graph;
 use crate::reproduce::experiment::Experiment;
 use crate::reproduce::recovery::{self, PushRecovery};
+use crate::reproduce::seeds::{SeedSpread, spread};
 use crate::reproduce::series::RunData;
 use crate::reproduce::stats::Spread;
 use anyhow::{Result, bail};
@@ -25,13 +28,14 @@ pub struct CompareArgs {
     /// Override the graph's duration, s.
     #[arg(long)]
     duration: Option<f64>,
-    /// Override the graph's seed.
-    #[arg(long)]
-    seed: Option<u64>,
+    /// Override the graph's seed; several, comma separated, run the comparison once per seed
+    /// (recordings in `DIR/seed-<N>/`) and add each figure's spread over the seeds.
+    #[arg(long, value_delimiter = ',')]
+    seed: Vec<u64>,
     /// Judge from this simulated time on, s (the stand-up excluded).
     #[arg(long, default_value_t = 2.0)]
     from: f64,
-    /// Folder for the recordings, one `<variant>.mcap` each.
+    /// Folder for the recordings, one `<variant>.mcap` each (per seed with several seeds).
     #[arg(long, value_name = "DIR", default_value = "results/compare")]
     out: PathBuf,
     /// Print JSON instead of a table.
@@ -75,6 +79,39 @@ struct Report {
     results: Vec<VariantResult>,
 }
 
+/// Several seeds: each seed's report, and each variant's figures over the seeds.
+#[derive(Debug, Serialize)]
+struct SeedsReport {
+    graph: String,
+    seeds: Vec<u64>,
+    duration_s: f64,
+    from_s: f64,
+    per_seed: Vec<Report>,
+    over_seeds: Vec<VariantSpread>,
+}
+
+/// One variant over the seeds. A seed on which it fell, or did not recover within the window,
+/// has no recovery; the other figures count every seed.
+#[derive(Debug, Serialize)]
+struct VariantSpread {
+    variant: String,
+    /// Seeds on which it fell.
+    falls: usize,
+    final_x_m: SeedSpread,
+    speed_m_s: SeedSpread,
+    std_roll_deg: SeedSpread,
+    std_pitch_deg: SeedSpread,
+    std_yaw_deg: SeedSpread,
+    max_roll_deg: SeedSpread,
+    max_pitch_deg: SeedSpread,
+    /// The graph has a push: the recovery from it, over the seeds that recovered.
+    recovery_s: Option<SeedSpread>,
+    /// Seeds that recovered from the push.
+    recovered: usize,
+    /// QP failures over all the runs.
+    qp_failures: u64,
+}
+
 pub fn run(args: CompareArgs) -> Result<()> {
     let resolved = graph::load(args.graph.as_deref())?;
     let at = |what: String| format!("{}: {what}", resolved.source);
@@ -88,7 +125,16 @@ pub fn run(args: CompareArgs) -> Result<()> {
             graph::CONTROLLER_KIND
         )));
     }
-    let seed = args.seed.unwrap_or(resolved.graph.seed);
+    let seeds = if args.seed.is_empty() {
+        vec![resolved.graph.seed]
+    } else {
+        args.seed.clone()
+    };
+    for (i, seed) in seeds.iter().enumerate() {
+        if seeds[..i].contains(seed) {
+            bail!("--seed: seed {seed} is given twice");
+        }
+    }
     let duration_s = args.duration.unwrap_or(resolved.graph.duration_s);
     if !(duration_s > 0.0 && duration_s.is_finite()) {
         bail!(at(format!(
@@ -105,36 +151,102 @@ pub fn run(args: CompareArgs) -> Result<()> {
     }
     // Every variant's graph is checked before any runs, so a misspelled one costs nothing.
     let mut experiments = Vec::new();
-    for variant in &args.variants {
-        let mut e = Experiment::from_graph_text(variant, &resolved.text)?
-            .with_source(format!("{} with variant \"{variant}\"", resolved.source));
-        e.make_lockstep();
-        e.set("duration_s", duration_s);
-        e.set("seed", seed as i64);
-        e.set_param(&args.node, &["variant"], variant.as_str())?;
-        e.check()?;
-        experiments.push(e);
+    for &seed in &seeds {
+        let mut of_seed = Vec::new();
+        for variant in &args.variants {
+            let mut e = Experiment::from_graph_text(variant, &resolved.text)?
+                .with_source(format!("{} with variant \"{variant}\"", resolved.source));
+            e.make_lockstep();
+            e.set("duration_s", duration_s);
+            e.set("seed", seed as i64);
+            e.set_param(&args.node, &["variant"], variant.as_str())?;
+            e.check()?;
+            of_seed.push(e);
+        }
+        experiments.push((seed, of_seed));
     }
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| anyhow::anyhow!("creating {}: {e}", args.out.display()))?;
-    let recordings = crate::reproduce::run_all(&experiments, &args.out)?;
-    let mut results = Vec::new();
-    for (variant, path) in args.variants.iter().zip(&recordings) {
-        results.push(judge(variant, path, args.from)?);
+    let several = seeds.len() > 1;
+    let mut reports = Vec::new();
+    for (seed, of_seed) in &experiments {
+        let dir = if several {
+            args.out.join(format!("seed-{seed}"))
+        } else {
+            args.out.clone()
+        };
+        std::fs::create_dir_all(&dir)
+            .map_err(|e| anyhow::anyhow!("creating {}: {e}", dir.display()))?;
+        let recordings = crate::reproduce::run_all(of_seed, &dir)?;
+        let mut results = Vec::new();
+        for (variant, path) in args.variants.iter().zip(&recordings) {
+            results.push(judge(variant, path, args.from)?);
+        }
+        reports.push(Report {
+            graph: resolved.source.clone(),
+            seed: *seed,
+            duration_s,
+            from_s: args.from,
+            results,
+        });
     }
-    let report = Report {
+    if !several {
+        let report = &reports[0];
+        if args.json {
+            println!("{}", serde_json::to_string_pretty(report)?);
+        } else {
+            print!("{}", table(report));
+        }
+        return Ok(());
+    }
+    let over_seeds = args
+        .variants
+        .iter()
+        .enumerate()
+        .map(|(i, variant)| over_seeds(variant, reports.iter().map(|r| &r.results[i])))
+        .collect();
+    let report = SeedsReport {
         graph: resolved.source.clone(),
-        seed,
+        seeds,
         duration_s,
         from_s: args.from,
-        results,
+        per_seed: reports,
+        over_seeds,
     };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        print!("{}", table(&report));
+        for r in &report.per_seed {
+            println!("{}", table(r));
+        }
+        print!("{}", seeds_table(&report));
     }
     Ok(())
+}
+
+/// One variant's results on every seed, as spreads.
+fn over_seeds<'a>(
+    variant: &str,
+    runs: impl Iterator<Item = &'a VariantResult> + Clone,
+) -> VariantSpread {
+    let of = |f: fn(&VariantResult) -> f64| spread(&runs.clone().map(f).collect::<Vec<_>>());
+    let recoveries: Vec<f64> = runs
+        .clone()
+        .filter_map(|r| r.push)
+        .map(|p| p.recovery_s.unwrap_or(f64::NAN))
+        .collect();
+    VariantSpread {
+        variant: variant.to_string(),
+        falls: runs.clone().filter(|r| r.fell_at_s.is_some()).count(),
+        final_x_m: of(|r| r.final_x_m),
+        speed_m_s: of(|r| r.speed_m_s),
+        std_roll_deg: of(|r| r.std_roll_deg),
+        std_pitch_deg: of(|r| r.std_pitch_deg),
+        std_yaw_deg: of(|r| r.std_yaw_deg),
+        max_roll_deg: of(|r| r.max_roll_deg),
+        max_pitch_deg: of(|r| r.max_pitch_deg),
+        recovery_s: (!recoveries.is_empty()).then(|| spread(&recoveries)),
+        recovered: recoveries.iter().filter(|t| t.is_finite()).count(),
+        qp_failures: runs.map(|r| r.qp_failures).sum(),
+    }
 }
 
 fn judge(variant: &str, path: &Path, from_s: f64) -> Result<VariantResult> {
@@ -241,4 +353,44 @@ fn table(report: &Report) -> String {
         out.push_str(&format!("recording {}: {}\n", r.variant, r.recording));
     }
     out
+}
+
+/// The figures over the seeds: mean ± 95 % half-width per variant.
+fn seeds_table(report: &SeedsReport) -> String {
+    let seeds: Vec<String> = report.seeds.iter().map(u64::to_string).collect();
+    let mut out = format!(
+        "over seeds {}: mean ± half-width of its 95 % confidence interval (Student's t)\n",
+        seeds.join(",")
+    );
+    out.push_str(&format!(
+        "{:<14} {:>6} {:>15} {:>15} {:>15} {:>15} {:>15} {:>8} {:>7}\n",
+        "variant", "falls", "x m", "σ roll", "σ pitch", "σ yaw", "recov s", "recov'd", "qp fail"
+    ));
+    let n = report.seeds.len();
+    for v in &report.over_seeds {
+        let (recovery, recovered) = match &v.recovery_s {
+            Some(r) => (plus_minus(r, 3), format!("{}/{n}", v.recovered)),
+            None => ("–".to_string(), "–".to_string()),
+        };
+        out.push_str(&format!(
+            "{:<14} {:>6} {:>15} {:>15} {:>15} {:>15} {:>15} {:>8} {:>7}\n",
+            v.variant,
+            format!("{}/{n}", v.falls),
+            plus_minus(&v.final_x_m, 2),
+            plus_minus(&v.std_roll_deg, 3),
+            plus_minus(&v.std_pitch_deg, 3),
+            plus_minus(&v.std_yaw_deg, 3),
+            recovery,
+            recovered,
+            v.qp_failures
+        ));
+    }
+    out
+}
+
+fn plus_minus(s: &SeedSpread, decimals: usize) -> String {
+    if s.mean.is_nan() {
+        return "–".to_string();
+    }
+    format!("{:.decimals$} ± {:.decimals$}", s.mean, s.ci95)
 }

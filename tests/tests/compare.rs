@@ -162,3 +162,92 @@ fn a_variant_the_graph_cannot_feed_is_refused_before_anything_runs() {
         &["variant = \"terrain-vmc\"", "'terrain'"],
     );
 }
+
+fn compare_seeds(out: &str, seeds: &str) -> std::process::Output {
+    kennel(&[
+        "compare",
+        "--variants",
+        "vmc,zmp",
+        "--duration",
+        "3",
+        "--from",
+        "1",
+        "--seed",
+        seeds,
+        "--out",
+        out,
+        "--json",
+    ])
+}
+
+/// Several seeds: one comparison per seed, each the same as that seed run alone, recorded in
+/// its own folder, and every figure's spread over the seeds made of the seeds' own figures.
+#[test]
+fn several_seeds_give_one_comparison_each_and_their_spread() {
+    let scratch = Scratch::new("compare-seeds");
+    let out = scratch.0.join("runs");
+    let run = compare_seeds(out.to_str().expect("utf-8"), "1,2");
+    assert!(run.status.success(), "{}", text(&run));
+    let report: serde_json::Value = serde_json::from_slice(&run.stdout).expect("JSON");
+    assert_eq!(report["seeds"], serde_json::json!([1, 2]));
+    let per_seed = report["per_seed"].as_array().expect("per_seed");
+    assert_eq!(per_seed.len(), 2);
+    for (report, seed) in per_seed.iter().zip([1, 2]) {
+        assert_eq!(report["seed"], seed);
+        for (r, variant) in report["results"]
+            .as_array()
+            .expect("results")
+            .iter()
+            .zip(["vmc", "zmp"])
+        {
+            assert_eq!(r["variant"], variant);
+            let recording = out.join(format!("seed-{seed}/{variant}.mcap"));
+            assert_eq!(r["recording"].as_str(), recording.to_str(), "{r}");
+            assert!(recording.exists(), "{}", recording.display());
+        }
+    }
+    let roll = |seed: usize, variant: usize| {
+        per_seed[seed]["results"][variant]["std_roll_deg"]
+            .as_f64()
+            .expect("std_roll_deg")
+    };
+    // The seed reaches the sensor noise, so the two seeds' walks differ.
+    assert_ne!(roll(0, 0), roll(1, 0));
+    let over = report["over_seeds"].as_array().expect("over_seeds");
+    for (variant, spread) in over.iter().enumerate() {
+        assert_eq!(spread["falls"], 0, "{spread}");
+        assert!(spread["recovery_s"].is_null(), "no push: {spread}");
+        let s = &spread["std_roll_deg"];
+        let (a, b) = (roll(0, variant), roll(1, variant));
+        let mean = s["mean"].as_f64().expect("mean");
+        assert!((mean - (a + b) / 2.0).abs() < 1e-12, "{s}");
+        assert_eq!(s["min"].as_f64(), Some(a.min(b)), "{s}");
+        assert_eq!(s["max"].as_f64(), Some(a.max(b)), "{s}");
+        // Two seeds: t(1) = 12.706 times the standard error |a - b| / 2.
+        let ci95 = s["ci95"].as_f64().expect("ci95");
+        assert!((ci95 - 12.706 * (a - b).abs() / 2.0).abs() < 1e-9, "{s}");
+    }
+
+    // Seed 2 alone gives seed 2's comparison above.
+    let alone = scratch.0.join("alone");
+    let run = compare_seeds(alone.to_str().expect("utf-8"), "2");
+    assert!(run.status.success(), "{}", text(&run));
+    let single: serde_json::Value = serde_json::from_slice(&run.stdout).expect("JSON");
+    for variant in 0..2 {
+        assert_eq!(
+            single["results"][variant]["std_roll_deg"].as_f64(),
+            Some(roll(1, variant))
+        );
+    }
+}
+
+#[test]
+fn a_seed_given_twice_is_refused_before_anything_runs() {
+    let scratch = Scratch::new("compare-seed-twice");
+    let out = scratch.0.join("runs");
+    let run = compare_seeds(out.to_str().expect("utf-8"), "3,1,3");
+    let log = text(&run);
+    assert!(!run.status.success(), "{log}");
+    assert!(log.contains("--seed: seed 3 is given twice"), "{log}");
+    assert!(!out.exists(), "a recording folder was made");
+}

@@ -8,7 +8,7 @@ mod paper_a;
 mod paper_b;
 mod plots;
 pub(crate) mod recovery;
-mod seeds;
+pub(crate) mod seeds;
 pub(crate) mod series;
 pub(crate) mod stats;
 

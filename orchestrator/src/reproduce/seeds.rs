@@ -64,18 +64,12 @@ pub fn summarize(
                         .iter()
                         .map(|s| s.get(i).map_or(f64::NAN, |f| f.ours))
                         .collect();
-                    let known: Vec<f64> =
-                        per_seed.iter().copied().filter(|v| v.is_finite()).collect();
-                    let (mean, min, max) = if known.is_empty() {
-                        (f64::NAN, f64::NAN, f64::NAN)
-                    } else {
-                        (
-                            known.iter().sum::<f64>() / known.len() as f64,
-                            known.iter().copied().fold(f64::INFINITY, f64::min),
-                            known.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-                        )
-                    };
-                    let ci95 = confidence_half_width(&known, mean);
+                    let SeedSpread {
+                        mean,
+                        ci95,
+                        min,
+                        max,
+                    } = spread(&per_seed);
                     FigureSpread {
                         name: f.name.clone(),
                         per_seed,
@@ -111,6 +105,38 @@ pub fn summarize(
         seeds: seeds.to_vec(),
         figures: spreads,
         findings: counts,
+    }
+}
+
+/// A value over the seeds that have one.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct SeedSpread {
+    /// NaN when no seed has a value.
+    pub mean: f64,
+    /// Half-width of the mean's 95 % confidence interval (Student's t); NaN with fewer than
+    /// two values.
+    pub ci95: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+/// The spread of the finite `values` (a NaN is a seed without a value).
+pub fn spread(values: &[f64]) -> SeedSpread {
+    let known: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
+    if known.is_empty() {
+        return SeedSpread {
+            mean: f64::NAN,
+            ci95: f64::NAN,
+            min: f64::NAN,
+            max: f64::NAN,
+        };
+    }
+    let mean = known.iter().sum::<f64>() / known.len() as f64;
+    SeedSpread {
+        mean,
+        ci95: confidence_half_width(&known, mean),
+        min: known.iter().copied().fold(f64::INFINITY, f64::min),
+        max: known.iter().copied().fold(f64::NEG_INFINITY, f64::max),
     }
 }
 
