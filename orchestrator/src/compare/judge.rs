@@ -1,0 +1,79 @@
+//! How one variant walked in one recorded run, judged from the ground truth.
+
+use crate::reproduce::recovery::{self, PushRecovery};
+use crate::reproduce::series::{Row, RunData};
+use crate::reproduce::stats::Spread;
+use anyhow::{Result, bail};
+use serde::Serialize;
+use std::path::Path;
+
+/// How one variant walked, from `from_s` on. Angles in degrees.
+#[derive(Debug, Serialize)]
+pub struct VariantResult {
+    pub variant: String,
+    /// Simulated time of the first fall (trunk below 60 % of its standing height, or |roll| or
+    /// |pitch| above 0.6 rad), s.
+    pub fell_at_s: Option<f64>,
+    /// Largest x reached, m.
+    pub final_x_m: f64,
+    /// Horizontal displacement over the judged time, divided by it, m/s.
+    pub speed_m_s: f64,
+    /// Standard deviation of true minus commanded roll, pitch, yaw.
+    pub std_roll_deg: f64,
+    pub std_pitch_deg: f64,
+    pub std_yaw_deg: f64,
+    /// Largest |true minus commanded| roll and pitch.
+    pub max_roll_deg: f64,
+    pub max_pitch_deg: f64,
+    /// QP failures over the whole run.
+    pub qp_failures: u64,
+    /// Plant safe-mode entries over the whole run.
+    pub safe_mode_events: u64,
+    /// The recovery from the graph's first push (paper B's measure), if it has one.
+    pub push: Option<PushRecovery>,
+    pub recording: String,
+}
+
+/// `variant`'s run recorded at `path`, from `from_s` on.
+pub fn judge(variant: &str, path: &Path, from_s: f64) -> Result<VariantResult> {
+    let data = RunData::read(path)?;
+    let fall = data.fall_check();
+    let rows: Vec<_> = data.rows().into_iter().filter(|r| r.t >= from_s).collect();
+    let (Some(first), Some(last)) = (rows.first(), rows.last()) else {
+        bail!("{}: no controller tick after {from_s} s", path.display());
+    };
+    let push = recovery::first_push_start(&data).map(|at| recovery::measure(&rows, at));
+    let mut spread = [Spread::default(); 3];
+    let (mut max_roll, mut max_pitch) = (0.0_f64, 0.0_f64);
+    for r in &rows {
+        let e = r.orientation_error();
+        for (s, v) in spread.iter_mut().zip(e) {
+            s.push(v);
+        }
+        max_roll = max_roll.max(e[0].abs());
+        max_pitch = max_pitch.max(e[1].abs());
+    }
+    let horizontal = |r: &Row<'_>| [r.truth.base_position[0], r.truth.base_position[1]];
+    let ([x0, y0], [x1, y1]) = (horizontal(first), horizontal(last));
+    let judged_s = last.t - first.t;
+    let speed = if judged_s > 0.0 {
+        (x1 - x0).hypot(y1 - y0) / judged_s
+    } else {
+        0.0
+    };
+    Ok(VariantResult {
+        variant: variant.to_string(),
+        fell_at_s: fall.fell_at_s,
+        final_x_m: fall.final_x_m,
+        speed_m_s: speed,
+        std_roll_deg: spread[0].std().to_degrees(),
+        std_pitch_deg: spread[1].std().to_degrees(),
+        std_yaw_deg: spread[2].std().to_degrees(),
+        max_roll_deg: max_roll.to_degrees(),
+        max_pitch_deg: max_pitch.to_degrees(),
+        qp_failures: data.diagnostics.last().map_or(0, |d| d.qp_failures),
+        safe_mode_events: data.truth.last().map_or(0, |t| t.safe_mode_events),
+        push,
+        recording: path.display().to_string(),
+    })
+}

@@ -1,0 +1,200 @@
+//! `kennel compare [GRAPH] --variants a,b,...`: the same graph run once per controller variant,
+//! in lockstep with the same seed, so the variants see the same terrain, sensor noise and
+//! pushes; each run recorded, and one table of how each walked, judged from the ground truth.
+//! With several seeds (`--seed 1,2,3`) every seed is such a comparison, and each figure is
+//! also given over the seeds (mean, 95 % half-width, range), as `kennel reproduce` does.
+
+mod judge;
+mod over_seeds;
+mod tables;
+
+use crate::graph::{self, ResolvedGraph};
+use crate::reproduce::experiment::Experiment;
+use anyhow::{Result, bail};
+use judge::{VariantResult, judge};
+use over_seeds::{VariantSpread, over_seeds};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, clap::Args)]
+pub struct CompareArgs {
+    /// Graph file (the embedded default without it); run in lockstep whatever its clock, and
+    /// without its nodes' restart policies.
+    graph: Option<PathBuf>,
+    /// Controller variants to run, comma separated (e.g. vmc,zmp,terrain-vmc).
+    #[arg(long, value_delimiter = ',', required = true)]
+    variants: Vec<String>,
+    /// The controller node whose variant changes.
+    #[arg(long, default_value = "controller")]
+    node: String,
+    /// Override the graph's duration, s.
+    #[arg(long)]
+    duration: Option<f64>,
+    /// Override the graph's seed; several, comma separated, run the comparison once per seed
+    /// (recordings in `DIR/seed-<N>/`) and add each figure's spread over the seeds.
+    #[arg(long, value_delimiter = ',')]
+    seed: Vec<u64>,
+    /// Judge from this simulated time on, s (the stand-up excluded).
+    #[arg(long, default_value_t = 2.0)]
+    from: f64,
+    /// Folder for the recordings, one `<variant>.mcap` each (per seed with several seeds).
+    #[arg(long, value_name = "DIR", default_value = "results/compare")]
+    out: PathBuf,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Serialize)]
+struct Report {
+    graph: String,
+    seed: u64,
+    duration_s: f64,
+    from_s: f64,
+    results: Vec<VariantResult>,
+}
+
+/// Several seeds: each seed's report, and each variant's figures over the seeds.
+#[derive(Debug, Serialize)]
+struct SeedsReport {
+    graph: String,
+    seeds: Vec<u64>,
+    duration_s: f64,
+    from_s: f64,
+    per_seed: Vec<Report>,
+    over_seeds: Vec<VariantSpread>,
+}
+
+pub fn run(args: CompareArgs) -> Result<()> {
+    let resolved = graph::load(args.graph.as_deref())?;
+    let (seeds, duration_s) = checked_args(&args, &resolved)?;
+    // Every run's graph is checked before any runs, so a misspelled variant costs nothing.
+    let mut experiments = Vec::new();
+    for &seed in &seeds {
+        experiments.push((seed, variant_graphs(&args, &resolved, seed, duration_s)?));
+    }
+    let several = seeds.len() > 1;
+    let mut reports = Vec::new();
+    for (seed, graphs) in &experiments {
+        let dir = if several {
+            args.out.join(format!("seed-{seed}"))
+        } else {
+            args.out.clone()
+        };
+        reports.push(Report {
+            graph: resolved.source.clone(),
+            seed: *seed,
+            duration_s,
+            from_s: args.from,
+            results: run_variants(&args, graphs, &dir)?,
+        });
+    }
+    if !several {
+        let report = &reports[0];
+        if args.json {
+            println!("{}", serde_json::to_string_pretty(report)?);
+        } else {
+            print!("{}", tables::table(report));
+        }
+        return Ok(());
+    }
+    let over_seeds = args
+        .variants
+        .iter()
+        .enumerate()
+        .map(|(i, variant)| over_seeds(variant, reports.iter().map(|r| &r.results[i])))
+        .collect();
+    let report = SeedsReport {
+        graph: resolved.source.clone(),
+        seeds,
+        duration_s,
+        from_s: args.from,
+        per_seed: reports,
+        over_seeds,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        for r in &report.per_seed {
+            println!("{}", tables::table(r));
+        }
+        print!("{}", tables::seeds_table(&report));
+    }
+    Ok(())
+}
+
+/// The seeds and the run length, once the arguments are checked against the graph.
+fn checked_args(args: &CompareArgs, resolved: &ResolvedGraph) -> Result<(Vec<u64>, f64)> {
+    let at = |what: String| format!("{}: {what}", resolved.source);
+    let Some(node) = resolved.graph.nodes.iter().find(|n| n.name == args.node) else {
+        bail!(at(format!("no node named \"{}\" (--node)", args.node)));
+    };
+    if node.kind.as_deref() != Some(graph::CONTROLLER_KIND) {
+        bail!(at(format!(
+            "node \"{}\" is not of kind \"{}\"",
+            args.node,
+            graph::CONTROLLER_KIND
+        )));
+    }
+    let seeds = if args.seed.is_empty() {
+        vec![resolved.graph.seed]
+    } else {
+        args.seed.clone()
+    };
+    for (i, seed) in seeds.iter().enumerate() {
+        if seeds[..i].contains(seed) {
+            bail!("--seed: seed {seed} is given twice");
+        }
+    }
+    let duration_s = args.duration.unwrap_or(resolved.graph.duration_s);
+    if !(duration_s > 0.0 && duration_s.is_finite()) {
+        bail!(at(format!(
+            "compare needs a bounded run: duration_s = {duration_s}; give --duration"
+        )));
+    }
+    if !(args.from >= 0.0 && args.from < duration_s) {
+        bail!("--from {}: must be in [0, {duration_s}) s", args.from);
+    }
+    for (i, v) in args.variants.iter().enumerate() {
+        if args.variants[..i].contains(v) {
+            bail!("--variants: \"{v}\" is given twice");
+        }
+    }
+    Ok((seeds, duration_s))
+}
+
+/// The graph of each variant for one seed, each checked as `kennel check` does.
+fn variant_graphs(
+    args: &CompareArgs,
+    resolved: &ResolvedGraph,
+    seed: u64,
+    duration_s: f64,
+) -> Result<Vec<Experiment>> {
+    let mut graphs = Vec::new();
+    for variant in &args.variants {
+        let mut e = Experiment::from_graph_text(variant, &resolved.text)?
+            .with_source(format!("{} with variant \"{variant}\"", resolved.source));
+        e.make_lockstep();
+        e.set("duration_s", duration_s);
+        e.set("seed", seed as i64);
+        e.set_param(&args.node, &["variant"], variant.as_str())?;
+        e.check()?;
+        graphs.push(e);
+    }
+    Ok(graphs)
+}
+
+/// Runs one seed's variants, recorded into `dir`, and judges each.
+fn run_variants(
+    args: &CompareArgs,
+    graphs: &[Experiment],
+    dir: &Path,
+) -> Result<Vec<VariantResult>> {
+    std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("creating {}: {e}", dir.display()))?;
+    let recordings = crate::reproduce::run_all(graphs, dir)?;
+    args.variants
+        .iter()
+        .zip(&recordings)
+        .map(|(variant, path)| judge(variant, path, args.from))
+        .collect()
+}
