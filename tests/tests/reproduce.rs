@@ -214,15 +214,15 @@ fn paper_b_quick_reproduction_over_two_seeds_bears_out_its_findings() {
     assert!(md.contains("seed 2 | seed 3 |"), "{md}");
 }
 
-/// Paper B's claims not asserted (docs/results.md, seeds 1-12). On the estimate, on rugged
+/// Paper B's claims not asserted (docs/results.md, seeds 1-24). On the estimate, on rugged
 /// ground, the fixed high stiffness (hp) holds the trunk best in roll and pitch on every seed
-/// and in yaw on 11 of 12. sawbc's roll deviation is below sp's on 10 of 12 seeds and its yaw
-/// deviation on 11 of 12: too thin to assert on two. sawbc recovers from the push faster than
-/// hp on 6 of 12 seeds (each seed pushes at its own phase of the gait cycle), 11 % on the mean;
+/// and in yaw on 23 of 24. sawbc's roll deviation is below sp's on 21 of 24 seeds and its yaw
+/// deviation on 22 of 24: too thin to assert on two. sawbc recovers from the push faster than
+/// hp on 14 of 24 seeds (each seed pushes at its own phase of the gait cycle), 8 % on the mean;
 /// on the test's seeds 2 and 3 it is level with hp (1.11 s against 1.12 s) and 4 % behind it.
-/// Asserted: sawbc has a lower pitch deviation than sp (12 of 12), and recovers faster than sp
-/// on the test's seeds 2 and 3 (by 33.5 % and 34.6 %; it does on 11 of 12 seeds, all but seed 1's
-/// phase 0).
+/// Asserted: sawbc has a lower pitch deviation than sp (24 of 24), and recovers faster than sp
+/// on the test's seeds 2 and 3 (by 33.5 % and 34.6 %; it does on 19 of 24 seeds, and sp is
+/// first at five phases near the start of the gait cycle).
 const PAPER_B_NOT_REPRODUCED: [&str; 6] = [
     "sawbc's roll deviation is below hp's",
     "sawbc's pitch deviation is below hp's",
