@@ -108,11 +108,8 @@ fn a_realtime_graph_with_restart_policies_is_compared_in_lockstep() {
     assert!(log.contains("in lockstep") && log.contains("zmp"), "{log}");
 }
 
-/// A graph with a push: each variant's recovery from it is measured (paper B's measure: the
-/// roll error's gait-cycle mean back within 0.02 rad), from the push the recording shows.
-#[test]
-fn a_graph_with_a_push_reports_each_variant_s_recovery() {
-    let scratch = Scratch::new("compare-push");
+/// The default graph with a 30 N lateral push at 3 s.
+fn push_graph() -> String {
     let graph = include_str!("../../graphs/default.toml").replace(
         "kind = \"sim_plant\"\nrate_hz = 1000.0\n",
         "kind = \"sim_plant\"\nrate_hz = 1000.0\n[[node.params.pushes]]\nstart = 3.0\n\
@@ -122,7 +119,15 @@ fn a_graph_with_a_push_reports_each_variant_s_recovery() {
         graph.contains("pushes"),
         "the default graph's plant block moved"
     );
-    let path = scratch.write("push.toml", &graph);
+    graph
+}
+
+/// A graph with a push: each variant's recovery from it is measured (paper B's measure: the
+/// roll error's gait-cycle mean back within 0.02 rad), from the push the recording shows.
+#[test]
+fn a_graph_with_a_push_reports_each_variant_s_recovery() {
+    let scratch = Scratch::new("compare-push");
+    let path = scratch.write("push.toml", &push_graph());
     let out = scratch.0.join("runs");
     let run = kennel(&[
         "compare",
@@ -250,4 +255,59 @@ fn a_seed_given_twice_is_refused_before_anything_runs() {
     assert!(!run.status.success(), "{log}");
     assert!(log.contains("--seed: seed 3 is given twice"), "{log}");
     assert!(!out.exists(), "a recording folder was made");
+}
+
+/// `--push-spread`: each seed meets the push at its own phase of the given cycle (seed 1 at the
+/// graph's time, seed 2 0.618 of the cycle later), and a graph without a push is refused.
+#[test]
+fn push_spread_moves_each_seed_s_push_by_its_phase_of_the_cycle() {
+    let scratch = Scratch::new("compare-push-spread");
+    let path = scratch.write("push.toml", &push_graph());
+    let out = scratch.0.join("runs");
+    let run = kennel(&[
+        "compare",
+        path.to_str().expect("utf-8"),
+        "--variants",
+        "zmp",
+        "--duration",
+        "6.5",
+        "--seed",
+        "1,2",
+        "--push-spread",
+        "0.4",
+        "--out",
+        out.to_str().expect("utf-8"),
+        "--json",
+    ]);
+    assert!(run.status.success(), "{}", text(&run));
+    let report: serde_json::Value = serde_json::from_slice(&run.stdout).expect("JSON");
+    let push_at = |seed: usize| {
+        report["per_seed"][seed]["results"][0]["push"]["push_at_s"]
+            .as_f64()
+            .expect("push_at_s")
+    };
+    // The plant's first tick with the force on ends 1 ms after the start; 0.618 * 0.4 s is
+    // 0.247 s to the millisecond.
+    assert!((push_at(0) - 3.001).abs() < 1e-6, "{report}");
+    assert!((push_at(1) - 3.248).abs() < 1e-6, "{report}");
+
+    let run = kennel(&[
+        "compare",
+        "--variants",
+        "zmp",
+        "--duration",
+        "2",
+        "--from",
+        "1",
+        "--push-spread",
+        "0.4",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    let log = text(&run);
+    assert!(!run.status.success(), "{log}");
+    assert!(
+        log.contains("--push-spread 0.4: the plant has no [[node.params.pushes]]"),
+        "{log}"
+    );
 }

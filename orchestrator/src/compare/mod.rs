@@ -10,6 +10,7 @@ mod tables;
 
 use crate::graph::{self, ResolvedGraph};
 use crate::reproduce::experiment::Experiment;
+use crate::reproduce::recovery::push_phase_offset_s;
 use anyhow::{Result, bail};
 use judge::{VariantResult, judge};
 use over_seeds::{VariantSpread, over_seeds};
@@ -34,6 +35,11 @@ pub struct CompareArgs {
     /// (recordings in `DIR/seed-<N>/`) and add each figure's spread over the seeds.
     #[arg(long, value_delimiter = ',')]
     seed: Vec<u64>,
+    /// Move the graph's pushes by each seed's phase of a cycle this long, s (give the gait
+    /// period): seed 1's pushes stay, seed 2's start 0.618 of it later, seed 3's 0.236, ...
+    /// A push's recovery depends on the gait phase it meets more than on the noise.
+    #[arg(long, value_name = "CYCLE_S")]
+    push_spread: Option<f64>,
     /// Judge from this simulated time on, s (the stand-up excluded).
     #[arg(long, default_value_t = 2.0)]
     from: f64,
@@ -155,6 +161,11 @@ fn checked_args(args: &CompareArgs, resolved: &ResolvedGraph) -> Result<(Vec<u64
     if !(args.from >= 0.0 && args.from < duration_s) {
         bail!("--from {}: must be in [0, {duration_s}) s", args.from);
     }
+    if let Some(cycle_s) = args.push_spread
+        && !(cycle_s > 0.0 && cycle_s.is_finite())
+    {
+        bail!("--push-spread {cycle_s}: must be a cycle length > 0 s");
+    }
     for (i, v) in args.variants.iter().enumerate() {
         if args.variants[..i].contains(v) {
             bail!("--variants: \"{v}\" is given twice");
@@ -178,10 +189,48 @@ fn variant_graphs(
         e.set("duration_s", duration_s);
         e.set("seed", seed as i64);
         e.set_param(&args.node, &["variant"], variant.as_str())?;
+        if let Some(cycle_s) = args.push_spread {
+            spread_pushes(&mut e, resolved, seed, cycle_s)?;
+        }
         e.check()?;
         graphs.push(e);
     }
     Ok(graphs)
+}
+
+/// Starts every push of the plant `push_phase_offset_s(seed, cycle_s)` later.
+fn spread_pushes(
+    e: &mut Experiment,
+    resolved: &ResolvedGraph,
+    seed: u64,
+    cycle_s: f64,
+) -> Result<()> {
+    let at = |what: &str| format!("{}: --push-spread {cycle_s}: {what}", resolved.source);
+    let plant = resolved
+        .graph
+        .nodes
+        .iter()
+        .find(|n| n.kind.as_deref() == Some(graph::PLANT_KIND))
+        .ok_or_else(|| anyhow::anyhow!(at("the graph has no sim_plant node")))?;
+    let Some(toml::Value::Array(pushes)) = e.param(&plant.name, &["pushes"]).cloned() else {
+        bail!(at("the plant has no [[node.params.pushes]]"));
+    };
+    let offset = push_phase_offset_s(seed, cycle_s);
+    let mut moved = Vec::new();
+    for push in pushes {
+        let mut push = push;
+        let start = push
+            .get("start")
+            .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)));
+        match (push.as_table_mut(), start) {
+            (Some(table), Some(start)) => {
+                table.insert("start".into(), (start + offset).into());
+            }
+            _ => bail!(at("a push without a start time")),
+        }
+        moved.push(push);
+    }
+    e.set_param(&plant.name, &["pushes"], toml::Value::Array(moved))
 }
 
 /// Runs one seed's variants, recorded into `dir`, and judges each.

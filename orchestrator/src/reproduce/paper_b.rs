@@ -6,6 +6,7 @@ use super::experiment::Experiment;
 use super::plots::{self, Line, Panel};
 use super::recovery::{
     self, DEFAULT_STEP_PERIOD_S, PushRecovery, RECOVERY_WINDOW_S, SETTLED_S, first_push_start,
+    push_phase_offset_s,
 };
 use super::seeds::Figure;
 use super::series::{Row, RunData, roll_pitch_yaw};
@@ -77,20 +78,13 @@ pub struct PaperB {
     pub findings: Vec<Finding>,
 }
 
-/// When the push starts in the runs of `seed`, s: 12 s plus a fraction of sawbc's gait cycle,
-/// (seed - 1) times the golden ratio's fractional part, modulo 1, to the plant's millisecond:
-/// seed 1 pushes at 12 s, seed 2 0.618 of a cycle later, seed 3 0.236, ... **(choice)** The
-/// recovery depends strongly on the gait phase the push meets (which feet are in stance, how
-/// far into it). With the same start on every seed, the seeds would only vary the sensor noise
-/// and sample one phase; this sequence gives any number of seeds distinct phases spread evenly
-/// over the cycle, so a mean over seeds is a mean over the phase.
+/// When the push starts in the runs of `seed`, s: 12 s plus the seed's phase of sawbc's gait
+/// cycle ([`push_phase_offset_s`]: seed 1 at 12 s, seed 2 0.618 of a cycle later, seed 3
+/// 0.236, ...). With the same start on every seed, the seeds would only vary the sensor noise
+/// and sample one phase.
 pub fn push_start(seed: u64) -> f64 {
-    let phase = (seed.saturating_sub(1) as f64 * GOLDEN_FRACTION).fract();
-    PUSH_FROM_S + (phase * DEFAULT_STEP_PERIOD_S * 1000.0).round() / 1000.0
+    PUSH_FROM_S + push_phase_offset_s(seed, DEFAULT_STEP_PERIOD_S)
 }
-
-/// (sqrt(5) - 1) / 2.
-const GOLDEN_FRACTION: f64 = 0.618_033_988_749_894_9;
 
 /// The first instant the plant applied a push, s, read back from the recording.
 fn recorded_push_start(data: &RunData) -> Result<f64> {

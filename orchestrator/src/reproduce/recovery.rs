@@ -31,6 +31,20 @@ pub struct PushRecovery {
     pub rocking_before_push_rad: f64,
 }
 
+/// How far into a gait cycle of `cycle_s` seconds seed `seed`'s push lands, s, to the plant's
+/// millisecond: (seed - 1) times the golden ratio's fractional part, modulo 1, of the cycle.
+/// **(choice)** A push's recovery depends on the gait phase it meets far more than on the
+/// sensor noise. This sequence gives any number of seeds distinct phases spread evenly over
+/// the cycle (seed 1 at 0, seed 2 at 0.618, seed 3 at 0.236, ...), so a mean over seeds is a
+/// mean over the phase.
+pub fn push_phase_offset_s(seed: u64, cycle_s: f64) -> f64 {
+    let phase = (seed.saturating_sub(1) as f64 * GOLDEN_FRACTION).fract();
+    (phase * cycle_s * 1000.0).round() / 1000.0
+}
+
+/// (sqrt(5) - 1) / 2.
+const GOLDEN_FRACTION: f64 = 0.618_033_988_749_894_9;
+
 /// The first instant the plant applied a push, s, read back from the recording.
 pub fn first_push_start(data: &RunData) -> Option<f64> {
     data.truth
