@@ -42,8 +42,9 @@ impl Paper {
 pub struct ReproduceArgs {
     /// The paper whose experiments to run.
     pub paper: Paper,
-    /// Run seed (sensor noise and everything else seeded by the graph); several, comma
-    /// separated, give each seed's tables in `seed-<N>/` and their spread in `summary.md`.
+    /// Run seed (sensor noise and everything else seeded by the graph; for paper-b also the
+    /// push's phase of the gait cycle); several, comma separated, give each seed's tables in
+    /// `seed-<N>/` and their spread in `summary.md`.
     #[arg(long, value_delimiter = ',', default_value = "2")]
     pub seed: Vec<u64>,
     /// Shorter runs (still every region and the push), for tests and a first look.
