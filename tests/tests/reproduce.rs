@@ -85,12 +85,12 @@ fn paper_a_quick_reproduction_bears_out_its_findings() {
     check_findings(&json, &PAPER_A_NOT_REPRODUCED);
 }
 
-/// Paper A's claims not asserted (docs/results.md, seeds 1-12). Our `zmp` baseline holds the
+/// Paper A's claims not asserted (docs/results.md, seeds 1-24). Our `zmp` baseline holds the
 /// trunk's roll better than both VMC variants in every region on every seed. On flat ground
-/// (region 1) terrain-vmc's roll deviation is below vmc's on 9 of 12 seeds only (-27 % to +29 %):
+/// (region 1) terrain-vmc's roll deviation is below vmc's on 17 of 24 seeds only (-27 % to +58 %):
 /// the quick run's one seed is a coin with those odds. C_m in z puts region 3 above region 2 on
-/// 5 of 12 (the two read 0.28-0.31 on every seed). Asserted: regions 2 and 3 (12 of 12),
-/// region 4 (11 of 12), the y-momentum findings and C_m's order in x and y (12 of 12).
+/// 14 of 24 (the two read 0.28-0.32 on every seed). Asserted: regions 2 and 3 (24 of 24),
+/// region 4 (23 of 24), the y-momentum findings and C_m's order in x and y (24 of 24).
 const PAPER_A_NOT_REPRODUCED: [&str; 6] = [
     "terrain-vmc's roll deviation is below vmc's in region 1",
     "terrain-vmc's roll deviation is below zmp's in region 1",
