@@ -85,6 +85,7 @@ fn stance_only(params: &QpParams, p: &Problem, b: &Vector6<f64>) -> Qp {
     let (mut pv, mut q) = (vec![0.0; n * (n + 1) / 2], vec![0.0; n]);
     cost_terms(
         params,
+        0.0,
         &legs,
         &p.r,
         b,
@@ -114,6 +115,7 @@ fn full_twelve(params: &QpParams, p: &Problem, b: &Vector6<f64>) -> Qp {
     let (mut pv, mut q) = (vec![0.0; 78], vec![0.0; 12]);
     cost_terms(
         params,
+        0.0,
         &legs,
         &p.r,
         b,

@@ -15,7 +15,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
-use nalgebra::{Matrix3, Vector3, Vector6};
+use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
 use serde::Deserialize;
 use shared_types::LEGS;
 
@@ -25,7 +25,9 @@ use crate::error::ControllerError;
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct QpParams {
-    /// S diagonal: force rows (x, y, z) then moment rows.
+    /// S diagonal in the heading frame (x forward, y left, z up): force rows, then the
+    /// moment rows (roll, pitch, yaw), so a weight means the same axis whichever way the
+    /// robot walks.
     pub s: [f64; 6],
     /// W diagonal per foot (x, y, z): force magnitude penalty.
     pub w: [f64; 3],
@@ -41,7 +43,9 @@ pub struct QpParams {
 impl Default for QpParams {
     fn default() -> Self {
         Self {
-            s: [20.0, 20.0, 50.0, 450.0, 450.0, 450.0],
+            // unitree_guide's S, but roll 10x: on a trot's diagonal the roll moment and the
+            // lateral force compete, and 450 let the QP give up the roll (docs/papers.md).
+            s: [20.0, 20.0, 50.0, 4500.0, 450.0, 450.0],
             w: [0.01, 0.01, 0.004],
             g: 0.3,
             mu: 0.4,
@@ -225,9 +229,12 @@ fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
 }
 
 /// The dense cost of one stance pattern: `P` (upper triangle, CSC order) and `q` such that
-/// 1/2 x'Px + q'x equals paper A's cost up to a constant (P = 2(A'SA + G + W)).
+/// 1/2 x'Px + q'x equals paper A's cost up to a constant (P = 2(A'SA + G + W)), with S given
+/// in the heading frame of yaw `heading` (rad) and everything else in the world frame.
+#[allow(clippy::too_many_arguments)]
 pub fn cost_terms(
     params: &QpParams,
+    heading: f64,
     legs: &[usize],
     r: &[Vector3<f64>; LEGS],
     b: &Vector6<f64>,
@@ -235,8 +242,10 @@ pub fn cost_terms(
     p_out: &mut [f64],
     q_out: &mut [f64],
 ) {
-    let sf = Matrix3::from_diagonal(&Vector3::new(params.s[0], params.s[1], params.s[2]));
-    let st = Matrix3::from_diagonal(&Vector3::new(params.s[3], params.s[4], params.s[5]));
+    let yaw = *Rotation3::from_axis_angle(&Vector3::z_axis(), heading).matrix();
+    let in_world = |d: Vector3<f64>| yaw * Matrix3::from_diagonal(&d) * yaw.transpose();
+    let sf = in_world(Vector3::new(params.s[0], params.s[1], params.s[2]));
+    let st = in_world(Vector3::new(params.s[3], params.s[4], params.s[5]));
     let bf = b.fixed_rows::<3>(0).into_owned();
     let bt = b.fixed_rows::<3>(3).into_owned();
     let reg = Matrix3::from_diagonal(&Vector3::new(
@@ -294,6 +303,8 @@ pub struct ForceQp {
     /// Ground normal the solvers' pyramids are built for (per pattern).
     normals: [Vector3<f64>; 1 << LEGS],
     previous: [Vector3<f64>; LEGS],
+    /// Yaw of the heading frame S is given in, rad.
+    heading: f64,
     failures: u64,
 }
 
@@ -336,6 +347,7 @@ impl ForceQp {
             a_buf: [0.0; 72],
             normals: [Vector3::z(); 1 << LEGS],
             previous: [Vector3::zeros(); LEGS],
+            heading: 0.0,
             failures: 0,
         })
     }
@@ -348,6 +360,13 @@ impl ForceQp {
     pub fn set_previous(&mut self, forces: [Vector3<f64>; LEGS]) {
         if forces.iter().all(|f| f.iter().all(|v| v.is_finite())) {
             self.previous = forces;
+        }
+    }
+
+    /// The heading (yaw, rad) whose frame S is given in; a non-finite one is ignored.
+    pub fn set_heading(&mut self, yaw: f64) {
+        if yaw.is_finite() {
+            self.heading = yaw;
         }
     }
 
@@ -401,6 +420,7 @@ impl ForceQp {
             let np = n * (n + 1) / 2;
             cost_terms(
                 &self.params,
+                self.heading,
                 legs,
                 r,
                 b,

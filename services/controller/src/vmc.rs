@@ -298,6 +298,7 @@ impl Vmc {
             torque_des.z,
         );
         let r: [Vector3<f64>; LEGS] = std::array::from_fn(|i| foot_w[i] - com);
+        self.qp.set_heading(self.yaw_des);
         let qp: QpOutput = self.qp.solve_on(&stance, &r, &b, &normal);
         self.previous_foot_force = qp.forces.iter().sum();
 

@@ -131,6 +131,7 @@ fn cost_terms_equal_paper_a_cost() {
         let (mut p, mut q) = (vec![0.0; n * (n + 1) / 2], vec![0.0; n]);
         cost_terms(
             &case.params,
+            0.0,
             &legs,
             &r,
             &case.b,
@@ -335,4 +336,47 @@ fn failures_fall_back_and_never_give_nan() {
     assert_eq!(safe.status, QpStatus::Safe);
     assert!(safe.forces.iter().all(|f| f.iter().all(|v| v.is_finite())));
     assert!((safe.forces[0].z - MG / 2.0).abs() < 1e-9 && safe.forces[1].z == 0.0);
+}
+
+/// S is given in the heading frame: the same trot problem turned by a yaw, solved with that
+/// heading, gives the same forces turned by it. In the world frame it would not, since S
+/// weights roll above pitch (the friction pyramid is kept out of play by a large mu).
+#[test]
+fn s_weights_the_heading_frame_s_axes() {
+    use nalgebra::Rotation3;
+    let params = QpParams {
+        mu: 5.0,
+        ..QpParams::default()
+    };
+    assert!(
+        params.s[3] != params.s[4],
+        "the test needs roll and pitch weighted apart"
+    );
+    let stance = [true, false, false, true];
+    let r = feet();
+    let b = Vector6::new(10.0, -5.0, MG, 4.0, -2.0, 1.0);
+    let mut straight = ForceQp::new(params, &tuned_settings()).expect("builds");
+    let reference = straight.solve(&stance, &r, &b);
+    let yaw = 1.1;
+    let turn = Rotation3::from_axis_angle(&Vector3::z_axis(), yaw);
+    let r_turned = r.map(|v| turn * v);
+    let f = turn * b.fixed_rows::<3>(0).into_owned();
+    let t = turn * b.fixed_rows::<3>(3).into_owned();
+    let b_turned = Vector6::new(f.x, f.y, f.z, t.x, t.y, t.z);
+    let mut turned = ForceQp::new(params, &tuned_settings()).expect("builds");
+    turned.set_heading(yaw);
+    let out = turned.solve(&stance, &r_turned, &b_turned);
+    let mut world = ForceQp::new(params, &tuned_settings()).expect("builds");
+    let unturned = world.solve(&stance, &r_turned, &b_turned);
+    let mut world_frame_differs = 0.0_f64;
+    for leg in [0, 3] {
+        let expected = turn * reference.forces[leg];
+        let err = (out.forces[leg] - expected).norm();
+        assert!(err < 0.05, "leg {leg}: {err} N off the turned solution");
+        world_frame_differs = world_frame_differs.max((unturned.forces[leg] - expected).norm());
+    }
+    assert!(
+        world_frame_differs > 0.5,
+        "S in the world frame gives the same forces ({world_frame_differs} N): the test shows nothing"
+    );
 }
