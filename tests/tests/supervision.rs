@@ -182,7 +182,7 @@ fn roll(q: &[f64; 4]) -> f64 {
 
 /// The shipped realtime trot: its estimator, then its controller, is SIGKILLed while the
 /// robot walks. The restarted estimator takes the last estimate kennel kept, so the estimate
-/// goes on without a jump; the restarted controller takes over the last gait kennel kept, as
+/// goes on without a jump (its error against the ground truth stays); the restarted controller takes over the last gait kennel kept, as
 /// in a swap. The robot neither falls nor stops. (Cold, a restarted estimator took the
 /// configured start point and jumped 2.3 m at the first GPS fix, and the controller's
 /// footholds with it; a restarted controller stood up from the walking pose, legs mid-stride.
@@ -223,25 +223,54 @@ fn an_estimator_or_controller_killed_mid_walk_takes_over_and_the_robot_walks_on(
 
     let playback = Playback::read(recording.to_str().expect("utf-8")).expect("recording");
     let estimates: Vec<Estimate> = playback.decode(topics::ESTIMATE).expect("estimates");
+    let truth: Vec<GroundTruth> = playback.decode(topics::GROUND_TRUTH).expect("ground truth");
     let aligned: Vec<&Estimate> = estimates.iter().filter(|e| e.aligned == 1).collect();
-    let at = |e: &Estimate| e.header.sim_time_ns as f64 * 1e-9;
-    // The restart shows as a gap in the estimates; across it, and everywhere, the estimated
-    // position moves as the estimated velocity carries it, to a few centimetres (the trot's
-    // velocity swings over the 80-90 ms gap; a cold start jumped 2.3 m).
-    let (gap, jump) = aligned.windows(2).fold((0.0f64, 0.0f64), |(gap, jump), w| {
-        let dt = at(w[1]) - at(w[0]);
-        let off = (0..3)
-            .map(|k| (w[1].position[k] - w[0].position[k] - w[0].velocity[k] * dt).powi(2))
+    let at = |ns: u64| ns as f64 * 1e-9;
+    // The restart shows as the largest gap in the estimates (a realtime restart: 0.1-0.2 s,
+    // longer on a loaded machine).
+    let (before, after) = aligned
+        .windows(2)
+        .map(|w| (w[0], w[1]))
+        .max_by(|a, b| {
+            let gap = |(x, y): &(&Estimate, &Estimate)| y.header.sim_time_ns - x.header.sim_time_ns;
+            gap(a).cmp(&gap(b))
+        })
+        .expect("estimates");
+    let gap = at(after.header.sim_time_ns) - at(before.header.sim_time_ns);
+    // Across it the estimate's error against the ground truth grows by a few centimetres
+    // only, however long the gap (a cold start jumped 2.3 m). Judged against the truth, not
+    // against v dt, which the trot's velocity swing over the gap moves by as much.
+    let error = |e: &Estimate| {
+        let t = truth
+            .iter()
+            .min_by_key(|g| g.header.sim_time_ns.abs_diff(e.header.sim_time_ns))
+            .expect("ground truth");
+        (0..3)
+            .map(|k| (e.position[k] - t.base_position[k]).powi(2))
             .sum::<f64>()
-            .sqrt();
-        (gap.max(dt), jump.max(off))
-    });
-    eprintln!("restart gap {gap:.3} s, largest position step beyond v dt {jump:.4} m");
+            .sqrt()
+    };
+    let error_before = error(before);
+    let error_after = aligned
+        .iter()
+        .filter(|e| {
+            let t = at(e.header.sim_time_ns) - at(after.header.sim_time_ns);
+            (0.0..0.5).contains(&t)
+        })
+        .map(|e| error(e))
+        .fold(0.0f64, f64::max);
+    eprintln!(
+        "restart gap {gap:.3} s, position error {error_before:.4} m before, at most \
+         {error_after:.4} m in the 0.5 s after"
+    );
     assert!(
         gap > 0.03,
         "no restart in the estimates: largest gap {gap} s"
     );
-    assert!(jump < 0.05, "the estimate jumped by {jump} m");
+    assert!(
+        error_after < error_before + 0.05,
+        "the estimate jumped: its error grew from {error_before} m to {error_after} m"
+    );
 
     // About 2.5 m in the 8 s after the stand; a fallen robot rolls in place.
     assert_walked_on(&playback, 0.2, 2.2);
