@@ -13,7 +13,7 @@ use std::time::Instant;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SupportedConeT};
 use controller::qp::{
-    ForceQp, QpParams, constraint_rows, cost_terms, default_settings, tuned_settings,
+    CostWeights, ForceQp, QpParams, constraint_rows, cost_terms, default_settings, tuned_settings,
 };
 use controller::sawbc::{Sawbc, SawbcParams, StiffnessMode};
 use controller::zmp::Zmp;
@@ -84,8 +84,7 @@ fn stance_only(params: &QpParams, p: &Problem, b: &Vector6<f64>) -> Qp {
     let n = 3 * legs.len();
     let (mut pv, mut q) = (vec![0.0; n * (n + 1) / 2], vec![0.0; n]);
     cost_terms(
-        params,
-        0.0,
+        &CostWeights::new(params, 0.0),
         &legs,
         &p.r,
         b,
@@ -114,8 +113,7 @@ fn full_twelve(params: &QpParams, p: &Problem, b: &Vector6<f64>) -> Qp {
     let legs = [0, 1, 2, 3];
     let (mut pv, mut q) = (vec![0.0; 78], vec![0.0; 12]);
     cost_terms(
-        params,
-        0.0,
+        &CostWeights::new(params, 0.0),
         &legs,
         &p.r,
         b,

@@ -228,13 +228,43 @@ fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
+/// The cost's weights in the world frame, for one heading: S turned from the heading frame,
+/// and W + G. Built when the heading changes, not every tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CostWeights {
+    /// S's force block.
+    force: Matrix3<f64>,
+    /// S's moment block.
+    moment: Matrix3<f64>,
+    /// W + G, per foot.
+    regularization: Matrix3<f64>,
+    /// g of G = g I.
+    smoothing: f64,
+}
+
+impl CostWeights {
+    /// `params`' weights with S given in the heading frame of yaw `heading` (rad).
+    pub fn new(params: &QpParams, heading: f64) -> Self {
+        let yaw = *Rotation3::from_axis_angle(&Vector3::z_axis(), heading).matrix();
+        let in_world = |d: Vector3<f64>| yaw * Matrix3::from_diagonal(&d) * yaw.transpose();
+        Self {
+            force: in_world(Vector3::new(params.s[0], params.s[1], params.s[2])),
+            moment: in_world(Vector3::new(params.s[3], params.s[4], params.s[5])),
+            regularization: Matrix3::from_diagonal(&Vector3::new(
+                params.w[0] + params.g,
+                params.w[1] + params.g,
+                params.w[2] + params.g,
+            )),
+            smoothing: params.g,
+        }
+    }
+}
+
 /// The dense cost of one stance pattern: `P` (upper triangle, CSC order) and `q` such that
-/// 1/2 x'Px + q'x equals paper A's cost up to a constant (P = 2(A'SA + G + W)), with S given
-/// in the heading frame of yaw `heading` (rad) and everything else in the world frame.
-#[allow(clippy::too_many_arguments)]
+/// 1/2 x'Px + q'x equals paper A's cost up to a constant (P = 2(A'SA + G + W)), everything in
+/// the world frame.
 pub fn cost_terms(
-    params: &QpParams,
-    heading: f64,
+    weights: &CostWeights,
     legs: &[usize],
     r: &[Vector3<f64>; LEGS],
     b: &Vector6<f64>,
@@ -242,17 +272,9 @@ pub fn cost_terms(
     p_out: &mut [f64],
     q_out: &mut [f64],
 ) {
-    let yaw = *Rotation3::from_axis_angle(&Vector3::z_axis(), heading).matrix();
-    let in_world = |d: Vector3<f64>| yaw * Matrix3::from_diagonal(&d) * yaw.transpose();
-    let sf = in_world(Vector3::new(params.s[0], params.s[1], params.s[2]));
-    let st = in_world(Vector3::new(params.s[3], params.s[4], params.s[5]));
+    let (sf, st, reg) = (weights.force, weights.moment, weights.regularization);
     let bf = b.fixed_rows::<3>(0).into_owned();
     let bt = b.fixed_rows::<3>(3).into_owned();
-    let reg = Matrix3::from_diagonal(&Vector3::new(
-        params.w[0] + params.g,
-        params.w[1] + params.g,
-        params.w[2] + params.g,
-    ));
     for (cj, &lj) in legs.iter().enumerate() {
         let rj = skew(&r[lj]);
         for (ci, &li) in legs.iter().enumerate().take(cj + 1) {
@@ -273,7 +295,7 @@ pub fn cost_terms(
                 }
             }
         }
-        let qj = -2.0 * (sf * bf + rj.transpose() * st * bt + params.g * x_pre[lj]);
+        let qj = -2.0 * (sf * bf + rj.transpose() * st * bt + weights.smoothing * x_pre[lj]);
         q_out[3 * cj..3 * cj + 3].copy_from_slice(qj.as_slice());
     }
 }
@@ -303,8 +325,8 @@ pub struct ForceQp {
     /// Ground normal the solvers' pyramids are built for (per pattern).
     normals: [Vector3<f64>; 1 << LEGS],
     previous: [Vector3<f64>; LEGS],
-    /// Yaw of the heading frame S is given in, rad.
-    heading: f64,
+    /// The cost's weights for the current heading.
+    weights: CostWeights,
     failures: u64,
 }
 
@@ -347,7 +369,7 @@ impl ForceQp {
             a_buf: [0.0; 72],
             normals: [Vector3::z(); 1 << LEGS],
             previous: [Vector3::zeros(); LEGS],
-            heading: 0.0,
+            weights: CostWeights::new(&params, 0.0),
             failures: 0,
         })
     }
@@ -366,7 +388,7 @@ impl ForceQp {
     /// The heading (yaw, rad) whose frame S is given in; a non-finite one is ignored.
     pub fn set_heading(&mut self, yaw: f64) {
         if yaw.is_finite() {
-            self.heading = yaw;
+            self.weights = CostWeights::new(&self.params, yaw);
         }
     }
 
@@ -419,8 +441,7 @@ impl ForceQp {
         if finite {
             let np = n * (n + 1) / 2;
             cost_terms(
-                &self.params,
-                self.heading,
+                &self.weights,
                 legs,
                 r,
                 b,

@@ -5,7 +5,8 @@
 
 use clarabel::solver::{DefaultSolver, IPSolver, SupportedConeT};
 use controller::qp::{
-    ForceQp, QpParams, QpStatus, constraint_rows, cost_terms, default_settings, tuned_settings,
+    CostWeights, ForceQp, QpParams, QpStatus, constraint_rows, cost_terms, default_settings,
+    tuned_settings,
 };
 use nalgebra::{DMatrix, DVector, Vector3, Vector6};
 
@@ -130,8 +131,7 @@ fn cost_terms_equal_paper_a_cost() {
         let n = 3 * legs.len();
         let (mut p, mut q) = (vec![0.0; n * (n + 1) / 2], vec![0.0; n]);
         cost_terms(
-            &case.params,
-            0.0,
+            &CostWeights::new(&case.params, 0.0),
             &legs,
             &r,
             &case.b,
