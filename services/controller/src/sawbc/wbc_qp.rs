@@ -37,7 +37,9 @@ const MAX_A: usize = 3 * 3 + 3 * 5 + 3 * LEGS * (1 + 3 + FOOT_ROWS);
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct WbcQpParams {
-    /// Weight of the wrench-tracking residual: force rows (x, y, z), then moment rows.
+    /// Weight of the wrench-tracking residual, world frame: force rows (x, y, z), then moment
+    /// rows. Unlike vmc's S (heading frame) it is not turned with the heading; the defaults
+    /// weigh x and y alike, so for them the two frames are the same.
     pub s: [f64; 6],
     /// alpha on the acceleration and on the force part of u.
     pub alpha_acc: f64,
