@@ -229,7 +229,7 @@ fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
 }
 
 /// The cost's weights in the world frame, for one heading: S turned from the heading frame,
-/// and W + G. Built when the heading changes, not every tick.
+/// and W + G. Rebuilt only when the heading changes (a straight walk keeps it).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CostWeights {
     /// S's force block.
@@ -325,7 +325,8 @@ pub struct ForceQp {
     /// Ground normal the solvers' pyramids are built for (per pattern).
     normals: [Vector3<f64>; 1 << LEGS],
     previous: [Vector3<f64>; LEGS],
-    /// The cost's weights for the current heading.
+    /// Yaw of the heading frame S is given in, rad, and the cost's weights for it.
+    heading: f64,
     weights: CostWeights,
     failures: u64,
 }
@@ -369,6 +370,7 @@ impl ForceQp {
             a_buf: [0.0; 72],
             normals: [Vector3::z(); 1 << LEGS],
             previous: [Vector3::zeros(); LEGS],
+            heading: 0.0,
             weights: CostWeights::new(&params, 0.0),
             failures: 0,
         })
@@ -387,7 +389,8 @@ impl ForceQp {
 
     /// The heading (yaw, rad) whose frame S is given in; a non-finite one is ignored.
     pub fn set_heading(&mut self, yaw: f64) {
-        if yaw.is_finite() {
+        if yaw.is_finite() && yaw != self.heading {
+            self.heading = yaw;
             self.weights = CostWeights::new(&self.params, yaw);
         }
     }
