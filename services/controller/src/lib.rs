@@ -18,6 +18,7 @@ pub mod qp;
 pub mod resume;
 pub mod sawbc;
 pub mod stand;
+pub mod stepping;
 pub mod swing;
 pub mod takeover;
 pub mod terrain_adapt;

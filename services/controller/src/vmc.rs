@@ -6,14 +6,13 @@ use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
 use robot_model::{Leg, RobotModel};
 use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, TerrainAssessment};
 
-use crate::diagnostics::{self, LegDiagnostics, TrunkDiagnostics};
+use crate::diagnostics::{self, TrunkDiagnostics};
 use crate::error::ControllerError;
 use crate::gait::Gait;
 use crate::ground::GroundPlane;
 use crate::input::ControlInput;
-use crate::leg_command::{swing_joint_targets, write_leg};
 use crate::qp::{ForceQp, QpOutput, tuned_settings};
-use crate::swing::{SwingProfile, foothold};
+use crate::stepping::{StepTick, Stepping};
 use crate::takeover::{self, Start};
 use crate::terrain_adapt::TerrainAdapt;
 use crate::vmc_params::VmcParams;
@@ -39,15 +38,13 @@ pub struct Vmc {
     mass: f64,
     gait: Gait,
     qp: ForceQp,
-    profile: SwingProfile,
     anchor: Option<Anchor>,
     /// Desired base position (x, y tracked, z from the height) and heading.
     p_des: Vector3<f64>,
     yaw_des: f64,
     /// Ramped velocity command, heading frame.
     v_cmd: [f64; 2],
-    swing_start: [Vector3<f64>; LEGS],
-    foothold: [Vector3<f64>; LEGS],
+    stepping: Stepping,
     /// Height of each foot at its last stance (the ground under it).
     ground_z: [f64; LEGS],
     /// Plane through the last stance points of the feet.
@@ -81,13 +78,11 @@ impl Vmc {
             mass,
             gait,
             qp,
-            profile: SwingProfile::new(),
             anchor: None,
             p_des: Vector3::zeros(),
             yaw_des: 0.0,
             v_cmd: [0.0; 2],
-            swing_start: [Vector3::zeros(); LEGS],
-            foothold: [Vector3::zeros(); LEGS],
+            stepping: Stepping::default(),
             ground_z: [0.0; LEGS],
             ground: GroundPlane::new([Vector3::zeros(); LEGS]),
             adapt: None,
@@ -126,8 +121,7 @@ impl Vmc {
             &self.params.stand_pose,
             self.mass,
         );
-        self.swing_start = start.feet;
-        self.foothold = start.feet;
+        self.stepping.reset(&start.feet);
         for (z, p) in self.ground_z.iter_mut().zip(&start.plane_points) {
             *z = p.z;
         }
@@ -302,78 +296,26 @@ impl Vmc {
         let qp: QpOutput = self.qp.solve_on(&stance, &r, &b, &normal);
         self.previous_foot_force = qp.forces.iter().sum();
 
-        let r_bw = r_wb.transpose();
-        let (t_sw, t_st) = (self.gait.swing_time(), self.gait.stance_time());
-        for leg in Leg::ALL {
-            let i = leg.index();
-            let j0 = leg.first_joint();
-            let jac = self.model.leg_jacobian(&input.q, leg);
-            let q_leg = Vector3::new(input.q[j0], input.q[j0 + 1], input.q[j0 + 2]);
-            let qd_leg = Vector3::new(input.qd[j0], input.qd[j0 + 1], input.qd[j0 + 2]);
-            let (tau, q_des, qd_des, kp, kd);
-            if stance[i] {
-                // The QP force acts on the robot; the foot pushes the ground with its opposite.
-                tau = jac.transpose() * (r_bw * -qp.forces[i]);
-                // A planted foot moves relative to the base opposite to the desired body
-                // motion: damp only deviations from that, not the walking itself.
-                let rel_v = -(r_bw * v_des + (r_bw * w_des).cross(&foot_b[i]));
-                let qd_walk = jac.try_inverse().map_or(Vector3::zeros(), |ji| ji * rel_v);
-                (q_des, qd_des, kp, kd) = (q_leg, qd_walk, 0.0, p.stance_joint_kd);
-                self.swing_start[i] = foot_w[i];
-                self.foothold[i] = foot_w[i];
-            } else {
-                let s = self.gait.swing_progress(i);
-                let remaining = (1.0 - s) * t_sw;
-                // Hip's nominal foot point at touch-down: base carried on at its velocity and
-                // yaw rate for the rest of the swing and half the next stance.
-                let yaw_td = Rotation3::from_axis_angle(
-                    &Vector3::z_axis(),
-                    input.orientation.euler_angles().2 + w_world.z * (remaining + t_st / 2.0),
-                );
-                let nominal = anchor.nominal_foot[i];
-                let hip_td = input.position
-                    + input.velocity * remaining
-                    + yaw_td * Vector3::new(nominal.x, nominal.y, 0.0);
-                let target = foothold(
-                    &hip_td,
-                    &input.velocity,
-                    &v_des,
-                    t_st,
-                    &p.foothold_gain,
-                    self.swing_start[i].z,
-                );
-                // Land on the fitted ground, not at the lift-off height (ramps, steps).
-                let target =
-                    Vector3::new(target.x, target.y, self.ground.height(target.x, target.y));
-                self.foothold[i] = target;
-                let (p_t, v_t) =
-                    self.profile
-                        .point(&self.swing_start[i], &target, p.swing_height, s, t_sw);
-                let v_foot = input.velocity
-                    + r_wb * (input.angular_velocity.cross(&foot_b[i]) + jac * qd_leg);
-                let f = diag(&p.swing_kp) * (p_t - foot_w[i]) + diag(&p.swing_kd) * (v_t - v_foot);
-                tau = jac.transpose() * (r_bw * f);
-                (q_des, qd_des, kp, kd) = swing_joint_targets(
-                    &self.model,
-                    leg,
-                    input,
-                    &r_bw,
-                    &jac,
-                    &q_leg,
-                    (&p_t, &v_t),
-                    (p.swing_joint_kp, p.swing_joint_kd),
-                );
-            }
-            write_leg(&mut command, j0, &tau, &q_des, &qd_des, (kp, kd));
-            let leg_diagnostics = LegDiagnostics {
-                foothold: &self.foothold[i],
-                foot: &foot_w[i],
-                force: &qp.forces[i],
-                phase: self.gait.leg_phase(i),
-                stance: stance[i],
-            };
-            diagnostics::write_leg(&mut diagnostics, i, &leg_diagnostics);
-        }
+        let tick = StepTick {
+            model: &self.model,
+            gait: &self.gait,
+            ground: &self.ground,
+            input,
+            r_wb: &r_wb,
+            foot_b: &foot_b,
+            foot_w: &foot_w,
+            w_world: &w_world,
+            v_des: &v_des,
+            w_des: &w_des,
+            nominal_foot: &anchor.nominal_foot,
+            support: &stance,
+            forces: &qp.forces,
+            scheduled: &stance,
+            gains: p.step_gains(),
+        };
+        let swing_force = |_, e, e_dot| diag(&p.swing_kp) * e + diag(&p.swing_kd) * e_dot;
+        self.stepping
+            .command(&tick, swing_force, &mut command, &mut diagnostics);
         let disturbance = adaptation.map_or(Vector3::zeros(), |a| a.compensation);
         let trunk = TrunkDiagnostics {
             mass: self.mass,

@@ -5,6 +5,7 @@ use serde::Deserialize;
 
 use crate::error::ControllerError;
 use crate::qp::QpParams;
+use crate::stepping::StepGains;
 use crate::terrain_adapt::TerrainAdaptParams;
 
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
@@ -102,6 +103,17 @@ impl Default for VmcParams {
 }
 
 impl VmcParams {
+    /// The legs' gains, as [`crate::stepping`] takes them.
+    pub fn step_gains(&self) -> StepGains {
+        StepGains {
+            foothold_gain: self.foothold_gain,
+            swing_height: self.swing_height,
+            swing_joint_kp: self.swing_joint_kp,
+            swing_joint_kd: self.swing_joint_kd,
+            stance_joint_kd: self.stance_joint_kd,
+        }
+    }
+
     pub fn validate(&self) -> Result<(), ControllerError> {
         self.qp.validate()?;
         self.terrain.validate()?;

@@ -5,6 +5,7 @@
 use serde::Deserialize;
 
 use crate::error::ControllerError;
+use crate::stepping::StepGains;
 
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -113,6 +114,17 @@ impl Default for ZmpParams {
 }
 
 impl ZmpParams {
+    /// The legs' gains, as [`crate::stepping`] takes them.
+    pub fn step_gains(&self) -> StepGains {
+        StepGains {
+            foothold_gain: self.foothold_gain,
+            swing_height: self.swing_height,
+            swing_joint_kp: self.swing_joint_kp,
+            swing_joint_kd: self.swing_joint_kd,
+            stance_joint_kd: self.stance_joint_kd,
+        }
+    }
+
     pub fn validate(&self) -> Result<(), ControllerError> {
         let bad = |field, reason: String| Err(ControllerError::Param { field, reason });
         let all = [

@@ -18,14 +18,13 @@ use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
 use robot_model::{Leg, RobotModel};
 use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, TerrainAssessment};
 
-use crate::diagnostics::{self, LegDiagnostics, TrunkDiagnostics};
+use crate::diagnostics::{self, TrunkDiagnostics};
 use crate::error::ControllerError;
 use crate::gait::{EarlyTouchdown, Gait};
 use crate::ground::GroundPlane;
 use crate::input::ControlInput;
-use crate::leg_command::{swing_joint_targets, write_leg};
 use crate::qp::tuned_settings;
-use crate::swing::{SwingProfile, foothold};
+use crate::stepping::{StepTick, Stepping};
 use crate::takeover::{self, Start};
 use crate::whole_body::{ControlOutput, WholeBody};
 use observer::WrenchObserver;
@@ -55,15 +54,13 @@ pub struct Sawbc {
     gait: Gait,
     early: EarlyTouchdown,
     qp: WbcQp,
-    profile: SwingProfile,
     anchor: Option<Anchor>,
     /// A walking robot's state to take over at the first tick (a swap or a restart).
     take_over: Option<ControllerDiagnostics>,
     p_des: Vector3<f64>,
     yaw_des: f64,
     v_cmd: [f64; 2],
-    swing_start: [Vector3<f64>; LEGS],
-    foothold: [Vector3<f64>; LEGS],
+    stepping: Stepping,
     /// Plane through the last stance position of each foot (the ground under the robot).
     plane: GroundPlane,
     k_com: AdaptiveStiffness<6>,
@@ -152,14 +149,12 @@ impl Sawbc {
             gait,
             early: EarlyTouchdown::default(),
             qp,
-            profile: SwingProfile::new(),
             anchor: None,
             take_over: None,
             p_des: Vector3::zeros(),
             yaw_des: 0.0,
             v_cmd: [0.0; 2],
-            swing_start: [Vector3::zeros(); LEGS],
-            foothold: [Vector3::zeros(); LEGS],
+            stepping: Stepping::default(),
             plane: GroundPlane::new([Vector3::zeros(); LEGS]),
             k_com: AdaptiveStiffness::new(p.kv_min, p.kv_max, p.gamma1, p.b_ext, p.kv_leak),
             k_sw: [k_sw; LEGS],
@@ -245,8 +240,7 @@ impl Sawbc {
             &self.params.stand_pose,
             self.mass,
         );
-        self.swing_start = start.feet;
-        self.foothold = start.feet;
+        self.stepping.reset(&start.feet);
         self.plane = GroundPlane::new(start.plane_points);
         self.p_des = input.position;
         self.yaw_des = start.yaw;
@@ -297,7 +291,6 @@ impl Sawbc {
             };
         }
         let r_wb = input.orientation.to_rotation_matrix().into_inner();
-        let r_bw = r_wb.transpose();
         let mut anchor = self.anchor(t, input, &r_wb);
         let p = self.params;
         let dt = (t - anchor.t_last).clamp(0.0, 0.02);
@@ -422,86 +415,45 @@ impl Sawbc {
             roll_pitch_des: [roll_d, pitch_d],
         };
 
-        let (t_sw, t_st) = (self.gait.swing_time(), self.gait.stance_time());
         let k_sw0 = match self.mode {
             StiffnessMode::FixedHigh => p.k_sw_high,
             _ => p.k_sw_soft,
         };
-        for leg in Leg::ALL {
-            let i = leg.index();
-            let j0 = leg.first_joint();
-            let jac = self.model.leg_jacobian(&input.q, leg);
-            let q_leg = Vector3::new(input.q[j0], input.q[j0 + 1], input.q[j0 + 2]);
-            let qd_leg = Vector3::new(input.qd[j0], input.qd[j0 + 1], input.qd[j0 + 2]);
-            let (tau, q_des, qd_des, kp, kd);
-            if stance[i] {
-                // The QP force acts on the robot; the foot pushes the ground with its opposite.
-                tau = jac.transpose() * (r_bw * -qp.forces[i]);
-                // Damp only deviations from the foot motion the desired trunk motion implies.
-                let rel_v = -(r_bw * v_des + (r_bw * w_des).cross(&foot_b[i]));
-                let qd_walk = jac.try_inverse().map_or(Vector3::zeros(), |ji| ji * rel_v);
-                (q_des, qd_des, kp, kd) = (q_leg, qd_walk, 0.0, p.stance_joint_kd);
-                self.swing_start[i] = foot_w[i];
-                self.foothold[i] = foot_w[i];
-                self.k_sw[i].relax(dt);
-            } else {
-                let s = self.gait.swing_progress(i);
-                let remaining = (1.0 - s) * t_sw;
-                let yaw_td = Rotation3::from_axis_angle(
-                    &Vector3::z_axis(),
-                    input.orientation.euler_angles().2 + w_world.z * (remaining + t_st / 2.0),
-                );
-                let nominal = anchor.nominal_foot[i];
-                let hip_td = input.position
-                    + input.velocity * remaining
-                    + yaw_td * Vector3::new(nominal.x, nominal.y, 0.0);
-                let mut target = foothold(
-                    &hip_td,
-                    &input.velocity,
-                    &v_des,
-                    t_st,
-                    &p.foothold_gain,
-                    0.0,
-                );
-                // Touch down on the support plane (no terrain map).
-                target.z = self.plane.height(target.x, target.y);
-                self.foothold[i] = target;
-                let (p_t, v_t) =
-                    self.profile
-                        .point(&self.swing_start[i], &target, p.swing_height, s, t_sw);
-                let v_foot = input.velocity
-                    + r_wb * (input.angular_velocity.cross(&foot_b[i]) + jac * qd_leg);
-                let e_sw: [f64; 3] = (p_t - foot_w[i]).into();
-                let ed_sw: [f64; 3] = (v_t - v_foot).into();
-                if self.mode == StiffnessMode::Adaptive {
-                    // No force sensing on a swing foot: the external term is 0.
-                    self.k_sw[i].update(&e_sw, &ed_sw, &p.d_sw, &[0.0; 3], dt);
-                }
-                let kv = self.k_sw[i].kv();
-                let f =
-                    Vector3::from_fn(|a, _| (k_sw0[a] + kv[a]) * e_sw[a] + p.d_sw[a] * ed_sw[a]);
-                tau = jac.transpose() * (r_bw * f);
-                (q_des, qd_des, kp, kd) = swing_joint_targets(
-                    &self.model,
-                    leg,
-                    input,
-                    &r_bw,
-                    &jac,
-                    &q_leg,
-                    (&p_t, &v_t),
-                    (p.swing_joint_kp, p.swing_joint_kd),
-                );
+        let adaptive = self.mode == StiffnessMode::Adaptive;
+        for (k_sw, planted) in self.k_sw.iter_mut().zip(stance) {
+            if planted {
+                k_sw.relax(dt);
             }
-            write_leg(&mut command, j0, &tau, &q_des, &qd_des, (kp, kd));
-            let leg_diagnostics = LegDiagnostics {
-                foothold: &self.foothold[i],
-                foot: &foot_w[i],
-                force: &qp.forces[i],
-                phase: self.gait.leg_phase(i),
-                stance: scheduled[i],
-            };
-            diagnostics::write_leg(&mut diagnostics, i, &leg_diagnostics);
         }
+        let tick = StepTick {
+            model: &self.model,
+            gait: &self.gait,
+            ground: &self.plane,
+            input,
+            r_wb: &r_wb,
+            foot_b: &foot_b,
+            foot_w: &foot_w,
+            w_world: &w_world,
+            v_des: &v_des,
+            w_des: &w_des,
+            nominal_foot: &anchor.nominal_foot,
+            support: &stance,
+            forces: &qp.forces,
+            scheduled: &scheduled,
+            gains: p.step_gains(),
+        };
+        let k_sw = &mut self.k_sw;
+        let swing_force = |i: usize, e: Vector3<f64>, e_dot: Vector3<f64>| {
+            let (e, e_dot): ([f64; 3], [f64; 3]) = (e.into(), e_dot.into());
+            if adaptive {
+                // No force sensing on a swing foot: the external term is 0.
+                k_sw[i].update(&e, &e_dot, &p.d_sw, &[0.0; 3], dt);
+            }
+            let kv = k_sw[i].kv();
+            Vector3::from_fn(|a, _| (k_sw0[a] + kv[a]) * e[a] + p.d_sw[a] * e_dot[a])
+        };
+        self.stepping
+            .command(&tick, swing_force, &mut command, &mut diagnostics);
         let trunk = TrunkDiagnostics {
             mass: self.mass,
             velocity: (&v_des, &v_com),

@@ -6,6 +6,7 @@ use serde::Deserialize;
 
 use crate::error::ControllerError;
 use crate::sawbc::wbc_qp::WbcQpParams;
+use crate::stepping::StepGains;
 
 /// How the Cartesian stiffness of the trunk and the swing feet is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -167,6 +168,17 @@ fn positive(v: &[f64]) -> bool {
 }
 
 impl SawbcParams {
+    /// The legs' gains, as [`crate::stepping`] takes them.
+    pub fn step_gains(&self) -> StepGains {
+        StepGains {
+            foothold_gain: self.foothold_gain,
+            swing_height: self.swing_height,
+            swing_joint_kp: self.swing_joint_kp,
+            swing_joint_kd: self.swing_joint_kd,
+            stance_joint_kd: self.stance_joint_kd,
+        }
+    }
+
     pub fn validate(&self) -> Result<(), ControllerError> {
         self.qp.validate()?;
         let all = [

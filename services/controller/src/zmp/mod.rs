@@ -28,13 +28,12 @@ use nalgebra::{Matrix3, Rotation3, Vector2, Vector3};
 use robot_model::{Leg, RobotModel};
 use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, TerrainAssessment};
 
-use crate::diagnostics::{self, LegDiagnostics, TrunkDiagnostics};
+use crate::diagnostics::{self, TrunkDiagnostics};
 use crate::error::ControllerError;
 use crate::gait::{EarlyTouchdown, Gait};
 use crate::ground::GroundPlane;
 use crate::input::ControlInput;
-use crate::leg_command::{swing_joint_targets, write_leg};
-use crate::swing::{SwingProfile, foothold};
+use crate::stepping::{StepTick, Stepping};
 use crate::takeover::{self, Start};
 use crate::whole_body::{ControlOutput, WholeBody};
 use crate::zmp_params::ZmpParams;
@@ -59,7 +58,6 @@ pub struct Zmp {
     params: ZmpParams,
     mass: f64,
     gait: Gait,
-    profile: SwingProfile,
     anchor: Option<Anchor>,
     /// Support plane through the feet's last stance points.
     ground: GroundPlane,
@@ -68,8 +66,7 @@ pub struct Zmp {
     yaw_des: f64,
     /// Ramped velocity command, heading frame.
     v_cmd: [f64; 2],
-    swing_start: [Vector3<f64>; LEGS],
-    foothold: [Vector3<f64>; LEGS],
+    stepping: Stepping,
     last: Option<ZmpDistribution>,
     early: EarlyTouchdown,
     /// A swap's or restart's predecessor, taken over at the first tick.
@@ -93,14 +90,12 @@ impl Zmp {
             model,
             mass,
             gait,
-            profile: SwingProfile::new(),
             anchor: None,
             ground: GroundPlane::new([Vector3::zeros(); LEGS]),
             com_ref: Vector2::zeros(),
             yaw_des: 0.0,
             v_cmd: [0.0; 2],
-            swing_start: [Vector3::zeros(); LEGS],
-            foothold: [Vector3::zeros(); LEGS],
+            stepping: Stepping::default(),
             last: None,
             early: EarlyTouchdown::default(),
             take_over: None,
@@ -143,8 +138,7 @@ impl Zmp {
             &self.params.stand_pose,
             self.mass,
         );
-        self.swing_start = start.feet;
-        self.foothold = start.feet;
+        self.stepping.reset(&start.feet);
         self.ground = GroundPlane::new(start.plane_points);
         let inertia = match self.params.inertia {
             Some(d) => diag(&d),
@@ -312,75 +306,26 @@ impl Zmp {
         self.last = Some(dist);
         let forces_w: [Vector3<f64>; LEGS] = std::array::from_fn(|i| r_s * dist.forces[i]);
 
-        let r_bw = r_wb.transpose();
-        let (t_sw, t_st) = (self.gait.swing_time(), self.gait.stance_time());
-        for leg in Leg::ALL {
-            let i = leg.index();
-            let j0 = leg.first_joint();
-            let jac = self.model.leg_jacobian(&input.q, leg);
-            let q_leg = Vector3::new(input.q[j0], input.q[j0 + 1], input.q[j0 + 2]);
-            let qd_leg = Vector3::new(input.qd[j0], input.qd[j0 + 1], input.qd[j0 + 2]);
-            let (tau, q_des, qd_des, kp, kd);
-            if stance[i] {
-                // The force acts on the robot; the foot pushes the ground with its opposite.
-                tau = jac.transpose() * (r_bw * -forces_w[i]);
-                // Damp only deviations from the foot motion the desired body motion implies.
-                let rel_v = -(r_bw * v_des + (r_bw * w_des).cross(&foot_b[i]));
-                let qd_walk = jac.try_inverse().map_or(Vector3::zeros(), |ji| ji * rel_v);
-                (q_des, qd_des, kp, kd) = (q_leg, qd_walk, 0.0, p.stance_joint_kd);
-                self.swing_start[i] = foot_w[i];
-                self.foothold[i] = foot_w[i];
-            } else {
-                let s = self.gait.swing_progress(i);
-                let remaining = (1.0 - s) * t_sw;
-                let yaw_td = Rotation3::from_axis_angle(
-                    &Vector3::z_axis(),
-                    yaw + w_world.z * (remaining + t_st / 2.0),
-                );
-                let nominal = anchor.nominal_foot[i];
-                let hip_td = input.position
-                    + input.velocity * remaining
-                    + yaw_td * Vector3::new(nominal.x, nominal.y, 0.0);
-                let v_des_w = Vector3::new(v_des_xy.x, v_des_xy.y, 0.0);
-                let mut target = foothold(
-                    &hip_td,
-                    &input.velocity,
-                    &v_des_w,
-                    t_st,
-                    &p.foothold_gain,
-                    0.0,
-                );
-                // Touch down on the support plane (no terrain map: the plane is the guess).
-                target.z = self.ground.height(target.x, target.y);
-                self.foothold[i] = target;
-                let (p_t, v_t) =
-                    self.profile
-                        .point(&self.swing_start[i], &target, p.swing_height, s, t_sw);
-                let v_foot = input.velocity
-                    + r_wb * (input.angular_velocity.cross(&foot_b[i]) + jac * qd_leg);
-                let f = diag(&p.swing_kp) * (p_t - foot_w[i]) + diag(&p.swing_kd) * (v_t - v_foot);
-                tau = jac.transpose() * (r_bw * f);
-                (q_des, qd_des, kp, kd) = swing_joint_targets(
-                    &self.model,
-                    leg,
-                    input,
-                    &r_bw,
-                    &jac,
-                    &q_leg,
-                    (&p_t, &v_t),
-                    (p.swing_joint_kp, p.swing_joint_kd),
-                );
-            }
-            write_leg(&mut command, j0, &tau, &q_des, &qd_des, (kp, kd));
-            let leg_diagnostics = LegDiagnostics {
-                foothold: &self.foothold[i],
-                foot: &foot_w[i],
-                force: &forces_w[i],
-                phase: self.gait.leg_phase(i),
-                stance: scheduled[i],
-            };
-            diagnostics::write_leg(&mut diagnostics, i, &leg_diagnostics);
-        }
+        let tick = StepTick {
+            model: &self.model,
+            gait: &self.gait,
+            ground: &self.ground,
+            input,
+            r_wb: &r_wb,
+            foot_b: &foot_b,
+            foot_w: &foot_w,
+            w_world: &w_world,
+            v_des: &v_des,
+            w_des: &w_des,
+            nominal_foot: &anchor.nominal_foot,
+            support: &stance,
+            forces: &forces_w,
+            scheduled: &scheduled,
+            gains: p.step_gains(),
+        };
+        let swing_force = |_, e, e_dot| diag(&p.swing_kp) * e + diag(&p.swing_kd) * e_dot;
+        self.stepping
+            .command(&tick, swing_force, &mut command, &mut diagnostics);
         let trunk = TrunkDiagnostics {
             mass: self.mass,
             velocity: (&v_des, &input.velocity),
