@@ -21,7 +21,7 @@ use controller::zmp_params::ZmpParams;
 use controller::{ControlInput, Vmc, VmcParams, WholeBody};
 use nalgebra::{Vector3, Vector6};
 use robot_model::RobotModel;
-use sim_plant::{Actuation, InitialState, PhysicsConfig, Plant, PlantWorldConfig};
+use sim_plant::{InitialState, PhysicsConfig, Plant, PlantWorldConfig};
 
 const SAMPLES: usize = 3000;
 
@@ -280,14 +280,7 @@ fn tick_timing(label: &str, robot: &str, controller: &mut dyn WholeBody) {
             qp_ns.push(out.diagnostics.qp_solve_wall_ns);
             max_iterations = max_iterations.max(out.diagnostics.qp_iterations);
         }
-        let c = out.command;
-        let act = Actuation {
-            tau_ff: c.tau_ff,
-            q_des: c.q_des,
-            qd_des: c.qd_des,
-            kp: c.kp,
-            kd: c.kd,
-        };
+        let act = sim_plant::wire::actuation(&out.command);
         plant.advance(Some(&act));
         plant.advance(Some(&act));
     }

@@ -8,7 +8,7 @@ mod common;
 use controller::qp::{ForceQp, QpParams, tuned_settings};
 use controller::{Vmc, VmcParams};
 use nalgebra::{Vector3, Vector6};
-use sim_plant::{Actuation, Scenario};
+use sim_plant::Scenario;
 
 // Counts per thread, so the test harness's own threads do not disturb the count.
 kennel_runtime::count_allocations!();
@@ -58,14 +58,7 @@ fn tick_allocates_only_inside_clarabel_solve() {
             in_tick += n;
             ticks += 1;
         }
-        let c = out.command;
-        let act = Actuation {
-            tau_ff: c.tau_ff,
-            q_des: c.q_des,
-            qd_des: c.qd_des,
-            kp: c.kp,
-            kd: c.kd,
-        };
+        let act = sim_plant::wire::actuation(&out.command);
         plant.advance(Some(&act));
         plant.advance(Some(&act));
     }

@@ -7,7 +7,7 @@ mod common;
 
 use controller::sawbc::{Sawbc, SawbcParams, StiffnessMode};
 use shared_types::TerrainAssessment;
-use sim_plant::{Actuation, Scenario};
+use sim_plant::Scenario;
 
 kennel_runtime::count_allocations!();
 
@@ -45,14 +45,7 @@ fn sawbc_tick_allocates_only_inside_clarabel_solve() {
             in_tick += n;
             ticks += 1;
         }
-        let c = out.command;
-        let act = Actuation {
-            tau_ff: c.tau_ff,
-            q_des: c.q_des,
-            qd_des: c.qd_des,
-            kp: c.kp,
-            kd: c.kd,
-        };
+        let act = sim_plant::wire::actuation(&out.command);
         plant.advance(Some(&act));
         plant.advance(Some(&act));
     }

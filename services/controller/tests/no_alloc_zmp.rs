@@ -6,7 +6,7 @@ mod common;
 
 use controller::zmp::Zmp;
 use controller::zmp_params::ZmpParams;
-use sim_plant::{Actuation, Scenario};
+use sim_plant::Scenario;
 
 // Counts per thread, so the test harness's own threads do not disturb the count.
 kennel_runtime::count_allocations!();
@@ -40,14 +40,7 @@ fn zmp_tick_never_allocates() {
             ticks += 1;
             swing_ticks += u64::from(out.diagnostics.stance.contains(&0));
         }
-        let c = out.command;
-        let act = Actuation {
-            tau_ff: c.tau_ff,
-            q_des: c.q_des,
-            qd_des: c.qd_des,
-            kp: c.kp,
-            kd: c.kd,
-        };
+        let act = sim_plant::wire::actuation(&out.command);
         plant.advance(Some(&act));
         plant.advance(Some(&act));
     }

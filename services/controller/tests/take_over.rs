@@ -37,14 +37,7 @@ fn fresh(kind: Kind) -> Box<dyn WholeBody> {
 }
 
 fn actuation(out: &ControlOutput) -> Actuation {
-    let c = out.command;
-    Actuation {
-        tau_ff: c.tau_ff,
-        q_des: c.q_des,
-        qd_des: c.qd_des,
-        kp: c.kp,
-        kd: c.kd,
-    }
+    sim_plant::wire::actuation(&out.command)
 }
 
 /// Torque a command gives at the current joint state.

@@ -9,7 +9,7 @@ use controller::{ControlInput, Vmc, VmcParams, WholeBody};
 use robot_model::{RobotModel, RobotState};
 use shared_types::{ControllerDiagnostics, Estimate};
 use sim_plant::{
-    Actuation, InitialState, PhysicsConfig, Plant, PlantWorldConfig, Push, PushSchedule, Scenario,
+    InitialState, PhysicsConfig, Plant, PlantWorldConfig, Push, PushSchedule, Scenario,
     TerrainConfig,
 };
 
@@ -182,14 +182,7 @@ pub fn walk_controller(
             });
             let out = controller.tick(plant.time(), &input, terrain.as_ref(), 1);
             diagnostics = out.diagnostics;
-            let c = out.command;
-            actuation = Some(Actuation {
-                tau_ff: c.tau_ff,
-                q_des: c.q_des,
-                qd_des: c.qd_des,
-                kp: c.kp,
-                kd: c.kd,
-            });
+            actuation = Some(sim_plant::wire::actuation(&out.command));
         }
         plant.advance(actuation.as_ref());
         for (i, c) in plant.contacts().iter().enumerate() {
