@@ -2,22 +2,24 @@
 
 use crate::graph::{CONTROLLER_KIND, ESTIMATOR_KIND, ResolvedGraph, ResolvedNode};
 use crate::launch::{self, NodeProcess};
-use crate::motion_request::{self, Request as MotionRequest};
-use crate::request;
 use crate::run_dir::{self, RunDir};
 use crate::summary::{NodeSummary, RunSummary, state_name};
 use anyhow::{Context, Result, anyhow, bail};
-use controller::resume::{ControllerResume, RESUME_PARAM};
-use estimator::{RESUME_PARAM_PATH, ResumeState};
+use controller::resume::ControllerResume;
+use estimator::ResumeState;
 use kennel_runtime::{ClockMode, TopicPublisher, TopicService, TopicSubscriber};
 use shared_types::{
-    ALL_NODES, Control, ControlCommand, ControllerDiagnostics, Estimate, MOTION_VELOCITY,
-    MotionCommand, NodeState, NodeStatus, topics,
+    ALL_NODES, Control, ControlCommand, ControllerDiagnostics, Estimate, MotionCommand, NodeState,
+    NodeStatus, topics,
 };
 use std::collections::HashMap;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
+
+mod operator;
+mod restart;
+mod swap;
 
 /// How long a node gets to exit after its stop command, then after SIGTERM.
 const STOP_GRACE: Duration = Duration::from_secs(3);
@@ -238,243 +240,11 @@ impl Supervisor {
         }
     }
 
-    /// Performs the `kennel swap` requests filed in the run directory. A request that cannot
-    /// be done (lockstep, unknown node) is answered with the reason and the run goes on; a
-    /// swap that fails half-way fails the run, as a node failure would.
-    fn serve_swap_requests(&mut self) -> Result<()> {
-        for path in request::pending(&self.run.path, request::SWAP) {
-            let swap = match crate::swap_request::take(&path) {
-                Ok(swap) => swap,
-                Err(e) => {
-                    request::answer(&path, Err(format!("{e:#}")));
-                    continue;
-                }
-            };
-            let refusal = if self.graph.graph.clock != ClockMode::Realtime {
-                Some("swaps need clock = \"realtime\": in lockstep a new process cannot join a running tick".to_string())
-            } else if !self
-                .processes
-                .iter()
-                .any(|p| p.name() == swap.node && p.node.spec.kind.as_deref() == Some("controller"))
-            {
-                Some(format!("no controller node named '{}'", swap.node))
-            } else {
-                None
-            };
-            if let Some(reason) = refusal {
-                request::answer(&path, Err(reason));
-                continue;
-            }
-            match self.swap(&swap) {
-                Ok(report) => request::answer(&path, Ok(report)),
-                // Refused before the switch-over (e.g. an unknown variant): the old controller
-                // runs on. After it, a failure is a node failure and ends the run.
-                Err(e) => {
-                    request::answer(&path, Err(format!("{e:#}")));
-                    eprintln!("kennel: {e:#}");
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// Sends the `kennel command` requests filed in the run directory to their controller.
-    /// A request that cannot be sent is answered with the reason and the run goes on.
-    fn serve_command_requests(&mut self) -> Result<()> {
-        for path in request::pending(&self.run.path, request::COMMAND) {
-            let outcome = request::take::<MotionRequest>(&path, request::COMMAND)
-                .map_err(|e| format!("{e:#}"))
-                .and_then(|r| self.command(&r));
-            request::answer(&path, outcome);
-        }
-        Ok(())
-    }
-
-    /// Publishes an operator's command to the running process of a controller node.
-    fn command(&mut self, request: &MotionRequest) -> Result<String, String> {
-        if self.graph.graph.clock != ClockMode::Realtime {
-            return Err(
-                "commands need clock = \"realtime\": in lockstep a command from outside \
-                        would land on no defined tick, and the run would no longer be \
-                        reproducible"
-                    .into(),
-            );
-        }
-        let command = request.command().map_err(|e| format!("{e:#}"))?;
-        let Some(i) = self.running_process_of(&request.node) else {
-            return Err(format!("no running node named '{}'", request.node));
-        };
-        let spec = &self.processes[i].node.spec;
-        if spec.kind.as_deref() != Some("controller") {
-            return Err(format!("node '{}' is not a controller", request.node));
-        }
-        if command.fields & MOTION_VELOCITY != 0 && spec.params.contains_key("course") {
-            return Err(format!(
-                "node '{}' follows its params.course, which sets the velocity; only \
-                 --gait-period and --duty-factor apply",
-                request.node
-            ));
-        }
-        let merged = motion_request::merge(self.commanded.get(&request.node), &command);
-        self.commanded.insert(request.node.clone(), merged);
-        let index = self.processes[i].node.index;
-        self.publish_motion(command, index)?;
-        Ok(format!(
-            "kennel: sent to '{}' (node {index}): {}",
-            request.node,
-            motion_request::describe(&command)
-        ))
-    }
-
-    fn publish_motion(&mut self, mut command: MotionCommand, target: u32) -> Result<(), String> {
-        command.target = target;
-        self.motion_tx
-            .publish(command)
-            .map(drop)
-            .map_err(|e| format!("publishing the command: {e}"))
-    }
-
     /// The newest process of a node that has not exited (a node may have been swapped).
     fn running_process_of(&self, node: &str) -> Option<usize> {
         (0..self.processes.len())
             .rev()
             .find(|&i| self.processes[i].name() == node && self.processes[i].exit.is_none())
-    }
-
-    /// A live controller swap: a new process of the node with the new variant takes over the
-    /// running one's state, runs in shadow, becomes the plant's command source at a tick
-    /// boundary (Activate), and the old process is stopped. Every step is on the control topic,
-    /// so the recording has it.
-    fn swap(&mut self, swap: &crate::graph::Swap) -> Result<String> {
-        let began = kennel_runtime::monotonic_ns();
-        // The running process of that node: its newest (a node may have been swapped before).
-        let Some(old) = self.running_process_of(&swap.node) else {
-            bail!("swap of '{}': the node is not running", swap.node);
-        };
-        let old_instance = self.processes[old]
-            .node
-            .spec
-            .params
-            .get("instance")
-            .and_then(toml::Value::as_integer)
-            .unwrap_or(1) as u64;
-        let new_instance = old_instance + 1;
-        let mut node = self.processes[old].node.clone();
-        node.index = self.processes.len() as u32;
-        let params = &mut node.spec.params;
-        params.insert("variant".into(), toml::Value::String(swap.to.clone()));
-        // A variant that would not start is refused before anything is launched.
-        crate::node_check::check_controller(params)
-            .map_err(|e| anyhow!("swap of '{}' to \"{}\": {e}", swap.node, swap.to))?;
-        params.insert("instance".into(), toml::Value::Integer(new_instance as i64));
-        params.insert(
-            "takeover_from".into(),
-            toml::Value::Integer(old_instance as i64),
-        );
-        let process = launch::spawn(&self.graph, &node, &self.run.id, &self.run.path)?;
-        self.processes.push(process);
-        self.statuses.push(None);
-        self.restarts.push(0);
-        let new = self.processes.len() - 1;
-        if let Err(e) = self.start_swapped_in(new) {
-            // The old controller still drives the robot: drop the new process, keep the run.
-            let mut failed = self.processes.pop().expect("just pushed");
-            if failed.poll_exit().is_none() {
-                let _ = failed.child.kill();
-                let _ = failed.child.wait();
-            }
-            self.statuses.pop();
-            self.restarts.pop();
-            kennel_runtime::remove_run_resources(&self.run.id);
-            return Err(e.context(format!("swap of '{}' to {}", swap.node, swap.to)));
-        }
-        let started = kennel_runtime::monotonic_ns();
-        let shadow_end = Instant::now() + Duration::from_secs_f64(swap.shadow_s);
-        while Instant::now() < shadow_end {
-            self.drain_statuses()?;
-            self.check_exits("during a swap's shadow")?;
-            self.status_rx.wait(WATCH_POLL)?;
-        }
-        // Every node with an instance-selected input switches at its next tick boundary.
-        self.send_argument(ControlCommand::Activate, ALL_NODES, new_instance)?;
-        let activated = kennel_runtime::monotonic_ns();
-        let old_index = self.processes[old].node.index;
-        self.send(ControlCommand::Stop, old_index)?;
-        if !self.wait_exit(old, STOP_GRACE) {
-            bail!("swap of '{}': the old controller did not stop", swap.node);
-        }
-        let report = format!(
-            "kennel: swap '{}' -> {} (instance {new_instance}): launched and started in {:.1} ms, \
-             shadow {:.0} ms, active at {activated} ns (CLOCK_MONOTONIC), old instance {old_instance} stopped",
-            swap.node,
-            swap.to,
-            (started - began) as f64 * 1e-6,
-            (activated - started) as f64 * 1e-6,
-        );
-        eprintln!("{report}");
-        Ok(report)
-    }
-
-    /// Brings a swapped-in controller up to running (it takes over once it steps).
-    fn start_swapped_in(&mut self, i: usize) -> Result<()> {
-        self.wait_node_ready(i)?;
-        kennel_runtime::restrict_run_files(&self.run.id)?;
-        let index = self.processes[i].node.index;
-        self.connect(index)?;
-        self.send(ControlCommand::Start, index)?;
-        // A replacement walks what the operator last asked of the node, not its parameters.
-        if let Some(command) = self.commanded.get(self.processes[i].name()).copied() {
-            self.publish_motion(command, index)
-                .map_err(|e| anyhow!(e))?;
-        }
-        Ok(())
-    }
-
-    /// Restarts every dead node whose policy allows it; the others are left to `check_exits`.
-    fn restart_dead_nodes(&mut self) -> Result<()> {
-        for i in 0..self.processes.len() {
-            let Some(exit) = self.processes[i].poll_exit() else {
-                continue;
-            };
-            let Some(policy) = self.processes[i].node.spec.restart else {
-                continue;
-            };
-            // A controller retired by a swap stopped on purpose.
-            let stopped = self.statuses[i].is_some_and(|s| s.state == NodeState::Stopped as u32);
-            if stopped && exit.success() {
-                continue;
-            }
-            let detected_ns = kennel_runtime::monotonic_ns();
-            let name = self.processes[i].name().to_string();
-            if self.restarts[i] >= policy.limit {
-                bail!(
-                    "node '{name}' died ({exit}) after {} restarts (restart.limit = {})",
-                    self.restarts[i],
-                    policy.limit
-                );
-            }
-            self.restarts[i] += 1;
-            eprintln!(
-                "kennel: node '{name}' died ({exit}); detected at {detected_ns} ns (CLOCK_MONOTONIC); restarting ({}/{})",
-                self.restarts[i], policy.limit
-            );
-            // The dead process's ports still count against the services' limits: remove them.
-            kennel_runtime::remove_run_resources(&self.run.id);
-            std::thread::sleep(Duration::from_secs_f64(policy.backoff_s));
-            let mut node = self.processes[i].node.clone();
-            self.keep_last_states()?;
-            self.hand_over_last_state(&mut node)?;
-            self.statuses[i] = None;
-            self.processes[i] = launch::spawn(&self.graph, &node, &self.run.id, &self.run.path)?;
-            self.wait_node_ready(i)?;
-            self.connect(node.index)?;
-            self.send(ControlCommand::Start, node.index)?;
-            eprintln!(
-                "kennel: node '{name}' restarted and running {:.1} ms after its death was detected",
-                (kennel_runtime::monotonic_ns() - detected_ns) as f64 * 1e-6
-            );
-        }
-        Ok(())
     }
 
     /// Has the target node(s) connect their ports and waits until they report it: only then
@@ -538,66 +308,6 @@ impl Supervisor {
             s.and_then(|s| NodeState::from_wire(s.state))
                 .is_some_and(|state| states.contains(&state))
         })
-    }
-
-    /// Reads the estimates and diagnostics that arrived and keeps the newest of each that a
-    /// successor could resume from.
-    fn keep_last_states(&mut self) -> Result<()> {
-        if let Some(rx) = &self.estimate_rx {
-            while let Some(e) = rx.try_receive()? {
-                if let Some(state) = ResumeState::from_estimate(&e, e.header.sim_time_ns) {
-                    self.last_estimate = Some(state);
-                }
-            }
-        }
-        if let Some(rx) = &self.diagnostics_rx {
-            while let Some(d) = rx.try_receive()? {
-                if let Some(state) = ControllerResume::from_diagnostics(&d, d.header.sim_time_ns) {
-                    self.last_diagnostics = Some(state);
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// Gives a node about to be restarted its predecessor's last state: an estimator the last
-    /// estimate, a controller its last walking diagnostics (if they are its own instance's).
-    fn hand_over_last_state(&self, node: &mut ResolvedNode) -> Result<()> {
-        let name = node.spec.name.clone();
-        let params = &mut node.spec.params;
-        match node.spec.kind.as_deref() {
-            Some(ESTIMATOR_KIND) => {
-                if let Some(state) = self.last_estimate {
-                    let value = toml::Value::try_from(state).context("the last estimate")?;
-                    set_param(params, &RESUME_PARAM_PATH, value)
-                        .with_context(|| format!("node '{name}': params"))?;
-                    eprintln!(
-                        "kennel: node '{name}' resumes from its last estimate (t = {:.3} s)",
-                        state.sim_time_ns as f64 * 1e-9
-                    );
-                }
-            }
-            Some(CONTROLLER_KIND) => {
-                let instance = params
-                    .get("instance")
-                    .and_then(toml::Value::as_integer)
-                    .map_or(1, |i| i as u64);
-                if let Some(state) = self
-                    .last_diagnostics
-                    .filter(|d| d.controller_instance == instance)
-                {
-                    let value = toml::Value::try_from(state).context("the last diagnostics")?;
-                    set_param(params, &[RESUME_PARAM], value)
-                        .with_context(|| format!("node '{name}': params"))?;
-                    eprintln!(
-                        "kennel: node '{name}' takes over its last gait (t = {:.3} s)",
-                        state.sim_time_ns as f64 * 1e-9
-                    );
-                }
-            }
-            _ => {}
-        }
-        Ok(())
     }
 
     fn drain_statuses(&mut self) -> Result<()> {
@@ -822,58 +532,4 @@ pub fn run_graph<T, R>(
     let out = result?;
     clean?;
     Ok(out)
-}
-
-/// Writes `value` into `params` at `path` (nested tables), keeping what the graph set around it.
-fn set_param(params: &mut toml::Table, path: &[&str], value: toml::Value) -> Result<()> {
-    let (leaf, tables) = path
-        .split_last()
-        .ok_or_else(|| anyhow!("empty param path"))?;
-    let mut table = params;
-    for key in tables {
-        table = table
-            .entry(key.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-            .as_table_mut()
-            .ok_or_else(|| anyhow!("`{key}` is not a table"))?;
-    }
-    table.insert(leaf.to_string(), value);
-    Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_resume_state_joins_the_estimators_own_init_params() {
-        let mut params: toml::Table =
-            toml::from_str("robot = \"a1\"\n[filter.init]\nlevel_ground = true\n").expect("toml");
-        let state = ResumeState {
-            sim_time_ns: 7_250_000_000,
-            position: [2.3, 0.05, 0.3],
-            velocity: [0.4, 0.0, 0.0],
-            orientation: [1.0, 0.0, 0.0, 0.0],
-            angular_velocity: [0.0; 3],
-            accel_bias: [0.05, -0.04, 0.08],
-            gyro_bias: [0.0; 3],
-            covariance_diagonal: [1e-4; 15],
-        };
-        let value = || toml::Value::try_from(state).expect("as TOML");
-        set_param(&mut params, &RESUME_PARAM_PATH, value()).expect("set");
-        let init = &params["filter"]["init"];
-        assert_eq!(init["level_ground"].as_bool(), Some(true));
-        // What the restarted estimator reads back.
-        let back: estimator::InitConfig = init.clone().try_into().expect("init config");
-        assert_eq!(back.resume, Some(state));
-        assert!(back.level_ground);
-
-        let mut empty = toml::Table::new();
-        set_param(&mut empty, &RESUME_PARAM_PATH, value()).expect("set");
-        assert!(empty["filter"]["init"]["resume"].is_table());
-
-        let mut wrong: toml::Table = toml::from_str("filter = 3\n").expect("toml");
-        let e = set_param(&mut wrong, &RESUME_PARAM_PATH, value()).expect_err("no table");
-        assert!(e.to_string().contains("`filter` is not a table"), "{e}");
-    }
 }

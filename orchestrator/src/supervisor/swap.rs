@@ -1,0 +1,140 @@
+//! Live controller swaps: the `kennel swap` requests and the graph's `[[swap]]` entries.
+
+use anyhow::{Result, anyhow, bail};
+use kennel_runtime::ClockMode;
+use shared_types::{ALL_NODES, ControlCommand};
+use std::time::{Duration, Instant};
+
+use super::{STOP_GRACE, Supervisor, WATCH_POLL};
+use crate::{launch, request};
+
+impl Supervisor {
+    /// Performs the `kennel swap` requests filed in the run directory. A request that cannot
+    /// be done (lockstep, unknown node) is answered with the reason and the run goes on; a
+    /// swap that fails half-way fails the run, as a node failure would.
+    pub(super) fn serve_swap_requests(&mut self) -> Result<()> {
+        for path in request::pending(&self.run.path, request::SWAP) {
+            let swap = match crate::swap_request::take(&path) {
+                Ok(swap) => swap,
+                Err(e) => {
+                    request::answer(&path, Err(format!("{e:#}")));
+                    continue;
+                }
+            };
+            let refusal = if self.graph.graph.clock != ClockMode::Realtime {
+                Some("swaps need clock = \"realtime\": in lockstep a new process cannot join a running tick".to_string())
+            } else if !self
+                .processes
+                .iter()
+                .any(|p| p.name() == swap.node && p.node.spec.kind.as_deref() == Some("controller"))
+            {
+                Some(format!("no controller node named '{}'", swap.node))
+            } else {
+                None
+            };
+            if let Some(reason) = refusal {
+                request::answer(&path, Err(reason));
+                continue;
+            }
+            match self.swap(&swap) {
+                Ok(report) => request::answer(&path, Ok(report)),
+                // Refused before the switch-over (e.g. an unknown variant): the old controller
+                // runs on. After it, a failure is a node failure and ends the run.
+                Err(e) => {
+                    request::answer(&path, Err(format!("{e:#}")));
+                    eprintln!("kennel: {e:#}");
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// A live controller swap: a new process of the node with the new variant takes over the
+    /// running one's state, runs in shadow, becomes the plant's command source at a tick
+    /// boundary (Activate), and the old process is stopped. Every step is on the control topic,
+    /// so the recording has it.
+    pub(super) fn swap(&mut self, swap: &crate::graph::Swap) -> Result<String> {
+        let began = kennel_runtime::monotonic_ns();
+        // The running process of that node: its newest (a node may have been swapped before).
+        let Some(old) = self.running_process_of(&swap.node) else {
+            bail!("swap of '{}': the node is not running", swap.node);
+        };
+        let old_instance = self.processes[old]
+            .node
+            .spec
+            .params
+            .get("instance")
+            .and_then(toml::Value::as_integer)
+            .unwrap_or(1) as u64;
+        let new_instance = old_instance + 1;
+        let mut node = self.processes[old].node.clone();
+        node.index = self.processes.len() as u32;
+        let params = &mut node.spec.params;
+        params.insert("variant".into(), toml::Value::String(swap.to.clone()));
+        // A variant that would not start is refused before anything is launched.
+        crate::node_check::check_controller(params)
+            .map_err(|e| anyhow!("swap of '{}' to \"{}\": {e}", swap.node, swap.to))?;
+        params.insert("instance".into(), toml::Value::Integer(new_instance as i64));
+        params.insert(
+            "takeover_from".into(),
+            toml::Value::Integer(old_instance as i64),
+        );
+        let process = launch::spawn(&self.graph, &node, &self.run.id, &self.run.path)?;
+        self.processes.push(process);
+        self.statuses.push(None);
+        self.restarts.push(0);
+        let new = self.processes.len() - 1;
+        if let Err(e) = self.start_swapped_in(new) {
+            // The old controller still drives the robot: drop the new process, keep the run.
+            let mut failed = self.processes.pop().expect("just pushed");
+            if failed.poll_exit().is_none() {
+                let _ = failed.child.kill();
+                let _ = failed.child.wait();
+            }
+            self.statuses.pop();
+            self.restarts.pop();
+            kennel_runtime::remove_run_resources(&self.run.id);
+            return Err(e.context(format!("swap of '{}' to {}", swap.node, swap.to)));
+        }
+        let started = kennel_runtime::monotonic_ns();
+        let shadow_end = Instant::now() + Duration::from_secs_f64(swap.shadow_s);
+        while Instant::now() < shadow_end {
+            self.drain_statuses()?;
+            self.check_exits("during a swap's shadow")?;
+            self.status_rx.wait(WATCH_POLL)?;
+        }
+        // Every node with an instance-selected input switches at its next tick boundary.
+        self.send_argument(ControlCommand::Activate, ALL_NODES, new_instance)?;
+        let activated = kennel_runtime::monotonic_ns();
+        let old_index = self.processes[old].node.index;
+        self.send(ControlCommand::Stop, old_index)?;
+        if !self.wait_exit(old, STOP_GRACE) {
+            bail!("swap of '{}': the old controller did not stop", swap.node);
+        }
+        let report = format!(
+            "kennel: swap '{}' -> {} (instance {new_instance}): launched and started in {:.1} ms, \
+             shadow {:.0} ms, active at {activated} ns (CLOCK_MONOTONIC), old instance {old_instance} stopped",
+            swap.node,
+            swap.to,
+            (started - began) as f64 * 1e-6,
+            (activated - started) as f64 * 1e-6,
+        );
+        eprintln!("{report}");
+        Ok(report)
+    }
+
+    /// Brings a swapped-in controller up to running (it takes over once it steps).
+    fn start_swapped_in(&mut self, i: usize) -> Result<()> {
+        self.wait_node_ready(i)?;
+        kennel_runtime::restrict_run_files(&self.run.id)?;
+        let index = self.processes[i].node.index;
+        self.connect(index)?;
+        self.send(ControlCommand::Start, index)?;
+        // A replacement walks what the operator last asked of the node, not its parameters.
+        if let Some(command) = self.commanded.get(self.processes[i].name()).copied() {
+            self.publish_motion(command, index)
+                .map_err(|e| anyhow!(e))?;
+        }
+        Ok(())
+    }
+}
