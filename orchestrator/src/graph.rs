@@ -179,12 +179,25 @@ pub struct ResolvedGraph {
     pub graph: Graph,
     pub tick_rate_hz: f64,
     pub nodes: Vec<ResolvedNode>,
+    /// Every topic the graph's nodes publish (and the orchestrator feeds); `None` if an
+    /// external `command` node's are unknown.
+    pub producers: Option<Vec<&'static str>>,
 }
 
 impl ResolvedGraph {
     /// Plant ticks of the run (0: unbounded).
     pub fn ticks(&self) -> u64 {
         (self.graph.duration_s * self.tick_rate_hz).round() as u64
+    }
+
+    /// Why a controller of this graph that reads `reads` (a live swap's new variant) could not
+    /// run as configured: the first topic it needs that no node publishes, with what to add.
+    /// `None`: every one has a producer, or the graph has an external node (unknown topics).
+    pub fn unpublished_input(&self, who: &str, reads: &[&'static str]) -> Option<String> {
+        let producers = self.producers.as_ref()?;
+        let clock = self.graph.clock;
+        let topic = needed(reads, clock).find(|t| !producers.contains(t))?;
+        Some(unpublished_message(who, topic, clock))
     }
 }
 
@@ -225,7 +238,7 @@ pub fn revalidate_fed(
     source: &str,
     text: &str,
     graph: Graph,
-    fed: &[&str],
+    fed: &[&'static str],
 ) -> Result<ResolvedGraph, GraphError> {
     validate(graph, source, text, fed)
 }
@@ -266,7 +279,7 @@ fn validate(
     mut graph: Graph,
     source: &str,
     text: &str,
-    fed: &[&str],
+    fed: &[&'static str],
 ) -> Result<ResolvedGraph, GraphError> {
     let err = |message: String| GraphError {
         file: source.to_string(),
@@ -471,8 +484,9 @@ fn validate(
             is_recorder: node.kind.as_deref() == Some(RECORDER_KIND),
         });
     }
-    if graph.clock == ClockMode::Lockstep {
-        check_producers(&graph, &node_topics, fed).map_err(err)?;
+    let producers = producers(&node_topics, fed);
+    if let Some(producers) = &producers {
+        check_producers(&graph, &node_topics, producers).map_err(err)?;
     }
     Ok(ResolvedGraph {
         source: source.to_string(),
@@ -480,42 +494,80 @@ fn validate(
         graph,
         tick_rate_hz,
         nodes,
+        producers,
     })
 }
 
-/// Lockstep: every topic a built-in node waits for must have a producer in the graph, or the
-/// run would stall at its first tick. A graph with an external command node is not checked:
-/// what such a process publishes is not known before it runs.
+/// Every topic a node of the graph publishes, and those the orchestrator feeds; `None` when
+/// the graph has an external `command` node, whose topics are not known before it runs.
+fn producers(
+    topics: &[Option<crate::node_check::NodeTopics>],
+    fed: &[&'static str],
+) -> Option<Vec<&'static str>> {
+    let mut all = fed.to_vec();
+    for t in topics {
+        all.extend(&t.as_ref()?.publishes);
+    }
+    Some(all)
+}
+
+/// The topics of `reads` a node cannot do its job without in a run on `clock`. In lockstep
+/// that is every one (the node waits for each at every tick, so a missing one stalls the
+/// run). A realtime node waits for nothing, but without its inputs it still is not what the
+/// graph says (`terrain-vmc` without assessments is `vmc`, a controller without an estimate
+/// never walks), except the plant's command: a realtime plant holds its safe damping until
+/// one comes, so a graph of a plant alone is a run of its own.
+fn needed<'a>(
+    reads: &'a [&'static str],
+    clock: ClockMode,
+) -> impl Iterator<Item = &'static str> + 'a {
+    reads.iter().copied().filter(move |topic| {
+        clock == ClockMode::Lockstep || *topic != shared_types::topics::JOINT_COMMAND.name
+    })
+}
+
+/// Every topic a built-in node needs ([`needed`]) must have a producer: in lockstep the run
+/// would stall at its first tick, in realtime the node would run as something else than its
+/// kind or variant says. The same for each variant a controller's `[[swap]]` makes it.
 fn check_producers(
     graph: &Graph,
     topics: &[Option<crate::node_check::NodeTopics>],
-    fed: &[&str],
+    producers: &[&str],
 ) -> Result<(), String> {
-    let Some(known) = topics
-        .iter()
-        .map(Option::as_ref)
-        .collect::<Option<Vec<_>>>()
-    else {
-        return Ok(());
-    };
-    for (i, (node, t)) in graph.nodes.iter().zip(&known).enumerate() {
-        for topic in &t.waits_for {
-            if fed.contains(topic) || known.iter().any(|other| other.publishes.contains(topic)) {
-                continue;
+    let clock = graph.clock;
+    for (i, (node, t)) in graph.nodes.iter().zip(topics).enumerate() {
+        let Some(t) = t else { continue };
+        let variant = match node.params.get("variant").and_then(|v| v.as_str()) {
+            Some(variant) => format!(", variant = \"{variant}\""),
+            None => String::new(),
+        };
+        let at = format!("node[{i}] (name = \"{}\"{variant})", node.name);
+        if let Some(topic) = needed(&t.waits_for, clock).find(|t| !producers.contains(t)) {
+            return Err(unpublished_message(&at, topic, clock));
+        }
+        for (at_s, to, reads) in &t.swaps {
+            if let Some(topic) = needed(reads, clock).find(|t| !producers.contains(t)) {
+                let at = format!("{at}: its swap at {at_s} s to \"{to}\"");
+                return Err(unpublished_message(&at, topic, clock));
             }
-            let what = match node.params.get("variant").and_then(|v| v.as_str()) {
-                Some(variant) => format!(", variant = \"{variant}\""),
-                None => String::new(),
-            };
-            return Err(format!(
-                "node[{i}] (name = \"{}\"{what}) waits for topic '{topic}' at every tick in \
-                 lockstep, and no node of the graph publishes it: {}",
-                node.name,
-                producer_hint(topic)
-            ));
         }
     }
     Ok(())
+}
+
+/// `who` needs `topic` and no node publishes it: why that matters on `clock`, and what to add.
+fn unpublished_message(who: &str, topic: &str, clock: ClockMode) -> String {
+    let why = match clock {
+        ClockMode::Lockstep => format!("waits for topic '{topic}' at every tick in lockstep"),
+        ClockMode::Realtime => format!(
+            "reads topic '{topic}' at every step (in realtime it would run without it, not as \
+             configured)"
+        ),
+    };
+    format!(
+        "{who} {why}, and no node of the graph publishes it: {}",
+        producer_hint(topic)
+    )
 }
 
 /// What to add to a graph for `topic`.

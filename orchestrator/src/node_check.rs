@@ -15,6 +15,8 @@ use crate::graph::{
 pub struct NodeTopics {
     pub publishes: Vec<&'static str>,
     pub waits_for: Vec<&'static str>,
+    /// A controller's graph swaps: what each variant it becomes reads (`(at_s, to, topics)`).
+    pub swaps: Vec<(f64, String, Vec<&'static str>)>,
 }
 
 /// Builds a node of `kind` from `params` as it would start in a run of ticks of `tick_dt` s
@@ -30,6 +32,7 @@ pub fn check(
     let fixed = |publishes: &[&'static str], waits_for: &[&'static str]| NodeTopics {
         publishes: publishes.to_vec(),
         waits_for: waits_for.to_vec(),
+        swaps: Vec::new(),
     };
     match kind {
         PLANT_KIND => {
@@ -64,15 +67,18 @@ pub fn check(
         }
         CONTROLLER_KIND => {
             let built = check_controller(params)?;
+            let mut swapped_topics = Vec::new();
             for swap in swaps {
                 let mut swapped = params.clone();
                 swapped.insert("variant".into(), toml::Value::String(swap.to.clone()));
-                check_controller(&swapped)
+                let built = check_controller(&swapped)
                     .map_err(|e| format!("its swap at {} s to \"{}\": {e}", swap.at_s, swap.to))?;
+                swapped_topics.push((swap.at_s, swap.to.clone(), built.waits_for()));
             }
             Ok(NodeTopics {
                 publishes: built.publishes().to_vec(),
                 waits_for: built.waits_for(),
+                swaps: swapped_topics,
             })
         }
         RECORDER_KIND => {

@@ -41,7 +41,9 @@ fn a_running_controller_takes_a_new_gait_and_velocity_and_keeps_them_across_a_sw
         "a1",
         "",
         "vmc",
-        "[node.params.vmc]\nvelocity = [0.4, 0.0]\n",
+        // The terrain evaluator, for the terrain-vmc swapped in below.
+        "[node.params.vmc]\nvelocity = [0.4, 0.0]\n\
+         [[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n",
     )
     .replace("clock = \"lockstep\"", "clock = \"realtime\"");
     let path = scratch.write("g.toml", &graph);
@@ -120,13 +122,13 @@ fn a_running_controller_takes_a_new_gait_and_velocity_and_keeps_them_across_a_sw
     // The commanded velocity, ramped: half the momentum of 0.4 m/s.
     let ratio = mean(&d, 1, after, forward) / mean(&d, 1, before, forward);
     assert!((ratio - 0.5).abs() < 0.05, "momentum ratio {ratio}");
-    // terrain-vmc shortens the commanded period by its complexity (small on flat ground) and
-    // keeps the commanded velocity.
+    // terrain-vmc shortens the commanded period by its complexity (small on flat ground, but
+    // not 0: it reads the terrain evaluator's assessments) and keeps the commanded velocity.
     let end = at(d.last().expect("diagnostics"));
     let swapped = (end - 2.0, end);
     let swapped_period = mean(&d, 2, swapped, period);
     assert!(
-        (0.28..0.35 + 1e-9).contains(&swapped_period),
+        (0.28..0.35 - 1e-6).contains(&swapped_period),
         "{swapped_period}"
     );
     let swapped_ratio = mean(&d, 2, swapped, forward) / mean(&d, 1, before, forward);

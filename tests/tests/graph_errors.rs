@@ -250,11 +250,11 @@ fn graph_without_a_clock() {
     assert!(text(&out).contains("no clock"), "{}", text(&out));
 }
 
-/// A built-in node that would wait for a topic no node publishes is refused by `kennel check`
-/// (and so before any run launches), naming the node, the topic and the kind to add, instead
-/// of stalling at the first tick.
+/// A built-in node that needs a topic no node publishes is refused by `kennel check` (and so
+/// before any run launches), naming the node, the topic and the kind to add, instead of
+/// stalling at the first tick (lockstep) or running as something else (realtime).
 #[test]
-fn kennel_check_refuses_a_lockstep_input_without_a_producer() {
+fn kennel_check_refuses_an_input_without_a_producer() {
     let node = |name: &str, kind: &str, params: &str| {
         format!("[[node]]\nname = \"{name}\"\nkind = \"{kind}\"\nrate_hz = 100.0\n{params}")
     };
@@ -320,13 +320,51 @@ fn kennel_check_refuses_a_lockstep_input_without_a_producer() {
                 "{tag}: lacks {needle:?}:\n{message}"
             );
         }
-        // The same graph in realtime runs without the topic (a controller waits for nothing).
+        // In realtime nothing would stall, but the node would run as something else than the
+        // graph says, so it is refused too; only the plant may run without a command (it
+        // holds its safe damping until one comes).
         let realtime = scratch.write(
             "rt.toml",
             &format!("{}{body}", HEADER.replace("lockstep", "realtime")),
         );
         let out = kennel(&["check", realtime.to_str().expect("utf-8 path")]);
-        assert!(out.status.success(), "{tag} in realtime: {}", text(&out));
+        let message = text(&out);
+        if tag == "no-controller" {
+            assert!(out.status.success(), "{tag} in realtime: {message}");
+            continue;
+        }
+        assert!(
+            !out.status.success(),
+            "{tag} in realtime: accepted:\n{message}"
+        );
+        for needle in needles
+            .iter()
+            .chain(&["rt.toml", "in realtime it would run without it"])
+        {
+            assert!(
+                message.contains(needle),
+                "{tag} in realtime: lacks {needle:?}:\n{message}"
+            );
+        }
+    }
+    // A graph swap to a variant whose input nobody publishes is refused the same way, naming
+    // the swap (the graph's own variant has all it reads).
+    let scratch = Scratch::new("swap-to-terrain-vmc");
+    let body = format!(
+        "{}{plant}{estimator}{}[[swap]]\nnode = \"ctl\"\nto = \"terrain-vmc\"\nat_s = 1.0\n",
+        HEADER.replace("lockstep", "realtime"),
+        controller("vmc")
+    );
+    let path = scratch.write("graph.toml", &body);
+    let out = kennel(&["check", path.to_str().expect("utf-8 path")]);
+    let message = text(&out);
+    assert!(!out.status.success(), "accepted:\n{message}");
+    for needle in [
+        "node[2] (name = \"ctl\", variant = \"vmc\"): its swap at 1 s to \"terrain-vmc\"",
+        "'terrain'",
+        "kind \"terrain\"",
+    ] {
+        assert!(message.contains(needle), "lacks {needle:?}:\n{message}");
     }
 }
 

@@ -200,17 +200,30 @@ fn a_swap_in_a_lockstep_graph_is_refused_naming_the_field() {
 }
 
 /// `kennel swap` on a running graph: a good request is done and answered with its report; a
-/// request for a variant that does not exist is refused with the controller's own error, and
-/// the run goes on with the old controller.
+/// request for a variant that does not exist is refused with the controller's own error, one
+/// for a variant whose input no node publishes (terrain-vmc in a graph without a terrain
+/// evaluator) with the topic and the kind to add, and the run goes on with the old controller.
 #[test]
 fn kennel_swap_acts_on_a_running_graph_and_a_bad_request_leaves_it_running() {
     let _cpu = exclusive_cpu();
     let scratch = Scratch::new("swap-cli");
     let run_id = format!("swapcli-{}", std::process::id());
-    let path = scratch.write(
-        "g.toml",
-        &graph(0).replace("duration_s = 3", "duration_s = 8"),
+    // No terrain evaluator, and no external node (what one publishes is not known, so a
+    // graph with one is not checked for producers): only built-in nodes. The robot's
+    // survival across swaps is ten_live_swaps' to show, with the monitor.
+    let graph = graph(0).replace("duration_s = 3", "duration_s = 8");
+    let graph = graph
+        .split("[[node]]\nname = \"monitor\"")
+        .next()
+        .expect("the graph");
+    let without_terrain = graph.replace(
+        "[[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n",
+        "",
     );
+    assert!(
+        !without_terrain.contains("kind = \"terrain\"") && !without_terrain.contains("command")
+    );
+    let path = scratch.write("g.toml", &without_terrain);
     let summary_path = scratch.0.join("summary.json");
     let run = spawn_kennel(&[
         "run",
@@ -221,7 +234,7 @@ fn kennel_swap_acts_on_a_running_graph_and_a_bad_request_leaves_it_running() {
         summary_path.to_str().expect("utf-8"),
     ]);
     std::thread::sleep(Duration::from_secs(3));
-    let good = kennel(&[
+    let unfed = kennel(&[
         "swap",
         "controller",
         "--to",
@@ -229,6 +242,7 @@ fn kennel_swap_acts_on_a_running_graph_and_a_bad_request_leaves_it_running() {
         "--run-id",
         &run_id,
     ]);
+    let good = kennel(&["swap", "controller", "--to", "zmp", "--run-id", &run_id]);
     let bad = kennel(&[
         "swap",
         "controller",
@@ -250,11 +264,14 @@ fn kennel_swap_acts_on_a_running_graph_and_a_bad_request_leaves_it_running() {
     assert!(out.status.success(), "{log}");
     assert!(good.status.success(), "{}", text(&good));
     assert!(text(&good).contains("(instance 2)"), "{}", text(&good));
+    assert!(!unfed.status.success(), "{}", text(&unfed));
+    for needle in ["terrain-vmc", "'terrain'", "kind \"terrain\""] {
+        assert!(text(&unfed).contains(needle), "{}", text(&unfed));
+    }
     assert!(!bad.status.success());
     assert!(text(&bad).contains("no-such-variant"), "{}", text(&bad));
     assert!(!missing.status.success());
     assert!(text(&missing).contains("no-such-run"), "{}", text(&missing));
-    assert!(monitor_value(&log, "max_roll") < 0.6 && monitor_value(&log, "max_pitch") < 0.6);
     // The refused variant was checked before a process was launched for it: no controller
     // process started with it and died of its params.
     assert!(!log.contains("invalid parameters"), "{log}");

@@ -72,8 +72,13 @@ impl Supervisor {
         let params = &mut node.spec.params;
         params.insert("variant".into(), toml::Value::String(swap.to.clone()));
         // A variant that would not start is refused before anything is launched.
-        crate::node_check::check_controller(params)
+        let built = crate::node_check::check_controller(params)
             .map_err(|e| anyhow!("swap of '{}' to \"{}\": {e}", swap.node, swap.to))?;
+        // So is one that would run as something else (terrain-vmc without a terrain node).
+        let who = format!("swap of '{}' to \"{}\": the variant", swap.node, swap.to);
+        if let Some(reason) = self.graph.unpublished_input(&who, &built.waits_for()) {
+            bail!(reason);
+        }
         params.insert("instance".into(), toml::Value::Integer(new_instance as i64));
         params.insert(
             "takeover_from".into(),
