@@ -100,7 +100,7 @@ pub fn check_controller(params: &toml::Table) -> Result<controller::node_params:
 }
 
 /// The params as the node parses them (`kennel_runtime::NodeConfig::params`).
-fn parse<P: DeserializeOwned>(params: &toml::Table) -> Result<P, String> {
+pub(crate) fn parse<P: DeserializeOwned>(params: &toml::Table) -> Result<P, String> {
     P::deserialize(params.clone()).map_err(|e| {
         let message: Vec<String> = e.to_string().lines().map(str::to_string).collect();
         format!("params: {}", message.join(" "))

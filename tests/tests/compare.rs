@@ -35,7 +35,7 @@ fn two_variants_walk_the_same_run_and_the_report_repeats_to_the_bit() {
     assert_eq!(names, ["vmc", "zmp"]);
     for r in results {
         assert!(r["fell_at_s"].is_null(), "{r}");
-        // 3 s of the default trot at 0.5 m/s, its first second standing up.
+        // 3 s of the default trot at 0.4 m/s, its first second standing up.
         let x = r["final_x_m"].as_f64().expect("final_x_m");
         assert!(x > 0.2, "{r}");
         for key in ["std_roll_deg", "std_pitch_deg", "std_yaw_deg"] {
@@ -310,4 +310,79 @@ fn push_spread_moves_each_seed_s_push_by_its_phase_of_the_cycle() {
         log.contains("--push-spread 0.4: the plant has no [[node.params.pushes]]"),
         "{log}"
     );
+}
+
+/// Each variant reads its own table of `[node.params]`, so `kennel compare` writes the graph's
+/// own variant's walk into every compared variant's table: zmp walks the vmc table's 0.55 m/s,
+/// not its own default (0.4 m/s). A table that asks for another walk is refused before any
+/// run, and `--velocity` commands every variant alike.
+#[test]
+fn every_variant_walks_the_command_of_the_graph_s_own_variant() {
+    let scratch = Scratch::new("compare-walk");
+    let graph = include_str!("../../graphs/default.toml").replace(
+        "variant = \"vmc\"\n",
+        "variant = \"vmc\"\n[node.params.vmc]\nvelocity = [0.55, 0.0]\n",
+    );
+    assert!(
+        graph.contains("0.55"),
+        "the default graph's controller block moved"
+    );
+    let path = scratch.write("walk.toml", &graph);
+    let out = scratch.0.join("runs");
+    let run = |graph: &std::path::Path, extra: &[&str]| {
+        let mut args = vec![
+            "compare",
+            graph.to_str().expect("utf-8"),
+            "--variants",
+            "vmc,zmp",
+            "--duration",
+            "5",
+            "--from",
+            "3",
+            "--out",
+            out.to_str().expect("utf-8"),
+            "--json",
+        ];
+        args.extend(extra);
+        kennel(&args)
+    };
+    let speeds = |out: &std::process::Output| -> (serde_json::Value, Vec<f64>) {
+        assert!(out.status.success(), "{}", text(out));
+        let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+        let speeds = report["results"]
+            .as_array()
+            .expect("results")
+            .iter()
+            .map(|r| r["speed_m_s"].as_f64().expect("speed_m_s"))
+            .collect();
+        (report["commanded"].clone(), speeds)
+    };
+
+    let (commanded, speed) = speeds(&run(&path, &[]));
+    assert_eq!(commanded["velocity"], serde_json::json!([0.55, 0.0]));
+    for v in &speed {
+        assert!(
+            (v - 0.55).abs() < 0.06,
+            "{speed:?}: zmp walks the graph's 0.55 m/s too"
+        );
+    }
+
+    let (commanded, speed) = speeds(&run(&path, &["--velocity", "0.3,0"]));
+    assert_eq!(commanded["velocity"], serde_json::json!([0.3, 0.0]));
+    for v in &speed {
+        assert!((v - 0.3).abs() < 0.04, "{speed:?}");
+    }
+
+    let conflicting = scratch.write(
+        "conflict.toml",
+        &format!("{graph}[node.params.zmp]\nvelocity = [0.2, 0.0]\n"),
+    );
+    std::fs::remove_dir_all(&out).expect("clean the runs");
+    let refused = run(&conflicting, &[]);
+    let log = text(&refused);
+    assert!(!refused.status.success(), "{log}");
+    for needle in ["conflict.toml", "[node.params.zmp] velocity", "--velocity"] {
+        assert!(log.contains(needle), "lacks {needle:?}: {log}");
+    }
+    assert!(!out.exists(), "a recording folder was made");
 }

@@ -7,11 +7,13 @@
 mod judge;
 mod over_seeds;
 mod tables;
+mod walk;
 
 use crate::graph::{self, ResolvedGraph};
 use crate::reproduce::experiment::Experiment;
 use crate::reproduce::recovery::push_phase_offset_s;
 use anyhow::{Result, bail};
+use controller::node_params::WalkCommand;
 use judge::{VariantResult, judge};
 use over_seeds::{VariantSpread, over_seeds};
 use serde::Serialize;
@@ -40,6 +42,11 @@ pub struct CompareArgs {
     /// A push's recovery depends on the gait phase it meets more than on the noise.
     #[arg(long, value_name = "CYCLE_S")]
     push_spread: Option<f64>,
+    /// Body velocity forward,left (heading frame, m/s) commanded to every variant. Without it
+    /// every variant walks what the graph's own variant is commanded (its table's velocity and
+    /// yaw rate); a compared variant's table that sets another one is refused.
+    #[arg(long, value_name = "VX,VY", value_parser = crate::parse_pair, allow_hyphen_values = true)]
+    velocity: Option<[f64; 2]>,
     /// Judge from this simulated time on, s (the stand-up excluded).
     #[arg(long, default_value_t = 2.0)]
     from: f64,
@@ -57,6 +64,8 @@ struct Report {
     seed: u64,
     duration_s: f64,
     from_s: f64,
+    /// The walk every variant was commanded (none: a course, or standing).
+    commanded: Option<WalkCommand>,
     results: Vec<VariantResult>,
 }
 
@@ -67,6 +76,7 @@ struct SeedsReport {
     seeds: Vec<u64>,
     duration_s: f64,
     from_s: f64,
+    commanded: Option<WalkCommand>,
     per_seed: Vec<Report>,
     over_seeds: Vec<VariantSpread>,
 }
@@ -74,10 +84,12 @@ struct SeedsReport {
 pub fn run(args: CompareArgs) -> Result<()> {
     let resolved = graph::load(args.graph.as_deref())?;
     let (seeds, duration_s) = checked_args(&args, &resolved)?;
+    let commanded = walk::shared_walk(&resolved, &args.node, args.velocity)?;
     // Every run's graph is checked before any runs, so a misspelled variant costs nothing.
     let mut experiments = Vec::new();
     for &seed in &seeds {
-        experiments.push((seed, variant_graphs(&args, &resolved, seed, duration_s)?));
+        let graphs = variant_graphs(&args, &resolved, commanded.as_ref(), seed, duration_s)?;
+        experiments.push((seed, graphs));
     }
     let several = seeds.len() > 1;
     let mut reports = Vec::new();
@@ -92,6 +104,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
             seed: *seed,
             duration_s,
             from_s: args.from,
+            commanded,
             results: run_variants(&args, graphs, &dir)?,
         });
     }
@@ -115,6 +128,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
         seeds,
         duration_s,
         from_s: args.from,
+        commanded,
         per_seed: reports,
         over_seeds,
     };
@@ -178,6 +192,7 @@ fn checked_args(args: &CompareArgs, resolved: &ResolvedGraph) -> Result<(Vec<u64
 fn variant_graphs(
     args: &CompareArgs,
     resolved: &ResolvedGraph,
+    commanded: Option<&WalkCommand>,
     seed: u64,
     duration_s: f64,
 ) -> Result<Vec<Experiment>> {
@@ -189,6 +204,11 @@ fn variant_graphs(
         e.set("duration_s", duration_s);
         e.set("seed", seed as i64);
         e.set_param(&args.node, &["variant"], variant.as_str())?;
+        if let Some(walk) = commanded {
+            let forced = args.velocity.is_some();
+            walk::command_walk(&mut e, &args.node, variant, walk, forced)
+                .map_err(|err| anyhow::anyhow!("{}: {err}", resolved.source))?;
+        }
         if let Some(cycle_s) = args.push_spread {
             spread_pushes(&mut e, resolved, seed, cycle_s)?;
         }

@@ -3,12 +3,17 @@
 use super::{Report, SeedsReport};
 use crate::reproduce::recovery::{self, PushRecovery};
 use crate::reproduce::seeds::SeedSpread;
+use controller::node_params::WalkCommand;
 
 /// One seed's comparison.
 pub fn table(report: &Report) -> String {
     let mut out = format!(
-        "{} in lockstep, seed {}, {} s, judged from {} s (angles: true minus commanded, deg)\n",
-        report.graph, report.seed, report.duration_s, report.from_s
+        "{} in lockstep, seed {}, {} s, {}, judged from {} s (angles: true minus commanded, deg)\n",
+        report.graph,
+        report.seed,
+        report.duration_s,
+        commanded(report.commanded.as_ref()),
+        report.from_s
     );
     out.push_str(&format!(
         "{:<14} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>6} {:>6} {:>8}\n",
@@ -104,4 +109,15 @@ fn plus_minus(s: &SeedSpread, decimals: usize) -> String {
         return "–".to_string();
     }
     format!("{:.decimals$} ± {:.decimals$}", s.mean, s.ci95)
+}
+
+/// The walk every variant was commanded, for a table's title.
+fn commanded(walk: Option<&WalkCommand>) -> String {
+    match walk {
+        Some(w) => format!(
+            "every variant commanded {}, {} m/s and {} rad/s",
+            w.velocity[0], w.velocity[1], w.yaw_rate
+        ),
+        None => "each variant's own walk (a course, or standing)".to_string(),
+    }
 }

@@ -4,7 +4,7 @@
 
 use crate::whole_body::WholeBody;
 use robot_model::RobotParamError;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use shared_types::topics;
 use thiserror::Error;
 
@@ -76,10 +76,33 @@ pub enum Built {
     Sawbc(Box<Sawbc>),
 }
 
+/// What a walking variant is told to walk, from its table: body velocity (forward, left) in the
+/// heading frame, m/s, and yaw rate, rad/s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WalkCommand {
+    pub velocity: [f64; 2],
+    pub yaw_rate: f64,
+}
+
 impl NodeParams {
+    /// The walk the variant is commanded by its table (`None` for `stand`, which does not
+    /// walk); a `course`, when given, sets the velocity instead while the node runs.
+    pub fn walk_command(&self) -> Option<WalkCommand> {
+        let (velocity, yaw_rate) = match self.variant {
+            Variant::Stand => return None,
+            Variant::Vmc | Variant::TerrainVmc => (self.vmc.velocity, self.vmc.yaw_rate),
+            Variant::Zmp => (self.zmp.velocity, self.zmp.yaw_rate),
+            Variant::Sawbc | Variant::Hp | Variant::Sp => {
+                (self.sawbc.velocity, self.sawbc.yaw_rate)
+            }
+        };
+        Some(WalkCommand { velocity, yaw_rate })
+    }
+
     /// Builds the variant and its course follower, exactly as the node starts them.
     pub fn build(&self) -> Result<(Built, Option<CourseFollower>), NodeParamsError> {
         let invalid = |table| move |source| NodeParamsError::Invalid { table, source };
+        let table = self.variant.params_table();
         let course = self
             .course
             .clone()
@@ -90,15 +113,15 @@ impl NodeParams {
             Variant::Stand => Built::Stand(Stand::new(self.stand.clone())),
             Variant::Vmc => Built::Vmc(Box::new(
                 Vmc::new(robot_model::load_robot_param(&self.robot)?, self.vmc)
-                    .map_err(invalid("vmc"))?,
+                    .map_err(invalid(table))?,
             )),
             Variant::TerrainVmc => Built::Vmc(Box::new(
                 Vmc::terrain_aware(robot_model::load_robot_param(&self.robot)?, self.vmc)
-                    .map_err(invalid("vmc"))?,
+                    .map_err(invalid(table))?,
             )),
             Variant::Zmp => Built::Zmp(Box::new(
                 Zmp::new(robot_model::load_robot_param(&self.robot)?, self.zmp)
-                    .map_err(invalid("zmp"))?,
+                    .map_err(invalid(table))?,
             )),
             Variant::Sawbc | Variant::Hp | Variant::Sp => {
                 let mode = match self.variant {
@@ -108,7 +131,7 @@ impl NodeParams {
                 };
                 let model = robot_model::load_robot_param(&self.robot)?;
                 Built::Sawbc(Box::new(
-                    Sawbc::new(model, self.sawbc, mode).map_err(invalid("sawbc"))?,
+                    Sawbc::new(model, self.sawbc, mode).map_err(invalid(table))?,
                 ))
             }
         };

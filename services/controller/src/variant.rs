@@ -23,3 +23,15 @@ pub enum Variant {
     /// Paper B's baseline: the same controller with fixed soft stiffness.
     Sp,
 }
+
+impl Variant {
+    /// The table of `[node.params]` the variant reads its parameters from.
+    pub fn params_table(self) -> &'static str {
+        match self {
+            Variant::Stand => "stand",
+            Variant::Vmc | Variant::TerrainVmc => "vmc",
+            Variant::Zmp => "zmp",
+            Variant::Sawbc | Variant::Hp | Variant::Sp => "sawbc",
+        }
+    }
+}
