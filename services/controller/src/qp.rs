@@ -12,13 +12,12 @@ use std::iter::zip;
 use std::time::Instant;
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSettings, DefaultSettingsBuilder, DefaultSolver, SupportedConeT};
 use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
 use serde::Deserialize;
 use shared_types::LEGS;
 
+use crate::clarabel_qp::{indices, legs_of, solve_accepted, updatable_solver};
 use crate::error::ControllerError;
 
 /// Weights and limits of the QP (defaults: unitree_guide's A1 BalanceCtrl, see the docs).
@@ -139,19 +138,6 @@ pub fn default_settings() -> DefaultSettings<f64> {
         .unwrap_or_default()
 }
 
-/// The stance legs of `mask` (bit `leg` set = stance), in leg order.
-fn legs_of(mask: usize) -> ([usize; LEGS], usize) {
-    let mut legs = [0; LEGS];
-    let mut n = 0;
-    for leg in 0..LEGS {
-        if mask & (1 << leg) != 0 {
-            legs[n] = leg;
-            n += 1;
-        }
-    }
-    (legs, n)
-}
-
 /// Upper triangle of a dense n x n matrix, column by column (clarabel's CSC for P).
 fn dense_upper_csc(n: usize) -> CscMatrix<f64> {
     let mut colptr = Vec::with_capacity(n + 1);
@@ -224,10 +210,6 @@ pub fn pyramid_rows(
     (CscMatrix::new(6 * k, 3 * k, colptr, rowval, nzval), b)
 }
 
-fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
-    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
-}
-
 /// The cost's weights in the world frame, for one heading: S turned from the heading frame,
 /// and W + G. Rebuilt only when the heading changes (a straight walk keeps it).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -276,9 +258,9 @@ pub fn cost_terms(
     let bf = b.fixed_rows::<3>(0).into_owned();
     let bt = b.fixed_rows::<3>(3).into_owned();
     for (cj, &lj) in legs.iter().enumerate() {
-        let rj = skew(&r[lj]);
+        let rj = r[lj].cross_matrix();
         for (ci, &li) in legs.iter().enumerate().take(cj + 1) {
-            let ri = skew(&r[li]);
+            let ri = r[li].cross_matrix();
             let mut block = sf + ri.transpose() * st * rj;
             if ci == cj {
                 block += reg;
@@ -300,16 +282,8 @@ pub fn cost_terms(
     }
 }
 
-/// 0, 1, 2, ...: the positions of P's and q's entries for a full update.
-const INDEX: [usize; 78] = {
-    let mut idx = [0; 78];
-    let mut i = 0;
-    while i < 78 {
-        idx[i] = i;
-        i += 1;
-    }
-    idx
-};
+/// The positions of P's, q's and A's entries for a full update.
+const INDEX: [usize; 78] = indices();
 
 /// Change of the ground normal (unit vector, ~rad) that rewrites a pattern's pyramid.
 const NORMAL_UPDATE: f64 = 2e-3;
@@ -347,19 +321,7 @@ impl ForceQp {
             let q = vec![0.0; n];
             let (a, b) = constraint_rows(k, params.mu, params.f_min, params.f_max);
             let cones = [SupportedConeT::NonnegativeConeT(6 * k)];
-            let solver =
-                DefaultSolver::new(&p, &q, &a, &b, &cones, settings.clone()).map_err(|e| {
-                    ControllerError::QpSetup {
-                        mask,
-                        reason: e.to_string(),
-                    }
-                })?;
-            if !solver.is_data_update_allowed() {
-                return Err(ControllerError::QpSetup {
-                    mask,
-                    reason: "settings do not allow data updates".into(),
-                });
-            }
+            let solver = updatable_solver(mask, (&p, &q), (&a, &b), &cones, settings)?;
             solvers.push(Some(solver));
         }
         Ok(Self {
@@ -479,14 +441,9 @@ impl ForceQp {
                     .update_q(&zip(INDEX[..n].iter(), self.q_buf[..n].iter()))
                     .is_ok();
             if updated {
-                solver.solve();
-                let sol = &solver.solution;
-                out.iterations = sol.iterations;
-                solved = matches!(
-                    sol.status,
-                    SolverStatus::Solved | SolverStatus::AlmostSolved
-                ) && sol.x.iter().all(|v| v.is_finite());
+                (out.iterations, solved) = solve_accepted(solver);
                 if solved {
+                    let sol = &solver.solution;
                     for (i, &leg) in legs.iter().enumerate() {
                         out.forces[leg] =
                             Vector3::new(sol.x[3 * i], sol.x[3 * i + 1], sol.x[3 * i + 2]);

@@ -14,11 +14,12 @@ use std::iter::zip;
 use std::time::Instant;
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{DefaultSettings, DefaultSolver, SupportedConeT};
 use nalgebra::{Matrix3, Vector3, Vector6};
 use serde::Deserialize;
 use shared_types::LEGS;
 
+use crate::clarabel_qp::{indices, legs_of, solve_accepted, updatable_solver};
 use crate::error::ControllerError;
 use crate::qp::QpStatus;
 
@@ -153,23 +154,6 @@ pub struct WbcOutput {
     pub solve_time_ns: u64,
 }
 
-/// The stance legs of `mask` (bit `leg` set = stance), in leg order.
-pub fn legs_of(mask: usize) -> ([usize; LEGS], usize) {
-    let mut legs = [0; LEGS];
-    let mut n = 0;
-    for leg in 0..LEGS {
-        if mask & (1 << leg) != 0 {
-            legs[n] = leg;
-            n += 1;
-        }
-    }
-    (legs, n)
-}
-
-pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
-    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
-}
-
 /// Visits every structural entry of the constraint matrix, column by column with rows
 /// ascending (clarabel's CSC order), as `(column, row, value)`. The same walk builds the
 /// pattern at setup and fills the values each tick, so both always agree.
@@ -195,7 +179,7 @@ pub fn constraint_entries(
     let t2 = n.cross(&t1);
     let mu = params.mu;
     for (i, &leg) in legs.iter().enumerate() {
-        let rx = skew(&prob.r[leg]);
+        let rx = prob.r[leg].cross_matrix();
         let jw = &prob.jacobian_world[leg];
         let base = EQ_ROWS + ACC_ROWS + FOOT_ROWS * i;
         let faces = [t1 - mu * n, -t1 - mu * n, t2 - mu * n, -t2 - mu * n, -n, n];
@@ -263,9 +247,9 @@ pub fn cost_terms(
     let tt = prob.target.fixed_rows::<3>(3).into_owned();
     let wf = params.alpha_force + params.beta_force;
     for (cj, &lj) in legs.iter().enumerate() {
-        let rj = skew(&prob.r[lj]);
+        let rj = prob.r[lj].cross_matrix();
         for (ci, &li) in legs.iter().enumerate().take(cj + 1) {
-            let ri = skew(&prob.r[li]);
+            let ri = prob.r[li].cross_matrix();
             let mut block = sf + ri.transpose() * st * rj;
             if ci == cj {
                 block += Matrix3::identity() * wf;
@@ -287,15 +271,7 @@ pub fn cost_terms(
 }
 
 /// 0, 1, 2, ...: positions of the entries for a full data update.
-const INDEX: [usize; MAX_A] = {
-    let mut idx = [0; MAX_A];
-    let mut i = 0;
-    while i < MAX_A {
-        idx[i] = i;
-        i += 1;
-    }
-    idx
-};
+const INDEX: [usize; MAX_A] = indices();
 
 /// The preallocated QP of every stance pattern and the previous solution.
 pub struct WbcQp {
@@ -382,19 +358,7 @@ impl WbcQp {
             }
             let a = CscMatrix::new(m, n, colptr, rowval, nzval);
             let b = constraint_rhs(&params, mass, k);
-            let solver =
-                DefaultSolver::new(&p, &q, &a, &b, &cones(k), settings.clone()).map_err(|e| {
-                    ControllerError::QpSetup {
-                        mask,
-                        reason: e.to_string(),
-                    }
-                })?;
-            if !solver.is_data_update_allowed() {
-                return Err(ControllerError::QpSetup {
-                    mask,
-                    reason: "settings do not allow data updates".into(),
-                });
-            }
+            let solver = updatable_solver(mask, (&p, &q), (&a, &b), &cones(k), settings)?;
             solvers.push(Some(solver));
         }
         Ok(Self {
@@ -481,14 +445,9 @@ impl WbcQp {
                     .update_A(&zip(INDEX[..na].iter(), self.a_buf[..na].iter()))
                     .is_ok();
             if updated {
-                solver.solve();
-                let sol = &solver.solution;
-                out.iterations = sol.iterations;
-                solved = matches!(
-                    sol.status,
-                    SolverStatus::Solved | SolverStatus::AlmostSolved
-                ) && sol.x.iter().all(|v| v.is_finite());
+                (out.iterations, solved) = solve_accepted(solver);
                 if solved {
+                    let sol = &solver.solution;
                     out.acc = Vector6::from_column_slice(&sol.x[..6]);
                     for (i, &leg) in legs.iter().enumerate() {
                         out.forces[leg] =
