@@ -47,6 +47,18 @@ fn two_variants_walk_the_same_run_and_the_report_repeats_to_the_bit() {
     }
     // The two controllers differ, so their figures do.
     assert_ne!(results[0]["std_roll_deg"], results[1]["std_roll_deg"]);
+    // One plot of both variants' orientation errors beside the recordings.
+    let plot = report["plot"].as_str().expect("plot");
+    let svg = std::fs::read_to_string(plot).expect("the plot is written");
+    // The legend's labels, each a text element's line of its own.
+    for label in [
+        "\nvmc\n",
+        "\nzmp\n",
+        "roll: true minus commanded",
+        "yaw: true minus commanded",
+    ] {
+        assert!(svg.contains(label), "{plot} lacks {label:?}");
+    }
     // The default graph has no push, so no recovery.
     assert!(results.iter().all(|r| r["push"].is_null()), "{report}");
 

@@ -34,15 +34,14 @@ pub struct VariantResult {
     pub recording: String,
 }
 
-/// `variant`'s run recorded at `path`, from `from_s` on.
-pub fn judge(variant: &str, path: &Path, from_s: f64) -> Result<VariantResult> {
-    let data = RunData::read(path)?;
+/// `variant`'s run `data`, recorded at `path`, from `from_s` on.
+pub fn judge(variant: &str, data: &RunData, path: &Path, from_s: f64) -> Result<VariantResult> {
     let fall = data.fall_check();
     let rows: Vec<_> = data.rows().into_iter().filter(|r| r.t >= from_s).collect();
     let (Some(first), Some(last)) = (rows.first(), rows.last()) else {
         bail!("{}: no controller tick after {from_s} s", path.display());
     };
-    let push = recovery::first_push_start(&data).map(|at| recovery::measure(&rows, at));
+    let push = recovery::first_push_start(data).map(|at| recovery::measure(&rows, at));
     let mut spread = [Spread::default(); 3];
     let (mut max_roll, mut max_pitch) = (0.0_f64, 0.0_f64);
     for r in &rows {

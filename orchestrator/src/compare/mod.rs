@@ -6,12 +6,14 @@
 
 mod judge;
 mod over_seeds;
+mod plot;
 mod tables;
 mod walk;
 
 use crate::graph::{self, ResolvedGraph};
 use crate::reproduce::experiment::Experiment;
 use crate::reproduce::recovery::push_phase_offset_s;
+use crate::reproduce::series::RunData;
 use anyhow::{Result, bail};
 use controller::node_params::WalkCommand;
 use judge::{VariantResult, judge};
@@ -67,6 +69,8 @@ struct Report {
     /// The walk every variant was commanded (none: a course, or standing).
     commanded: Option<WalkCommand>,
     results: Vec<VariantResult>,
+    /// Each variant's roll, pitch and yaw error over time (SVG).
+    plot: String,
 }
 
 /// Several seeds: each seed's report, and each variant's figures over the seeds.
@@ -99,13 +103,15 @@ pub fn run(args: CompareArgs) -> Result<()> {
         } else {
             args.out.clone()
         };
+        let (results, plot) = run_variants(&args, graphs, &dir)?;
         reports.push(Report {
             graph: resolved.source.clone(),
             seed: *seed,
             duration_s,
             from_s: args.from,
             commanded,
-            results: run_variants(&args, graphs, &dir)?,
+            results,
+            plot,
         });
     }
     if !several {
@@ -258,12 +264,26 @@ fn run_variants(
     args: &CompareArgs,
     graphs: &[Experiment],
     dir: &Path,
-) -> Result<Vec<VariantResult>> {
+) -> Result<(Vec<VariantResult>, String)> {
     std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("creating {}: {e}", dir.display()))?;
     let recordings = crate::reproduce::run_all(graphs, dir)?;
-    args.variants
+    let runs = recordings
+        .iter()
+        .map(|path| RunData::read(path))
+        .collect::<Result<Vec<_>>>()?;
+    let results = args
+        .variants
         .iter()
         .zip(&recordings)
-        .map(|(variant, path)| judge(variant, path, args.from))
-        .collect()
+        .zip(&runs)
+        .map(|((variant, path), data)| judge(variant, data, path, args.from))
+        .collect::<Result<Vec<_>>>()?;
+    let named: Vec<(&str, &RunData)> = args
+        .variants
+        .iter()
+        .map(String::as_str)
+        .zip(&runs)
+        .collect();
+    let plot = plot::write(dir, &named, args.from)?;
+    Ok((results, plot.display().to_string()))
 }

@@ -68,6 +68,7 @@ pub fn table(report: &Report) -> String {
     for r in &report.results {
         out.push_str(&format!("recording {}: {}\n", r.variant, r.recording));
     }
+    out.push_str(&format!("plot (roll, pitch, yaw error): {}\n", report.plot));
     out
 }
 

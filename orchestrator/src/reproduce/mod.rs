@@ -6,7 +6,7 @@ mod doc;
 pub(crate) mod experiment;
 mod paper_a;
 mod paper_b;
-mod plots;
+pub(crate) mod plots;
 pub(crate) mod recovery;
 pub(crate) mod seeds;
 pub(crate) mod series;
