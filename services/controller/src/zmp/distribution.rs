@@ -218,3 +218,220 @@ pub fn distribute(
     out.zmp = p;
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::support::cross2;
+    use super::*;
+
+    const LIMITS: ZmpLimits = ZmpLimits {
+        mu: 0.5,
+        margin: 0.02,
+        f_max: 150.0,
+    };
+
+    /// A1-like stance feet in plane coordinates (FR, FL, RR, RL).
+    fn feet() -> [Vector2<f64>; LEGS] {
+        [(0.18, -0.13), (0.18, 0.13), (-0.18, -0.13), (-0.18, 0.13)]
+            .map(|(x, y)| Vector2::new(x, y))
+    }
+
+    fn cop(d: &ZmpDistribution) -> Vector2<f64> {
+        let total: f64 = d.forces.iter().map(|f| f.z).sum();
+        d.feet
+            .iter()
+            .zip(&d.forces)
+            .map(|(p, f)| p * f.z)
+            .sum::<Vector2<f64>>()
+            / total
+    }
+
+    /// Moment of the forces about `com` (feet on the plane, z = 0).
+    fn moment(d: &ZmpDistribution, com: &Vector3<f64>) -> Vector3<f64> {
+        d.feet
+            .iter()
+            .zip(&d.forces)
+            .map(|(p, f)| (Vector3::new(p.x, p.y, 0.0) - com).cross(f))
+            .sum()
+    }
+
+    fn check_friction(d: &ZmpDistribution, mu: f64) {
+        for (i, f) in d.forces.iter().enumerate() {
+            assert!(f.z >= 0.0, "leg {i} pulls: {f:?}");
+            assert!(
+                f.x.abs() <= mu * f.z + 1e-9 && f.y.abs() <= mu * f.z + 1e-9,
+                "{f:?}"
+            );
+            if !d.stance[i] {
+                assert_eq!(*f, Vector3::zeros(), "swing leg {i} carries force");
+            }
+        }
+    }
+
+    #[test]
+    fn trot_segment_cop_is_the_zmp_and_the_moment_is_kept() {
+        let stance = [true, false, false, true];
+        let f = feet();
+        // COM over a point of the FR-RL diagonal: the force and a pitch/roll moment call for
+        // a ZMP on the line, so nothing is clamped and the full wrench is realised.
+        let on_line = f[0] * 0.3 + f[3] * 0.7;
+        let com = Vector3::new(on_line.x + 0.01, on_line.y + 0.01 * 0.13 / 0.18, 0.28);
+        let force = Vector3::new(3.0, -1.0, 120.0);
+        let d0 = distribute(&f, &stance, &com, &force, &Vector3::zeros(), &LIMITS);
+        // Pick the moment that moves the ZMP exactly onto the diagonal point `on_line`.
+        let c = com.xy();
+        let want = on_line - (c - (force.xy() * com.z) / force.z);
+        let tau = Vector3::new(want.y * force.z, -want.x * force.z, 0.5);
+        let d = distribute(&f, &stance, &com, &force, &tau, &LIMITS);
+        assert!(
+            (d.zmp_desired - on_line).norm() < 1e-9,
+            "{:?}",
+            d.zmp_desired
+        );
+        assert!((d.zmp - on_line).norm() < 1e-9);
+        assert!((cop(&d) - d.zmp).norm() < 1e-9);
+        let total: Vector3<f64> = d.forces.iter().sum();
+        assert!((total - force).norm() < 1e-9, "{total:?}");
+        assert!(
+            (moment(&d, &com) - tau).norm() < 1e-9,
+            "{:?}",
+            moment(&d, &com)
+        );
+        check_friction(&d, LIMITS.mu);
+        // Without the moment the ZMP is off the line: projected onto it.
+        assert!((d0.zmp - d0.zmp_desired).norm() > 1e-3);
+        assert!((cop(&d0) - d0.zmp).norm() < 1e-9);
+        let dir = (f[3] - f[0]).normalize();
+        assert!(
+            cross2(&dir, &(d0.zmp - f[0])).abs() < 1e-12,
+            "on the diagonal"
+        );
+    }
+
+    #[test]
+    fn zmp_outside_is_clamped_to_the_shrunk_support_polygon() {
+        let f = feet();
+        let com = Vector3::new(0.0, 0.0, 0.28);
+        // A hard braking force (and a sideways one) puts the ZMP far ahead of the front feet.
+        let force = Vector3::new(-200.0, 30.0, 120.0);
+        for stance in [
+            [true; 4],
+            [true, false, false, true],
+            [false, true, true, false],
+        ] {
+            let d = distribute(&f, &stance, &com, &force, &Vector3::zeros(), &LIMITS);
+            let polygon = SupportPolygon::new(&f, &stance, LIMITS.margin).unwrap();
+            assert!(!polygon.contains(&d.zmp_desired, 1e-6));
+            assert!(polygon.contains(&d.zmp, 1e-9), "{:?}", d.zmp);
+            assert!((cop(&d) - d.zmp).norm() < 1e-9, "{:?} {:?}", cop(&d), d.zmp);
+            let sum_z: f64 = d.forces.iter().map(|f| f.z).sum();
+            assert!((sum_z - force.z).abs() < 1e-9);
+            // The clamped ZMP keeps the margin from every stance foot's edge.
+            let full = SupportPolygon::new(&f, &stance, 0.0).unwrap();
+            assert!(full.contains(&d.zmp, 1e-9));
+            check_friction(&d, LIMITS.mu);
+        }
+        // Four feet: clamped onto the front edge shrunk by the margin (x = 0.16); the rear
+        // feet keep the lever-rule share 0.02 / 0.36 of the weight.
+        let d = distribute(
+            &f,
+            &[true; 4],
+            &com,
+            &Vector3::new(-100.0, 0.0, 120.0),
+            &Vector3::zeros(),
+            &LIMITS,
+        );
+        assert!(
+            (d.zmp.x - 0.16).abs() < 1e-9 && d.zmp.y.abs() < 1e-9,
+            "{:?}",
+            d.zmp
+        );
+        let rear = 120.0 * 0.02 / 0.36 / 2.0;
+        assert!((d.forces[2].z - rear).abs() < 1e-9 && (d.forces[3].z - rear).abs() < 1e-9);
+    }
+
+    #[test]
+    fn four_feet_minimum_norm_matches_cop_and_stays_non_negative() {
+        let f = feet();
+        for (x, y) in [(0.0, 0.0), (0.1, 0.05), (-0.15, -0.1), (0.155, 0.105)] {
+            let com = Vector3::new(x, y, 0.3);
+            let d = distribute(
+                &f,
+                &[true; 4],
+                &com,
+                &Vector3::new(0.0, 0.0, 130.0),
+                &Vector3::zeros(),
+                &LIMITS,
+            );
+            assert!((d.zmp - com.xy()).norm() < 1e-9);
+            assert!((cop(&d) - d.zmp).norm() < 1e-9, "{:?}", cop(&d));
+            check_friction(&d, LIMITS.mu);
+        }
+        // Centred: equal shares.
+        let d = distribute(
+            &f,
+            &[true; 4],
+            &Vector3::new(0.0, 0.0, 0.3),
+            &Vector3::new(0.0, 0.0, 130.0),
+            &Vector3::zeros(),
+            &LIMITS,
+        );
+        assert!(d.forces.iter().all(|f| (f.z - 32.5).abs() < 1e-9));
+    }
+
+    #[test]
+    fn friction_pyramid_is_respected_and_reported() {
+        let f = feet();
+        let com = Vector3::new(0.0, 0.0, 0.28);
+        // Sideways push over the diagonal and a large yaw moment: the tangential forces exceed
+        // mu f_n and are cut.
+        for stance in [[true; 4], [true, false, false, true]] {
+            let d = distribute(
+                &f,
+                &stance,
+                &com,
+                &Vector3::new(5.0, 90.0, 100.0),
+                &Vector3::new(0.0, 0.0, 30.0),
+                &LIMITS,
+            );
+            assert!(d.friction_limited);
+            check_friction(&d, LIMITS.mu);
+        }
+        // A small demand is not cut and the yaw couple gives exactly the asked yaw moment.
+        let d = distribute(
+            &f,
+            &[true; 4],
+            &com,
+            &Vector3::new(2.0, 1.0, 120.0),
+            &Vector3::new(0.0, 0.0, 1.5),
+            &LIMITS,
+        );
+        assert!(!d.friction_limited);
+        let m = moment(&d, &com);
+        assert!((m - Vector3::new(0.0, 0.0, 1.5)).norm() < 1e-9, "{m:?}");
+    }
+
+    #[test]
+    fn no_force_without_stance_or_weight() {
+        let f = feet();
+        let com = Vector3::new(0.0, 0.0, 0.3);
+        let d = distribute(
+            &f,
+            &[false; 4],
+            &com,
+            &Vector3::new(0.0, 0.0, 120.0),
+            &Vector3::zeros(),
+            &LIMITS,
+        );
+        assert!(d.forces.iter().all(|f| *f == Vector3::zeros()));
+        let d = distribute(
+            &f,
+            &[true; 4],
+            &com,
+            &Vector3::new(5.0, 0.0, -10.0),
+            &Vector3::zeros(),
+            &LIMITS,
+        );
+        assert!(d.forces.iter().all(|f| *f == Vector3::zeros()));
+    }
+}

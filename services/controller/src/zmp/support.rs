@@ -163,3 +163,44 @@ impl SupportPolygon {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A1-like stance feet in plane coordinates (FR, FL, RR, RL).
+    fn feet() -> [Vector2<f64>; LEGS] {
+        [(0.18, -0.13), (0.18, 0.13), (-0.18, -0.13), (-0.18, 0.13)]
+            .map(|(x, y)| Vector2::new(x, y))
+    }
+
+    #[test]
+    fn polygon_hull_shrink_and_degenerate_cases() {
+        let f = feet();
+        // Feet in any order give the same counter-clockwise rectangle, shrunk by the margin.
+        let p = SupportPolygon::new(&f, &[true; 4], 0.02).unwrap();
+        assert_eq!(p.vertices().len(), 4);
+        for v in p.vertices() {
+            assert!((v.x.abs() - 0.16).abs() < 1e-12 && (v.y.abs() - 0.11).abs() < 1e-12);
+        }
+        assert!(p.contains(&Vector2::new(0.159, 0.109), 0.0));
+        assert!(!p.contains(&Vector2::new(0.17, 0.0), 1e-3));
+        // Three feet: a triangle; one foot: a point; no feet: none; too large a margin: centroid.
+        assert_eq!(
+            SupportPolygon::new(&f, &[true, true, true, false], 0.0)
+                .unwrap()
+                .vertices()
+                .len(),
+            3
+        );
+        let one = SupportPolygon::new(&f, &[false, false, true, false], 0.02).unwrap();
+        assert_eq!(one.clamp(&Vector2::new(1.0, 1.0)), f[2]);
+        assert!(SupportPolygon::new(&f, &[false; 4], 0.02).is_none());
+        let tiny = SupportPolygon::new(&f, &[true; 4], 0.15).unwrap();
+        assert_eq!(tiny.vertices(), &[Vector2::zeros()]);
+        // A segment is shortened at both ends.
+        let seg = SupportPolygon::new(&f, &[true, false, false, true], 0.02).unwrap();
+        let len = (seg.vertices()[1] - seg.vertices()[0]).norm();
+        assert!((len - ((0.36f64).powi(2) + 0.26f64.powi(2)).sqrt() + 0.04).abs() < 1e-12);
+    }
+}
