@@ -5,6 +5,7 @@
 //! [`qp`] force distribution (clarabel), and the [`vmc`] controller that combines them.
 
 pub mod attitude;
+pub mod axes;
 pub mod clarabel_qp;
 pub mod course;
 pub mod diagnostics;

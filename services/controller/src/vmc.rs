@@ -6,6 +6,7 @@ use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
 use robot_model::{Leg, RobotModel};
 use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, TerrainAssessment};
 
+use crate::axes::{clamp3, diag};
 use crate::diagnostics::{self, TrunkDiagnostics};
 use crate::error::ControllerError;
 use crate::gait::Gait;
@@ -57,14 +58,6 @@ pub struct Vmc {
     previous_foot_force: Vector3<f64>,
     /// A swap's hand-over, applied at the next tick.
     take_over: Option<ControllerDiagnostics>,
-}
-
-fn clamp3(v: Vector3<f64>, limit: &[f64; 3]) -> Vector3<f64> {
-    Vector3::from_fn(|i, _| v[i].clamp(-limit[i], limit[i]))
-}
-
-fn diag(v: &[f64; 3]) -> Matrix3<f64> {
-    Matrix3::from_diagonal(&Vector3::from(*v))
 }
 
 impl Vmc {

@@ -28,6 +28,7 @@ use nalgebra::{Matrix3, Rotation3, Vector2, Vector3};
 use robot_model::{Leg, RobotModel};
 use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, TerrainAssessment};
 
+use crate::axes::{clamp3, diag};
 use crate::diagnostics::{self, TrunkDiagnostics};
 use crate::error::ControllerError;
 use crate::gait::{EarlyTouchdown, Gait};
@@ -71,14 +72,6 @@ pub struct Zmp {
     early: EarlyTouchdown,
     /// A swap's or restart's predecessor, taken over at the first tick.
     take_over: Option<ControllerDiagnostics>,
-}
-
-fn clamp3(v: Vector3<f64>, limit: &[f64; 3]) -> Vector3<f64> {
-    Vector3::from_fn(|i, _| v[i].clamp(-limit[i], limit[i]))
-}
-
-fn diag(v: &[f64; 3]) -> Matrix3<f64> {
-    Matrix3::from_diagonal(&Vector3::from(*v))
 }
 
 impl Zmp {
