@@ -98,14 +98,20 @@ fn a_misspelled_variant_is_named_and_nothing_runs() {
     );
 }
 
-/// A realtime graph with restart policies is compared in lockstep, the policies dropped.
+/// A realtime graph with restart policies and a live swap is compared in lockstep, the
+/// policies and the swap dropped (each run is one variant from start to end).
 #[test]
-fn a_realtime_graph_with_restart_policies_is_compared_in_lockstep() {
+fn a_realtime_graph_with_restart_policies_and_a_swap_is_compared_in_lockstep() {
     let scratch = Scratch::new("compare-realtime");
+    let graph = format!(
+        "{}[[swap]]\nnode = \"controller\"\nto = \"vmc\"\nat_s = 1.0\n",
+        include_str!("../../graphs/trot-realtime.toml")
+    );
+    let path = scratch.write("rt.toml", &graph);
     let out = scratch.0.join("runs");
     let run = kennel(&[
         "compare",
-        "graphs/trot-realtime.toml",
+        path.to_str().expect("utf-8"),
         "--variants",
         "zmp",
         "--duration",

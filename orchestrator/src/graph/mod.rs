@@ -63,13 +63,15 @@ pub struct Graph {
 
 impl Graph {
     /// The graph with a lockstep clock, for the commands that need one whatever the file
-    /// says (accuracy, replay, compare). Restart policies are dropped: in lockstep a restarted
-    /// node cannot rejoin the tick it died in, so the check refuses them.
+    /// says (accuracy, replay, compare). Restart policies and live swaps are dropped: in
+    /// lockstep a restarted or swapped-in process cannot join a running tick, so the check
+    /// refuses them, and these commands run one controller from start to end.
     pub fn into_lockstep(mut self) -> Self {
         self.clock = ClockMode::Lockstep;
         for node in &mut self.nodes {
             node.restart = None;
         }
+        self.swaps.clear();
         self
     }
 }

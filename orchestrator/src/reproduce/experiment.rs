@@ -93,10 +93,11 @@ impl Experiment {
         Ok(())
     }
 
-    /// Sets a lockstep clock and drops every node's restart policy, as
+    /// Sets a lockstep clock and drops every node's restart policy and the live swaps, as
     /// `graph::Graph::into_lockstep` does (this edits the graph's TOML, not the parsed graph).
     pub fn make_lockstep(&mut self) {
         self.set("clock", "lockstep");
+        self.graph.remove("swap");
         let nodes = self.graph.get_mut("node").and_then(|n| n.as_array_mut());
         for node in nodes.into_iter().flatten() {
             if let Some(spec) = node.as_table_mut() {
