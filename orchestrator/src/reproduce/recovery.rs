@@ -5,6 +5,7 @@
 use super::series::{Row, RunData};
 use super::stats::centred_mean;
 use serde::Serialize;
+use shared_types::GroundTruth;
 
 /// Paper B: the roll error is back "within +-0.02 rad".
 pub const RECOVERY_BAND: f64 = 0.02;
@@ -47,10 +48,19 @@ const GOLDEN_FRACTION: f64 = 0.618_033_988_749_894_9;
 
 /// The first instant the plant applied a push, s, read back from the recording.
 pub fn first_push_start(data: &RunData) -> Option<f64> {
-    data.truth
+    first_push(data).map(|(start, _)| start)
+}
+
+/// The first and the last instant of the first push the plant applied, s.
+pub fn first_push(data: &RunData) -> Option<(f64, f64)> {
+    let pushing = |g: &GroundTruth| g.push_force.iter().any(|f| *f != 0.0);
+    let t = |g: &GroundTruth| g.header.sim_time_ns as f64 * 1e-9;
+    let start = data.truth.iter().position(pushing)?;
+    let last = data.truth[start..]
         .iter()
-        .find(|g| g.push_force.iter().any(|f| *f != 0.0))
-        .map(|g| g.header.sim_time_ns as f64 * 1e-9)
+        .take_while(|g| pushing(g))
+        .last()?;
+    Some((t(&data.truth[start]), t(last)))
 }
 
 /// The recovery from the push that starts at `push_at_s`, over `rows` (the controller ticks
