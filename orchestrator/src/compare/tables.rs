@@ -119,6 +119,6 @@ fn commanded(walk: Option<&WalkCommand>) -> String {
             "every variant commanded {}, {} m/s and {} rad/s",
             w.velocity[0], w.velocity[1], w.yaw_rate
         ),
-        None => "each variant's own walk (a course, or standing)".to_string(),
+        None => "no velocity command (the node follows its params.course, or stands)".to_string(),
     }
 }
