@@ -267,23 +267,14 @@ fn run_variants(
 ) -> Result<(Vec<VariantResult>, String)> {
     std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("creating {}: {e}", dir.display()))?;
     let recordings = crate::reproduce::run_all(graphs, dir)?;
-    let runs = recordings
-        .iter()
-        .map(|path| RunData::read(path))
-        .collect::<Result<Vec<_>>>()?;
-    let results = args
-        .variants
-        .iter()
-        .zip(&recordings)
-        .zip(&runs)
-        .map(|((variant, path), data)| judge(variant, data, path, args.from))
-        .collect::<Result<Vec<_>>>()?;
-    let named: Vec<(&str, &RunData)> = args
-        .variants
-        .iter()
-        .map(String::as_str)
-        .zip(&runs)
-        .collect();
-    let plot = plot::write(dir, &named, args.from)?;
+    // One recording in memory at a time: each is judged and its plot series kept.
+    let mut results = Vec::new();
+    let mut errors = Vec::new();
+    for (variant, path) in args.variants.iter().zip(&recordings) {
+        let data = RunData::read(path)?;
+        results.push(judge(variant, &data, path, args.from)?);
+        errors.push(plot::Errors::of(variant, &data, args.from));
+    }
+    let plot = plot::write(dir, &errors)?;
     Ok((results, plot.display().to_string()))
 }

@@ -14,24 +14,37 @@ const FILE: &str = "orientation.svg";
 /// Points kept per second of a 500 Hz controller: 50 (every 10th tick).
 const THIN: usize = 10;
 
-/// Writes `dir/orientation.svg` from each variant's run, from `from_s` on, and returns its path.
-pub fn write(dir: &Path, runs: &[(&str, &RunData)], from_s: f64) -> Result<PathBuf> {
-    let band = runs
+/// One variant's orientation error over the judged time, thinned for the plot.
+pub struct Errors {
+    variant: String,
+    /// (t, [roll, pitch, yaw] error in degrees).
+    points: Vec<(f64, [f64; 3])>,
+    /// The run's first push, start and end, s.
+    push: Option<(f64, f64)>,
+}
+
+impl Errors {
+    /// From `variant`'s run `data`, from `from_s` on (a few thousand points: the run itself
+    /// can be dropped before the next is read).
+    pub fn of(variant: &str, data: &RunData, from_s: f64) -> Self {
+        let rows = data.rows();
+        let judged = rows.iter().filter(|r| r.t >= from_s);
+        let points = judged.map(|r| (r.t, r.orientation_error().map(f64::to_degrees)));
+        Self {
+            variant: variant.to_string(),
+            points: points.step_by(THIN).collect(),
+            push: recovery::first_push(data),
+        }
+    }
+}
+
+/// Writes `dir/orientation.svg` from each variant's errors and returns its path.
+pub fn write(dir: &Path, runs: &[Errors]) -> Result<PathBuf> {
+    let bands: Vec<(f64, f64, String)> = runs
         .first()
-        .and_then(|(_, data)| recovery::first_push(data));
-    let bands: Vec<(f64, f64, String)> = band
+        .and_then(|e| e.push)
         .map(|(a, b)| (a, b, "push".to_string()))
         .into_iter()
-        .collect();
-    // (t, roll, pitch, yaw error in degrees) per variant, thinned.
-    let errors: Vec<Vec<(f64, [f64; 3])>> = runs
-        .iter()
-        .map(|(_, data)| {
-            let rows = data.rows();
-            let judged = rows.iter().filter(|r| r.t >= from_s);
-            let points = judged.map(|r| (r.t, r.orientation_error().map(f64::to_degrees)));
-            points.step_by(THIN).collect()
-        })
         .collect();
     let panels: Vec<Panel<'_>> = ["roll", "pitch", "yaw"]
         .iter()
@@ -42,9 +55,9 @@ pub fn write(dir: &Path, runs: &[(&str, &RunData)], from_s: f64) -> Result<PathB
             y_label: "deg",
             lines: runs
                 .iter()
-                .zip(&errors)
-                .map(|((variant, _), e)| {
-                    Line::new(*variant, e.iter().map(|(t, a)| (*t, a[axis])).collect())
+                .map(|e| {
+                    let points = e.points.iter().map(|(t, a)| (*t, a[axis])).collect();
+                    Line::new(e.variant.clone(), points)
                 })
                 .collect(),
             bands: &bands,
