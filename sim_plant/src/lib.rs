@@ -1,5 +1,6 @@
 //! Physics-world library of the `sim_plant` process, the simulator that stands in for a
-//! Unitree A1: terrain scenarios, the foot contact model, sensor models and scheduled pushes.
+//! Unitree A1: terrain scenarios, the foot contact model, sensor models, the actuators' torque disturbance and
+//! scheduled pushes.
 //! It has no IPC; the plant binary drives it.
 //!
 //! Conventions: SI units; world frame z up, x forward along the course; base frame x
@@ -7,11 +8,13 @@
 //! Everything called per simulation step (terrain queries, contact, sensor sampling, push
 //! lookup) is deterministic and allocation-free.
 
+pub mod actuator_disturbance;
 pub mod config;
 pub mod contact;
 pub mod error;
 pub mod joint_stop;
 pub mod node_params;
+mod noise;
 pub mod plant;
 pub mod push;
 pub mod sensors;

@@ -123,6 +123,12 @@ mod tests {
             armature.starts_with("params.physics.armature"),
             "{armature}"
         );
+        let disturbance =
+            build("[physics.actuator_disturbance]\nsigma = 0.1\ncorrelation_s = 0.0\n");
+        assert!(
+            disturbance.starts_with("params.physics.actuator_disturbance.correlation_s"),
+            "{disturbance}"
+        );
         let robot = build("robot = \"/nowhere/dog.urdf\"\n");
         assert!(robot.starts_with("params.robot"), "{robot}");
     }

@@ -2,6 +2,7 @@
 //! PD-plus-feed-forward actuation, passive joint friction, pushes and sensors, stepped at a
 //! fixed physics substep. IPC-free: the `sim_plant` binary drives it tick by tick.
 
+use crate::actuator_disturbance::{ActuatorDisturbance, ActuatorDisturbanceConfig};
 use crate::contact::{ContactOutput, ContactParams};
 use crate::error::ConfigError;
 use crate::joint_stop::JointStop;
@@ -77,6 +78,8 @@ pub struct PhysicsConfig {
     /// N m / rad past the limit (0: no stops), and damping, N m s / rad.
     pub joint_stop_stiffness: f64,
     pub joint_stop_damping: f64,
+    /// Torque the drives add beyond the command ([`crate::actuator_disturbance`]).
+    pub actuator_disturbance: ActuatorDisturbanceConfig,
 }
 
 impl Default for PhysicsConfig {
@@ -91,6 +94,7 @@ impl Default for PhysicsConfig {
             // ~260 rad/s against a limit of 4000 rad/s.
             joint_stop_stiffness: 1000.0,
             joint_stop_damping: 5.0,
+            actuator_disturbance: ActuatorDisturbanceConfig::default(),
         }
     }
 }
@@ -118,6 +122,7 @@ pub struct Plant {
     lower_limit: [f64; N_JOINTS],
     upper_limit: [f64; N_JOINTS],
     stop: JointStop,
+    disturbance: Option<ActuatorDisturbance>,
     /// Last applied joint torque (after clamping), N m.
     applied_torque: Vec12,
     /// World-frame base acceleration averaged over the last tick (velocity change / tick), as
@@ -177,6 +182,12 @@ impl Plant {
                 });
             }
         }
+        // The run's noise seed, as the sensors' (each draws its own stream of it).
+        let disturbance = ActuatorDisturbance::new(
+            &physics.actuator_disturbance,
+            world_config.sensors.seed,
+            physics.dt,
+        )?;
         let mut model = model;
         model.set_armature([physics.armature; N_JOINTS]);
         let mut world_config = world_config.clone();
@@ -202,6 +213,7 @@ impl Plant {
             lower_limit: model_limits.0,
             upper_limit: model_limits.1,
             stop,
+            disturbance,
             applied_torque: Vec12::zeros(),
             base_acc_world: Vector3::zeros(),
             contacts: [ContactOutput::default(); N_FEET],
@@ -295,6 +307,9 @@ impl Plant {
             ext.add_wrench(BodyId::BASE, push_force, about_origin);
         }
         let mut total = tau + self.model.passive_torques(&self.state.qd, &self.passive);
+        if let Some(d) = self.disturbance.as_mut() {
+            total += Vec12::from(d.step());
+        }
         for j in 0..N_JOINTS {
             let (q, qd) = (self.state.q[j], self.state.qd[j]);
             if let Some(t) = self

@@ -346,3 +346,56 @@ fn a_knocked_over_robot_lies_on_its_trunk_not_under_the_floor() {
         "at rest a trunk corner is {resting} m under the floor"
     );
 }
+
+/// The drives' torque disturbance moves a standing robot's joints about their PD set point,
+/// by about sigma / kp, and is seeded by the run like the sensor noise.
+#[test]
+fn an_actuator_disturbance_jostles_a_standing_robot_the_same_way_for_the_same_seed() {
+    let run = |sigma: f64, seed: u64| {
+        let physics = PhysicsConfig {
+            actuator_disturbance: sim_plant::actuator_disturbance::ActuatorDisturbanceConfig {
+                sigma,
+                ..Default::default()
+            },
+            ..PhysicsConfig::default()
+        };
+        let mut p = Plant::new(
+            model(),
+            &world(Scenario::Flat, seed),
+            physics,
+            &InitialState::default(),
+            TICK,
+        )
+        .expect("plant builds");
+        let command = stand();
+        let mut q = Vec::new();
+        for tick in 0..3000 {
+            p.advance(Some(&command));
+            if tick >= 1000 {
+                q.push(p.state().q);
+            }
+        }
+        let base_z = p.state().base_pos.z;
+        (q, base_z)
+    };
+    // Largest excursion of any joint from its mean over the last two seconds.
+    let spread = |q: &[nalgebra::SVector<f64, 12>]| {
+        (0..12)
+            .map(|j| {
+                let mean = q.iter().map(|v| v[j]).sum::<f64>() / q.len() as f64;
+                q.iter().map(|v| (v[j] - mean).abs()).fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max)
+    };
+    let (clean, z_clean) = run(0.0, 4);
+    let (shaken, z_shaken) = run(1.0, 4);
+    let (again, _) = run(1.0, 4);
+    let (other, _) = run(1.0, 5);
+    assert!(spread(&clean) < 1e-4, "clean spread {}", spread(&clean));
+    // 1 N m against kp 180-300 N m/rad: a few milliradians.
+    let s = spread(&shaken);
+    assert!((2e-3..3e-2).contains(&s), "disturbed spread {s}");
+    assert!((z_shaken - z_clean).abs() < 0.01, "the robot still stands");
+    assert_eq!(shaken, again, "same seed, same torques");
+    assert_ne!(shaken, other, "the run's seed changes the disturbance");
+}

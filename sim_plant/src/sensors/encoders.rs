@@ -7,9 +7,9 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
-use super::noise::{STREAM_ENCODERS, gauss, stream};
 use crate::N_JOINTS;
 use crate::error::{ConfigError, non_negative, positive};
+use crate::noise::{STREAM_ENCODERS, gauss, stream};
 
 /// Encoder parameters, section `[sensors.encoders]`.
 ///

@@ -5,9 +5,9 @@
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::noise::{STREAM_FOOT_CONTACT, gauss, stream};
 use crate::N_FEET;
 use crate::error::{ConfigError, non_negative};
+use crate::noise::{STREAM_FOOT_CONTACT, gauss, stream};
 
 /// Section `[sensors.foot_contact]`.
 ///

@@ -8,8 +8,8 @@ use nalgebra::Vector3;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::noise::{STREAM_GPS, gauss, stream};
 use crate::error::{ConfigError, non_negative, positive};
+use crate::noise::{STREAM_GPS, gauss, stream};
 
 /// A time interval without fixes: `[start, start + duration)`, seconds of sim time.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

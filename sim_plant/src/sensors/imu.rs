@@ -9,9 +9,9 @@ use nalgebra::{UnitQuaternion, Vector3};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::noise::{STREAM_IMU, gauss3, stream};
 use crate::GRAVITY;
 use crate::error::{ConfigError, finite3, non_negative};
+use crate::noise::{STREAM_IMU, gauss3, stream};
 
 /// IMU noise parameters, section `[sensors.imu]`.
 ///

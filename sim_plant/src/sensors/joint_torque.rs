@@ -4,9 +4,9 @@
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::noise::{STREAM_TORQUE, gauss, stream};
 use crate::N_JOINTS;
 use crate::error::{ConfigError, non_negative};
+use crate::noise::{STREAM_TORQUE, gauss, stream};
 
 /// Section `[sensors.joint_torque]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

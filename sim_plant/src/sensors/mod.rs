@@ -8,7 +8,6 @@ mod foot_contact;
 mod gps;
 mod imu;
 mod joint_torque;
-mod noise;
 
 pub use encoders::{EncoderConfig, EncoderSample, JointEncoders};
 pub use foot_contact::{FootContactConfig, FootContactSample, FootContactSensor};

@@ -1,6 +1,6 @@
-//! Seeded Gaussian noise shared by the sensor models. Each sensor draws from its own ChaCha8
-//! stream of the sensors' seed, so adding or reconfiguring one sensor never changes the noise
-//! another one sees; ChaCha8's output is fixed by its algorithm, so runs replay bit for bit.
+//! Seeded Gaussian noise shared by the sensor models and the actuator disturbance. Each draws
+//! from its own ChaCha8 stream of the run's noise seed, so adding or reconfiguring one never
+//! changes the noise another one sees; ChaCha8's output is fixed by its algorithm, so runs replay bit for bit.
 
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
@@ -13,6 +13,7 @@ pub(crate) const STREAM_ENCODERS: u64 = 2;
 pub(crate) const STREAM_TORQUE: u64 = 3;
 pub(crate) const STREAM_FOOT_CONTACT: u64 = 4;
 pub(crate) const STREAM_GPS: u64 = 5;
+pub(crate) const STREAM_ACTUATOR: u64 = 6;
 
 /// The generator of one sensor.
 pub(crate) fn stream(seed: u64, stream: u64) -> ChaCha8Rng {
