@@ -173,6 +173,24 @@ fn a_graph_with_a_push_reports_each_variant_s_recovery() {
         results[0]["push"]["recovery_s"],
         results[1]["push"]["recovery_s"]
     );
+    // The first variant's speed-up over the second, paper B's figure, from those recoveries.
+    let recovery = |i: usize| {
+        results[i]["push"]["recovery_s"]
+            .as_f64()
+            .expect("recovered")
+    };
+    let speedup = &report["recovery_speedup"][0];
+    assert_eq!(speedup["variant"], "vmc", "{report}");
+    assert_eq!(speedup["over"], "zmp", "{report}");
+    assert_eq!(speedup["seeds"], 1, "{report}");
+    let percent = speedup["percent"]["mean"].as_f64().expect("percent");
+    let expected = 100.0 * (recovery(1) - recovery(0)) / recovery(1);
+    assert!((percent - expected).abs() < 1e-9, "{speedup}");
+    assert!(
+        report["recovery_speedup"]
+            .as_array()
+            .is_some_and(|s| s.len() == 1)
+    );
 }
 
 /// A variant that reads the terrain evaluator, in a graph without one, is refused before any
@@ -240,6 +258,7 @@ fn several_seeds_give_one_comparison_each_and_their_spread() {
     for (variant, spread) in over.iter().enumerate() {
         assert_eq!(spread["falls"], 0, "{spread}");
         assert!(spread["recovery_s"].is_null(), "no push: {spread}");
+        assert_eq!(report["recovery_speedup"], serde_json::json!([]), "no push");
         let s = &spread["std_roll_deg"];
         let (a, b) = (roll(0, variant), roll(1, variant));
         let mean = s["mean"].as_f64().expect("mean");

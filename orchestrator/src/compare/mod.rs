@@ -7,6 +7,7 @@
 mod judge;
 mod over_seeds;
 mod plot;
+mod speedup;
 mod tables;
 mod walk;
 
@@ -19,6 +20,7 @@ use controller::node_params::WalkCommand;
 use judge::{VariantResult, judge};
 use over_seeds::{VariantSpread, over_seeds};
 use serde::Serialize;
+use speedup::{RecoverySpeedup, recovery_speedups};
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, clap::Args)]
@@ -69,6 +71,8 @@ struct Report {
     /// The walk every variant was commanded (none: a course, or standing).
     commanded: Option<WalkCommand>,
     results: Vec<VariantResult>,
+    /// The first variant's recovery speed-up over each other one (a graph with a push).
+    recovery_speedup: Vec<RecoverySpeedup>,
     /// Each variant's roll, pitch and yaw error over time (SVG).
     plot: String,
 }
@@ -83,6 +87,8 @@ struct SeedsReport {
     commanded: Option<WalkCommand>,
     per_seed: Vec<Report>,
     over_seeds: Vec<VariantSpread>,
+    /// The first variant's recovery speed-up over each other one, over the seeds.
+    recovery_speedup: Vec<RecoverySpeedup>,
 }
 
 pub fn run(args: CompareArgs) -> Result<()> {
@@ -110,6 +116,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
             duration_s,
             from_s: args.from,
             commanded,
+            recovery_speedup: recovery_speedups(std::iter::once(results.as_slice())),
             results,
             plot,
         });
@@ -129,6 +136,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
         .enumerate()
         .map(|(i, variant)| over_seeds(variant, reports.iter().map(|r| &r.results[i])))
         .collect();
+    let recovery_speedup = recovery_speedups(reports.iter().map(|r| r.results.as_slice()));
     let report = SeedsReport {
         graph: resolved.source.clone(),
         seeds,
@@ -137,6 +145,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
         commanded,
         per_seed: reports,
         over_seeds,
+        recovery_speedup,
     };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);

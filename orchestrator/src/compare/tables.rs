@@ -1,5 +1,6 @@
 //! `kennel compare`'s tables: one seed's, and the figures over the seeds.
 
+use super::speedup;
 use super::{Report, SeedsReport};
 use crate::reproduce::recovery::{self, PushRecovery};
 use crate::reproduce::seeds::SeedSpread;
@@ -65,6 +66,9 @@ pub fn table(report: &Report) -> String {
             recovery::RECOVERY_WINDOW_S
         ));
     }
+    if let Some(line) = speedup::line(&report.recovery_speedup, 1) {
+        out.push_str(&line);
+    }
     for r in &report.results {
         out.push_str(&format!("recording {}: {}\n", r.variant, r.recording));
     }
@@ -101,6 +105,9 @@ pub fn seeds_table(report: &SeedsReport) -> String {
             recovered,
             v.qp_failures
         ));
+    }
+    if let Some(line) = speedup::line(&report.recovery_speedup, n) {
+        out.push_str(&line);
     }
     out
 }
