@@ -1,6 +1,6 @@
 //! The simulated robot: rigid-body dynamics (robot_model's ABA) plus foot contact, joint
-//! PD-plus-feed-forward actuation, passive joint friction, pushes and sensors, stepped at a
-//! fixed physics substep. IPC-free: the `sim_plant` binary drives it tick by tick.
+//! PD-plus-feed-forward actuation, the drives' torque disturbance, passive joint friction,
+//! pushes and sensors, stepped at a fixed physics substep. IPC-free: the `sim_plant` binary drives it tick by tick.
 
 use crate::actuator_disturbance::{ActuatorDisturbance, ActuatorDisturbanceConfig};
 use crate::contact::{ContactOutput, ContactParams};
