@@ -42,6 +42,10 @@ fn two_variants_walk_the_same_run_and_the_report_repeats_to_the_bit() {
             let v = r[key].as_f64().expect(key);
             assert!(v.is_finite() && v > 0.0, "{key}: {r}");
         }
+        // Paper A's second measure, for the A1's 12.45 kg: tenths of a kg m/s (0.2-0.4 in
+        // paper A's regions), not the momentum itself (5 kg m/s at 0.4 m/s).
+        let y_momentum = r["std_y_momentum"].as_f64().expect("std_y_momentum");
+        assert!((0.02..2.0).contains(&y_momentum), "{r}");
         let recording = r["recording"].as_str().expect("recording");
         assert!(std::path::Path::new(recording).exists(), "{recording}");
     }
@@ -259,6 +263,16 @@ fn several_seeds_give_one_comparison_each_and_their_spread() {
         assert_eq!(spread["falls"], 0, "{spread}");
         assert!(spread["recovery_s"].is_null(), "no push: {spread}");
         assert_eq!(report["recovery_speedup"], serde_json::json!([]), "no push");
+        let y_momentum = |seed: usize| {
+            per_seed[seed]["results"][variant]["std_y_momentum"]
+                .as_f64()
+                .expect("std_y_momentum")
+        };
+        let mean = spread["std_y_momentum"]["mean"].as_f64().expect("mean");
+        assert!(
+            (mean - (y_momentum(0) + y_momentum(1)) / 2.0).abs() < 1e-12,
+            "{spread}"
+        );
         let s = &spread["std_roll_deg"];
         let (a, b) = (roll(0, variant), roll(1, variant));
         let mean = s["mean"].as_f64().expect("mean");

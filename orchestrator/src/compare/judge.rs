@@ -1,5 +1,6 @@
 //! How one variant walked in one recorded run, judged from the ground truth.
 
+use crate::graph::{self, ResolvedGraph};
 use crate::reproduce::recovery::{self, PushRecovery};
 use crate::reproduce::series::{Row, RunData};
 use crate::reproduce::stats::Spread;
@@ -22,6 +23,9 @@ pub struct VariantResult {
     pub std_roll_deg: f64,
     pub std_pitch_deg: f64,
     pub std_yaw_deg: f64,
+    /// Standard deviation of the y momentum error (true minus desired, world y), kg m/s:
+    /// paper A's second stability measure.
+    pub std_y_momentum: f64,
     /// Largest |true minus commanded| roll and pitch.
     pub max_roll_deg: f64,
     pub max_pitch_deg: f64,
@@ -34,8 +38,14 @@ pub struct VariantResult {
     pub recording: String,
 }
 
-/// `variant`'s run `data`, recorded at `path`, from `from_s` on.
-pub fn judge(variant: &str, data: &RunData, path: &Path, from_s: f64) -> Result<VariantResult> {
+/// `variant`'s run `data` of a robot of `mass` kg, recorded at `path`, from `from_s` on.
+pub fn judge(
+    variant: &str,
+    data: &RunData,
+    path: &Path,
+    from_s: f64,
+    mass: f64,
+) -> Result<VariantResult> {
     let fall = data.fall_check();
     let rows: Vec<_> = data.rows().into_iter().filter(|r| r.t >= from_s).collect();
     let (Some(first), Some(last)) = (rows.first(), rows.last()) else {
@@ -43,12 +53,14 @@ pub fn judge(variant: &str, data: &RunData, path: &Path, from_s: f64) -> Result<
     };
     let push = recovery::first_push_start(data).map(|at| recovery::measure(&rows, at));
     let mut spread = [Spread::default(); 3];
+    let mut y_momentum = Spread::default();
     let (mut max_roll, mut max_pitch) = (0.0_f64, 0.0_f64);
     for r in &rows {
         let e = r.orientation_error();
         for (s, v) in spread.iter_mut().zip(e) {
             s.push(v);
         }
+        y_momentum.push(r.y_momentum_error(mass));
         max_roll = max_roll.max(e[0].abs());
         max_pitch = max_pitch.max(e[1].abs());
     }
@@ -68,6 +80,7 @@ pub fn judge(variant: &str, data: &RunData, path: &Path, from_s: f64) -> Result<
         std_roll_deg: spread[0].std().to_degrees(),
         std_pitch_deg: spread[1].std().to_degrees(),
         std_yaw_deg: spread[2].std().to_degrees(),
+        std_y_momentum: y_momentum.std(),
         max_roll_deg: max_roll.to_degrees(),
         max_pitch_deg: max_pitch.to_degrees(),
         qp_failures: data.diagnostics.last().map_or(0, |d| d.qp_failures),
@@ -75,4 +88,29 @@ pub fn judge(variant: &str, data: &RunData, path: &Path, from_s: f64) -> Result<
         push,
         recording: path.display().to_string(),
     })
+}
+
+/// The total mass of the graph's plant robot, kg, for the momentum errors (the recordings
+/// carry the desired momentum, not the mass the controller divided by).
+pub fn robot_mass(resolved: &ResolvedGraph) -> Result<f64> {
+    let Some(plant) = resolved
+        .graph
+        .nodes
+        .iter()
+        .find(|n| n.kind.as_deref() == Some(graph::PLANT_KIND))
+    else {
+        bail!("{}: compare needs a sim_plant node", resolved.source);
+    };
+    let robot = match plant.params.get("robot") {
+        None => robot_model::default_robot(),
+        Some(toml::Value::String(r)) => r.clone(),
+        Some(other) => bail!(
+            "{}: node \"{}\": params.robot must be a string, got {other}",
+            resolved.source,
+            plant.name
+        ),
+    };
+    let model = robot_model::load_robot_param(&robot)
+        .map_err(|e| anyhow::anyhow!("{}: node \"{}\": {e}", resolved.source, plant.name))?;
+    Ok(model.total_mass())
 }

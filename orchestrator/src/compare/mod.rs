@@ -17,7 +17,7 @@ use crate::reproduce::recovery::push_phase_offset_s;
 use crate::reproduce::series::RunData;
 use anyhow::{Result, bail};
 use controller::node_params::WalkCommand;
-use judge::{VariantResult, judge};
+use judge::{VariantResult, judge, robot_mass};
 use over_seeds::{VariantSpread, over_seeds};
 use serde::Serialize;
 use speedup::{RecoverySpeedup, recovery_speedups};
@@ -95,6 +95,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
     let resolved = graph::load(args.graph.as_deref())?;
     let (seeds, duration_s) = checked_args(&args, &resolved)?;
     let commanded = walk::shared_walk(&resolved, &args.node, args.velocity)?;
+    let mass = robot_mass(&resolved)?;
     // Every run's graph is checked before any runs, so a misspelled variant costs nothing.
     let mut experiments = Vec::new();
     for &seed in &seeds {
@@ -109,7 +110,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
         } else {
             args.out.clone()
         };
-        let (results, plot) = run_variants(&args, graphs, &dir)?;
+        let (results, plot) = run_variants(&args, graphs, &dir, mass)?;
         reports.push(Report {
             graph: resolved.source.clone(),
             seed: *seed,
@@ -273,6 +274,7 @@ fn run_variants(
     args: &CompareArgs,
     graphs: &[Experiment],
     dir: &Path,
+    mass: f64,
 ) -> Result<(Vec<VariantResult>, String)> {
     std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("creating {}: {e}", dir.display()))?;
     let recordings = crate::reproduce::run_all(graphs, dir)?;
@@ -281,7 +283,7 @@ fn run_variants(
     let mut errors = Vec::new();
     for (variant, path) in args.variants.iter().zip(&recordings) {
         let data = RunData::read(path)?;
-        results.push(judge(variant, &data, path, args.from)?);
+        results.push(judge(variant, &data, path, args.from, mass)?);
         errors.push(plot::Errors::of(variant, &data, args.from));
     }
     let plot = plot::write(dir, &errors)?;

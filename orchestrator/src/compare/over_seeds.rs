@@ -16,6 +16,7 @@ pub struct VariantSpread {
     pub std_roll_deg: SeedSpread,
     pub std_pitch_deg: SeedSpread,
     pub std_yaw_deg: SeedSpread,
+    pub std_y_momentum: SeedSpread,
     pub max_roll_deg: SeedSpread,
     pub max_pitch_deg: SeedSpread,
     /// The graph has a push: the recovery from it, over the seeds that recovered.
@@ -45,6 +46,7 @@ pub fn over_seeds<'a>(
         std_roll_deg: of(|r| r.std_roll_deg),
         std_pitch_deg: of(|r| r.std_pitch_deg),
         std_yaw_deg: of(|r| r.std_yaw_deg),
+        std_y_momentum: of(|r| r.std_y_momentum),
         max_roll_deg: of(|r| r.max_roll_deg),
         max_pitch_deg: of(|r| r.max_pitch_deg),
         recovery_s: (!recoveries.is_empty()).then(|| spread(&recoveries)),

@@ -97,6 +97,7 @@ mod tests {
             std_roll_deg: 0.0,
             std_pitch_deg: 0.0,
             std_yaw_deg: 0.0,
+            std_y_momentum: 0.0,
             max_roll_deg: 0.0,
             max_pitch_deg: 0.0,
             qp_failures: 0,

@@ -9,7 +9,7 @@ use controller::node_params::WalkCommand;
 /// One seed's comparison.
 pub fn table(report: &Report) -> String {
     let mut out = format!(
-        "{} in lockstep, seed {}, {} s, {}, judged from {} s (angles: true minus commanded, deg)\n",
+        "{} in lockstep, seed {}, {} s, {}, judged from {} s (angles: true minus commanded, deg; y mom: true minus desired y momentum, kg m/s)\n",
         report.graph,
         report.seed,
         report.duration_s,
@@ -17,7 +17,7 @@ pub fn table(report: &Report) -> String {
         report.from_s
     );
     out.push_str(&format!(
-        "{:<14} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>6} {:>6} {:>8}\n",
+        "{:<14} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>6} {:>6} {:>8}\n",
         "variant",
         "fell s",
         "x m",
@@ -25,6 +25,7 @@ pub fn table(report: &Report) -> String {
         "σ roll",
         "σ pitch",
         "σ yaw",
+        "σ y mom",
         "max roll",
         "max pit",
         "qp fail",
@@ -42,7 +43,7 @@ pub fn table(report: &Report) -> String {
             Some(_) => "none".to_string(),
         };
         out.push_str(&format!(
-            "{:<14} {:>8} {:>8.2} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.2} {:>8.2} {:>6} {:>6} {:>8}\n",
+            "{:<14} {:>8} {:>8.2} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.2} {:>8.2} {:>6} {:>6} {:>8}\n",
             r.variant,
             fell,
             r.final_x_m,
@@ -50,6 +51,7 @@ pub fn table(report: &Report) -> String {
             r.std_roll_deg,
             r.std_pitch_deg,
             r.std_yaw_deg,
+            r.std_y_momentum,
             r.max_roll_deg,
             r.max_pitch_deg,
             r.qp_failures,
@@ -84,8 +86,17 @@ pub fn seeds_table(report: &SeedsReport) -> String {
         seeds.join(",")
     );
     out.push_str(&format!(
-        "{:<14} {:>6} {:>15} {:>15} {:>15} {:>15} {:>15} {:>8} {:>7}\n",
-        "variant", "falls", "x m", "σ roll", "σ pitch", "σ yaw", "recov s", "recov'd", "qp fail"
+        "{:<14} {:>6} {:>15} {:>15} {:>15} {:>15} {:>15} {:>15} {:>8} {:>7}\n",
+        "variant",
+        "falls",
+        "x m",
+        "σ roll",
+        "σ pitch",
+        "σ yaw",
+        "σ y mom",
+        "recov s",
+        "recov'd",
+        "qp fail"
     ));
     let n = report.seeds.len();
     for v in &report.over_seeds {
@@ -94,13 +105,14 @@ pub fn seeds_table(report: &SeedsReport) -> String {
             None => ("–".to_string(), "–".to_string()),
         };
         out.push_str(&format!(
-            "{:<14} {:>6} {:>15} {:>15} {:>15} {:>15} {:>15} {:>8} {:>7}\n",
+            "{:<14} {:>6} {:>15} {:>15} {:>15} {:>15} {:>15} {:>15} {:>8} {:>7}\n",
             v.variant,
             format!("{}/{n}", v.falls),
             plus_minus(&v.final_x_m, 2),
             plus_minus(&v.std_roll_deg, 3),
             plus_minus(&v.std_pitch_deg, 3),
             plus_minus(&v.std_yaw_deg, 3),
+            plus_minus(&v.std_y_momentum, 3),
             recovery,
             recovered,
             v.qp_failures

@@ -135,7 +135,7 @@ fn region_stats(rows: &[Row<'_>], mass: f64) -> Vec<RegionStats> {
         }
         let s = &mut spreads[region - 1];
         s[0].push(r.orientation_error()[0]);
-        s[1].push(mass * r.truth.base_linear_velocity[1] - r.diagnostics.desired_momentum[1]);
+        s[1].push(r.y_momentum_error(mass));
     }
     spreads
         .iter()

@@ -128,6 +128,12 @@ pub fn angle_difference(a: f64, b: f64) -> f64 {
 }
 
 impl Row<'_> {
+    /// True minus desired linear momentum along world y, kg m/s, for a robot of `mass` kg:
+    /// paper A's var_y is its standard deviation.
+    pub fn y_momentum_error(&self, mass: f64) -> f64 {
+        mass * self.truth.base_linear_velocity[1] - self.diagnostics.desired_momentum[1]
+    }
+
     /// True orientation minus the commanded one, per roll, pitch, yaw, rad.
     pub fn orientation_error(&self) -> [f64; 3] {
         let actual = roll_pitch_yaw(&self.truth.base_orientation);
