@@ -95,7 +95,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
     let resolved = graph::load(args.graph.as_deref())?;
     let (seeds, duration_s) = checked_args(&args, &resolved)?;
     let commanded = walk::shared_walk(&resolved, &args.node, args.velocity)?;
-    let mass = robot_mass(&resolved)?;
+    let mass = robot_mass(&resolved.source, &resolved.graph)?;
     // Every run's graph is checked before any runs, so a misspelled variant costs nothing.
     let mut experiments = Vec::new();
     for &seed in &seeds {
