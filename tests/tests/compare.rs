@@ -63,8 +63,9 @@ fn two_variants_walk_the_same_run_and_the_report_repeats_to_the_bit() {
     ] {
         assert!(svg.contains(label), "{plot} lacks {label:?}");
     }
-    // The default graph has no push, so no recovery.
+    // The default graph has no push, so no recovery and no recovery plot.
     assert!(results.iter().all(|r| r["push"].is_null()), "{report}");
+    assert!(report["recovery_plot"].is_null(), "{report}");
 
     let again = compare(out, "vmc,zmp");
     assert!(again.status.success(), "{}", text(&again));
@@ -194,6 +195,17 @@ fn a_graph_with_a_push_reports_each_variant_s_recovery() {
         report["recovery_speedup"]
             .as_array()
             .is_some_and(|s| s.len() == 1)
+    );
+    // The recovery close up: each variant's legend carries the recovery the report gives.
+    let plot = report["recovery_plot"].as_str().expect("recovery_plot");
+    let svg = std::fs::read_to_string(plot).expect("the recovery plot is written");
+    for (i, variant) in ["vmc", "zmp"].iter().enumerate() {
+        let label = format!("\n{variant}: {:.3} s\n", recovery(i));
+        assert!(svg.contains(&label), "{plot} lacks {label:?}");
+    }
+    assert!(
+        svg.contains("roll error after the push, its gait-cycle mean"),
+        "{plot}"
     );
 }
 

@@ -146,6 +146,10 @@ fn paper_b_quick_reproduction_over_two_seeds_bears_out_its_findings() {
         written.contains("](results/paper-b/stiffness.svg)"),
         "{written}"
     );
+    assert!(
+        written.contains("](results/paper-b/recovery.svg)"),
+        "{written}"
+    );
     let plot = doc
         .parent()
         .expect("dir")

@@ -13,7 +13,8 @@ mod walk;
 
 use crate::graph::{self, ResolvedGraph};
 use crate::reproduce::experiment::Experiment;
-use crate::reproduce::recovery::push_phase_offset_s;
+use crate::reproduce::recovery::{self, RecoveryTrace, push_phase_offset_s};
+use crate::reproduce::recovery_plot::{self, Recovered};
 use crate::reproduce::series::RunData;
 use anyhow::{Result, bail};
 use controller::node_params::WalkCommand;
@@ -75,6 +76,9 @@ struct Report {
     recovery_speedup: Vec<RecoverySpeedup>,
     /// Each variant's roll, pitch and yaw error over time (SVG).
     plot: String,
+    /// Each variant's roll error around the first push, with its recovery (SVG; a graph with
+    /// a push).
+    recovery_plot: Option<String>,
 }
 
 /// Several seeds: each seed's report, and each variant's figures over the seeds.
@@ -110,7 +114,8 @@ pub fn run(args: CompareArgs) -> Result<()> {
         } else {
             args.out.clone()
         };
-        let (results, plot) = run_variants(&args, graphs, &dir, mass)?;
+        let (results, plot, recovery_plot) =
+            run_variants(&args, graphs, &dir, mass, &resolved.graph.name)?;
         reports.push(Report {
             graph: resolved.source.clone(),
             seed: *seed,
@@ -120,6 +125,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
             recovery_speedup: recovery_speedups(std::iter::once(results.as_slice())),
             results,
             plot,
+            recovery_plot,
         });
     }
     if !several {
@@ -269,23 +275,46 @@ fn spread_pushes(
     e.set_param(&plant.name, &["pushes"], toml::Value::Array(moved))
 }
 
-/// Runs one seed's variants, recorded into `dir`, and judges each.
+/// Runs one seed's variants, recorded into `dir`, and judges each; returns the results, the
+/// orientation plot and, when the graph pushes, the recovery plot.
 fn run_variants(
     args: &CompareArgs,
     graphs: &[Experiment],
     dir: &Path,
     mass: f64,
-) -> Result<(Vec<VariantResult>, String)> {
+    title: &str,
+) -> Result<(Vec<VariantResult>, String, Option<String>)> {
     std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("creating {}: {e}", dir.display()))?;
     let recordings = crate::reproduce::run_all(graphs, dir)?;
     // One recording in memory at a time: each is judged and its plot series kept.
     let mut results = Vec::new();
     let mut errors = Vec::new();
+    let mut recovered = Vec::new();
+    let mut push_s = None;
     for (variant, path) in args.variants.iter().zip(&recordings) {
         let data = RunData::read(path)?;
         results.push(judge(variant, &data, path, args.from, mass)?);
         errors.push(plot::Errors::of(variant, &data, args.from));
+        if let Some((start, end)) = recovery::first_push(&data) {
+            let rows = data.rows();
+            let judged = rows.iter().filter(|r| r.t >= args.from);
+            recovered.push(Recovered::new(
+                variant,
+                RecoveryTrace::of(judged, start),
+                start,
+            ));
+            push_s.get_or_insert(end - start);
+        }
     }
     let plot = plot::write(dir, &errors)?;
-    Ok((results, plot.display().to_string()))
+    // Every variant meets the same pushes; a run that ends before one has none to show.
+    let recovery_plot = match push_s {
+        Some(push_s) if recovered.len() == results.len() => {
+            let path = dir.join(recovery_plot::FILE);
+            recovery_plot::write(&path, title, push_s, &recovered)?;
+            Some(path.display().to_string())
+        }
+        _ => None,
+    };
+    Ok((results, plot.display().to_string(), recovery_plot))
 }

@@ -61,6 +61,7 @@ pub fn write(dir: &Path, runs: &[Errors]) -> Result<PathBuf> {
                 })
                 .collect(),
             bands: &bands,
+            ..Default::default()
         })
         .collect();
     let path = dir.join(FILE);

@@ -75,6 +75,9 @@ pub fn table(report: &Report) -> String {
         out.push_str(&format!("recording {}: {}\n", r.variant, r.recording));
     }
     out.push_str(&format!("plot (roll, pitch, yaw error): {}\n", report.plot));
+    if let Some(path) = &report.recovery_plot {
+        out.push_str(&format!("plot (roll error around the push): {path}\n"));
+    }
     out
 }
 

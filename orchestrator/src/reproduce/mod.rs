@@ -8,6 +8,7 @@ mod paper_a;
 mod paper_b;
 pub(crate) mod plots;
 pub(crate) mod recovery;
+pub(crate) mod recovery_plot;
 pub(crate) mod seeds;
 pub(crate) mod series;
 pub(crate) mod stats;

@@ -397,6 +397,7 @@ pub fn plot(out: &Path, data: &[RunData]) -> Result<Vec<std::path::PathBuf>> {
             y_label: "C_m",
             lines: axis_lines(&|r| r.terrain.map(|a| a.complexity), &|r| r.x()),
             bands: &bands,
+            ..Default::default()
         }],
     )?;
     write(
@@ -407,6 +408,7 @@ pub fn plot(out: &Path, data: &[RunData]) -> Result<Vec<std::path::PathBuf>> {
             y_label: "F_c (N)",
             lines: axis_lines(&|r| Some(r.diagnostics.disturbance_force), &|r| r.t),
             bands: &[],
+            ..Default::default()
         }],
     )?;
     let vmc_vs_ours = |f: &dyn Fn(&Row<'_>) -> Option<f64>| -> Vec<Line> {
@@ -434,6 +436,7 @@ pub fn plot(out: &Path, data: &[RunData]) -> Result<Vec<std::path::PathBuf>> {
             y_label: "force (N)",
             lines: vmc_vs_ours(&stance_force(axis)),
             bands: &[],
+            ..Default::default()
         })
         .collect();
     write("stance_forces.svg", &panels)?;
@@ -458,6 +461,7 @@ pub fn plot(out: &Path, data: &[RunData]) -> Result<Vec<std::path::PathBuf>> {
             y_label: "v_x (m/s)",
             lines: velocity_lines(v),
             bands: &bands,
+            ..Default::default()
         })
         .collect();
     write("velocity.svg", &velocity_panels)?;
@@ -476,6 +480,7 @@ pub fn plot(out: &Path, data: &[RunData]) -> Result<Vec<std::path::PathBuf>> {
             y_label: "T_c (s)",
             lines: period_lines,
             bands: &bands,
+            ..Default::default()
         }],
     )?;
     Ok(written)

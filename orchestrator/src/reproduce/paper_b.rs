@@ -5,9 +5,10 @@
 use super::experiment::Experiment;
 use super::plots::{self, Line, Panel};
 use super::recovery::{
-    self, DEFAULT_STEP_PERIOD_S, PushRecovery, RECOVERY_WINDOW_S, SETTLED_S, first_push_start,
-    push_phase_offset_s,
+    self, DEFAULT_STEP_PERIOD_S, PushRecovery, RECOVERY_WINDOW_S, RecoveryTrace, SETTLED_S,
+    first_push_start, push_phase_offset_s,
 };
+use super::recovery_plot::{self, Recovered};
 use super::seeds::Figure;
 use super::series::{Row, RunData, roll_pitch_yaw};
 use super::stats::{FallCheck, Spread, improvement};
@@ -426,6 +427,7 @@ pub fn plot(out: &Path, recordings: &[RunData]) -> Result<Vec<PathBuf>> {
                 ),
             ],
             bands: &[],
+            ..Default::default()
         })
         .collect();
     let path = out.join("estimate_vs_truth.svg");
@@ -446,6 +448,7 @@ pub fn plot(out: &Path, recordings: &[RunData]) -> Result<Vec<PathBuf>> {
             y_label: "rad",
             lines: variant_lines(runs, |r| r.orientation_error()[axis]),
             bands: &push_band,
+            ..Default::default()
         })
         .collect();
     let path = out.join("orientation.svg");
@@ -461,10 +464,26 @@ pub fn plot(out: &Path, recordings: &[RunData]) -> Result<Vec<PathBuf>> {
             y_label: unit,
             lines: variant_lines(runs, |r| r.diagnostics.impedance_stiffness[axis]),
             bands: &push_band,
+            ..Default::default()
         })
         .collect();
     let path = out.join("stiffness.svg");
     plots::write_svg(&path, &panels)?;
+    written.push(path);
+
+    // The recovery close up, on the series it is measured on.
+    let recovered = runs
+        .iter()
+        .zip(VARIANTS)
+        .map(|(d, v)| {
+            let at = recorded_push_start(d)?;
+            let rows = d.rows();
+            let judged = rows.iter().filter(|r| r.t >= FROM_S);
+            Ok(Recovered::new(v, RecoveryTrace::of(judged, at), at))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let path = out.join(recovery_plot::FILE);
+    recovery_plot::write(&path, "paper-b-rugged", PUSH.1, &recovered)?;
     written.push(path);
     Ok(written)
 }

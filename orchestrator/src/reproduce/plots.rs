@@ -21,12 +21,18 @@ impl Line {
 }
 
 /// One panel: a title, axis labels, its lines and x bands to shade (start, end, label).
+#[derive(Default)]
 pub struct Panel<'a> {
     pub title: String,
     pub x_label: &'a str,
     pub y_label: &'a str,
     pub lines: Vec<Line>,
     pub bands: &'a [(f64, f64, String)],
+    /// Horizontal reference lines (e.g. a tolerance band's edges), grey, at these y values.
+    pub y_rules: &'a [f64],
+    /// Vertical marks (x, index of the line whose colour they take), e.g. each line's
+    /// settling time.
+    pub x_marks: Vec<(f64, usize)>,
 }
 
 const COLORS: [RGBColor; 6] = [
@@ -59,7 +65,7 @@ pub fn write_svg(path: &Path, panels: &[Panel<'_>]) -> Result<()> {
     for (panel, area) in panels.iter().zip(root.split_evenly((panels.len(), 1))) {
         let all = || panel.lines.iter().flat_map(|l| l.points.iter());
         let (x0, x1) = range(all().map(|p| p.0));
-        let (y0, y1) = range(all().map(|p| p.1));
+        let (y0, y1) = range(all().map(|p| p.1).chain(panel.y_rules.iter().copied()));
         let mut chart = ChartBuilder::on(&area)
             .caption(&panel.title, ("sans-serif", 18))
             .margin(12)
@@ -83,6 +89,19 @@ pub fn write_svg(path: &Path, panels: &[Panel<'_>]) -> Result<()> {
             let text = Text::new(label.clone(), (b0.max(x0), y1), ("sans-serif", 13));
             chart
                 .draw_series(std::iter::once(text))
+                .map_err(|e| err(&e))?;
+        }
+        for &y in panel.y_rules {
+            let rule = PathElement::new(vec![(x0, y), (x1, y)], RGBColor(120, 120, 120));
+            chart
+                .draw_series(std::iter::once(rule))
+                .map_err(|e| err(&e))?;
+        }
+        for &(x, i) in &panel.x_marks {
+            let color = COLORS[i % COLORS.len()];
+            let mark = PathElement::new(vec![(x, y0), (x, y1)], color.stroke_width(1));
+            chart
+                .draw_series(std::iter::once(mark))
                 .map_err(|e| err(&e))?;
         }
         for (i, line) in panel.lines.iter().enumerate() {

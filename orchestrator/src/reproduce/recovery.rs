@@ -63,33 +63,59 @@ pub fn first_push(data: &RunData) -> Option<(f64, f64)> {
     Some((t(&data.truth[start]), t(last)))
 }
 
+/// The roll error around one push, the series the recovery is measured on.
+pub struct RecoveryTrace {
+    /// (time after the push's start, roll error), from one gait cycle before the push to one
+    /// after the window, enough for the centred mean at both ends.
+    pub raw: Vec<(f64, f64)>,
+    /// The raw error's gait-cycle mean ([`gait_cycle_mean`]) at the same instants.
+    pub cycle_mean: Vec<(f64, f64)>,
+    /// Largest |roll error| over the 2 s before the push, rad.
+    pub rocking_before_push_rad: f64,
+}
+
+impl RecoveryTrace {
+    /// The roll error of `rows` (the controller ticks the caller judges) around the push
+    /// that starts at `push_at_s`.
+    pub fn of<'a>(rows: impl IntoIterator<Item = &'a Row<'a>>, push_at_s: f64) -> Self {
+        let mut raw = Vec::new();
+        let mut step_period = DEFAULT_STEP_PERIOD_S;
+        let mut rocking = 0.0_f64;
+        for r in rows {
+            let roll = r.orientation_error()[0];
+            let after_push = r.t - push_at_s;
+            if (-ROCKING_S..0.0).contains(&after_push) {
+                rocking = rocking.max(roll.abs());
+                if r.diagnostics.step_period > 0.0 {
+                    step_period = r.diagnostics.step_period;
+                }
+            }
+            if (-step_period..RECOVERY_WINDOW_S + step_period).contains(&after_push) {
+                raw.push((after_push, roll));
+            }
+        }
+        Self {
+            cycle_mean: gait_cycle_mean(&raw, step_period),
+            raw,
+            rocking_before_push_rad: rocking,
+        }
+    }
+
+    /// The recovery this trace shows, for the push that started at `push_at_s`.
+    pub fn recovery(&self, push_at_s: f64) -> PushRecovery {
+        PushRecovery {
+            push_at_s,
+            recovery_s: recovery_time(&self.cycle_mean),
+            recovery_raw_s: recovery_time(&self.raw),
+            rocking_before_push_rad: self.rocking_before_push_rad,
+        }
+    }
+}
+
 /// The recovery from the push that starts at `push_at_s`, over `rows` (the controller ticks
 /// the caller judges).
 pub fn measure<'a>(rows: impl IntoIterator<Item = &'a Row<'a>>, push_at_s: f64) -> PushRecovery {
-    // (time after the push, roll error) from one gait cycle before the push to one after the
-    // window, enough for the centred mean at both ends.
-    let mut roll_after_push = Vec::new();
-    let mut step_period = DEFAULT_STEP_PERIOD_S;
-    let mut rocking = 0.0_f64;
-    for r in rows {
-        let roll = r.orientation_error()[0];
-        let after_push = r.t - push_at_s;
-        if (-ROCKING_S..0.0).contains(&after_push) {
-            rocking = rocking.max(roll.abs());
-            if r.diagnostics.step_period > 0.0 {
-                step_period = r.diagnostics.step_period;
-            }
-        }
-        if (-step_period..RECOVERY_WINDOW_S + step_period).contains(&after_push) {
-            roll_after_push.push((after_push, roll));
-        }
-    }
-    PushRecovery {
-        push_at_s,
-        recovery_s: recovery_time(&gait_cycle_mean(&roll_after_push, step_period)),
-        recovery_raw_s: recovery_time(&roll_after_push),
-        rocking_before_push_rad: rocking,
-    }
+    RecoveryTrace::of(rows, push_at_s).recovery(push_at_s)
 }
 
 /// Roll error averaged over one gait cycle: [`centred_mean`] over the step period.

@@ -1,0 +1,79 @@
+//! The push-recovery plot: each variant's roll error from just before a push to the end of the
+//! recovery window, on its gait-cycle mean (what the recovery is measured on) and raw, with
+//! paper B's ±0.02 rad band and each variant's recovery marked. `kennel reproduce paper-b`
+//! and `kennel compare` (when the graph pushes) both write it.
+
+use super::plots::{self, Line, Panel};
+use super::recovery::{PushRecovery, RECOVERY_BAND, RECOVERY_WINDOW_S, RecoveryTrace};
+use anyhow::Result;
+use std::path::Path;
+
+/// File name of the plot in a results folder.
+pub const FILE: &str = "recovery.svg";
+
+/// The plot starts this long before the push, s: the gait's rocking before it, for scale.
+const BEFORE_S: f64 = 0.5;
+
+/// One variant's roll error around the push, and the recovery measured on it.
+pub struct Recovered {
+    pub variant: String,
+    pub trace: RecoveryTrace,
+    pub recovery: PushRecovery,
+}
+
+impl Recovered {
+    pub fn new(variant: impl Into<String>, trace: RecoveryTrace, push_at_s: f64) -> Self {
+        let recovery = trace.recovery(push_at_s);
+        Self {
+            variant: variant.into(),
+            trace,
+            recovery,
+        }
+    }
+}
+
+/// Writes the plot of `runs` (all pushed alike) to `path`; `title` names the course, and the
+/// push, `push_s` long, is shaded.
+pub fn write(path: &Path, title: &str, push_s: f64, runs: &[Recovered]) -> Result<()> {
+    let band = [(0.0, push_s, "push".to_string())];
+    let rules = [-RECOVERY_BAND, RECOVERY_BAND];
+    let panel = |what: &str,
+                 series: fn(&RecoveryTrace) -> &[(f64, f64)],
+                 recovery: fn(&PushRecovery) -> Option<f64>| {
+        Panel {
+            title: format!("{title}: roll error after the push, {what}"),
+            x_label: "time after the push's start (s)",
+            y_label: "rad",
+            lines: runs
+                .iter()
+                .map(|r| {
+                    let label = match recovery(&r.recovery) {
+                        Some(t) => format!("{}: {t:.3} s", r.variant),
+                        None => format!("{}: not within {RECOVERY_WINDOW_S} s", r.variant),
+                    };
+                    let shown = series(&r.trace)
+                        .iter()
+                        .copied()
+                        .filter(|(t, _)| (-BEFORE_S..=RECOVERY_WINDOW_S).contains(t));
+                    Line::new(label, plots::thin(shown, 2))
+                })
+                .collect(),
+            bands: &band,
+            y_rules: &rules,
+            x_marks: runs
+                .iter()
+                .enumerate()
+                .filter_map(|(i, r)| recovery(&r.recovery).map(|t| (t, i)))
+                .collect(),
+        }
+    };
+    let panels = [
+        panel(
+            "its gait-cycle mean (the recovery's measure)",
+            |t| &t.cycle_mean,
+            |r| r.recovery_s,
+        ),
+        panel("raw", |t| &t.raw, |r| r.recovery_raw_s),
+    ];
+    plots::write_svg(path, &panels)
+}
