@@ -19,6 +19,7 @@ pub mod plant;
 pub mod push;
 pub mod sensors;
 pub mod terrain;
+pub mod walk_log;
 pub mod wire;
 pub mod world;
 

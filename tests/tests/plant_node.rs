@@ -74,3 +74,20 @@ fn a_missing_urdf_is_named() {
     let t = text(&out);
     assert!(t.contains("/nonexistent/dog.urdf"), "{t}");
 }
+
+/// The plant's log line says how the walk went: an unactuated A1 folds up and falls.
+#[test]
+fn the_plant_logs_that_an_unactuated_robot_fell() {
+    let scratch = Scratch::new("plant-fell");
+    let graph = plant_graph("lockstep", "expect_command = false")
+        .replace("duration_s = 0.5", "duration_s = 2.0");
+    let graph = scratch.write("g.toml", &graph);
+    let out = kennel(&["run", graph.to_str().expect("utf-8")]);
+    let log = text(&out);
+    assert!(out.status.success(), "{log}");
+    let line = log
+        .lines()
+        .find(|l| l.starts_with("[plant] plant: the trunk went"))
+        .unwrap_or_else(|| panic!("no walk line:\n{log}"));
+    assert!(line.contains("FELL at"), "{line}");
+}

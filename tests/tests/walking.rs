@@ -169,3 +169,25 @@ fn sawbc_hp_sp_climb_the_whole_paper_b_slope_on_the_estimate() {
         paper_b(variant, "paper-b-slope", 0.32, PAPER_B_SLOPE, 55.0, 12.5);
     }
 }
+
+/// The main job's log says the robot walked: the default graph's plant logs how far the trunk
+/// went and that it did not fall (`sim_plant::walk_log`).
+#[test]
+fn the_default_graph_s_plant_logs_a_walk_without_a_fall() {
+    let out = kennel(&["run", "--duration", "6"]);
+    let log = text(&out);
+    assert!(out.status.success(), "{log}");
+    let line = log
+        .lines()
+        .find(|l| l.starts_with("[plant] plant: the trunk went"))
+        .unwrap_or_else(|| panic!("no walk line:\n{log}"));
+    assert!(line.contains("did not fall"), "{line}");
+    let metres: f64 = line
+        .split("went ")
+        .nth(1)
+        .and_then(|v| v.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no distance in {line}"));
+    // 0.4 m/s for the 4-5 s after the stand-up and the speed ramp.
+    assert!((1.0..3.0).contains(&metres), "{line}");
+}

@@ -6,6 +6,7 @@ use anyhow::{Result, bail};
 use kennel_recorder::playback::Playback;
 use nalgebra::{Quaternion, UnitQuaternion};
 use shared_types::{ControllerDiagnostics, Estimate, GroundTruth, TerrainAssessment, topics};
+use sim_plant::walk_log::WalkLog;
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -82,31 +83,18 @@ impl RunData {
     }
 }
 
-/// Trunk height above the terrain, taken as the standing height this long into the run, s.
-const STANDING_AT_S: f64 = 1.5;
-
 impl RunData {
-    /// Whether and when the robot fell, and how far it got.
+    /// Whether and when the robot fell, and how far it got (`sim_plant::walk_log`'s rule, the
+    /// one the plant logs at the end of a run).
     pub fn fall_check(&self) -> FallCheck {
-        let height = |t: &GroundTruth| t.base_position[2] - t.terrain_height;
-        let standing = self
-            .truth
+        let mut log = WalkLog::default();
+        self.truth
             .iter()
-            .find(|t| t.header.sim_time_ns as f64 * 1e-9 >= STANDING_AT_S)
-            .map_or(f64::NAN, height);
-        let mut check = FallCheck {
-            fell_at_s: None,
-            final_x_m: f64::MIN,
-        };
-        for t in &self.truth {
-            check.final_x_m = check.final_x_m.max(t.base_position[0]);
-            let [roll, pitch, _] = roll_pitch_yaw(&t.base_orientation);
-            let fallen = height(t) < 0.6 * standing || roll.abs() > 0.6 || pitch.abs() > 0.6;
-            if fallen && check.fell_at_s.is_none() {
-                check.fell_at_s = Some(t.header.sim_time_ns as f64 * 1e-9);
-            }
+            .for_each(|t| log.observe(t.header.sim_time_ns as f64 * 1e-9, t));
+        FallCheck {
+            fell_at_s: log.fell_at_s(),
+            final_x_m: log.max_x_m(),
         }
-        check
     }
 }
 

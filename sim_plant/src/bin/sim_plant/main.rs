@@ -7,6 +7,7 @@ use kennel_runtime::{
 };
 use shared_types::{GroundTruth, JointCommand, SensorSample, topics};
 use sim_plant::node_params::PlantParams;
+use sim_plant::walk_log::WalkLog;
 use sim_plant::{Plant, wire};
 
 kennel_runtime::count_allocations!();
@@ -19,6 +20,7 @@ struct PlantTask {
     command: Option<InputHandle<JointCommand>>,
     sensor: OutputHandle<SensorSample>,
     ground_truth: OutputHandle<GroundTruth>,
+    walk: WalkLog,
 }
 
 impl PlantTask {
@@ -64,7 +66,15 @@ impl Task for PlantTask {
         }
         let output = self.plant.sense();
         ctx.publish(&self.sensor, wire::sensor_sample(&output))?;
-        ctx.publish(&self.ground_truth, wire::ground_truth(&self.plant, applied))
+        let truth = wire::ground_truth(&self.plant, applied);
+        self.walk.observe(self.plant.time(), &truth);
+        ctx.publish(&self.ground_truth, truth)
+    }
+
+    /// The run's log says how the walk went.
+    fn finish(&mut self) -> Result<(), TaskError> {
+        eprintln!("plant: {}", self.walk);
+        Ok(())
     }
 
     fn rejected_inputs(&self) -> u64 {
@@ -106,6 +116,7 @@ fn run() -> Result<()> {
         command,
         sensor: node.output(topics::SENSOR)?,
         ground_truth: node.output(topics::GROUND_TRUTH)?,
+        walk: WalkLog::default(),
     };
     node.run(task)?;
     Ok(())

@@ -1,0 +1,190 @@
+//! How a walk went, from the ground truth the plant publishes: how far the trunk went, whether
+//! and when it fell, its lowest height above the terrain and its largest roll and pitch. The
+//! plant logs it when its run ends (so `kennel run` says whether the robot walked), and
+//! `kennel compare` and `kennel reproduce` judge their recordings by the same rule.
+
+use nalgebra::{Quaternion, UnitQuaternion};
+use shared_types::GroundTruth;
+use std::fmt;
+
+/// The trunk's height above the terrain this long into the run is its standing height, s
+/// (the stand-up is over by then); before it, the height it started at stands in.
+pub const STANDING_AT_S: f64 = 1.5;
+/// Fallen: the trunk below this fraction of its standing height ...
+pub const FALL_HEIGHT_RATIO: f64 = 0.6;
+/// ... or rolled or pitched further than this, rad.
+pub const FALL_TILT_RAD: f64 = 0.6;
+
+/// The walk so far; [`WalkLog::observe`] each ground-truth sample in tick order.
+#[derive(Debug, Clone, Copy)]
+pub struct WalkLog {
+    start: Option<(f64, [f64; 2])>,
+    start_height_m: f64,
+    last: (f64, [f64; 2]),
+    max_x_m: f64,
+    standing_height_m: Option<f64>,
+    fell_at_s: Option<f64>,
+    min_height_m: f64,
+    max_roll_rad: f64,
+    max_pitch_rad: f64,
+}
+
+impl Default for WalkLog {
+    fn default() -> Self {
+        Self {
+            start: None,
+            start_height_m: f64::NAN,
+            last: (0.0, [0.0; 2]),
+            max_x_m: f64::MIN,
+            standing_height_m: None,
+            fell_at_s: None,
+            min_height_m: f64::INFINITY,
+            max_roll_rad: 0.0,
+            max_pitch_rad: 0.0,
+        }
+    }
+}
+
+impl WalkLog {
+    /// Takes in one more sample, of simulated time `t` s (no allocation: it runs on the
+    /// plant's tick, before the runtime stamps the sample's header).
+    pub fn observe(&mut self, t: f64, truth: &GroundTruth) {
+        let [x, y, z] = truth.base_position;
+        let height = z - truth.terrain_height;
+        if self.start.is_none() {
+            self.start = Some((t, [x, y]));
+            self.start_height_m = height;
+        }
+        self.last = (t, [x, y]);
+        self.max_x_m = self.max_x_m.max(x);
+        self.min_height_m = self.min_height_m.min(height);
+        if t >= STANDING_AT_S {
+            self.standing_height_m.get_or_insert(height);
+        }
+        let [w, i, j, k] = truth.base_orientation;
+        let (roll, pitch, _) =
+            UnitQuaternion::from_quaternion(Quaternion::new(w, i, j, k)).euler_angles();
+        self.max_roll_rad = self.max_roll_rad.max(roll.abs());
+        self.max_pitch_rad = self.max_pitch_rad.max(pitch.abs());
+        let reference = self.standing_height_m.unwrap_or(self.start_height_m);
+        let sunk = height < FALL_HEIGHT_RATIO * reference;
+        let tipped = roll.abs() > FALL_TILT_RAD || pitch.abs() > FALL_TILT_RAD;
+        if (sunk || tipped) && self.fell_at_s.is_none() {
+            self.fell_at_s = Some(t);
+        }
+    }
+
+    /// Simulated time of the first fallen sample, s.
+    pub fn fell_at_s(&self) -> Option<f64> {
+        self.fell_at_s
+    }
+
+    /// The furthest the trunk got along world x, m (`f64::MIN` before any sample).
+    pub fn max_x_m(&self) -> f64 {
+        self.max_x_m
+    }
+
+    /// Horizontal displacement of the trunk from the first sample to the last, m.
+    pub fn displacement_m(&self) -> [f64; 2] {
+        let start = self.start.map_or(self.last.1, |(_, p)| p);
+        [self.last.1[0] - start[0], self.last.1[1] - start[1]]
+    }
+
+    /// Simulated time from the first sample to the last, s.
+    pub fn duration_s(&self) -> f64 {
+        self.last.0 - self.start.map_or(self.last.0, |(t, _)| t)
+    }
+}
+
+impl fmt::Display for WalkLog {
+    /// One line for the run's log.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let [dx, dy] = self.displacement_m();
+        write!(
+            f,
+            "the trunk went {:.2} m (x {dx:+.2} m, y {dy:+.2} m) in {:.1} s; ",
+            dx.hypot(dy),
+            self.duration_s()
+        )?;
+        match self.fell_at_s {
+            Some(t) => write!(f, "FELL at {t:.3} s")?,
+            None => write!(f, "did not fall")?,
+        }
+        write!(
+            f,
+            " (a fall: the trunk below {:.0} % of its standing height, or roll or pitch past \
+             {FALL_TILT_RAD} rad); lowest {:.3} m above the terrain; largest |roll| {:.3} rad, |pitch| {:.3} rad",
+            100.0 * FALL_HEIGHT_RATIO,
+            self.min_height_m,
+            self.max_roll_rad,
+            self.max_pitch_rad
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sample with the trunk at (x, 0, z) over flat ground, rolled by `roll` rad.
+    fn sample(x: f64, z: f64, roll: f64) -> GroundTruth {
+        let (s, c) = (0.5 * roll).sin_cos();
+        GroundTruth {
+            base_position: [x, 0.0, z],
+            base_orientation: [c, s, 0.0, 0.0],
+            ..GroundTruth::default()
+        }
+    }
+
+    #[test]
+    fn a_steady_walk_does_not_fall_and_its_distance_is_the_trunk_s() {
+        let mut log = WalkLog::default();
+        for k in 0..=300 {
+            let t = k as f64 * 0.01;
+            log.observe(t, &sample(0.4 * t, 0.3, 0.05 * (7.0 * t).sin()));
+        }
+        assert_eq!(log.fell_at_s(), None);
+        assert!((log.displacement_m()[0] - 1.2).abs() < 1e-9);
+        assert!((log.duration_s() - 3.0).abs() < 1e-9);
+        assert!((log.max_x_m() - 1.2).abs() < 1e-9);
+        let line = log.to_string();
+        assert!(
+            line.contains("went 1.20 m") && line.contains("did not fall"),
+            "{line}"
+        );
+    }
+
+    #[test]
+    fn sinking_below_60_percent_of_the_standing_height_or_tipping_is_a_fall() {
+        // Standing up from 0.28 m to 0.3 m by 1.5 s, then judged against 0.3 m.
+        let mut sunk = WalkLog::default();
+        sunk.observe(0.0, &sample(0.0, 0.28, 0.0));
+        sunk.observe(1.0, &sample(0.0, 0.17, 0.0));
+        assert_eq!(
+            sunk.fell_at_s(),
+            None,
+            "0.17 m is above 60 % of the 0.28 m start"
+        );
+        sunk.observe(1.5, &sample(0.0, 0.3, 0.0));
+        sunk.observe(2.0, &sample(0.0, 0.181, 0.0));
+        assert_eq!(sunk.fell_at_s(), None);
+        sunk.observe(2.5, &sample(0.0, 0.179, 0.0));
+        assert_eq!(sunk.fell_at_s(), Some(2.5));
+        assert!(sunk.to_string().contains("FELL at 2.500 s"));
+
+        // Collapsing before the standing height is taken is a fall too.
+        let mut collapsed = WalkLog::default();
+        collapsed.observe(0.0, &sample(0.0, 0.28, 0.0));
+        collapsed.observe(0.4, &sample(0.0, 0.16, 0.0));
+        assert_eq!(collapsed.fell_at_s(), Some(0.4));
+
+        let mut tipped = WalkLog::default();
+        tipped.observe(0.0, &sample(0.0, 0.3, 0.59));
+        assert_eq!(tipped.fell_at_s(), None);
+        tipped.observe(0.5, &sample(0.0, 0.3, -0.61));
+        assert_eq!(tipped.fell_at_s(), Some(0.5));
+        // The first fall is kept.
+        tipped.observe(0.6, &sample(0.0, 0.3, 1.0));
+        assert_eq!(tipped.fell_at_s(), Some(0.5));
+    }
+}
