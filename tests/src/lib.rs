@@ -114,6 +114,18 @@ pub fn text(output: &Output) -> String {
     )
 }
 
+/// Runs `kennel run ARGS`, which must succeed, and returns the plant's log line on how the
+/// walk went (`sim_plant::walk_log`).
+pub fn plant_walk_line(args: &[&str]) -> String {
+    let out = kennel(&[&["run"], args].concat());
+    let log = text(&out);
+    assert!(out.status.success(), "{log}");
+    log.lines()
+        .find(|l| l.starts_with("[plant] plant: the trunk went"))
+        .unwrap_or_else(|| panic!("no walk line:\n{log}"))
+        .to_string()
+}
+
 /// Whether a process is alive (a zombie counts as gone).
 pub fn pid_alive(pid: u32) -> bool {
     match std::fs::read_to_string(format!("/proc/{pid}/stat")) {

@@ -1,6 +1,6 @@
 //! The plant as a process: safe mode without commands, and clear errors for bad parameters.
 
-use kennel_tests::{Scratch, kennel, read_summary, text};
+use kennel_tests::{Scratch, kennel, plant_walk_line, read_summary, text};
 
 fn plant_graph(clock: &str, params: &str) -> String {
     format!(
@@ -82,12 +82,6 @@ fn the_plant_logs_that_an_unactuated_robot_fell() {
     let graph = plant_graph("lockstep", "expect_command = false")
         .replace("duration_s = 0.5", "duration_s = 2.0");
     let graph = scratch.write("g.toml", &graph);
-    let out = kennel(&["run", graph.to_str().expect("utf-8")]);
-    let log = text(&out);
-    assert!(out.status.success(), "{log}");
-    let line = log
-        .lines()
-        .find(|l| l.starts_with("[plant] plant: the trunk went"))
-        .unwrap_or_else(|| panic!("no walk line:\n{log}"));
+    let line = plant_walk_line(&[graph.to_str().expect("utf-8")]);
     assert!(line.contains("FELL at"), "{line}");
 }

@@ -3,7 +3,7 @@
 //! least 10 m without falling: trunk above 60 % of its standing height, roll and pitch within
 //! 0.6 rad at all times (judged from the ground truth by examples/truth_monitor.rs).
 
-use kennel_tests::{Scratch, example, kennel, stack_graph, text};
+use kennel_tests::{Scratch, example, kennel, plant_walk_line, stack_graph, text};
 
 /// Trunk height above the terrain of the A1 standing in its stand pose (feet just touching).
 const STANDING_HEIGHT: f64 = 0.28;
@@ -174,13 +174,7 @@ fn sawbc_hp_sp_climb_the_whole_paper_b_slope_on_the_estimate() {
 /// went and that it did not fall (`sim_plant::walk_log`).
 #[test]
 fn the_default_graph_s_plant_logs_a_walk_without_a_fall() {
-    let out = kennel(&["run", "--duration", "6"]);
-    let log = text(&out);
-    assert!(out.status.success(), "{log}");
-    let line = log
-        .lines()
-        .find(|l| l.starts_with("[plant] plant: the trunk went"))
-        .unwrap_or_else(|| panic!("no walk line:\n{log}"));
+    let line = plant_walk_line(&["--duration", "6"]);
     assert!(line.contains("did not fall"), "{line}");
     let metres: f64 = line
         .split("went ")
