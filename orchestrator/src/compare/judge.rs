@@ -1,6 +1,5 @@
 //! How one variant walked in one recorded run, judged from the ground truth.
 
-use crate::graph::{self, Graph};
 use crate::reproduce::recovery::{self, PushRecovery};
 use crate::reproduce::series::{Row, RunData};
 use crate::reproduce::stats::Spread;
@@ -88,57 +87,4 @@ pub fn judge(
         push,
         recording: path.display().to_string(),
     })
-}
-
-/// The total mass of the plant robot of `graph` (read from `source`), kg, for the momentum
-/// errors (the recordings carry the desired momentum, not the mass the controller divided by).
-pub fn robot_mass(source: &str, graph: &Graph) -> Result<f64> {
-    let Some(plant) = graph
-        .nodes
-        .iter()
-        .find(|n| n.kind.as_deref() == Some(graph::PLANT_KIND))
-    else {
-        bail!("{source}: compare needs a sim_plant node");
-    };
-    let robot = match plant.params.get("robot") {
-        None => robot_model::default_robot(),
-        Some(toml::Value::String(r)) => r.clone(),
-        Some(other) => bail!(
-            "{source}: node \"{}\": params.robot must be a string, got {other}",
-            plant.name
-        ),
-    };
-    let model = robot_model::load_robot_param(&robot)
-        .map_err(|e| anyhow::anyhow!("{source}: node \"{}\": {e}", plant.name))?;
-    Ok(model.total_mass())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use std::path::PathBuf;
-
-    /// A shipped graph's mass (parsed only: the node executables are not beside a test).
-    fn mass_of(name: &str) -> f64 {
-        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-            .join("../graphs")
-            .join(name);
-        let text = std::fs::read_to_string(&path).expect("a shipped graph");
-        let graph: Graph = toml::from_str(&text).expect("it parses");
-        robot_mass(name, &graph).expect("its robot loads")
-    }
-
-    #[test]
-    fn the_mass_is_the_plant_robot_s() {
-        let mass = |robot: &str| {
-            robot_model::load_robot(robot)
-                .expect("shipped")
-                .total_mass()
-        };
-        let a1 = mass_of("default.toml");
-        assert_eq!(a1, mass("a1"));
-        let paper_b = mass_of("sawbc-rugged.toml");
-        assert_eq!(paper_b, mass("paper-b"));
-        assert_ne!(a1, paper_b);
-    }
 }

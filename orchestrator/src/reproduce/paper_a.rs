@@ -6,7 +6,7 @@
 use super::experiment::Experiment;
 use super::plots::{self, Line, Panel};
 use super::seeds::Figure;
-use super::series::{Row, RunData};
+use super::series::{self, Row, RunData};
 use super::stats::{FallCheck, Spread, improvement};
 use super::{Finding, Reproduction};
 use anyhow::Result;
@@ -120,10 +120,11 @@ pub fn experiments(seed: u64, quick: bool) -> Result<Vec<Experiment>> {
         .collect()
 }
 
-/// Total mass of the A1 as the recordings' controllers see it: desired momentum over the
-/// commanded velocity is not recorded, so the model's mass is taken.
-fn a1_mass() -> Result<f64> {
-    Ok(robot_model::load_robot("a1")?.total_mass())
+/// Total mass of the course graph's plant robot, kg: the recordings carry the desired
+/// momentum, not the mass the controller divided by.
+fn robot_mass() -> Result<f64> {
+    let graph: crate::graph::Graph = toml::from_str(GRAPH)?;
+    series::robot_mass("graphs/terrain-vmc-regions.toml", &graph)
 }
 
 fn region_stats(rows: &[Row<'_>], mass: f64) -> Vec<RegionStats> {
@@ -232,7 +233,7 @@ fn findings(runs: &[VariantRun], complexity: &[RegionComplexity]) -> Vec<Finding
 
 /// The tables and findings from the runs of [`experiments`], in their order.
 pub fn analyse(seed: u64, quick: bool, recordings: &[RunData]) -> Result<PaperA> {
-    let mass = a1_mass()?;
+    let mass = robot_mass()?;
     let mut runs = Vec::new();
     let mut complexity = Vec::new();
     for (variant, data) in VARIANTS.iter().zip(recordings) {
@@ -440,7 +441,7 @@ pub fn plot(out: &Path, data: &[RunData]) -> Result<Vec<std::path::PathBuf>> {
         })
         .collect();
     write("stance_forces.svg", &panels)?;
-    let mass = a1_mass()?;
+    let mass = robot_mass()?;
     let velocity_lines = |v: usize| {
         let desired = rows[v]
             .iter()

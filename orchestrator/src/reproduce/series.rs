@@ -2,6 +2,7 @@
 //! the ground truth, estimate and newest terrain assessment of its tick.
 
 use super::stats::FallCheck;
+use crate::graph::{self, Graph};
 use anyhow::{Result, bail};
 use kennel_recorder::playback::Playback;
 use nalgebra::{Quaternion, UnitQuaternion};
@@ -115,6 +116,29 @@ pub fn angle_difference(a: f64, b: f64) -> f64 {
     }
 }
 
+/// The total mass of the plant robot of `graph` (read from `source`), kg, for the momentum
+/// errors (the recordings carry the desired momentum, not the mass the controller divided by).
+pub fn robot_mass(source: &str, graph: &Graph) -> Result<f64> {
+    let Some(plant) = graph
+        .nodes
+        .iter()
+        .find(|n| n.kind.as_deref() == Some(graph::PLANT_KIND))
+    else {
+        bail!("{source}: the graph has no sim_plant node");
+    };
+    let robot = match plant.params.get("robot") {
+        None => robot_model::default_robot(),
+        Some(toml::Value::String(r)) => r.clone(),
+        Some(other) => bail!(
+            "{source}: node \"{}\": params.robot must be a string, got {other}",
+            plant.name
+        ),
+    };
+    let model = robot_model::load_robot_param(&robot)
+        .map_err(|e| anyhow::anyhow!("{source}: node \"{}\": {e}", plant.name))?;
+    Ok(model.total_mass())
+}
+
 impl Row<'_> {
     /// True minus desired linear momentum along world y, kg m/s, for a robot of `mass` kg:
     /// paper A's var_y is its standard deviation.
@@ -132,5 +156,37 @@ impl Row<'_> {
     /// Base position along the course, m.
     pub fn x(&self) -> f64 {
         self.truth.base_position[0]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::PathBuf;
+
+    /// A shipped graph's mass (parsed only: the node executables are not beside a test).
+    fn mass_of(name: &str) -> f64 {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../graphs")
+            .join(name);
+        let text = std::fs::read_to_string(&path).expect("a shipped graph");
+        let graph: Graph = toml::from_str(&text).expect("it parses");
+        robot_mass(name, &graph).expect("its robot loads")
+    }
+
+    #[test]
+    fn the_mass_is_the_plant_robot_s() {
+        let mass = |robot: &str| {
+            robot_model::load_robot(robot)
+                .expect("shipped")
+                .total_mass()
+        };
+        let a1 = mass_of("default.toml");
+        assert_eq!(a1, mass("a1"));
+        // Paper A's course, whose Table 2 reproduce paper-a computes with it.
+        assert_eq!(mass_of("terrain-vmc-regions.toml"), a1);
+        let paper_b = mass_of("sawbc-rugged.toml");
+        assert_eq!(paper_b, mass("paper-b"));
+        assert_ne!(a1, paper_b);
     }
 }
