@@ -174,9 +174,9 @@ fn paper_b_quick_reproduction_over_two_seeds_bears_out_its_findings() {
             .expect("summary.json is JSON");
     assert_eq!(summary["seeds"], serde_json::json!([2, 3]));
     let figures = summary["figures"].as_array().expect("figures");
-    // σ roll / pitch / yaw and recovery of three variants, sawbc's speed-up over sp and hp,
-    // and six ErKF RMSEs.
-    assert_eq!(figures.len(), 20, "{summary:#}");
+    // σ roll / pitch / yaw, recovery and settled roll error of three variants, sawbc's
+    // speed-up over sp and hp, and six ErKF RMSEs.
+    assert_eq!(figures.len(), 23, "{summary:#}");
     let figure = |name: &str| {
         figures
             .iter()
@@ -200,6 +200,18 @@ fn paper_b_quick_reproduction_over_two_seeds_bears_out_its_findings() {
                 (None, None) => {}
                 _ => panic!("speed-up and recoveries disagree: {speedup}"),
             }
+        }
+    }
+    // Where each return settles, a few millirad off the commanded roll on either side: well
+    // inside the band once recovered (paper B gives no such figure).
+    for v in ["sawbc", "hp", "sp"] {
+        let settled = figure(&format!("{v} settled roll error (rad)"));
+        assert!(settled["paper"].is_null(), "{settled}");
+        for seed in 0..2 {
+            let e = settled["per_seed"][seed]
+                .as_f64()
+                .expect("the runs outlast the window");
+            assert!(e.abs() < 0.02, "{settled}");
         }
     }
     for f in figures {

@@ -107,6 +107,7 @@ mod tests {
                 recovery_s,
                 recovery_raw_s: None,
                 rocking_before_push_rad: 0.0,
+                settled_roll_error_rad: 0.0,
             }),
             recording: String::new(),
         }

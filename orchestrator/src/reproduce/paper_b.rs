@@ -5,8 +5,8 @@
 use super::experiment::Experiment;
 use super::plots::{self, Line, Panel};
 use super::recovery::{
-    self, DEFAULT_STEP_PERIOD_S, PushRecovery, RECOVERY_WINDOW_S, RecoveryTrace, SETTLED_S,
-    first_push_start, push_phase_offset_s,
+    self, DEFAULT_STEP_PERIOD_S, PushRecovery, RECOVERY_WINDOW_S, RecoveryTrace, SETTLED_MEAN_S,
+    SETTLED_S, first_push_start, push_phase_offset_s,
 };
 use super::recovery_plot::{self, Recovered};
 use super::seeds::Figure;
@@ -262,7 +262,8 @@ impl Reproduction for PaperB {
         &self.findings
     }
 
-    /// Per variant, σ of roll, pitch and yaw (degrees) and the recovery time (s); sawbc's
+    /// Per variant, σ of roll, pitch and yaw (degrees), the recovery time (s) and the settled
+    /// roll error (rad); sawbc's
     /// recovery speed-up over sp and hp (%, the issue's goals); then the ErKF's RMSE per axis.
     fn figures(&self) -> Vec<Figure> {
         let mut out = Vec::new();
@@ -278,6 +279,12 @@ impl Reproduction for PaperB {
                 name: format!("{} recovery (s)", r.variant),
                 ours: r.push.recovery_s.unwrap_or(f64::NAN),
                 paper: r.paper_recovery_s,
+            });
+            // Paper B gives none.
+            out.push(Figure {
+                name: format!("{} settled roll error (rad)", r.variant),
+                ours: r.push.settled_roll_error_rad,
+                paper: f64::NAN,
             });
         }
         for (over, [ours, paper]) in &self.recovery_speedup {
@@ -333,11 +340,13 @@ impl Reproduction for PaperB {
              stays within 0.02 rad (it must be inside over the last {SETTLED_S} s of the \
              {RECOVERY_WINDOW_S} s after the push). The raw error's recovery and the gait's own \
              rocking (largest |roll error| in the 2 s before the push) are beside it: where the \
-             rocking reaches 0.02 rad, the raw error cannot settle in the band.\n"
+             rocking reaches 0.02 rad, the raw error cannot settle in the band. Settled: the \
+             mean roll error over the window's last {SETTLED_MEAN_S} s (negative: on the push's \
+             side; positive: an overshoot).\n"
         );
         md.push_str(
-            "| method | fell | σ roll | σ pitch | σ yaw | recovery (s) | raw recovery (s) | rocking (rad) | paper σ roll | paper σ pitch | paper σ yaw | paper recovery (s) |\n\
-             |---|---|---|---|---|---|---|---|---|---|---|---|\n",
+            "| method | fell | σ roll | σ pitch | σ yaw | recovery (s) | raw recovery (s) | rocking (rad) | settled (rad) | paper σ roll | paper σ pitch | paper σ yaw | paper recovery (s) |\n\
+             |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         );
         for r in &self.runs {
             let fell = r
@@ -353,11 +362,12 @@ impl Reproduction for PaperB {
             };
             let _ = writeln!(
                 md,
-                "| {} | {fell} | {a:.3} | {b:.3} | {c:.3} | {} | {} | {:.4} | {pa:.3} | {pb:.3} | {pc:.3} | {:.3} |",
+                "| {} | {fell} | {a:.3} | {b:.3} | {c:.3} | {} | {} | {:.4} | {:+.4} | {pa:.3} | {pb:.3} | {pc:.3} | {:.3} |",
                 r.variant,
                 recovery(r.push.recovery_s),
                 recovery(r.push.recovery_raw_s),
                 r.push.rocking_before_push_rad,
+                r.push.settled_roll_error_rad,
                 r.paper_recovery_s
             );
         }

@@ -13,6 +13,9 @@ pub const RECOVERY_BAND: f64 = 0.02;
 /// the band over the window's last `SETTLED_S` for the run to count as recovered.
 pub const RECOVERY_WINDOW_S: f64 = 3.0;
 pub const SETTLED_S: f64 = 0.5;
+/// Where the roll error settles is its mean over the window's last this long, s (about two
+/// gait cycles, so the rocking averages out).
+pub const SETTLED_MEAN_S: f64 = 1.0;
 /// The gait period for a recording whose diagnostics carry none (sawbc's), s.
 pub const DEFAULT_STEP_PERIOD_S: f64 = 0.45;
 /// The gait's own rocking is the largest |roll error| over this long before the push, s.
@@ -30,6 +33,11 @@ pub struct PushRecovery {
     pub recovery_raw_s: Option<f64>,
     /// Largest |roll error| over the 2 s before the push, rad: the gait's rocking.
     pub rocking_before_push_rad: f64,
+    /// Mean roll error over the window's last second (2-3 s after the push's start), rad:
+    /// where the return settles. Negative is the push's side (a push along +y rolls the trunk
+    /// negative), positive an overshoot; a settled error near the band's edge is what keeps
+    /// a slow recovery outside it.
+    pub settled_roll_error_rad: f64,
 }
 
 /// How far into a gait cycle of `cycle_s` seconds seed `seed`'s push lands, s, to the plant's
@@ -108,7 +116,20 @@ impl RecoveryTrace {
             recovery_s: recovery_time(&self.cycle_mean),
             recovery_raw_s: recovery_time(&self.raw),
             rocking_before_push_rad: self.rocking_before_push_rad,
+            settled_roll_error_rad: self.settled_mean(),
         }
+    }
+
+    /// Mean raw roll error over the window's last [`SETTLED_MEAN_S`] (NaN if the run ended
+    /// before it).
+    fn settled_mean(&self) -> f64 {
+        let last = RECOVERY_WINDOW_S - SETTLED_MEAN_S..RECOVERY_WINDOW_S;
+        let (sum, n) = self
+            .raw
+            .iter()
+            .filter(|(t, _)| last.contains(t))
+            .fold((0.0, 0usize), |(sum, n), (_, e)| (sum + e, n + 1));
+        if n == 0 { f64::NAN } else { sum / n as f64 }
     }
 }
 
@@ -172,6 +193,29 @@ mod tests {
         let t = recovery_time(&gait_cycle_mean(&samples, 0.45)).expect("recovers");
         // The mean of the decay over a centred cycle lags the decay itself a little.
         assert!((0.6..0.85).contains(&t), "{t}");
+    }
+
+    #[test]
+    fn the_settled_error_is_the_last_second_s_mean_without_the_rocking() {
+        // The rocking walk's decay is gone by 2 s; a lean of -0.007 rad stays.
+        let leaning: Vec<(f64, f64)> = rocking_walk(0.45)
+            .into_iter()
+            .map(|(t, e)| (t, e - 0.007))
+            .collect();
+        let trace = RecoveryTrace {
+            cycle_mean: gait_cycle_mean(&leaning, 0.45),
+            raw: leaning,
+            rocking_before_push_rad: 0.025,
+        };
+        let settled = trace.recovery(0.0).settled_roll_error_rad;
+        // One second holds 2.2 rocking cycles: their remainder is below a millirad.
+        assert!((settled + 0.007).abs() < 1e-3, "{settled}");
+        let empty = RecoveryTrace {
+            raw: Vec::new(),
+            cycle_mean: Vec::new(),
+            rocking_before_push_rad: 0.0,
+        };
+        assert!(empty.recovery(0.0).settled_roll_error_rad.is_nan());
     }
 
     #[test]
