@@ -263,8 +263,8 @@ impl Reproduction for PaperB {
     }
 
     /// Per variant, σ of roll, pitch and yaw (degrees), the recovery time (s) and the settled
-    /// roll error (rad); sawbc's
-    /// recovery speed-up over sp and hp (%, the goals); then the ErKF's RMSE per axis.
+    /// roll error (rad); sawbc's recovery speed-up over sp and hp (%, the goals); then
+    /// the ErKF's RMSE per axis.
     fn figures(&self) -> Vec<Figure> {
         let mut out = Vec::new();
         for r in &self.runs {
