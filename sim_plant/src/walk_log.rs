@@ -97,7 +97,7 @@ impl WalkLog {
 }
 
 impl fmt::Display for WalkLog {
-    /// One line for the run's log.
+    /// One line for the run's log (what a fall is: docs/plant.md, or the constants above).
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let [dx, dy] = self.displacement_m();
         write!(
@@ -112,12 +112,8 @@ impl fmt::Display for WalkLog {
         }
         write!(
             f,
-            " (a fall: the trunk below {:.0} % of its standing height, or roll or pitch past \
-             {FALL_TILT_RAD} rad); lowest {:.3} m above the terrain; largest |roll| {:.3} rad, |pitch| {:.3} rad",
-            100.0 * FALL_HEIGHT_RATIO,
-            self.min_height_m,
-            self.max_roll_rad,
-            self.max_pitch_rad
+            "; lowest {:.3} m above the terrain; largest |roll| {:.3} rad, |pitch| {:.3} rad",
+            self.min_height_m, self.max_roll_rad, self.max_pitch_rad
         )
     }
 }
