@@ -1,6 +1,6 @@
 //! How one variant walked in one recorded run, judged from the ground truth.
 
-use crate::reproduce::recovery::{self, PushRecovery};
+use crate::reproduce::recovery::{self, PushRecovery, RecoveryTrace};
 use crate::reproduce::series::{Row, RunData};
 use crate::reproduce::stats::Spread;
 use anyhow::{Result, bail};
@@ -37,20 +37,21 @@ pub struct VariantResult {
     pub recording: String,
 }
 
-/// `variant`'s run `data` of a robot of `mass` kg, recorded at `path`, from `from_s` on.
+/// `variant`'s run `data` of a robot of `mass` kg, recorded at `path`, from `from_s` on;
+/// `push` is its recovery from the first push, if the run has one ([`recovery_from_push`]).
 pub fn judge(
     variant: &str,
     data: &RunData,
     path: &Path,
     from_s: f64,
     mass: f64,
+    push: Option<PushRecovery>,
 ) -> Result<VariantResult> {
     let fall = data.fall_check();
     let rows: Vec<_> = data.rows().into_iter().filter(|r| r.t >= from_s).collect();
     let (Some(first), Some(last)) = (rows.first(), rows.last()) else {
         bail!("{}: no controller tick after {from_s} s", path.display());
     };
-    let push = recovery::first_push_start(data).map(|at| recovery::measure(&rows, at));
     let mut spread = [Spread::default(); 3];
     let mut y_momentum = Spread::default();
     let (mut max_roll, mut max_pitch) = (0.0_f64, 0.0_f64);
@@ -87,4 +88,13 @@ pub fn judge(
         push,
         recording: path.display().to_string(),
     })
+}
+
+/// The roll error around the run's first push, from `from_s` on, with its start and length, s
+/// (None: the run has no push): what the judged recovery and the recovery plot both read.
+pub fn recovery_from_push(data: &RunData, from_s: f64) -> Option<(RecoveryTrace, f64, f64)> {
+    let (start, end) = recovery::first_push(data)?;
+    let rows = data.rows();
+    let judged = rows.iter().filter(|r| r.t >= from_s);
+    Some((RecoveryTrace::of(judged, start), start, end - start))
 }

@@ -13,12 +13,12 @@ mod walk;
 
 use crate::graph::{self, ResolvedGraph};
 use crate::reproduce::experiment::Experiment;
-use crate::reproduce::recovery::{self, RecoveryTrace, push_phase_offset_s};
+use crate::reproduce::recovery::push_phase_offset_s;
 use crate::reproduce::recovery_plot::{self, Recovered};
 use crate::reproduce::series::{RunData, robot_mass};
 use anyhow::{Result, bail};
 use controller::node_params::WalkCommand;
-use judge::{VariantResult, judge};
+use judge::{VariantResult, judge, recovery_from_push};
 use over_seeds::{VariantSpread, over_seeds};
 use serde::Serialize;
 use speedup::{RecoverySpeedup, recovery_speedups};
@@ -293,18 +293,14 @@ fn run_variants(
     let mut push_s = None;
     for (variant, path) in args.variants.iter().zip(&recordings) {
         let data = RunData::read(path)?;
-        results.push(judge(variant, &data, path, args.from, mass)?);
+        let pushed = recovery_from_push(&data, args.from).map(|(trace, start, length)| {
+            push_s.get_or_insert(length);
+            Recovered::new(variant, trace, start)
+        });
+        let push = pushed.as_ref().map(|r| r.recovery);
+        results.push(judge(variant, &data, path, args.from, mass, push)?);
         errors.push(plot::Errors::of(variant, &data, args.from));
-        if let Some((start, end)) = recovery::first_push(&data) {
-            let rows = data.rows();
-            let judged = rows.iter().filter(|r| r.t >= args.from);
-            recovered.push(Recovered::new(
-                variant,
-                RecoveryTrace::of(judged, start),
-                start,
-            ));
-            push_s.get_or_insert(end - start);
-        }
+        recovered.extend(pushed);
     }
     let plot = plot::write(dir, &errors)?;
     // Every variant meets the same pushes; a run that ends before one has none to show.
