@@ -173,9 +173,11 @@ fn a_graph_with_a_push_reports_each_variant_s_recovery() {
         assert!((at - 3.0).abs() < 2e-3, "{r}");
         let recovery = push["recovery_s"].as_f64().expect("recovered");
         assert!(recovery > 0.0 && recovery < 3.0, "{r}");
-        // Recovered, so settled inside the band.
+        // Recovered, so settled inside the band, and back in it no later than settled.
         let settled = push["settled_roll_error_rad"].as_f64().expect("settled");
         assert!(settled.abs() < 0.02, "{r}");
+        let first_return = push["first_return_s"].as_f64().expect("returned");
+        assert!((0.0..=recovery).contains(&first_return), "{r}");
     }
     assert_ne!(
         results[0]["push"]["recovery_s"],

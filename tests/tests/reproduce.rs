@@ -174,22 +174,28 @@ fn paper_b_quick_reproduction_over_two_seeds_bears_out_its_findings() {
             .expect("summary.json is JSON");
     assert_eq!(summary["seeds"], serde_json::json!([2, 3]));
     let figures = summary["figures"].as_array().expect("figures");
-    // σ roll / pitch / yaw, recovery and settled roll error of three variants, sawbc's
-    // speed-up over sp and hp, and six ErKF RMSEs.
-    assert_eq!(figures.len(), 23, "{summary:#}");
+    // σ roll / pitch / yaw, recovery, first return and settled roll error of three variants,
+    // sawbc's recovery and first-return speed-ups over sp and hp, and six ErKF RMSEs.
+    assert_eq!(figures.len(), 28, "{summary:#}");
     let figure = |name: &str| {
         figures
             .iter()
             .find(|f| f["name"] == name)
             .unwrap_or_else(|| panic!("no figure {name}: {summary:#}"))
     };
-    for (other, paper_percent) in [("sp", 32.8), ("hp", 49.8)] {
-        let speedup = figure(&format!("sawbc's recovery speed-up over {other} (%)"));
+    for ((other, paper_percent), (speedup, time)) in
+        [("sp", 32.8), ("hp", 49.8)].into_iter().flat_map(|o| {
+            [
+                (o, ("recovery", "recovery")),
+                (o, ("first-return", "first return")),
+            ]
+        })
+    {
+        let speedup = figure(&format!("sawbc's {speedup} speed-up over {other} (%)"));
         let paper = speedup["paper"].as_f64().expect("paper speed-up");
         assert!((paper - paper_percent).abs() < 0.1, "{speedup}");
         for seed in 0..2 {
-            let recovery =
-                |v: &str| figure(&format!("{v} recovery (s)"))["per_seed"][seed].as_f64();
+            let recovery = |v: &str| figure(&format!("{v} {time} (s)"))["per_seed"][seed].as_f64();
             let expected = match (recovery("sawbc"), recovery(other)) {
                 (Some(ours), Some(theirs)) => Some(100.0 * (theirs - ours) / theirs),
                 _ => None,
@@ -203,8 +209,20 @@ fn paper_b_quick_reproduction_over_two_seeds_bears_out_its_findings() {
         }
     }
     // Where each return settles, a few millirad off the commanded roll on either side: well
-    // inside the band once recovered (paper B gives no such figure).
+    // inside the band once recovered (paper B gives no such figure). The first return comes
+    // no later than the settling, which an overshoot can only delay.
     for v in ["sawbc", "hp", "sp"] {
+        for seed in 0..2 {
+            let time = |t: &str| figure(&format!("{v} {t} (s)"))["per_seed"][seed].as_f64();
+            if let (Some(settling), first) = (time("recovery"), time("first return")) {
+                let first = first.expect("a settled run has returned");
+                assert!(
+                    first <= settling,
+                    "{v}, seed {}: {first} > {settling}",
+                    seed + 2
+                );
+            }
+        }
         let settled = figure(&format!("{v} settled roll error (rad)"));
         assert!(settled["paper"].is_null(), "{settled}");
         for seed in 0..2 {

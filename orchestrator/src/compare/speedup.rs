@@ -106,6 +106,7 @@ mod tests {
                 push_at_s: 12.0,
                 recovery_s,
                 recovery_raw_s: None,
+                first_return_s: None,
                 rocking_before_push_rad: 0.0,
                 settled_roll_error_rad: 0.0,
             }),

@@ -76,6 +76,9 @@ pub struct PaperB {
     pub runs: Vec<VariantRun>,
     /// sawbc's recovery speed-up over sp and hp, (ours, paper's).
     pub recovery_speedup: Vec<(String, [f64; 2])>,
+    /// The same of the first return to the band (`PushRecovery::first_return_s`), (ours,
+    /// paper's): paper B's figures read as returns rather than settling times.
+    pub first_return_speedup: Vec<(String, [f64; 2])>,
     pub findings: Vec<Finding>,
 }
 
@@ -236,15 +239,18 @@ pub fn analyse(seed: u64, quick: bool, recordings: &[RunData]) -> Result<PaperB>
         .enumerate()
         .map(|(i, d)| variant_run(i, d))
         .collect::<Result<_>>()?;
-    let speedup = |other: usize| {
-        let ours = match (runs[other].push.recovery_s, runs[OURS].push.recovery_s) {
+    let speedup = |other: usize, time: fn(&PushRecovery) -> Option<f64>| {
+        let ours = match (time(&runs[other].push), time(&runs[OURS].push)) {
             (Some(theirs), Some(ours)) => improvement(theirs, ours),
             _ => f64::NAN,
         };
         let paper = improvement(PAPER_RECOVERY_S[other], PAPER_RECOVERY_S[OURS]);
         (format!("over {}", VARIANTS[other]), [ours, paper])
     };
-    let recovery_speedup = vec![speedup(2), speedup(1)];
+    let settling = |p: &PushRecovery| p.recovery_s;
+    let first_return = |p: &PushRecovery| p.first_return_s;
+    let recovery_speedup = vec![speedup(2, settling), speedup(1, settling)];
+    let first_return_speedup = vec![speedup(2, first_return), speedup(1, first_return)];
     let findings = findings(&slope_run, &runs);
     Ok(PaperB {
         seed,
@@ -253,6 +259,7 @@ pub fn analyse(seed: u64, quick: bool, recordings: &[RunData]) -> Result<PaperB>
         table1,
         runs,
         recovery_speedup,
+        first_return_speedup,
         findings,
     })
 }
@@ -280,6 +287,11 @@ impl Reproduction for PaperB {
                 ours: r.push.recovery_s.unwrap_or(f64::NAN),
                 paper: r.paper_recovery_s,
             });
+            out.push(Figure {
+                name: format!("{} first return (s)", r.variant),
+                ours: r.push.first_return_s.unwrap_or(f64::NAN),
+                paper: r.paper_recovery_s,
+            });
             // Paper B gives none.
             out.push(Figure {
                 name: format!("{} settled roll error (rad)", r.variant),
@@ -290,6 +302,13 @@ impl Reproduction for PaperB {
         for (over, [ours, paper]) in &self.recovery_speedup {
             out.push(Figure {
                 name: format!("sawbc's recovery speed-up {over} (%)"),
+                ours: 100.0 * ours,
+                paper: 100.0 * paper,
+            });
+        }
+        for (over, [ours, paper]) in &self.first_return_speedup {
+            out.push(Figure {
+                name: format!("sawbc's first-return speed-up {over} (%)"),
                 ours: 100.0 * ours,
                 paper: 100.0 * paper,
             });
@@ -338,15 +357,17 @@ impl Reproduction for PaperB {
              Std of the orientation error (true minus commanded) from t = {FROM_S} s, degrees. \
              Recovery: from the push's start until the roll error, averaged over one gait cycle, \
              stays within 0.02 rad (it must be inside over the last {SETTLED_S} s of the \
-             {RECOVERY_WINDOW_S} s after the push). The raw error's recovery and the gait's own \
+             {RECOVERY_WINDOW_S} s after the push). First return: until that mean, having left \
+             the band, first comes back inside it; an overshoot that leaves the band again \
+             delays the recovery, not the first return. The raw error's recovery and the gait's own \
              rocking (largest |roll error| in the 2 s before the push) are beside it: where the \
              rocking reaches 0.02 rad, the raw error cannot settle in the band. Settled: the \
              mean roll error over the window's last {SETTLED_MEAN_S} s (negative: on the push's \
              side; positive: an overshoot).\n"
         );
         md.push_str(
-            "| method | fell | σ roll | σ pitch | σ yaw | recovery (s) | raw recovery (s) | rocking (rad) | settled (rad) | paper σ roll | paper σ pitch | paper σ yaw | paper recovery (s) |\n\
-             |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+            "| method | fell | σ roll | σ pitch | σ yaw | recovery (s) | first return (s) | raw recovery (s) | rocking (rad) | settled (rad) | paper σ roll | paper σ pitch | paper σ yaw | paper recovery (s) |\n\
+             |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         );
         for r in &self.runs {
             let fell = r
@@ -362,23 +383,36 @@ impl Reproduction for PaperB {
             };
             let _ = writeln!(
                 md,
-                "| {} | {fell} | {a:.3} | {b:.3} | {c:.3} | {} | {} | {:.4} | {:+.4} | {pa:.3} | {pb:.3} | {pc:.3} | {:.3} |",
+                "| {} | {fell} | {a:.3} | {b:.3} | {c:.3} | {} | {} | {} | {:.4} | {:+.4} | {pa:.3} | {pb:.3} | {pc:.3} | {:.3} |",
                 r.variant,
                 recovery(r.push.recovery_s),
+                recovery(r.push.first_return_s),
                 recovery(r.push.recovery_raw_s),
                 r.push.rocking_before_push_rad,
                 r.push.settled_roll_error_rad,
                 r.paper_recovery_s
             );
         }
-        md.push_str("\n| sawbc's recovery speed-up | ours | paper |\n|---|---|---|\n");
-        for (name, [ours, paper]) in &self.recovery_speedup {
-            let ours = if ours.is_finite() {
-                format!("{:.0} %", 100.0 * ours)
+        md.push_str(
+            "\n| sawbc's speed-up | recovery | first return | paper |\n|---|---|---|---|\n",
+        );
+        let percent = |x: f64| {
+            if x.is_finite() {
+                format!("{:.0} %", 100.0 * x)
             } else {
                 "– (one did not recover)".into()
-            };
-            let _ = writeln!(md, "| {name} | {ours} | {:.0} % |", 100.0 * paper);
+            }
+        };
+        for ((name, [ours, paper]), (_, [first, _])) in
+            self.recovery_speedup.iter().zip(&self.first_return_speedup)
+        {
+            let _ = writeln!(
+                md,
+                "| {name} | {} | {} | {:.0} % |",
+                percent(*ours),
+                percent(*first),
+                100.0 * paper
+            );
         }
         md.push_str(&super::findings_markdown(&self.findings));
         md

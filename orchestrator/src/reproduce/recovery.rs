@@ -31,6 +31,11 @@ pub struct PushRecovery {
     pub recovery_s: Option<f64>,
     /// The same on the raw roll error, which the trot's own rocking can keep outside the band.
     pub recovery_raw_s: Option<f64>,
+    /// From the push's start until the gait-cycle mean, having left the band, first comes back
+    /// inside it, s (0: it never left; None: not back within the window). Paper B's "reduces
+    /// roll error to within ±0.02 rad" read as the return rather than the settling: an
+    /// overshoot that leaves the band again counts in `recovery_s`, not here.
+    pub first_return_s: Option<f64>,
     /// Largest |roll error| over the 2 s before the push, rad: the gait's rocking.
     pub rocking_before_push_rad: f64,
     /// Mean roll error over the window's last second (2-3 s after the push's start), rad:
@@ -115,6 +120,7 @@ impl RecoveryTrace {
             push_at_s,
             recovery_s: recovery_time(&self.cycle_mean),
             recovery_raw_s: recovery_time(&self.raw),
+            first_return_s: first_return_time(&self.cycle_mean),
             rocking_before_push_rad: self.rocking_before_push_rad,
             settled_roll_error_rad: self.settled_mean(),
         }
@@ -163,6 +169,24 @@ fn recovery_time(samples: &[(f64, f64)]) -> Option<f64> {
         Some(t) if t <= RECOVERY_WINDOW_S - SETTLED_S => Some(t),
         Some(_) => None,
     }
+}
+
+/// Time after the push of the last sample outside the band before the error first comes back
+/// inside it, within the window (measured as [`recovery_time`] is, so a return that stays in
+/// gives both the same time); 0 if it never left.
+fn first_return_time(samples: &[(f64, f64)]) -> Option<f64> {
+    let mut last_outside = None;
+    for (t, e) in samples
+        .iter()
+        .filter(|(t, _)| (0.0..RECOVERY_WINDOW_S).contains(t))
+    {
+        match (e.abs() > RECOVERY_BAND, last_outside) {
+            (true, _) => last_outside = Some(*t),
+            (false, Some(_)) => return last_outside,
+            (false, None) => {}
+        }
+    }
+    last_outside.map_or(Some(0.0), |_| None)
 }
 
 #[cfg(test)]
@@ -216,6 +240,35 @@ mod tests {
             rocking_before_push_rad: 0.0,
         };
         assert!(empty.recovery(0.0).settled_roll_error_rad.is_nan());
+    }
+
+    #[test]
+    fn the_first_return_is_before_an_overshoot_and_the_settling_after_it() {
+        // Out on the push's side until 0.4 s, across the band to an overshoot from 0.6 s to
+        // 1.2 s, then inside.
+        let overshoot: Vec<(f64, f64)> = (0..3000)
+            .map(|k| {
+                let t = k as f64 * 1e-3;
+                let e = match t {
+                    t if t < 0.4 => -0.05,
+                    t if (0.6..1.2).contains(&t) => 0.03,
+                    _ => 0.0,
+                };
+                (t, e)
+            })
+            .collect();
+        assert_eq!(first_return_time(&overshoot), Some(0.399));
+        assert_eq!(recovery_time(&overshoot), Some(1.199));
+        // A return without an overshoot gives both the same time.
+        let plain: Vec<(f64, f64)> = overshoot
+            .iter()
+            .map(|&(t, e)| (t, if t < 0.4 { e } else { 0.0 }))
+            .collect();
+        assert_eq!(first_return_time(&plain), recovery_time(&plain));
+        let out: Vec<(f64, f64)> = (0..3000).map(|k| (k as f64 * 1e-3, 0.05)).collect();
+        assert_eq!(first_return_time(&out), None);
+        let calm: Vec<(f64, f64)> = (0..3000).map(|k| (k as f64 * 1e-3, 0.01)).collect();
+        assert_eq!(first_return_time(&calm), Some(0.0));
     }
 
     #[test]
