@@ -98,3 +98,25 @@ pub fn recovery_from_push(data: &RunData, from_s: f64) -> Option<(RecoveryTrace,
     let judged = rows.iter().filter(|r| r.t >= from_s);
     Some((RecoveryTrace::of(judged, start), start, end - start))
 }
+
+/// A result with every figure 0 and the given push recovery, for the tables' and the speed-ups'
+/// tests.
+#[cfg(test)]
+pub fn test_result(variant: &str, push: Option<PushRecovery>) -> VariantResult {
+    VariantResult {
+        variant: variant.into(),
+        fell_at_s: None,
+        final_x_m: 0.0,
+        speed_m_s: 0.0,
+        std_roll_deg: 0.0,
+        std_pitch_deg: 0.0,
+        std_yaw_deg: 0.0,
+        std_y_momentum: 0.0,
+        max_roll_deg: 0.0,
+        max_pitch_deg: 0.0,
+        qp_failures: 0,
+        safe_mode_events: 0,
+        push,
+        recording: String::new(),
+    }
+}

@@ -86,23 +86,13 @@ pub fn line(speedups: &[RecoverySpeedup], of_seeds: usize) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::compare::judge::test_result;
     use crate::reproduce::recovery::PushRecovery;
 
     fn result(variant: &str, recovery_s: Option<f64>) -> VariantResult {
-        VariantResult {
-            variant: variant.into(),
-            fell_at_s: None,
-            final_x_m: 0.0,
-            speed_m_s: 0.0,
-            std_roll_deg: 0.0,
-            std_pitch_deg: 0.0,
-            std_yaw_deg: 0.0,
-            std_y_momentum: 0.0,
-            max_roll_deg: 0.0,
-            max_pitch_deg: 0.0,
-            qp_failures: 0,
-            safe_mode_events: 0,
-            push: Some(PushRecovery {
+        test_result(
+            variant,
+            Some(PushRecovery {
                 push_at_s: 12.0,
                 recovery_s,
                 recovery_raw_s: None,
@@ -110,8 +100,7 @@ mod tests {
                 rocking_before_push_rad: 0.0,
                 settled_roll_error_rad: 0.0,
             }),
-            recording: String::new(),
-        }
+        )
     }
 
     #[test]

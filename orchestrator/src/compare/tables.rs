@@ -1,8 +1,9 @@
 //! `kennel compare`'s tables: one seed's, and the figures over the seeds.
 
+use super::judge::VariantResult;
 use super::speedup;
 use super::{Report, SeedsReport};
-use crate::reproduce::recovery::{self, PushRecovery};
+use crate::reproduce::recovery;
 use crate::reproduce::seeds::SeedSpread;
 use controller::node_params::WalkCommand;
 
@@ -17,7 +18,7 @@ pub fn table(report: &Report) -> String {
         report.from_s
     );
     out.push_str(&format!(
-        "{:<14} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>6} {:>6} {:>8}\n",
+        "{:<14} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>8} {:>6} {:>6}\n",
         "variant",
         "fell s",
         "x m",
@@ -29,21 +30,12 @@ pub fn table(report: &Report) -> String {
         "max roll",
         "max pit",
         "qp fail",
-        "safe",
-        "recov s"
+        "safe"
     ));
     for r in &report.results {
         let fell = r.fell_at_s.map_or("no".to_string(), |t| format!("{t:.2}"));
-        let recovered = match r.push {
-            None => "–".to_string(),
-            Some(PushRecovery {
-                recovery_s: Some(t),
-                ..
-            }) => format!("{t:.3}"),
-            Some(_) => "none".to_string(),
-        };
         out.push_str(&format!(
-            "{:<14} {:>8} {:>8.2} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.2} {:>8.2} {:>6} {:>6} {:>8}\n",
+            "{:<14} {:>8} {:>8.2} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>8.2} {:>8.2} {:>6} {:>6}\n",
             r.variant,
             fell,
             r.final_x_m,
@@ -55,19 +47,10 @@ pub fn table(report: &Report) -> String {
             r.max_roll_deg,
             r.max_pitch_deg,
             r.qp_failures,
-            r.safe_mode_events,
-            recovered
+            r.safe_mode_events
         ));
     }
-    if let Some(push) = report.results.iter().find_map(|r| r.push) {
-        out.push_str(&format!(
-            "recov s: from the first push ({:.3} s) until the roll error, averaged over a gait \
-             cycle, stays within {} rad (\"none\": not within {} s)\n",
-            push.push_at_s,
-            recovery::RECOVERY_BAND,
-            recovery::RECOVERY_WINDOW_S
-        ));
-    }
+    out.push_str(&push_table(&report.results));
     if let Some(line) = speedup::line(&report.recovery_speedup, 1) {
         out.push_str(&line);
     }
@@ -78,6 +61,42 @@ pub fn table(report: &Report) -> String {
     if let Some(path) = &report.recovery_plot {
         out.push_str(&format!("plot (roll error around the push): {path}\n"));
     }
+    out
+}
+
+/// Each variant's return from the first push in detail (empty without a push): the recovery
+/// beside the first return into the band, the raw error's recovery, the gait's rocking before
+/// the push and where the return settles.
+fn push_table(results: &[VariantResult]) -> String {
+    let Some(first) = results.iter().find_map(|r| r.push) else {
+        return String::new();
+    };
+    let time = |t: Option<f64>| t.map_or("none".to_string(), |t| format!("{t:.3}"));
+    let mut out = format!(
+        "the first push, at {:.3} s:\n{:<14} {:>8} {:>8} {:>8} {:>8} {:>8}\n",
+        first.push_at_s, "variant", "recov s", "return s", "raw s", "rocking", "settled"
+    );
+    for r in results {
+        let Some(p) = r.push else { continue };
+        out.push_str(&format!(
+            "{:<14} {:>8} {:>8} {:>8} {:>8.4} {:>+8.4}\n",
+            r.variant,
+            time(p.recovery_s),
+            time(p.first_return_s),
+            time(p.recovery_raw_s),
+            p.rocking_before_push_rad,
+            p.settled_roll_error_rad
+        ));
+    }
+    out.push_str(&format!(
+        "recov s: from the push's start until the roll error, averaged over a gait cycle, stays \
+         within {} rad (\"none\": not within {} s); return s: until that mean, having left the \
+         band, is first back inside it (an overshoot delays only recov s); raw s: recov s on the \
+         raw error; rocking: largest |roll error| in the 2 s before the push, rad; settled: mean \
+         roll error 2-3 s after it, rad (negative: the push's side)\n",
+        recovery::RECOVERY_BAND,
+        recovery::RECOVERY_WINDOW_S
+    ));
     out
 }
 
@@ -142,5 +161,39 @@ fn commanded(walk: Option<&WalkCommand>) -> String {
             w.velocity[0], w.velocity[1], w.yaw_rate
         ),
         None => "no velocity command (the node follows its params.course, or stands)".to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compare::judge::test_result;
+    use crate::reproduce::recovery::PushRecovery;
+
+    #[test]
+    fn the_push_table_gives_each_pushed_variant_s_return_and_none_without_a_push() {
+        let pushed = |recovery_s, first_return_s| {
+            Some(PushRecovery {
+                push_at_s: 12.001,
+                recovery_s,
+                recovery_raw_s: None,
+                first_return_s,
+                rocking_before_push_rad: 0.0153,
+                settled_roll_error_rad: -0.0047,
+            })
+        };
+        let table = push_table(&[
+            test_result("hp", pushed(Some(1.577), Some(0.653))),
+            test_result("sp", pushed(None, None)),
+        ]);
+        let lines: Vec<&str> = table.lines().collect();
+        assert_eq!(lines[0], "the first push, at 12.001 s:");
+        let row = |i: usize| lines[i].split_whitespace().collect::<Vec<_>>();
+        assert_eq!(
+            row(2),
+            ["hp", "1.577", "0.653", "none", "0.0153", "-0.0047"]
+        );
+        assert_eq!(row(3), ["sp", "none", "none", "none", "0.0153", "-0.0047"]);
+        assert!(push_table(&[test_result("vmc", None)]).is_empty());
     }
 }
