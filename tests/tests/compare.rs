@@ -201,11 +201,22 @@ fn a_graph_with_a_push_reports_each_variant_s_recovery() {
             .as_array()
             .is_some_and(|s| s.len() == 1)
     );
-    // The recovery close up: each variant's legend carries the recovery the report gives.
+    // The recovery close up: each variant's legend carries the recovery the report gives,
+    // and the first return when an overshoot delayed the recovery.
     let plot = report["recovery_plot"].as_str().expect("recovery_plot");
     let svg = std::fs::read_to_string(plot).expect("the recovery plot is written");
     for (i, variant) in ["vmc", "zmp"].iter().enumerate() {
-        let label = format!("\n{variant}: {:.3} s\n", recovery(i));
+        let first_return = results[i]["push"]["first_return_s"]
+            .as_f64()
+            .expect("returned");
+        let label = if first_return == recovery(i) {
+            format!("\n{variant}: {:.3} s\n", recovery(i))
+        } else {
+            format!(
+                "\n{variant}: {:.3} s (first back at {first_return:.3} s)\n",
+                recovery(i)
+            )
+        };
         assert!(svg.contains(&label), "{plot} lacks {label:?}");
     }
     assert!(

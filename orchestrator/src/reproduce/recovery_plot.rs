@@ -1,6 +1,7 @@
 //! The push-recovery plot: each variant's roll error from just before a push to the end of the
 //! recovery window, on its gait-cycle mean (what the recovery is measured on) and raw, with
-//! paper B's ±0.02 rad band and each variant's recovery marked. `kennel reproduce paper-b`
+//! paper B's ±0.02 rad band and each variant's recovery marked (and named in the legend, with
+//! the first return when an overshoot left the band again). `kennel reproduce paper-b`
 //! and `kennel compare` (when the graph pushes) both write it.
 
 use super::plots::{self, Line, Panel};
@@ -39,7 +40,8 @@ pub fn write(path: &Path, title: &str, push_s: f64, runs: &[Recovered]) -> Resul
     let rules = [-RECOVERY_BAND, RECOVERY_BAND];
     let panel = |what: &str,
                  series: fn(&RecoveryTrace) -> &[(f64, f64)],
-                 recovery: fn(&PushRecovery) -> Option<f64>| {
+                 recovery: fn(&PushRecovery) -> Option<f64>,
+                 first_return: fn(&PushRecovery) -> Option<f64>| {
         Panel {
             title: format!("{title}: roll error after the push, {what}"),
             x_label: "time after the push's start (s)",
@@ -47,10 +49,16 @@ pub fn write(path: &Path, title: &str, push_s: f64, runs: &[Recovered]) -> Resul
             lines: runs
                 .iter()
                 .map(|r| {
-                    let label = match recovery(&r.recovery) {
+                    let mut label = match recovery(&r.recovery) {
                         Some(t) => format!("{}: {t:.3} s", r.variant),
                         None => format!("{}: not within {RECOVERY_WINDOW_S} s", r.variant),
                     };
+                    // An overshoot out of the band: when the return first came back into it.
+                    if let Some(back) = first_return(&r.recovery)
+                        .filter(|back| recovery(&r.recovery) != Some(*back))
+                    {
+                        label.push_str(&format!(" (first back at {back:.3} s)"));
+                    }
                     let shown = series(&r.trace)
                         .iter()
                         .copied()
@@ -72,8 +80,9 @@ pub fn write(path: &Path, title: &str, push_s: f64, runs: &[Recovered]) -> Resul
             "its gait-cycle mean (the recovery's measure)",
             |t| &t.cycle_mean,
             |r| r.recovery_s,
+            |r| r.first_return_s,
         ),
-        panel("raw", |t| &t.raw, |r| r.recovery_raw_s),
+        panel("raw", |t| &t.raw, |r| r.recovery_raw_s, |_| None),
     ];
     plots::write_svg(path, &panels)
 }
