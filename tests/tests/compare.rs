@@ -290,6 +290,7 @@ fn several_seeds_give_one_comparison_each_and_their_spread() {
     for (variant, spread) in over.iter().enumerate() {
         assert_eq!(spread["falls"], 0, "{spread}");
         assert!(spread["recovery_s"].is_null(), "no push: {spread}");
+        assert!(spread["first_return_s"].is_null(), "no push: {spread}");
         assert_eq!(report["recovery_speedup"], serde_json::json!([]), "no push");
         let y_momentum = |seed: usize| {
             per_seed[seed]["results"][variant]["std_y_momentum"]
@@ -369,6 +370,19 @@ fn push_spread_moves_each_seed_s_push_by_its_phase_of_the_cycle() {
     // 0.247 s to the millisecond.
     assert!((push_at(0) - 3.001).abs() < 1e-6, "{report}");
     assert!((push_at(1) - 3.248).abs() < 1e-6, "{report}");
+    // Over the seeds, the first return's mean is that of the seeds' own.
+    let first_return = |seed: usize| {
+        report["per_seed"][seed]["results"][0]["push"]["first_return_s"]
+            .as_f64()
+            .expect("returned")
+    };
+    let mean = report["over_seeds"][0]["first_return_s"]["mean"]
+        .as_f64()
+        .expect("first_return_s over the seeds");
+    assert!(
+        (mean - (first_return(0) + first_return(1)) / 2.0).abs() < 1e-12,
+        "{report}"
+    );
 
     let run = kennel(&[
         "compare",

@@ -1,6 +1,7 @@
 //! One variant's figures over several seeds.
 
 use super::judge::VariantResult;
+use crate::reproduce::recovery::PushRecovery;
 use crate::reproduce::seeds::{SeedSpread, spread};
 use serde::Serialize;
 
@@ -21,6 +22,8 @@ pub struct VariantSpread {
     pub max_pitch_deg: SeedSpread,
     /// The graph has a push: the recovery from it, over the seeds that recovered.
     pub recovery_s: Option<SeedSpread>,
+    /// The first return into the band after the push, over the seeds that came back.
+    pub first_return_s: Option<SeedSpread>,
     /// Seeds that recovered from the push.
     pub recovered: usize,
     /// QP failures over all the runs.
@@ -33,11 +36,14 @@ pub fn over_seeds<'a>(
     runs: impl Iterator<Item = &'a VariantResult> + Clone,
 ) -> VariantSpread {
     let of = |f: fn(&VariantResult) -> f64| spread(&runs.clone().map(f).collect::<Vec<_>>());
-    let recoveries: Vec<f64> = runs
-        .clone()
-        .filter_map(|r| r.push)
-        .map(|p| p.recovery_s.unwrap_or(f64::NAN))
-        .collect();
+    let push_times = |time: fn(&PushRecovery) -> Option<f64>| -> Vec<f64> {
+        runs.clone()
+            .filter_map(|r| r.push)
+            .map(|p| time(&p).unwrap_or(f64::NAN))
+            .collect()
+    };
+    let recoveries = push_times(|p| p.recovery_s);
+    let first_returns = push_times(|p| p.first_return_s);
     VariantSpread {
         variant: variant.to_string(),
         falls: runs.clone().filter(|r| r.fell_at_s.is_some()).count(),
@@ -50,6 +56,7 @@ pub fn over_seeds<'a>(
         max_roll_deg: of(|r| r.max_roll_deg),
         max_pitch_deg: of(|r| r.max_pitch_deg),
         recovery_s: (!recoveries.is_empty()).then(|| spread(&recoveries)),
+        first_return_s: (!first_returns.is_empty()).then(|| spread(&first_returns)),
         recovered: recoveries.iter().filter(|t| t.is_finite()).count(),
         qp_failures: runs.map(|r| r.qp_failures).sum(),
     }

@@ -98,6 +98,7 @@ mod tests {
                 recovery_raw_s: None,
                 first_return_s: None,
                 rocking_before_push_rad: 0.0,
+                window_observed: true,
                 settled_roll_error_rad: 0.0,
             }),
         )

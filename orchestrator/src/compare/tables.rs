@@ -72,20 +72,30 @@ fn push_table(results: &[VariantResult]) -> String {
         return String::new();
     };
     let time = |t: Option<f64>| t.map_or("none".to_string(), |t| format!("{t:.3}"));
+    let cut = "cut".to_string();
     let mut out = format!(
         "the first push, at {:.3} s:\n{:<14} {:>8} {:>8} {:>8} {:>8} {:>8}\n",
         first.push_at_s, "variant", "recov s", "return s", "raw s", "rocking", "settled"
     );
     for r in results {
         let Some(p) = r.push else { continue };
+        let (recovery, raw, settled) = if p.window_observed {
+            (
+                time(p.recovery_s),
+                time(p.recovery_raw_s),
+                format!("{:+.4}", p.settled_roll_error_rad),
+            )
+        } else {
+            (cut.clone(), cut.clone(), cut.clone())
+        };
         out.push_str(&format!(
-            "{:<14} {:>8} {:>8} {:>8} {:>8.4} {:>+8.4}\n",
+            "{:<14} {:>8} {:>8} {:>8} {:>8.4} {:>8}\n",
             r.variant,
-            time(p.recovery_s),
+            recovery,
             time(p.first_return_s),
-            time(p.recovery_raw_s),
+            raw,
             p.rocking_before_push_rad,
-            p.settled_roll_error_rad
+            settled
         ));
     }
     out.push_str(&format!(
@@ -97,6 +107,16 @@ fn push_table(results: &[VariantResult]) -> String {
         recovery::RECOVERY_BAND,
         recovery::RECOVERY_WINDOW_S
     ));
+    if results
+        .iter()
+        .any(|r| r.push.is_some_and(|p| !p.window_observed))
+    {
+        out.push_str(&format!(
+            "cut: the run ends less than {} s after the push, so whether the error stays in the \
+             band cannot be seen; run longer (--duration)\n",
+            recovery::RECOVERY_WINDOW_S
+        ));
+    }
     out
 }
 
@@ -104,11 +124,11 @@ fn push_table(results: &[VariantResult]) -> String {
 pub fn seeds_table(report: &SeedsReport) -> String {
     let seeds: Vec<String> = report.seeds.iter().map(u64::to_string).collect();
     let mut out = format!(
-        "over seeds {}: mean ± half-width of its 95 % confidence interval (Student's t)\n",
+        "over seeds {}: mean ± half-width of its 95 % confidence interval (Student's t; \"(1)\": one seed has a value)\n",
         seeds.join(",")
     );
     out.push_str(&format!(
-        "{:<14} {:>6} {:>15} {:>15} {:>15} {:>15} {:>15} {:>15} {:>8} {:>7}\n",
+        "{:<14} {:>6} {:>15} {:>15} {:>15} {:>15} {:>15} {:>15} {:>8} {:>15} {:>7}\n",
         "variant",
         "falls",
         "x m",
@@ -118,16 +138,19 @@ pub fn seeds_table(report: &SeedsReport) -> String {
         "σ y mom",
         "recov s",
         "recov'd",
+        "return s",
         "qp fail"
     ));
     let n = report.seeds.len();
+    let pushed =
+        |s: &Option<SeedSpread>| s.as_ref().map_or("–".to_string(), |s| plus_minus(s, 3));
     for v in &report.over_seeds {
-        let (recovery, recovered) = match &v.recovery_s {
-            Some(r) => (plus_minus(r, 3), format!("{}/{n}", v.recovered)),
-            None => ("–".to_string(), "–".to_string()),
+        let recovered = match &v.recovery_s {
+            Some(_) => format!("{}/{n}", v.recovered),
+            None => "–".to_string(),
         };
         out.push_str(&format!(
-            "{:<14} {:>6} {:>15} {:>15} {:>15} {:>15} {:>15} {:>15} {:>8} {:>7}\n",
+            "{:<14} {:>6} {:>15} {:>15} {:>15} {:>15} {:>15} {:>15} {:>8} {:>15} {:>7}\n",
             v.variant,
             format!("{}/{n}", v.falls),
             plus_minus(&v.final_x_m, 2),
@@ -135,8 +158,9 @@ pub fn seeds_table(report: &SeedsReport) -> String {
             plus_minus(&v.std_pitch_deg, 3),
             plus_minus(&v.std_yaw_deg, 3),
             plus_minus(&v.std_y_momentum, 3),
-            recovery,
+            pushed(&v.recovery_s),
             recovered,
+            pushed(&v.first_return_s),
             v.qp_failures
         ));
     }
@@ -149,6 +173,10 @@ pub fn seeds_table(report: &SeedsReport) -> String {
 fn plus_minus(s: &SeedSpread, decimals: usize) -> String {
     if s.mean.is_nan() {
         return "–".to_string();
+    }
+    if s.ci95.is_nan() {
+        // One seed has a value: no interval to give.
+        return format!("{:.decimals$} (1)", s.mean);
     }
     format!("{:.decimals$} ± {:.decimals$}", s.mean, s.ci95)
 }
@@ -179,6 +207,7 @@ mod tests {
                 recovery_raw_s: None,
                 first_return_s,
                 rocking_before_push_rad: 0.0153,
+                window_observed: true,
                 settled_roll_error_rad: -0.0047,
             })
         };
@@ -195,5 +224,22 @@ mod tests {
         );
         assert_eq!(row(3), ["sp", "none", "none", "none", "0.0153", "-0.0047"]);
         assert!(push_table(&[test_result("vmc", None)]).is_empty());
+        let ended = Some(PushRecovery {
+            window_observed: false,
+            settled_roll_error_rad: f64::NAN,
+            ..pushed(None, Some(0.7)).expect("pushed")
+        });
+        let table = push_table(&[test_result("zmp", ended)]);
+        let row: Vec<&str> = table
+            .lines()
+            .nth(2)
+            .expect("row")
+            .split_whitespace()
+            .collect();
+        assert_eq!(row, ["zmp", "cut", "0.700", "cut", "0.0153", "cut"]);
+        assert!(
+            table.contains("cut: the run ends less than 3 s after the push"),
+            "{table}"
+        );
     }
 }

@@ -376,10 +376,10 @@ impl Reproduction for PaperB {
                 .map_or("no".into(), |t| format!("at {t:.1} s"));
             let [a, b, c] = r.orientation_std_deg;
             let [pa, pb, pc] = r.paper_orientation_std_deg;
-            let recovery = |t: Option<f64>| {
-                t.map_or(format!("not within {RECOVERY_WINDOW_S} s"), |t| {
-                    format!("{t:.3}")
-                })
+            let recovery = |t: Option<f64>| match t {
+                Some(t) => format!("{t:.3}"),
+                None if r.push.window_observed => format!("not within {RECOVERY_WINDOW_S} s"),
+                None => "the run ended first".into(),
             };
             let _ = writeln!(
                 md,

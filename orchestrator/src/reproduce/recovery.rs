@@ -16,6 +16,8 @@ pub const SETTLED_S: f64 = 0.5;
 /// Where the roll error settles is its mean over the window's last this long, s (about two
 /// gait cycles, so the rocking averages out).
 pub const SETTLED_MEAN_S: f64 = 1.0;
+/// A trace that ends this close to the window's end still covers it, s (5 ticks at 500 Hz).
+const WINDOW_END_SLACK_S: f64 = 0.01;
 /// The gait period for a recording whose diagnostics carry none (sawbc's), s.
 pub const DEFAULT_STEP_PERIOD_S: f64 = 0.45;
 /// The gait's own rocking is the largest |roll error| over this long before the push, s.
@@ -38,6 +40,10 @@ pub struct PushRecovery {
     pub first_return_s: Option<f64>,
     /// Largest |roll error| over the 2 s before the push, rad: the gait's rocking.
     pub rocking_before_push_rad: f64,
+    /// Whether the judged run goes on to the window's end. A run that ends sooner has no
+    /// recovery and no settled error (it cannot show the error staying in the band), only a
+    /// first return if it came back before it ended.
+    pub window_observed: bool,
     /// Mean roll error over the window's last second (2-3 s after the push's start), rad:
     /// where the return settles. Negative is the push's side (a push along +y rolls the trunk
     /// negative), positive an overshoot; a settled error near the band's edge is what keeps
@@ -116,14 +122,28 @@ impl RecoveryTrace {
 
     /// The recovery this trace shows, for the push that started at `push_at_s`.
     pub fn recovery(&self, push_at_s: f64) -> PushRecovery {
+        let observed = self.window_observed();
+        let settling = |samples: &[(f64, f64)]| recovery_time(samples).filter(|_| observed);
         PushRecovery {
             push_at_s,
-            recovery_s: recovery_time(&self.cycle_mean),
-            recovery_raw_s: recovery_time(&self.raw),
+            recovery_s: settling(&self.cycle_mean),
+            recovery_raw_s: settling(&self.raw),
             first_return_s: first_return_time(&self.cycle_mean),
             rocking_before_push_rad: self.rocking_before_push_rad,
-            settled_roll_error_rad: self.settled_mean(),
+            window_observed: observed,
+            settled_roll_error_rad: if observed {
+                self.settled_mean()
+            } else {
+                f64::NAN
+            },
         }
+    }
+
+    /// Whether the trace reaches the window's end (to within a few controller ticks).
+    fn window_observed(&self) -> bool {
+        self.raw
+            .last()
+            .is_some_and(|(t, _)| *t >= RECOVERY_WINDOW_S - WINDOW_END_SLACK_S)
     }
 
     /// Mean raw roll error over the window's last [`SETTLED_MEAN_S`] (NaN if the run ended
@@ -269,6 +289,36 @@ mod tests {
         assert_eq!(first_return_time(&out), None);
         let calm: Vec<(f64, f64)> = (0..3000).map(|k| (k as f64 * 1e-3, 0.01)).collect();
         assert_eq!(first_return_time(&calm), Some(0.0));
+    }
+
+    #[test]
+    fn a_run_that_ends_inside_the_window_has_no_recovery_but_its_first_return() {
+        // Back in the band at 0.69 s, but the run ends 1.5 s after the push: whether it stays
+        // in cannot be seen.
+        let walk: Vec<(f64, f64)> = rocking_walk(0.45)
+            .into_iter()
+            .filter(|(t, _)| *t < 1.5)
+            .collect();
+        let trace = RecoveryTrace {
+            cycle_mean: gait_cycle_mean(&walk, 0.45),
+            raw: walk,
+            rocking_before_push_rad: 0.025,
+        };
+        let cut = trace.recovery(0.0);
+        assert!(!cut.window_observed);
+        assert_eq!((cut.recovery_s, cut.recovery_raw_s), (None, None));
+        assert!(cut.settled_roll_error_rad.is_nan());
+        let back = cut.first_return_s.expect("back before the run ended");
+        assert!((0.6..0.85).contains(&back), "{back}");
+        // The whole window: the same return, now also a recovery.
+        let whole = RecoveryTrace {
+            cycle_mean: gait_cycle_mean(&rocking_walk(0.45), 0.45),
+            raw: rocking_walk(0.45),
+            rocking_before_push_rad: 0.025,
+        }
+        .recovery(0.0);
+        assert!(whole.window_observed);
+        assert_eq!(whole.recovery_s, whole.first_return_s);
     }
 
     #[test]

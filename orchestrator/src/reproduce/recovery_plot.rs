@@ -51,7 +51,10 @@ pub fn write(path: &Path, title: &str, push_s: f64, runs: &[Recovered]) -> Resul
                 .map(|r| {
                     let mut label = match recovery(&r.recovery) {
                         Some(t) => format!("{}: {t:.3} s", r.variant),
-                        None => format!("{}: not within {RECOVERY_WINDOW_S} s", r.variant),
+                        None if r.recovery.window_observed => {
+                            format!("{}: not within {RECOVERY_WINDOW_S} s", r.variant)
+                        }
+                        None => format!("{}: the run ended first", r.variant),
                     };
                     // An overshoot out of the band: when the return first came back into it.
                     if let Some(back) = first_return(&r.recovery)
