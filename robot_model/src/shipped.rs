@@ -33,10 +33,22 @@ pub fn default_robot() -> String {
 
 /// A node's `params.robot` that does not load.
 #[derive(Debug, thiserror::Error)]
-#[error("params.robot = \"{robot}\": {source}")]
+#[error("params.robot = \"{robot}\": {source}{}", not_shipped_either(source))]
 pub struct RobotParamError {
     pub robot: String,
     pub source: ModelError,
+}
+
+/// A name that is no file may be a misspelled shipped robot: say which names are shipped.
+fn not_shipped_either(source: &ModelError) -> String {
+    if !matches!(source, ModelError::Io { .. }) {
+        return String::new();
+    }
+    let names: Vec<String> = SHIPPED_URDFS
+        .iter()
+        .map(|(name, _)| format!("\"{name}\""))
+        .collect();
+    format!("; nor is it a shipped robot ({})", names.join(", "))
 }
 
 /// [`load_robot`] for a node's `params.robot`, the error naming the parameter.
@@ -45,4 +57,32 @@ pub fn load_robot_param(robot: &str) -> Result<RobotModel, RobotParamError> {
         robot: robot.to_string(),
         source,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_name_that_is_no_file_and_no_shipped_robot_lists_the_shipped_ones() {
+        let Err(error) = load_robot_param("a2") else {
+            panic!("a2 is no robot");
+        };
+        let message = error.to_string();
+        assert!(
+            message.starts_with("params.robot = \"a2\": cannot read URDF file a2"),
+            "{message}"
+        );
+        assert!(
+            message.ends_with("; nor is it a shipped robot (\"a1\", \"paper-b\")"),
+            "{message}"
+        );
+        // A file that exists but is no URDF is a parse error, with no list.
+        let Err(error) = load_robot_param("Cargo.toml") else {
+            panic!("Cargo.toml is no URDF");
+        };
+        let message = error.to_string();
+        assert!(!message.contains("shipped"), "{message}");
+        assert!(load_robot_param("paper-b").is_ok());
+    }
 }
