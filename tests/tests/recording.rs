@@ -201,6 +201,69 @@ fn a_lockstep_recording_decodes_and_its_counts_match_the_rates_exactly() {
     assert!(ns("loop_p99_ns") <= ns("loop_max_ns"), "{recorder}");
 }
 
+/// The terrain, drawn once as a mesh on `/terrain`, is the ground the plant walked on: under
+/// a robot standing on rough ground 5 m along the course, the mesh's height (interpolated as
+/// a viewer draws it) is the plant's `terrain_height` there. Level ground gets no mesh.
+#[test]
+fn the_terrain_mesh_is_the_plant_s_ground() {
+    let scratch = Scratch::new("record-terrain");
+    let graph = scratch.write(
+        "rugged.toml",
+        "name = \"terrain-test\"\nclock = \"lockstep\"\nduration_s = 1.0\nseed = 1\n\
+         [[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 1000.0\n\
+         [node.params.terrain]\nscenario = \"random-rugged\"\nseed = 3\n\
+         [node.params.initial]\nx = 5.0\ny = 0.4\n\
+         [[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 500.0\n\
+         [node.params]\nvariant = \"stand\"\n",
+    );
+    let mcap = scratch.0.join("run.mcap");
+    let out = kennel(&[
+        "run",
+        graph.to_str().expect("utf-8"),
+        "--record",
+        mcap.to_str().expect("utf-8"),
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+    let check = Command::new(mcap_python())
+        .arg(workspace_root().join("scripts/terrain_marker.py"))
+        .arg(&mcap)
+        .output()
+        .expect("terrain_marker.py runs");
+    assert!(check.status.success(), "{}", text(&check));
+    let mesh: Value = serde_json::from_slice(&check.stdout).expect("JSON");
+    assert_eq!(mesh["terrain_messages"], 1, "{mesh}");
+    // A triangle list in the world frame, one colour per point.
+    assert_eq!(mesh["type"], 11, "{mesh}");
+    assert_eq!(mesh["frame_id"], "world", "{mesh}");
+    assert_eq!(mesh["points"], mesh["colors"], "{mesh}");
+    // random-rugged has no end: 12 m of it, and a metre before and after.
+    assert_eq!(mesh["x_range"], serde_json::json!([-1.0, 13.0]), "{mesh}");
+    let z = |k: usize| mesh["z_range"][k].as_f64().expect("z");
+    assert!(z(1) - z(0) > 0.03, "rough, not level: {mesh}");
+    assert_eq!(mesh["compared"], 100, "{mesh}");
+    let error = mesh["max_height_error_m"].as_f64().expect("number");
+    assert!(
+        error < 1e-3,
+        "the mesh is {error} m off the plant's ground: {mesh}"
+    );
+
+    // The plain recording graph is level: no mesh.
+    let rec = read_mcap(&record_level(&scratch), false);
+    assert!(rec["channels"]["/terrain"].is_null(), "{rec}");
+}
+
+fn record_level(scratch: &Scratch) -> std::path::PathBuf {
+    let mcap = scratch.0.join("level.mcap");
+    let out = kennel(&[
+        "run",
+        &graph(scratch, "lockstep"),
+        "--record",
+        mcap.to_str().expect("utf-8"),
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+    mcap
+}
+
 #[test]
 fn kennel_inspect_shows_topics_counts_rates_duration_and_metadata() {
     let scratch = Scratch::new("record-inspect");

@@ -40,6 +40,18 @@ impl CdrWriter {
         self
     }
 
+    pub(crate) fn f32(&mut self, value: f32) -> &mut Self {
+        self.align(4);
+        self.buf.extend_from_slice(&value.to_le_bytes());
+        self
+    }
+
+    /// A `bool` (one byte, no alignment).
+    pub(crate) fn bool(&mut self, value: bool) -> &mut Self {
+        self.buf.push(u8::from(value));
+        self
+    }
+
     pub(crate) fn f64(&mut self, value: f64) -> &mut Self {
         self.align(8);
         self.buf.extend_from_slice(&value.to_le_bytes());

@@ -1,11 +1,12 @@
 //! Standard ROS 2 messages derived from the samples, so Foxglove's panels and the ROS 2 tools
 //! work without kennel's own types: IMU and joint states from the sensors, odometry from the
 //! estimate and the ground truth, the robot's transforms (`tf_tree`) and the foot wrenches
-//! from the ground truth.
+//! from the ground truth, and the terrain (`terrain_mesh`) once.
 
 use crate::RecorderError;
 use crate::cdr::CdrWriter;
 use crate::schemas::StandardType;
+use crate::terrain_mesh::TerrainMesh;
 use crate::tf_tree::{TfTree, WORLD_FRAME, ros_quaternion};
 use robot_model::RobotModel;
 use shared_types::{Estimate, GroundTruth, JOINTS, LEGS, SensorSample};
@@ -57,30 +58,45 @@ const TF_STATIC: usize = 10;
 /// One encoded derived message: channel id and body.
 pub(crate) type Encoded<'a> = (u16, &'a [u8]);
 
+/// The terrain's channel, registered when the plant's terrain is not level ground.
+pub const TERRAIN_TOPIC: &str = "/terrain";
+
 pub(crate) struct DerivedChannels {
     ids: [u16; DERIVED_TOPICS.len()],
     cdr: CdrWriter,
     tf: TfTree,
     /// `/tf_static` is written once, at the first ground-truth sample.
     static_written: bool,
+    /// `/terrain`'s channel and mesh, written once with `/tf_static`.
+    terrain: Option<(u16, TerrainMesh)>,
 }
 
 impl DerivedChannels {
     /// `model`: the run's robot, for the legs' transforms; without it `/tf` has the base only.
+    /// `terrain`: the ground to draw on `/terrain` (none: no such channel).
     pub(crate) fn register<W: Write + Seek>(
         writer: &mut mcap::Writer<W>,
         model: Option<&RobotModel>,
+        terrain: Option<TerrainMesh>,
     ) -> Result<Self, RecorderError> {
-        let mut ids = [0; DERIVED_TOPICS.len()];
-        for (i, (topic, ty)) in DERIVED_TOPICS.iter().enumerate() {
+        let mut channel = |topic: &str, ty: StandardType| -> Result<u16, RecorderError> {
             let schema = writer.add_schema(ty.schema_name(), "ros2msg", ty.schema().as_bytes())?;
-            ids[i] = writer.add_channel(schema, topic, "cdr", &BTreeMap::new())?;
+            Ok(writer.add_channel(schema, topic, "cdr", &BTreeMap::new())?)
+        };
+        let mut ids = [0; DERIVED_TOPICS.len()];
+        for (id, (topic, ty)) in ids.iter_mut().zip(DERIVED_TOPICS) {
+            *id = channel(topic, ty)?;
         }
+        let terrain = match terrain {
+            Some(mesh) => Some((channel(TERRAIN_TOPIC, StandardType::Marker)?, mesh)),
+            None => None,
+        };
         Ok(Self {
             ids,
             cdr: CdrWriter::default(),
             tf: TfTree::new(model),
             static_written: false,
+            terrain,
         })
     }
 
@@ -134,9 +150,18 @@ impl DerivedChannels {
             &[0.0; 6],
         );
         emit((self.ids[GT_ODOM], self.cdr.bytes()))?;
-        if !self.static_written && self.tf.has_static() {
-            self.tf.write_static(&mut self.cdr, stamp);
-            emit((self.ids[TF_STATIC], self.cdr.bytes()))?;
+        if !self.static_written {
+            if self.tf.has_static() {
+                self.tf.write_static(&mut self.cdr, stamp);
+                emit((self.ids[TF_STATIC], self.cdr.bytes()))?;
+            }
+            if let Some((id, mesh)) = self.terrain.take() {
+                // Once: the buffer grows to the mesh's few MB and keeps that, which the
+                // per-tick messages never need again.
+                let mut cdr = CdrWriter::default();
+                mesh.write_marker(&mut cdr, stamp);
+                emit((id, cdr.bytes()))?;
+            }
         }
         self.static_written = true;
         self.tf.write_moving(&mut self.cdr, g);

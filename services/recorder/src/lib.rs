@@ -1,7 +1,8 @@
 //! Recording of a kennel run into one MCAP file that Foxglove and the ROS 2 tools decode
 //! natively: every wire sample on a `kennel_msgs/msg/<Type>` channel (ros2msg schema, CDR body
 //! byte-identical to the `#[repr(C)]` sample), plus standard ROS 2 messages derived from the
-//! samples (IMU, joint states, odometry, the robot's link transforms, foot wrenches).
+//! samples (IMU, joint states, odometry, the robot's link transforms, foot wrenches) and the
+//! terrain as a mesh.
 //!
 //! The library has no iceoryx2 in it: the `recorder` node binary receives the samples and hands
 //! them to a [`Recording`]; `kennel inspect` reads files back with [`inspect`].
@@ -18,6 +19,7 @@ mod recording;
 pub mod run_info;
 mod sample;
 pub mod schemas;
+pub mod terrain_mesh;
 mod tf_tree;
 
 pub use error::RecorderError;

@@ -4,6 +4,7 @@
 use crate::derived::DerivedChannels;
 use crate::raw::RawChannels;
 use crate::run_info::RunInfo;
+use crate::terrain_mesh::TerrainMesh;
 use crate::{RecorderError, Sample};
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Attachment, Compression, WriteOptions, Writer};
@@ -101,8 +102,16 @@ impl Recording {
                 data: Cow::Owned(a.data),
             })?;
         }
+        let terrain = match info.terrain() {
+            Some(Ok(terrain)) => TerrainMesh::of(&terrain),
+            Some(Err(why)) => {
+                warnings.push(format!("{why}: no /terrain"));
+                None
+            }
+            None => None,
+        };
         let raw = RawChannels::register(&mut writer)?;
-        let derived = DerivedChannels::register(&mut writer, model.as_ref())?;
+        let derived = DerivedChannels::register(&mut writer, model.as_ref(), terrain)?;
         Ok((
             Self {
                 path: path.to_string(),

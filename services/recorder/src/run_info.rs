@@ -67,6 +67,28 @@ impl RunInfo {
         Some(robot.to_string())
     }
 
+    /// The plant's terrain, built from its `params.terrain` as the plant builds it, if the
+    /// graph has a plant; `Err` says why it could not be.
+    pub fn terrain(&self) -> Option<Result<sim_plant::Terrain, String>> {
+        let plant = self
+            .nodes()
+            .into_iter()
+            .find(|n| n.get("kind").and_then(|k| k.as_str()) == Some("sim_plant"))?;
+        let params = plant
+            .get("params")
+            .cloned()
+            .unwrap_or_else(|| toml::Value::Table(toml::Table::new()));
+        Some(
+            params
+                .try_into::<sim_plant::node_params::PlantParams>()
+                .map_err(|e| format!("the plant's params: {e}"))
+                .and_then(|p| {
+                    sim_plant::Terrain::new(&p.terrain)
+                        .map_err(|e| format!("the plant's params.terrain: {e}"))
+                }),
+        )
+    }
+
     /// Metadata records: `kennel.run`, `kennel.graph`, `kennel.seeds`.
     pub fn metadata(&self) -> Vec<(String, BTreeMap<String, String>)> {
         let mut run = BTreeMap::new();

@@ -175,6 +175,20 @@ const STANDARD: &[(&str, &str)] = &[
         "std_msgs/Header",
         "builtin_interfaces/Time stamp\nstring frame_id\n",
     ),
+    ("builtin_interfaces/Duration", "int32 sec\nuint32 nanosec\n"),
+    (
+        "std_msgs/ColorRGBA",
+        "float32 r\nfloat32 g\nfloat32 b\nfloat32 a\n",
+    ),
+    (
+        "sensor_msgs/CompressedImage",
+        "std_msgs/Header header\nstring format\nuint8[] data\n",
+    ),
+    ("visualization_msgs/UVCoordinate", "float32 u\nfloat32 v\n"),
+    (
+        "visualization_msgs/MeshFile",
+        "string filename\nuint8[] data\n",
+    ),
     ("geometry_msgs/Vector3", "float64 x\nfloat64 y\nfloat64 z\n"),
     ("geometry_msgs/Point", "float64 x\nfloat64 y\nfloat64 z\n"),
     (
@@ -219,6 +233,7 @@ pub enum StandardType {
     Odometry,
     TfMessage,
     WrenchStamped,
+    Marker,
 }
 
 impl StandardType {
@@ -230,6 +245,7 @@ impl StandardType {
             Self::Odometry => "nav_msgs/msg/Odometry",
             Self::TfMessage => "tf2_msgs/msg/TFMessage",
             Self::WrenchStamped => "geometry_msgs/msg/WrenchStamped",
+            Self::Marker => "visualization_msgs/msg/Marker",
         }
     }
 
@@ -295,6 +311,41 @@ impl StandardType {
                     HEADER[1],
                     "geometry_msgs/Wrench",
                     "geometry_msgs/Vector3",
+                ],
+            ),
+            // Humble's fields, the package-local types spelled out in full.
+            Self::Marker => (
+                "std_msgs/Header header\n\
+                 string ns\n\
+                 int32 id\n\
+                 int32 type\n\
+                 int32 action\n\
+                 geometry_msgs/Pose pose\n\
+                 geometry_msgs/Vector3 scale\n\
+                 std_msgs/ColorRGBA color\n\
+                 builtin_interfaces/Duration lifetime\n\
+                 bool frame_locked\n\
+                 geometry_msgs/Point[] points\n\
+                 std_msgs/ColorRGBA[] colors\n\
+                 string texture_resource\n\
+                 sensor_msgs/CompressedImage texture\n\
+                 visualization_msgs/UVCoordinate[] uv_coordinates\n\
+                 string text\n\
+                 string mesh_resource\n\
+                 visualization_msgs/MeshFile mesh_file\n\
+                 bool mesh_use_embedded_materials\n",
+                &[
+                    HEADER[0],
+                    HEADER[1],
+                    "geometry_msgs/Pose",
+                    "geometry_msgs/Point",
+                    "geometry_msgs/Quaternion",
+                    "geometry_msgs/Vector3",
+                    "std_msgs/ColorRGBA",
+                    "builtin_interfaces/Duration",
+                    "sensor_msgs/CompressedImage",
+                    "visualization_msgs/UVCoordinate",
+                    "visualization_msgs/MeshFile",
                 ],
             ),
         }
@@ -382,7 +433,7 @@ mod tests {
     #[test]
     fn every_standard_dependency_is_defined() {
         use StandardType::*;
-        for ty in [Imu, JointState, Odometry, TfMessage, WrenchStamped] {
+        for ty in [Imu, JointState, Odometry, TfMessage, WrenchStamped, Marker] {
             for dep in ty.definition().1 {
                 assert!(STANDARD.iter().any(|(n, _)| n == dep), "{dep}");
             }

@@ -1,0 +1,204 @@
+//! The plant's terrain as one `visualization_msgs/Marker` triangle list on `/terrain`, so a 3D
+//! viewer (Foxglove's 3D panel) draws the ground the robot walks on. The heights come from
+//! `sim_plant`'s own terrain, built from the graph's plant parameters, so the mesh is the
+//! ground the physics used, sampled on a grid.
+
+use crate::cdr::CdrWriter;
+use crate::tf_tree::WORLD_FRAME;
+use sim_plant::Terrain;
+use sim_plant::terrain::Scenario;
+
+/// Grid spacing, m: the terrains' finest features (roughness wavelengths of 0.5 m and more,
+/// kinks rounded over 0.4 m or more but paper B's 5 cm) are drawn within a few mm.
+pub const SPACING_M: f64 = 0.1;
+/// The mesh spans the course's track this far to either side of y = 0, m.
+pub const HALF_WIDTH_M: f64 = 1.5;
+/// And this far before its start and past its end, m.
+pub const MARGIN_M: f64 = 1.0;
+/// Length drawn of a scenario without a course end (`random-rugged`), m.
+pub const OPEN_LENGTH_M: f64 = 12.0;
+
+/// `visualization_msgs/Marker` constants.
+const TRIANGLE_LIST: i32 = 11;
+const ADD: i32 = 0;
+
+/// Vertex colours from the lowest to the highest point: a grey green to a sand colour.
+const LOW: [f32; 3] = [0.42, 0.50, 0.36];
+const HIGH: [f32; 3] = [0.80, 0.70, 0.52];
+
+/// The terrain's heights on a regular grid over the course.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TerrainMesh {
+    pub xs: Vec<f64>,
+    pub ys: Vec<f64>,
+    /// `heights[i * ys.len() + j]` is the height at `(xs[i], ys[j])`, m.
+    pub heights: Vec<f64>,
+}
+
+impl TerrainMesh {
+    /// The grid over `terrain`'s course; none for level ground, which a viewer's grid shows.
+    pub fn of(terrain: &Terrain) -> Option<Self> {
+        let scenario = terrain.scenario();
+        if scenario == Scenario::Flat {
+            return None;
+        }
+        let end = scenario.course_end_x().unwrap_or(OPEN_LENGTH_M);
+        let xs = grid(-MARGIN_M, end + MARGIN_M);
+        let ys = grid(-HALF_WIDTH_M, HALF_WIDTH_M);
+        let heights = xs
+            .iter()
+            .flat_map(|&x| ys.iter().map(move |&y| terrain.height(x, y)))
+            .collect();
+        Some(Self { xs, ys, heights })
+    }
+
+    fn height(&self, i: usize, j: usize) -> f64 {
+        self.heights[i * self.ys.len() + j]
+    }
+
+    /// Two triangles per grid cell, counter-clockwise seen from above (their normals point up).
+    pub fn triangles(&self) -> impl Iterator<Item = [[f64; 3]; 3]> + '_ {
+        let vertex = move |i: usize, j: usize| [self.xs[i], self.ys[j], self.height(i, j)];
+        let cells = (0..self.xs.len().saturating_sub(1))
+            .flat_map(move |i| (0..self.ys.len().saturating_sub(1)).map(move |j| (i, j)));
+        cells.flat_map(move |(i, j)| {
+            let (a, b, c, d) = (
+                vertex(i, j),
+                vertex(i + 1, j),
+                vertex(i + 1, j + 1),
+                vertex(i, j + 1),
+            );
+            [[a, b, c], [a, c, d]]
+        })
+    }
+
+    /// The mesh as a `visualization_msgs/Marker` (Humble's fields) in the world frame, stamped
+    /// `stamp_ns`, with no lifetime: it stays for the whole recording.
+    pub(crate) fn write_marker(&self, cdr: &mut CdrWriter, stamp_ns: u64) {
+        let (low, high) = self
+            .heights
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(lo, hi), &h| (lo.min(h), hi.max(h)));
+        let colour = |h: f64| {
+            let t = if high > low {
+                ((h - low) / (high - low)) as f32
+            } else {
+                0.0
+            };
+            std::array::from_fn::<f32, 3, _>(|k| LOW[k] + t * (HIGH[k] - LOW[k]))
+        };
+        let points = 3 * self.triangles().count();
+        cdr.reset()
+            .std_header(stamp_ns, WORLD_FRAME)
+            .string("terrain")
+            .i32(0)
+            .i32(TRIANGLE_LIST)
+            .i32(ADD)
+            // The pose: the points are in the world frame itself.
+            .f64s(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
+            .f64s(&[1.0, 1.0, 1.0]);
+        for channel in [1.0_f32; 4] {
+            cdr.f32(channel);
+        }
+        // Lifetime 0: forever; not locked to a frame.
+        cdr.i32(0).u32(0).bool(false);
+        cdr.u32(points as u32);
+        for triangle in self.triangles() {
+            for point in triangle {
+                cdr.f64s(&point);
+            }
+        }
+        cdr.u32(points as u32);
+        for triangle in self.triangles() {
+            for point in triangle {
+                let [r, g, b] = colour(point[2]);
+                cdr.f32(r).f32(g).f32(b).f32(1.0);
+            }
+        }
+        // No texture (an empty CompressedImage), no UVs, no text, no mesh file.
+        cdr.string("")
+            .std_header(0, "")
+            .string("")
+            .u32(0)
+            .u32(0)
+            .string("")
+            .string("")
+            .string("")
+            .u32(0)
+            .bool(false);
+    }
+}
+
+/// `from`, `from + SPACING_M`, ... up to `to` (inclusive, to rounding).
+fn grid(from: f64, to: f64) -> Vec<f64> {
+    let steps = ((to - from) / SPACING_M).round() as usize;
+    (0..=steps).map(|k| from + k as f64 * SPACING_M).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sim_plant::TerrainConfig;
+
+    fn terrain(scenario: Scenario) -> Terrain {
+        let cfg = TerrainConfig {
+            scenario,
+            ..Default::default()
+        };
+        Terrain::new(&cfg).expect("a valid terrain")
+    }
+
+    #[test]
+    fn the_mesh_covers_the_course_with_the_terrain_s_own_heights() {
+        let rugged = terrain(Scenario::PaperBRugged);
+        let mesh = TerrainMesh::of(&rugged).expect("not level");
+        assert_eq!((mesh.xs[0], mesh.ys[0]), (-1.0, -1.5));
+        let last = |v: &[f64]| v[v.len() - 1];
+        assert!((last(&mesh.xs) - 50.0).abs() < 1e-9);
+        assert!((last(&mesh.ys) - 1.5).abs() < 1e-9);
+        assert_eq!(mesh.xs.len(), 511);
+        assert_eq!(mesh.ys.len(), 31);
+        for (i, &x) in mesh.xs.iter().enumerate().step_by(37) {
+            for (j, &y) in mesh.ys.iter().enumerate() {
+                assert_eq!(mesh.height(i, j), rugged.height(x, y));
+            }
+        }
+        // The course's 1.6 m of relief is in it.
+        let (lo, hi) = mesh
+            .heights
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(lo, hi), &h| (lo.min(h), hi.max(h)));
+        assert!(hi - lo > 1.6, "{lo}..{hi}");
+        assert!(TerrainMesh::of(&terrain(Scenario::Flat)).is_none());
+    }
+
+    #[test]
+    fn every_triangle_faces_up_and_the_cells_are_covered_once() {
+        let mesh = TerrainMesh::of(&terrain(Scenario::PaperARegions)).expect("not level");
+        let cells = (mesh.xs.len() - 1) * (mesh.ys.len() - 1);
+        let mut area = 0.0;
+        for [a, b, c] in mesh.triangles() {
+            let (u, v) = ([b[0] - a[0], b[1] - a[1]], [c[0] - a[0], c[1] - a[1]]);
+            let up = u[0] * v[1] - u[1] * v[0];
+            assert!(up > 0.0, "{a:?} {b:?} {c:?}");
+            area += up / 2.0;
+        }
+        assert_eq!(mesh.triangles().count(), 2 * cells);
+        let spanned = (mesh.xs[mesh.xs.len() - 1] - mesh.xs[0]) * 2.0 * HALF_WIDTH_M;
+        assert!((area - spanned).abs() < 1e-6, "{area} against {spanned}");
+    }
+
+    #[test]
+    fn the_marker_is_as_long_as_its_fields() {
+        let mesh = TerrainMesh::of(&terrain(Scenario::PaperBSlope)).expect("not level");
+        let mut cdr = CdrWriter::default();
+        mesh.write_marker(&mut cdr, 1_000_000);
+        let points = 3 * mesh.triangles().count();
+        // Encapsulation, header and the fixed fields, then 24 bytes a point and 16 a colour.
+        let body = cdr.bytes().len();
+        assert!(
+            body > points * 40 && body < points * 40 + 400,
+            "{body} for {points}"
+        );
+    }
+}
