@@ -203,9 +203,10 @@ fn a_lockstep_recording_decodes_and_its_counts_match_the_rates_exactly() {
 
 /// The terrain, drawn once as a mesh on `/terrain`, is the ground the plant walked on: under
 /// a robot standing on rough ground 5 m along the course, the mesh's height (interpolated as
-/// a viewer draws it) is the plant's `terrain_height` there. Level ground gets no mesh.
+/// a viewer draws it) is the plant's `terrain_height` there. Level ground gets no mesh. A
+/// push is drawn on `/push` while it acts.
 #[test]
-fn the_terrain_mesh_is_the_plant_s_ground() {
+fn the_terrain_mesh_is_the_plant_s_ground_and_a_push_an_arrow() {
     let scratch = Scratch::new("record-terrain");
     let graph = scratch.write(
         "rugged.toml",
@@ -213,6 +214,7 @@ fn the_terrain_mesh_is_the_plant_s_ground() {
          [[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 1000.0\n\
          [node.params.terrain]\nscenario = \"random-rugged\"\nseed = 3\n\
          [node.params.initial]\nx = 5.0\ny = 0.4\n\
+         [[node.params.pushes]]\nstart = 0.3\nduration = 0.1\nforce = [0.0, 30.0, 0.0]\n\
          [[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 500.0\n\
          [node.params]\nvariant = \"stand\"\n",
     );
@@ -247,9 +249,16 @@ fn the_terrain_mesh_is_the_plant_s_ground() {
         "the mesh is {error} m off the plant's ground: {mesh}"
     );
 
-    // The plain recording graph is level: no mesh.
+    // The push, as an arrow at each of its 100 ticks and one delete after it; every marker
+    // decodes with the reference reader.
+    let rec = read_mcap(&mcap, false);
+    assert_eq!(rec["errors"], Value::Array(vec![]), "decode errors: {rec}");
+    assert_eq!(count(&rec["channels"], "/push"), 101, "{rec}");
+
+    // The plain recording graph is level and unpushed: no mesh, no arrow.
     let rec = read_mcap(&record_level(&scratch), false);
     assert!(rec["channels"]["/terrain"].is_null(), "{rec}");
+    assert_eq!(count(&rec["channels"], "/push"), 0, "{rec}");
 }
 
 fn record_level(scratch: &Scratch) -> std::path::PathBuf {

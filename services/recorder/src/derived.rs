@@ -5,6 +5,7 @@
 
 use crate::RecorderError;
 use crate::cdr::CdrWriter;
+use crate::push_arrow::PushArrow;
 use crate::schemas::StandardType;
 use crate::terrain_mesh::TerrainMesh;
 use crate::tf_tree::{TfTree, WORLD_FRAME, ros_quaternion};
@@ -60,6 +61,8 @@ pub(crate) type Encoded<'a> = (u16, &'a [u8]);
 
 /// The terrain's channel, registered when the plant's terrain is not level ground.
 pub const TERRAIN_TOPIC: &str = "/terrain";
+/// The pushes' channel (`push_arrow`).
+pub const PUSH_TOPIC: &str = "/push";
 
 pub(crate) struct DerivedChannels {
     ids: [u16; DERIVED_TOPICS.len()],
@@ -69,6 +72,8 @@ pub(crate) struct DerivedChannels {
     static_written: bool,
     /// `/terrain`'s channel and mesh, written once with `/tf_static`.
     terrain: Option<(u16, TerrainMesh)>,
+    /// `/push`'s channel and whether an arrow is shown.
+    push: (u16, PushArrow),
 }
 
 impl DerivedChannels {
@@ -91,12 +96,17 @@ impl DerivedChannels {
             Some(mesh) => Some((channel(TERRAIN_TOPIC, StandardType::Marker)?, mesh)),
             None => None,
         };
+        let push = (
+            channel(PUSH_TOPIC, StandardType::Marker)?,
+            PushArrow::default(),
+        );
         Ok(Self {
             ids,
             cdr: CdrWriter::default(),
             tf: TfTree::new(model),
             static_written: false,
             terrain,
+            push,
         })
     }
 
@@ -166,6 +176,10 @@ impl DerivedChannels {
         self.static_written = true;
         self.tf.write_moving(&mut self.cdr, g);
         emit((self.ids[TF], self.cdr.bytes()))?;
+        let (push_channel, arrow) = &mut self.push;
+        if arrow.write(&mut self.cdr, g) {
+            emit((*push_channel, self.cdr.bytes()))?;
+        }
         for leg in 0..LEGS {
             self.cdr
                 .reset()

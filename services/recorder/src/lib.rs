@@ -2,7 +2,7 @@
 //! natively: every wire sample on a `kennel_msgs/msg/<Type>` channel (ros2msg schema, CDR body
 //! byte-identical to the `#[repr(C)]` sample), plus standard ROS 2 messages derived from the
 //! samples (IMU, joint states, odometry, the robot's link transforms, foot wrenches) and the
-//! terrain as a mesh.
+//! terrain as a mesh, and the pushes as arrows.
 //!
 //! The library has no iceoryx2 in it: the `recorder` node binary receives the samples and hands
 //! them to a [`Recording`]; `kennel inspect` reads files back with [`inspect`].
@@ -12,8 +12,10 @@ pub mod derived;
 mod error;
 pub mod inspect;
 mod loss;
+mod marker;
 pub mod node_params;
 pub mod playback;
+mod push_arrow;
 mod raw;
 mod recording;
 pub mod run_info;

@@ -4,7 +4,7 @@
 //! ground the physics used, sampled on a grid.
 
 use crate::cdr::CdrWriter;
-use crate::tf_tree::WORLD_FRAME;
+use crate::marker;
 use sim_plant::Terrain;
 use sim_plant::terrain::Scenario;
 
@@ -17,10 +17,6 @@ pub const HALF_WIDTH_M: f64 = 1.5;
 pub const MARGIN_M: f64 = 1.0;
 /// Length drawn of a scenario without a course end (`random-rugged`), m.
 pub const OPEN_LENGTH_M: f64 = 12.0;
-
-/// `visualization_msgs/Marker` constants.
-const TRIANGLE_LIST: i32 = 11;
-const ADD: i32 = 0;
 
 /// Vertex colours from the lowest to the highest point: a grey green to a sand colour.
 const LOW: [f32; 3] = [0.42, 0.50, 0.36];
@@ -88,20 +84,15 @@ impl TerrainMesh {
             std::array::from_fn::<f32, 3, _>(|k| LOW[k] + t * (HIGH[k] - LOW[k]))
         };
         let points = 3 * self.triangles().count();
-        cdr.reset()
-            .std_header(stamp_ns, WORLD_FRAME)
-            .string("terrain")
-            .i32(0)
-            .i32(TRIANGLE_LIST)
-            .i32(ADD)
-            // The pose: the points are in the world frame itself.
-            .f64s(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
-            .f64s(&[1.0, 1.0, 1.0]);
-        for channel in [1.0_f32; 4] {
-            cdr.f32(channel);
-        }
-        // Lifetime 0: forever; not locked to a frame.
-        cdr.i32(0).u32(0).bool(false);
+        marker::begin(
+            cdr,
+            stamp_ns,
+            "terrain",
+            marker::TRIANGLE_LIST,
+            marker::ADD,
+            [1.0; 3],
+            [1.0; 4],
+        );
         cdr.u32(points as u32);
         for triangle in self.triangles() {
             for point in triangle {
@@ -115,17 +106,7 @@ impl TerrainMesh {
                 cdr.f32(r).f32(g).f32(b).f32(1.0);
             }
         }
-        // No texture (an empty CompressedImage), no UVs, no text, no mesh file.
-        cdr.string("")
-            .std_header(0, "")
-            .string("")
-            .u32(0)
-            .u32(0)
-            .string("")
-            .string("")
-            .string("")
-            .u32(0)
-            .bool(false);
+        marker::end(cdr);
     }
 }
 
