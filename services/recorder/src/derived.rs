@@ -1,7 +1,8 @@
 //! Standard ROS 2 messages derived from the samples, so Foxglove's panels and the ROS 2 tools
 //! work without kennel's own types: IMU and joint states from the sensors, odometry from the
 //! estimate and the ground truth, the robot's transforms (`tf_tree`) and the foot wrenches
-//! from the ground truth, and the terrain (`terrain_mesh`) once.
+//! from the ground truth, the pushes as arrows (`push_arrow`), and the terrain
+//! (`terrain_mesh`) once.
 
 use crate::RecorderError;
 use crate::cdr::CdrWriter;

@@ -53,12 +53,16 @@ impl RunInfo {
         self.nodes().len()
     }
 
+    /// The graph's `sim_plant` node.
+    fn plant(&self) -> Option<toml::Table> {
+        self.nodes()
+            .into_iter()
+            .find(|n| n.get("kind").and_then(|k| k.as_str()) == Some("sim_plant"))
+    }
+
     /// The plant's `params.robot` (default `a1`), if the graph has a plant.
     pub fn robot(&self) -> Option<String> {
-        let plant = self
-            .nodes()
-            .into_iter()
-            .find(|n| n.get("kind").and_then(|k| k.as_str()) == Some("sim_plant"))?;
+        let plant = self.plant()?;
         let robot = plant
             .get("params")
             .and_then(|p| p.get("robot"))
@@ -70,11 +74,8 @@ impl RunInfo {
     /// The plant's terrain, built from its `params.terrain` as the plant builds it, if the
     /// graph has a plant; `Err` says why it could not be.
     pub fn terrain(&self) -> Option<Result<sim_plant::Terrain, String>> {
-        let plant = self
-            .nodes()
-            .into_iter()
-            .find(|n| n.get("kind").and_then(|k| k.as_str()) == Some("sim_plant"))?;
-        let params = plant
+        let params = self
+            .plant()?
             .get("params")
             .cloned()
             .unwrap_or_else(|| toml::Value::Table(toml::Table::new()));
@@ -233,5 +234,30 @@ mod tests {
         let attachments = info.attachments(Some(&robot));
         let names: Vec<&str> = attachments.iter().map(|a| a.name.as_str()).collect();
         assert_eq!(names, ["g.toml", "a1.urdf"]);
+    }
+
+    #[test]
+    fn builds_the_plant_s_terrain_or_says_why_not() {
+        let with_terrain = |table: &str| RunInfo {
+            graph_text: format!(
+                "[[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 1000.0\n{table}"
+            ),
+            ..RunInfo::default()
+        };
+        let built = with_terrain("[node.params.terrain]\nscenario = \"paper-b-slope\"\n")
+            .terrain()
+            .expect("a plant")
+            .expect("a valid terrain");
+        assert_eq!(built.scenario(), sim_plant::Scenario::PaperBSlope);
+        // No params: the plant's default, level ground.
+        let level = with_terrain("").terrain().expect("a plant").expect("valid");
+        assert_eq!(level.scenario(), sim_plant::Scenario::Flat);
+        let why =
+            with_terrain("[node.params.terrain]\nscenario = \"paper-b-slope\"\nroughness = 0.1\n")
+                .terrain()
+                .expect("a plant")
+                .expect_err("roughness is not the slope's");
+        assert!(why.contains("roughness"), "{why}");
+        assert!(RunInfo::default().terrain().is_none());
     }
 }
