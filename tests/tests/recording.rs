@@ -4,8 +4,8 @@
 //! file; one killed with SIGKILL leaves its complete chunks readable.
 
 use kennel_tests::{
-    Scratch, binary, kennel, mcap_python, node_pid_with_config, read_mcap, read_summary, text,
-    workspace_root,
+    Scratch, binary, kennel, mcap_python, node_pid_with_config, read_mcap, read_summary,
+    run_recorded, text, workspace_root,
 };
 use serde_json::Value;
 use std::path::Path;
@@ -141,13 +141,7 @@ fn a_lockstep_recording_decodes_and_its_counts_match_the_rates_exactly() {
 
     // The transform tree puts every foot where the plant had it: chained from `world` through
     // the trunk and each leg's joints (scripts/tf_feet.py, as a URDF viewer chains them).
-    let tf = Command::new(mcap_python())
-        .arg(workspace_root().join("scripts/tf_feet.py"))
-        .arg(&mcap)
-        .output()
-        .expect("tf_feet.py runs");
-    assert!(tf.status.success(), "{}", text(&tf));
-    let tf: Value = serde_json::from_slice(&tf.stdout).expect("JSON");
+    let tf = script_json("tf_feet.py", &mcap);
     assert_eq!(tf["compared"], 1000, "{tf}");
     let error = tf["max_foot_error_m"].as_f64().expect("number");
     assert!(error < 1e-9, "feet {error} m from the ground truth: {tf}");
@@ -219,20 +213,8 @@ fn the_terrain_mesh_is_the_plant_s_ground_and_a_push_an_arrow() {
          [node.params]\nvariant = \"stand\"\n",
     );
     let mcap = scratch.0.join("run.mcap");
-    let out = kennel(&[
-        "run",
-        graph.to_str().expect("utf-8"),
-        "--record",
-        mcap.to_str().expect("utf-8"),
-    ]);
-    assert!(out.status.success(), "{}", text(&out));
-    let check = Command::new(mcap_python())
-        .arg(workspace_root().join("scripts/terrain_marker.py"))
-        .arg(&mcap)
-        .output()
-        .expect("terrain_marker.py runs");
-    assert!(check.status.success(), "{}", text(&check));
-    let mesh: Value = serde_json::from_slice(&check.stdout).expect("JSON");
+    run_recorded(&graph, &mcap);
+    let mesh = script_json("terrain_marker.py", &mcap);
     assert_eq!(mesh["terrain_messages"], 1, "{mesh}");
     // A triangle list in the world frame, one colour per point.
     assert_eq!(mesh["type"], 11, "{mesh}");
@@ -263,14 +245,19 @@ fn the_terrain_mesh_is_the_plant_s_ground_and_a_push_an_arrow() {
 
 fn record_level(scratch: &Scratch) -> std::path::PathBuf {
     let mcap = scratch.0.join("level.mcap");
-    let out = kennel(&[
-        "run",
-        &graph(scratch, "lockstep"),
-        "--record",
-        mcap.to_str().expect("utf-8"),
-    ]);
-    assert!(out.status.success(), "{}", text(&out));
+    run_recorded(Path::new(&graph(scratch, "lockstep")), &mcap);
     mcap
+}
+
+/// What `scripts/<script>` prints about the recording `mcap`, run with the reference readers.
+fn script_json(script: &str, mcap: &Path) -> Value {
+    let out = Command::new(mcap_python())
+        .arg(workspace_root().join("scripts").join(script))
+        .arg(mcap)
+        .output()
+        .unwrap_or_else(|e| panic!("{script} does not run: {e}"));
+    assert!(out.status.success(), "{}", text(&out));
+    serde_json::from_slice(&out.stdout).expect("JSON")
 }
 
 #[test]
