@@ -138,6 +138,8 @@ fn a_lockstep_recording_decodes_and_its_counts_match_the_rates_exactly() {
     );
     assert_eq!(ch["/tf"]["schema"], "tf2_msgs/msg/TFMessage");
     assert_eq!(count(ch, "/tf_static"), 1, "the feet, once");
+    // The contact forces drawn in 3D at every tenth tick.
+    assert_eq!(count(ch, "/foot_forces"), 100);
 
     // The transform tree puts every foot where the plant had it: chained from `world` through
     // the trunk and each leg's joints (scripts/tf_feet.py, as a URDF viewer chains them).

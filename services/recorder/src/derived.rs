@@ -1,11 +1,12 @@
 //! Standard ROS 2 messages derived from the samples, so Foxglove's panels and the ROS 2 tools
 //! work without kennel's own types: IMU and joint states from the sensors, odometry from the
 //! estimate and the ground truth, the robot's transforms (`tf_tree`) and the foot wrenches
-//! from the ground truth, the pushes as arrows (`push_arrow`), and the terrain
-//! (`terrain_mesh`) once.
+//! from the ground truth (as numbers, and as lines in 3D: `foot_forces`), the pushes as
+//! arrows (`push_arrow`), and the terrain (`terrain_mesh`) once.
 
 use crate::RecorderError;
 use crate::cdr::CdrWriter;
+use crate::foot_forces;
 use crate::push_arrow::PushArrow;
 use crate::schemas::StandardType;
 use crate::terrain_mesh::TerrainMesh;
@@ -64,6 +65,8 @@ pub(crate) type Encoded<'a> = (u16, &'a [u8]);
 pub const TERRAIN_TOPIC: &str = "/terrain";
 /// The pushes' channel (`push_arrow`).
 pub const PUSH_TOPIC: &str = "/push";
+/// The feet's contact forces in 3D (`foot_forces`).
+pub const FOOT_FORCES_TOPIC: &str = "/foot_forces";
 
 pub(crate) struct DerivedChannels {
     ids: [u16; DERIVED_TOPICS.len()],
@@ -75,6 +78,7 @@ pub(crate) struct DerivedChannels {
     terrain: Option<(u16, TerrainMesh)>,
     /// `/push`'s channel and whether an arrow is shown.
     push: (u16, PushArrow),
+    foot_forces: u16,
 }
 
 impl DerivedChannels {
@@ -101,6 +105,7 @@ impl DerivedChannels {
             channel(PUSH_TOPIC, StandardType::Marker)?,
             PushArrow::default(),
         );
+        let foot_forces = channel(FOOT_FORCES_TOPIC, StandardType::Marker)?;
         Ok(Self {
             ids,
             cdr: CdrWriter::default(),
@@ -108,6 +113,7 @@ impl DerivedChannels {
             static_written: false,
             terrain,
             push,
+            foot_forces,
         })
     }
 
@@ -180,6 +186,9 @@ impl DerivedChannels {
         let (push_channel, arrow) = &mut self.push;
         if arrow.write(&mut self.cdr, g) {
             emit((*push_channel, self.cdr.bytes()))?;
+        }
+        if foot_forces::write(&mut self.cdr, g) {
+            emit((self.foot_forces, self.cdr.bytes()))?;
         }
         for leg in 0..LEGS {
             self.cdr

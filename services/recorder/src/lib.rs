@@ -2,7 +2,7 @@
 //! natively: every wire sample on a `kennel_msgs/msg/<Type>` channel (ros2msg schema, CDR body
 //! byte-identical to the `#[repr(C)]` sample), plus standard ROS 2 messages derived from the
 //! samples (IMU, joint states, odometry, the robot's link transforms, foot wrenches) and the
-//! terrain as a mesh, and the pushes as arrows.
+//! terrain as a mesh, the pushes as arrows and the feet's contact forces as lines.
 //!
 //! The library has no iceoryx2 in it: the `recorder` node binary receives the samples and hands
 //! them to a [`Recording`]; `kennel inspect` reads files back with [`inspect`].
@@ -10,6 +10,7 @@
 mod cdr;
 pub mod derived;
 mod error;
+mod foot_forces;
 pub mod inspect;
 mod loss;
 mod marker;

@@ -1,11 +1,12 @@
 //! `visualization_msgs/Marker` bodies (Humble's fields, CDR): the fixed fields before the
 //! points, and the texture, mesh and text fields after the colours, which kennel's markers
-//! leave empty. `terrain_mesh` and `push_arrow` fill in what lies between.
+//! leave empty. `terrain_mesh`, `push_arrow` and `foot_forces` fill in what lies between.
 
 use crate::cdr::CdrWriter;
 use crate::tf_tree::WORLD_FRAME;
 
 pub const ARROW: i32 = 0;
+pub const LINE_LIST: i32 = 5;
 pub const TRIANGLE_LIST: i32 = 11;
 pub const ADD: i32 = 0;
 pub const DELETE: i32 = 2;
