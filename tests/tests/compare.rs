@@ -225,6 +225,37 @@ fn a_graph_with_a_push_reports_each_variant_s_recovery() {
     );
 }
 
+/// A run that ends inside the push's 3 s recovery window is told so before it runs, and its
+/// recovery is none (cut), not judged on the part it has.
+#[test]
+fn a_run_shorter_than_the_recovery_window_says_so_and_has_no_recovery() {
+    let scratch = Scratch::new("compare-push-cut");
+    let path = scratch.write("push.toml", &push_graph());
+    let out = scratch.0.join("runs");
+    let run = kennel(&[
+        "compare",
+        path.to_str().expect("utf-8"),
+        "--variants",
+        "zmp",
+        "--duration",
+        "4.5",
+        "--out",
+        out.to_str().expect("utf-8"),
+        "--json",
+    ]);
+    assert!(run.status.success(), "{}", text(&run));
+    let log = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        log.contains("the first push starts at 3.000 s and the run lasts 4.5 s: its recovery cannot be judged (cut); --duration 6.00 or more"),
+        "{log}"
+    );
+    let report: serde_json::Value = serde_json::from_slice(&run.stdout).expect("JSON");
+    let push = &report["results"][0]["push"];
+    assert_eq!(push["window_observed"], false, "{push}");
+    assert!(push["recovery_s"].is_null(), "{push}");
+    assert!(push["settled_roll_error_rad"].is_null(), "NaN: {push}");
+}
+
 /// A variant that reads the terrain evaluator, in a graph without one, is refused before any
 /// variant runs (in lockstep it would wait for the assessment forever).
 #[test]

@@ -13,7 +13,7 @@ mod walk;
 
 use crate::graph::{self, ResolvedGraph};
 use crate::reproduce::experiment::Experiment;
-use crate::reproduce::recovery::push_phase_offset_s;
+use crate::reproduce::recovery::{RECOVERY_WINDOW_S, push_phase_offset_s};
 use crate::reproduce::recovery_plot::{self, Recovered};
 use crate::reproduce::series::{RunData, robot_mass};
 use anyhow::{Result, bail};
@@ -98,6 +98,9 @@ struct SeedsReport {
 pub fn run(args: CompareArgs) -> Result<()> {
     let resolved = graph::load(args.graph.as_deref())?;
     let (seeds, duration_s) = checked_args(&args, &resolved)?;
+    if let Some(note) = push_window_note(&args, &resolved, &seeds, duration_s) {
+        eprintln!("kennel: {note}");
+    }
     let commanded = walk::shared_walk(&resolved, &args.node, args.velocity)?;
     let mass = robot_mass(&resolved.source, &resolved.graph)?;
     // Every run's graph is checked before any runs, so a misspelled variant costs nothing.
@@ -208,6 +211,56 @@ fn checked_args(args: &CompareArgs, resolved: &ResolvedGraph) -> Result<(Vec<u64
         }
     }
     Ok((seeds, duration_s))
+}
+
+/// A note when the run ends before the first push's recovery window does: the recovery then
+/// cannot be judged (or there is no push to judge), which is better said before the runs.
+fn push_window_note(
+    args: &CompareArgs,
+    resolved: &ResolvedGraph,
+    seeds: &[u64],
+    duration_s: f64,
+) -> Option<String> {
+    let plant = resolved
+        .graph
+        .nodes
+        .iter()
+        .find(|n| n.kind.as_deref() == Some(graph::PLANT_KIND))?;
+    let first = plant
+        .params
+        .get("pushes")?
+        .as_array()?
+        .iter()
+        .filter_map(|p| {
+            p.get("start")
+                .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+        })
+        .fold(f64::INFINITY, f64::min);
+    let latest_offset = args.push_spread.map_or(0.0, |cycle_s| {
+        seeds
+            .iter()
+            .map(|&seed| push_phase_offset_s(seed, cycle_s))
+            .fold(0.0, f64::max)
+    });
+    let needed = first + latest_offset + RECOVERY_WINDOW_S;
+    if !first.is_finite() || needed <= duration_s {
+        return None;
+    }
+    let what = if first + latest_offset >= duration_s {
+        "there is no push to measure a recovery from"
+    } else {
+        "its recovery cannot be judged (cut)"
+    };
+    let latest = if latest_offset > 0.0 {
+        " (on the seed it meets last)"
+    } else {
+        ""
+    };
+    Some(format!(
+        "the first push starts at {:.3} s{latest} and the run lasts {duration_s} s: {what}; \
+         --duration {needed:.2} or more covers its {RECOVERY_WINDOW_S} s recovery window",
+        first + latest_offset
+    ))
 }
 
 /// The graph of each variant for one seed, each checked as `kennel check` does.
