@@ -39,6 +39,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod aba;
+pub mod attitude;
 mod crba;
 pub mod error;
 mod ik;

@@ -3,7 +3,6 @@
 //! plant logs it when its run ends (so `kennel run` says whether the robot walked), and
 //! `kennel compare` and `kennel reproduce` judge their recordings by the same rule.
 
-use nalgebra::{Quaternion, UnitQuaternion};
 use shared_types::GroundTruth;
 use std::fmt;
 
@@ -61,9 +60,7 @@ impl WalkLog {
         if t >= STANDING_AT_S {
             self.standing_height_m.get_or_insert(height);
         }
-        let [w, i, j, k] = truth.base_orientation;
-        let (roll, pitch, _) =
-            UnitQuaternion::from_quaternion(Quaternion::new(w, i, j, k)).euler_angles();
+        let [roll, pitch, _] = robot_model::attitude::roll_pitch_yaw(&truth.base_orientation);
         self.max_roll_rad = self.max_roll_rad.max(roll.abs());
         self.max_pitch_rad = self.max_pitch_rad.max(pitch.abs());
         let reference = self.standing_height_m.unwrap_or(self.start_height_m);

@@ -5,7 +5,6 @@ use super::stats::FallCheck;
 use crate::graph::{self, Graph};
 use anyhow::{Result, bail};
 use kennel_recorder::playback::Playback;
-use nalgebra::{Quaternion, UnitQuaternion};
 use shared_types::{ControllerDiagnostics, Estimate, GroundTruth, TerrainAssessment, topics};
 use sim_plant::walk_log::WalkLog;
 use std::collections::HashMap;
@@ -99,12 +98,7 @@ impl RunData {
     }
 }
 
-/// Roll, pitch, yaw (Z-Y-X) of a `[w, x, y, z]` quaternion, rad.
-pub fn roll_pitch_yaw(q: &[f64; 4]) -> [f64; 3] {
-    let (r, p, y) =
-        UnitQuaternion::from_quaternion(Quaternion::new(q[0], q[1], q[2], q[3])).euler_angles();
-    [r, p, y]
-}
+pub use robot_model::attitude::roll_pitch_yaw;
 
 /// An angle difference wrapped to (-pi, pi].
 pub fn angle_difference(a: f64, b: f64) -> f64 {

@@ -1,7 +1,7 @@
 //! What a whole-body controller reads each tick: an estimate-like state, so the same code
 //! runs on the simulator's true state (tests) and on the estimator's output (the node).
 
-use nalgebra::{Quaternion, SVector, UnitQuaternion, Vector3};
+use nalgebra::{SVector, UnitQuaternion, Vector3};
 use shared_types::{Estimate, JOINTS, LEGS, SensorSample};
 
 pub type Vec12 = SVector<f64, JOINTS>;
@@ -27,15 +27,10 @@ impl ControlInput {
     /// From the estimator's sample and the joint encoders / contact switches of the sensor
     /// sample. `None` if any value is not finite or the quaternion is degenerate.
     pub fn from_estimate(estimate: &Estimate, sensor: &SensorSample) -> Option<Self> {
-        let [w, x, y, z] = estimate.orientation;
-        let quat = Quaternion::new(w, x, y, z);
-        let norm = quat.norm();
-        if !(norm.is_finite() && norm > 0.5) {
-            return None;
-        }
+        let orientation = robot_model::attitude::from_wire(&estimate.orientation, 0.5)?;
         let input = Self {
             position: Vector3::from(estimate.position),
-            orientation: UnitQuaternion::from_quaternion(quat),
+            orientation,
             velocity: Vector3::from(estimate.velocity),
             angular_velocity: Vector3::from(estimate.angular_velocity),
             q: Vec12::from(sensor.joint_position),

@@ -3,8 +3,6 @@
 
 use std::fmt;
 
-use nalgebra::{Quaternion, UnitQuaternion};
-
 use crate::error::EstimatorError;
 
 /// A pose on the wire conventions: world position, quaternion `[w, x, y, z]` base to world.
@@ -181,14 +179,9 @@ pub fn pose_error(estimate: &PoseSample, truth: &PoseSample) -> Result<[f64; 6],
 }
 
 fn euler(q: &[f64; 4]) -> Result<(f64, f64, f64), EstimatorError> {
-    let quat = Quaternion::new(q[0], q[1], q[2], q[3]);
-    let norm = quat.norm();
-    if !(norm.is_finite() && norm > 1e-9) {
-        return Err(EstimatorError::Accuracy(format!(
-            "invalid quaternion {q:?}"
-        )));
-    }
-    Ok(UnitQuaternion::from_quaternion(quat).euler_angles())
+    robot_model::attitude::from_wire(q, 1e-9)
+        .map(|r| r.euler_angles())
+        .ok_or_else(|| EstimatorError::Accuracy(format!("invalid quaternion {q:?}")))
 }
 
 fn wrap(a: f64) -> f64 {
@@ -200,6 +193,7 @@ fn wrap(a: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::UnitQuaternion;
 
     fn pose(p: [f64; 3], rpy: (f64, f64, f64)) -> PoseSample {
         let q = UnitQuaternion::from_euler_angles(rpy.0, rpy.1, rpy.2);
