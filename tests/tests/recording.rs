@@ -109,6 +109,7 @@ fn a_lockstep_recording_decodes_and_its_counts_match_the_rates_exactly() {
         "/joint_states",
         "/ground_truth/joint_states",
         "/ground_truth/odom",
+        "/ground_truth/rpy",
         "/tf",
         "/foot_force/FR",
         "/foot_force/FL",
@@ -127,6 +128,7 @@ fn a_lockstep_recording_decodes_and_its_counts_match_the_rates_exactly() {
         "/kennel/terrain",
         "/kennel/controller_diagnostics",
         "/odom",
+        "/rpy",
     ] {
         assert_eq!(count(ch, topic), 0, "{topic}");
     }

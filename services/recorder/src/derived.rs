@@ -1,8 +1,8 @@
 //! Standard ROS 2 messages derived from the samples, so Foxglove's panels and the ROS 2 tools
-//! work without kennel's own types: IMU and joint states from the sensors, odometry from the
-//! estimate and the ground truth, the robot's transforms (`tf_tree`) and the foot wrenches
-//! from the ground truth (as numbers, and as lines in 3D: `foot_forces`), the pushes as
-//! arrows (`push_arrow`), and the terrain (`terrain_mesh`) once.
+//! work without kennel's own types: IMU and joint states from the sensors; odometry and roll,
+//! pitch, yaw from the estimate and the ground truth; from the ground truth also the robot's
+//! transforms (`tf_tree`) and the foot wrenches (as numbers, and as lines in 3D:
+//! `foot_forces`), the pushes as arrows (`push_arrow`), and the terrain (`terrain_mesh`) once.
 
 use crate::RecorderError;
 use crate::cdr::CdrWriter;
@@ -35,7 +35,7 @@ pub const JOINT_NAMES: [&str; JOINTS] = [
 ];
 
 /// Derived channels: MCAP topic, type.
-pub const DERIVED_TOPICS: [(&str, StandardType); 11] = [
+pub const DERIVED_TOPICS: [(&str, StandardType); 13] = [
     ("/imu", StandardType::Imu),
     ("/joint_states", StandardType::JointState),
     ("/odom", StandardType::Odometry),
@@ -47,6 +47,8 @@ pub const DERIVED_TOPICS: [(&str, StandardType); 11] = [
     ("/foot_force/RL", StandardType::WrenchStamped),
     ("/ground_truth/joint_states", StandardType::JointState),
     ("/tf_static", StandardType::TfMessage),
+    ("/ground_truth/rpy", StandardType::Vector3Stamped),
+    ("/rpy", StandardType::Vector3Stamped),
 ];
 
 const IMU: usize = 0;
@@ -57,6 +59,8 @@ const TF: usize = 4;
 const FOOT_FORCE: usize = 5;
 const GT_JOINT_STATES: usize = 9;
 const TF_STATIC: usize = 10;
+const GT_RPY: usize = 11;
+const RPY: usize = 12;
 
 /// One encoded derived message: channel id and body.
 pub(crate) type Encoded<'a> = (u16, &'a [u8]);
@@ -167,6 +171,13 @@ impl DerivedChannels {
             &[0.0; 6],
         );
         emit((self.ids[GT_ODOM], self.cdr.bytes()))?;
+        attitude(
+            &mut self.cdr,
+            stamp,
+            self.tf.base_frame(),
+            &g.base_orientation,
+        );
+        emit((self.ids[GT_RPY], self.cdr.bytes()))?;
         if !self.static_written {
             if self.tf.has_static() {
                 self.tf.write_static(&mut self.cdr, stamp);
@@ -233,8 +244,23 @@ impl DerivedChannels {
             &e.angular_velocity,
             &[c[3], c[4], c[5], c[12], c[13], c[14]],
         );
-        emit((self.ids[ODOM], self.cdr.bytes()))
+        emit((self.ids[ODOM], self.cdr.bytes()))?;
+        attitude(
+            &mut self.cdr,
+            e.header.sim_time_ns,
+            self.tf.base_frame(),
+            &e.orientation,
+        );
+        emit((self.ids[RPY], self.cdr.bytes()))
     }
+}
+
+/// The trunk's roll, pitch and yaw (Z-Y-X, rad) as a `geometry_msgs/Vector3Stamped` (x, y, z),
+/// for plots: the quaternions of the odometry are not plottable as angles.
+fn attitude(cdr: &mut CdrWriter, stamp: u64, frame: &str, orientation_wxyz: &[f64; 4]) {
+    cdr.reset()
+        .std_header(stamp, frame)
+        .f64s(&robot_model::attitude::roll_pitch_yaw(orientation_wxyz));
 }
 
 fn joint_state(

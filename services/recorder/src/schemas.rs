@@ -233,6 +233,7 @@ pub enum StandardType {
     Odometry,
     TfMessage,
     WrenchStamped,
+    Vector3Stamped,
     Marker,
 }
 
@@ -245,6 +246,7 @@ impl StandardType {
             Self::Odometry => "nav_msgs/msg/Odometry",
             Self::TfMessage => "tf2_msgs/msg/TFMessage",
             Self::WrenchStamped => "geometry_msgs/msg/WrenchStamped",
+            Self::Vector3Stamped => "geometry_msgs/msg/Vector3Stamped",
             Self::Marker => "visualization_msgs/msg/Marker",
         }
     }
@@ -312,6 +314,10 @@ impl StandardType {
                     "geometry_msgs/Wrench",
                     "geometry_msgs/Vector3",
                 ],
+            ),
+            Self::Vector3Stamped => (
+                "std_msgs/Header header\ngeometry_msgs/Vector3 vector\n",
+                &[HEADER[0], HEADER[1], "geometry_msgs/Vector3"],
             ),
             // Humble's fields, the package-local types spelled out in full.
             Self::Marker => (
@@ -433,7 +439,15 @@ mod tests {
     #[test]
     fn every_standard_dependency_is_defined() {
         use StandardType::*;
-        for ty in [Imu, JointState, Odometry, TfMessage, WrenchStamped, Marker] {
+        for ty in [
+            Imu,
+            JointState,
+            Odometry,
+            TfMessage,
+            WrenchStamped,
+            Vector3Stamped,
+            Marker,
+        ] {
             for dep in ty.definition().1 {
                 assert!(STANDARD.iter().any(|(n, _)| n == dep), "{dep}");
             }
