@@ -145,25 +145,31 @@ fn push_graph() -> String {
     graph
 }
 
-/// A graph with a push: each variant's recovery from it is measured (paper B's measure: the
-/// roll error's gait-cycle mean back within 0.02 rad), from the push the recording shows.
-#[test]
-fn a_graph_with_a_push_reports_each_variant_s_recovery() {
-    let scratch = Scratch::new("compare-push");
+/// `kennel compare --json` of [`push_graph`] in `scratch`, `duration` s long; it must succeed.
+fn compare_pushed(scratch: &Scratch, variants: &str, duration: &str) -> std::process::Output {
     let path = scratch.write("push.toml", &push_graph());
     let out = scratch.0.join("runs");
     let run = kennel(&[
         "compare",
         path.to_str().expect("utf-8"),
         "--variants",
-        "vmc,zmp",
+        variants,
         "--duration",
-        "7",
+        duration,
         "--out",
         out.to_str().expect("utf-8"),
         "--json",
     ]);
     assert!(run.status.success(), "{}", text(&run));
+    run
+}
+
+/// A graph with a push: each variant's recovery from it is measured (paper B's measure: the
+/// roll error's gait-cycle mean back within 0.02 rad), from the push the recording shows.
+#[test]
+fn a_graph_with_a_push_reports_each_variant_s_recovery() {
+    let scratch = Scratch::new("compare-push");
+    let run = compare_pushed(&scratch, "vmc,zmp", "7");
     let report: serde_json::Value = serde_json::from_slice(&run.stdout).expect("JSON");
     let results = report["results"].as_array().expect("results");
     for r in results {
@@ -230,20 +236,7 @@ fn a_graph_with_a_push_reports_each_variant_s_recovery() {
 #[test]
 fn a_run_shorter_than_the_recovery_window_says_so_and_has_no_recovery() {
     let scratch = Scratch::new("compare-push-cut");
-    let path = scratch.write("push.toml", &push_graph());
-    let out = scratch.0.join("runs");
-    let run = kennel(&[
-        "compare",
-        path.to_str().expect("utf-8"),
-        "--variants",
-        "zmp",
-        "--duration",
-        "4.5",
-        "--out",
-        out.to_str().expect("utf-8"),
-        "--json",
-    ]);
-    assert!(run.status.success(), "{}", text(&run));
+    let run = compare_pushed(&scratch, "zmp", "4.5");
     let log = String::from_utf8_lossy(&run.stderr);
     assert!(
         log.contains("the first push starts at 3.000 s and the run lasts 4.5 s: its recovery cannot be judged (cut); --duration 6.00 or more"),

@@ -238,6 +238,16 @@ pub enum StandardType {
 }
 
 impl StandardType {
+    pub const ALL: [StandardType; 7] = [
+        Self::Imu,
+        Self::JointState,
+        Self::Odometry,
+        Self::TfMessage,
+        Self::WrenchStamped,
+        Self::Vector3Stamped,
+        Self::Marker,
+    ];
+
     /// The MCAP schema name (`pkg/msg/Type`).
     pub fn schema_name(self) -> &'static str {
         match self {
@@ -438,16 +448,7 @@ mod tests {
 
     #[test]
     fn every_standard_dependency_is_defined() {
-        use StandardType::*;
-        for ty in [
-            Imu,
-            JointState,
-            Odometry,
-            TfMessage,
-            WrenchStamped,
-            Vector3Stamped,
-            Marker,
-        ] {
+        for ty in StandardType::ALL {
             for dep in ty.definition().1 {
                 assert!(STANDARD.iter().any(|(n, _)| n == dep), "{dep}");
             }
