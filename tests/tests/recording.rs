@@ -224,8 +224,22 @@ fn the_terrain_mesh_is_the_plant_s_ground_and_a_push_an_arrow() {
     assert_eq!(mesh["type"], 11, "{mesh}");
     assert_eq!(mesh["frame_id"], "world", "{mesh}");
     assert_eq!(mesh["points"], mesh["colors"], "{mesh}");
-    // random-rugged has no end: 12 m of it, and a metre before and after.
-    assert_eq!(mesh["x_range"], serde_json::json!([-1.0, 13.0]), "{mesh}");
+    // random-rugged has no end: 12 m of it from the robot's start at 5 m, and a metre before
+    // the origin and after; 1.5 m either side of the start's 0.4 m and of y = 0.
+    let range = |key: &str| {
+        let r = mesh[key].as_array().expect("range");
+        [r[0].as_f64().expect("min"), r[1].as_f64().expect("max")]
+    };
+    let [x_min, x_max] = range("x_range");
+    assert!(
+        (x_min + 1.0).abs() < 1e-9 && (x_max - 18.0).abs() < 1e-9,
+        "{mesh}"
+    );
+    let [y_min, y_max] = range("y_range");
+    assert!(
+        (y_min + 1.5).abs() < 1e-9 && (y_max - 1.9).abs() < 1e-9,
+        "{mesh}"
+    );
     let z = |k: usize| mesh["z_range"][k].as_f64().expect("z");
     assert!(z(1) - z(0) > 0.03, "rough, not level: {mesh}");
     assert_eq!(mesh["compared"], 100, "{mesh}");

@@ -103,7 +103,7 @@ impl Recording {
             })?;
         }
         let terrain = match info.terrain() {
-            Some(Ok(terrain)) => TerrainMesh::of(&terrain),
+            Some(Ok((terrain, start))) => TerrainMesh::of(&terrain, start),
             Some(Err(why)) => {
                 warnings.push(format!("{why}: no /terrain"));
                 None

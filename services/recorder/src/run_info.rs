@@ -71,9 +71,10 @@ impl RunInfo {
         Some(robot.to_string())
     }
 
-    /// The plant's terrain, built from its `params.terrain` as the plant builds it, if the
-    /// graph has a plant; `Err` says why it could not be.
-    pub fn terrain(&self) -> Option<Result<sim_plant::Terrain, String>> {
+    /// The plant's terrain, built from its `params.terrain` as the plant builds it, and the
+    /// robot's start `(x, y)` on it (`params.initial`), if the graph has a plant; `Err` says why
+    /// it could not be.
+    pub fn terrain(&self) -> Option<Result<(sim_plant::Terrain, [f64; 2]), String>> {
         let params = self
             .plant()?
             .get("params")
@@ -85,6 +86,7 @@ impl RunInfo {
                 .map_err(|e| format!("the plant's params: {e}"))
                 .and_then(|p| {
                     sim_plant::Terrain::new(&p.terrain)
+                        .map(|t| (t, [p.initial.x, p.initial.y]))
                         .map_err(|e| format!("the plant's params.terrain: {e}"))
                 }),
         )
@@ -244,13 +246,17 @@ mod tests {
             ),
             ..RunInfo::default()
         };
-        let built = with_terrain("[node.params.terrain]\nscenario = \"paper-b-slope\"\n")
-            .terrain()
-            .expect("a plant")
-            .expect("a valid terrain");
+        let (built, start) = with_terrain(
+            "[node.params.terrain]\nscenario = \"paper-b-slope\"\n\
+             [node.params.initial]\nx = 1.5\n",
+        )
+        .terrain()
+        .expect("a plant")
+        .expect("a valid terrain");
         assert_eq!(built.scenario(), sim_plant::Scenario::PaperBSlope);
+        assert_eq!(start, [1.5, 0.0]);
         // No params: the plant's default, level ground.
-        let level = with_terrain("").terrain().expect("a plant").expect("valid");
+        let (level, _) = with_terrain("").terrain().expect("a plant").expect("valid");
         assert_eq!(level.scenario(), sim_plant::Scenario::Flat);
         let why =
             with_terrain("[node.params.terrain]\nscenario = \"paper-b-slope\"\nroughness = 0.1\n")

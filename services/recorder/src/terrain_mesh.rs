@@ -15,7 +15,7 @@ pub const SPACING_M: f64 = 0.1;
 pub const HALF_WIDTH_M: f64 = 1.5;
 /// And this far before its start and past its end, m.
 pub const MARGIN_M: f64 = 1.0;
-/// Length drawn of a scenario without a course end (`random-rugged`), m.
+/// Length drawn of a scenario without a course end (`random-rugged`) from the robot's start, m.
 pub const OPEN_LENGTH_M: f64 = 12.0;
 
 /// Vertex colours from the lowest to the highest point: a grey green to a sand colour.
@@ -32,15 +32,19 @@ pub struct TerrainMesh {
 }
 
 impl TerrainMesh {
-    /// The grid over `terrain`'s course; none for level ground, which a viewer's grid shows.
-    pub fn of(terrain: &Terrain) -> Option<Self> {
+    /// The grid over `terrain`'s course, and over the robot's start `(x, y)` too if that is
+    /// off it; none for level ground, which a viewer's grid shows.
+    pub fn of(terrain: &Terrain, start: [f64; 2]) -> Option<Self> {
         let scenario = terrain.scenario();
         if scenario == Scenario::Flat {
             return None;
         }
-        let end = scenario.course_end_x().unwrap_or(OPEN_LENGTH_M);
-        let xs = grid(-MARGIN_M, end + MARGIN_M);
-        let ys = grid(-HALF_WIDTH_M, HALF_WIDTH_M);
+        let [x0, y0] = start;
+        let end = scenario
+            .course_end_x()
+            .map_or(x0 + OPEN_LENGTH_M, |end| end.max(x0));
+        let xs = grid(x0.min(0.0) - MARGIN_M, end + MARGIN_M);
+        let ys = grid(y0.min(0.0) - HALF_WIDTH_M, y0.max(0.0) + HALF_WIDTH_M);
         let heights = xs
             .iter()
             .flat_map(|&x| ys.iter().map(move |&y| terrain.height(x, y)))
@@ -132,7 +136,7 @@ mod tests {
     #[test]
     fn the_mesh_covers_the_course_with_the_terrain_s_own_heights() {
         let rugged = terrain(Scenario::PaperBRugged);
-        let mesh = TerrainMesh::of(&rugged).expect("not level");
+        let mesh = TerrainMesh::of(&rugged, [0.0, 0.0]).expect("not level");
         assert_eq!((mesh.xs[0], mesh.ys[0]), (-1.0, -1.5));
         let last = |v: &[f64]| v[v.len() - 1];
         assert!((last(&mesh.xs) - 50.0).abs() < 1e-9);
@@ -150,12 +154,28 @@ mod tests {
             .iter()
             .fold((f64::MAX, f64::MIN), |(lo, hi), &h| (lo.min(h), hi.max(h)));
         assert!(hi - lo > 1.6, "{lo}..{hi}");
-        assert!(TerrainMesh::of(&terrain(Scenario::Flat)).is_none());
+        assert!(TerrainMesh::of(&terrain(Scenario::Flat), [0.0, 0.0]).is_none());
+    }
+
+    #[test]
+    fn a_robot_starting_off_the_course_stands_on_drawn_ground() {
+        let ends = |v: &[f64]| (v[0], v[v.len() - 1]);
+        let close =
+            |(a, b): (f64, f64), (c, d): (f64, f64)| (a - c).abs() < 1e-9 && (b - d).abs() < 1e-9;
+        // Past paper A's course end (23 m) and 3 m to its right.
+        let regions = terrain(Scenario::PaperARegions);
+        let mesh = TerrainMesh::of(&regions, [30.0, -3.0]).expect("not level");
+        assert!(close(ends(&mesh.xs), (-1.0, 31.0)), "{:?}", ends(&mesh.xs));
+        assert!(close(ends(&mesh.ys), (-4.5, 1.5)), "{:?}", ends(&mesh.ys));
+        // random-rugged has no end: 12 m drawn from wherever the robot starts.
+        let open = TerrainMesh::of(&terrain(Scenario::RandomRugged), [20.0, 0.0]).expect("rough");
+        assert!(close(ends(&open.xs), (-1.0, 33.0)), "{:?}", ends(&open.xs));
     }
 
     #[test]
     fn every_triangle_faces_up_and_the_cells_are_covered_once() {
-        let mesh = TerrainMesh::of(&terrain(Scenario::PaperARegions)).expect("not level");
+        let mesh =
+            TerrainMesh::of(&terrain(Scenario::PaperARegions), [0.0, 0.0]).expect("not level");
         let cells = (mesh.xs.len() - 1) * (mesh.ys.len() - 1);
         let mut area = 0.0;
         for [a, b, c] in mesh.triangles() {
@@ -171,7 +191,7 @@ mod tests {
 
     #[test]
     fn the_marker_is_as_long_as_its_fields() {
-        let mesh = TerrainMesh::of(&terrain(Scenario::PaperBSlope)).expect("not level");
+        let mesh = TerrainMesh::of(&terrain(Scenario::PaperBSlope), [0.0, 0.0]).expect("not level");
         let mut cdr = CdrWriter::default();
         mesh.write_marker(&mut cdr, 1_000_000);
         let points = 3 * mesh.triangles().count();
