@@ -231,10 +231,7 @@ fn push_window_note(
         .get("pushes")?
         .as_array()?
         .iter()
-        .filter_map(|p| {
-            p.get("start")
-                .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
-        })
+        .filter_map(|p| p.get("start").and_then(walk::toml_number))
         .fold(f64::INFINITY, f64::min);
     let latest_offset = args.push_spread.map_or(0.0, |cycle_s| {
         seeds
@@ -314,9 +311,7 @@ fn spread_pushes(
     let mut moved = Vec::new();
     for push in pushes {
         let mut push = push;
-        let start = push
-            .get("start")
-            .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)));
+        let start = push.get("start").and_then(walk::toml_number);
         match (push.as_table_mut(), start) {
             (Some(table), Some(start)) => {
                 table.insert("start".into(), (start + offset).into());

@@ -92,13 +92,17 @@ pub fn command_walk(
     Ok(())
 }
 
+/// A TOML number as a float (a graph may write `12` for 12.0 s).
+pub fn toml_number(v: &toml::Value) -> Option<f64> {
+    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+}
+
 /// Whether two TOML numbers (or arrays of them) are equal, integers read as floats.
 fn same_number(a: &toml::Value, b: &toml::Value) -> bool {
-    let float = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
     match (a, b) {
         (toml::Value::Array(a), toml::Value::Array(b)) => {
             a.len() == b.len() && a.iter().zip(b).all(|(a, b)| same_number(a, b))
         }
-        _ => float(a).is_some_and(|x| float(b) == Some(x)),
+        _ => toml_number(a).is_some_and(|x| toml_number(b) == Some(x)),
     }
 }
