@@ -1,7 +1,9 @@
 //! The terrain evaluator as a process in the full lockstep stack: it assesses every tick it is
 //! due (its rate), its samples are recorded, and they decode with the reference ROS 2 readers.
 
+use kennel_recorder::playback::Playback;
 use kennel_tests::{Scratch, read_mcap, run_recorded, stack_graph};
+use shared_types::{TerrainAssessment, topics};
 
 #[test]
 fn the_terrain_evaluator_runs_in_the_stack_and_its_assessments_are_recorded() {
@@ -33,4 +35,55 @@ fn the_terrain_evaluator_runs_in_the_stack_and_its_assessments_are_recorded() {
         read["channels"]["/kennel/controller_diagnostics"]["count"],
         2000
     );
+}
+
+/// Mean C_m per axis over the gait cycles that end between `from` and `to` s.
+fn mean_complexity(assessments: &[TerrainAssessment], (from, to): (f64, f64)) -> [f64; 3] {
+    let mut sum = [0.0; 3];
+    let mut cycles = 0;
+    let mut last_cycle = 0;
+    for a in assessments {
+        let t = a.header.sim_time_ns as f64 * 1e-9;
+        if a.gait_cycle != last_cycle && (from..to).contains(&t) {
+            for (s, c) in sum.iter_mut().zip(a.complexity) {
+                *s += c;
+            }
+            cycles += 1;
+        }
+        last_cycle = a.gait_cycle;
+    }
+    assert!(cycles >= 10, "{cycles} cycles in {from}..{to} s");
+    sum.map(|s| s / cycles as f64)
+}
+
+/// On flat ground paper A's complexity is the same whenever it is read: the first steps out of
+/// the stand, planned in the speed ramp, are no minimum that the steady walk is scored against
+/// for the next normalization window (until 2026-12-23 they made C_m[y] 0.11 for the first
+/// 9 s of walking and 0.02 after it).
+#[test]
+fn flat_ground_scores_alike_at_the_start_of_a_walk_and_later() {
+    let scratch = Scratch::new("terrain-flat");
+    let graph = scratch.write(
+        "g.toml",
+        &stack_graph(
+            24.0,
+            2,
+            "a1",
+            "",
+            "vmc",
+            "[[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n",
+        ),
+    );
+    let recording = scratch.0.join("run.mcap");
+    run_recorded(&graph, &recording);
+    let playback = Playback::read(recording.to_str().expect("utf-8")).expect("recording");
+    let assessments = playback.decode(topics::TERRAIN).expect("assessments");
+    let early = mean_complexity(&assessments, (3.0, 10.0));
+    let late = mean_complexity(&assessments, (14.0, 24.0));
+    for axis in 0..3 {
+        assert!(
+            (early[axis] - late[axis]).abs() < 0.03 && early[axis] < 0.05,
+            "axis {axis}: C_m {early:?} in 3-10 s, {late:?} in 14-24 s"
+        );
+    }
 }

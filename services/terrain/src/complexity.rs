@@ -42,9 +42,12 @@ pub struct ComplexityEstimator {
     /// Height of each leg's last touch-down, m (None before the first).
     last_touchdown_z: [Option<f64>; 4],
     momentum_error: Ring<[f64; 3]>,
-    /// Momentum ticks pushed since the first cycle with foothold evidence (saturating), so a
-    /// momentum spread counts only once its window holds walking alone, not the stand-up.
+    /// Momentum ticks pushed since the last start-up cycle (`startup_cycles`, at least the
+    /// first cycle with foothold evidence; saturating), so a momentum spread counts only once
+    /// its window holds the walk alone, not the stand-up or the start-up steps.
     stepping_ticks: Option<usize>,
+    /// Cycles with foothold evidence so far (saturating).
+    evidence_cycles: usize,
     /// D_m of the last cycles, per axis `None` where the cycle had no evidence.
     foothold_history: Ring<[Option<f64>; 3]>,
     momentum_history: Ring<[Option<f64>; 3]>,
@@ -104,6 +107,7 @@ impl ComplexityEstimator {
         Ok(Self {
             momentum_error: Ring::new(cfg.momentum_window + 1),
             stepping_ticks: None,
+            evidence_cycles: 0,
             foothold_history: Ring::new(cfg.normalization_cycles),
             momentum_history: Ring::new(cfg.normalization_cycles),
             cfg,
@@ -192,16 +196,22 @@ impl ComplexityEstimator {
         // evidence: a spread needs two touch-downs of walking (for x, y not a leg's first,
         // out of the stand; for z one with a previous touch-down height to compare with). A
         // cycle without it (the first steps) would set the window's range from the stand-up,
-        // not the terrain, for the next normalization_cycles cycles.
+        // not the terrain, for the next normalization_cycles cycles. So would the start-up
+        // cycles after it (`startup_cycles`), whose steps were planned in the speed ramp.
         let count =
             |valid: &[bool; 4], other: &[bool; 4]| (0..4).filter(|&l| valid[l] && other[l]).count();
         let xy_evidence = count(&self.xy_valid, &self.xy_known) >= 2;
         let weighted: [bool; 4] = std::array::from_fn(|l| self.cfg.leg_weights[l] > 0.0);
         let z_evidence = count(&self.z_valid, &weighted) >= 2;
+        if xy_evidence {
+            self.evidence_cycles = self.evidence_cycles.saturating_add(1);
+        }
+        let walking =
+            self.cfg.startup_cycles == 0 || self.evidence_cycles > self.cfg.startup_cycles;
         let foothold_entry = [
-            xy_evidence.then_some(d_big[0]),
-            xy_evidence.then_some(d_big[1]),
-            z_evidence.then_some(d_big[2]),
+            (walking && xy_evidence).then_some(d_big[0]),
+            (walking && xy_evidence).then_some(d_big[1]),
+            (walking && z_evidence).then_some(d_big[2]),
         ];
         self.foothold_history.push(foothold_entry);
         let momentum_evidence = self
@@ -209,7 +219,7 @@ impl ComplexityEstimator {
             .is_some_and(|n| n > self.cfg.momentum_window);
         let momentum_entry = d_small.map(|d| momentum_evidence.then_some(d));
         self.momentum_history.push(momentum_entry);
-        if xy_evidence && self.stepping_ticks.is_none() {
+        if self.stepping_ticks.is_none() && self.evidence_cycles >= self.cfg.startup_cycles.max(1) {
             self.stepping_ticks = Some(0);
         }
         let fs = normalize(
@@ -256,6 +266,7 @@ mod tests {
             theta: [0.5, 0.5, 0.5],
             leg_weights: [1.0; 4],
             momentum_window: 3,
+            startup_cycles: 0,
             length_scale: [0.1, 0.1, 0.1],
             normalization_cycles: 3,
             foothold_range_floor: 1e-3,
@@ -332,6 +343,54 @@ mod tests {
         assert_eq!(walking.momentum_sigma[0], 0.0);
         sway(&mut est, 1.5);
         assert_eq!(est.end_cycle().momentum_sigma[0], 1.0);
+    }
+
+    #[test]
+    fn the_start_up_cycles_set_no_minimum_for_the_walk() {
+        let cfg = ComplexityConfig {
+            startup_cycles: 2,
+            normalization_cycles: 20,
+            foothold_range_floor: 0.2,
+            momentum_range_floor: 1.0,
+            ..cfg()
+        };
+        let mut est = ComplexityEstimator::new(cfg).expect("cfg");
+        // `scale` scales the landings' spread across legs, `sway` the vertical momentum error.
+        let cycle = |est: &mut ComplexityEstimator, scale: f64, sway: f64| {
+            for v in [sway, -sway, sway, -sway] {
+                est.push_momentum([0.0, 0.0, v], [0.0; 3]);
+            }
+            for (leg, dx) in [0.02, -0.02, 0.01, -0.01].into_iter().enumerate() {
+                est.touchdown(leg, [scale * dx, 0.0, 0.0], [0.0; 3]);
+            }
+            est.end_cycle()
+        };
+        // Each leg's first touch-down, then the two start-up cycles, whose steps (planned in
+        // the speed ramp) land closer together and sway less than the steady trot's.
+        cycle(&mut est, 1.0, 0.0);
+        for (scale, sway) in [(0.5, 0.4), (0.75, 0.5)] {
+            let c = cycle(&mut est, scale, sway);
+            assert_eq!(c.foothold_sigma, [0.0; 3], "{c:?}");
+            assert_eq!(c.momentum_sigma, [0.0; 3], "{c:?}");
+        }
+        // The steady trot is the level: it scores 0 (against the start-up as the minimum it
+        // would score D_sigma 0.4 and d_sigma 0.1 for 20 cycles).
+        for _ in 0..3 {
+            let c = cycle(&mut est, 1.0, 0.6);
+            assert!(
+                (c.foothold_spread[0] - 0.025f64.sqrt()).abs() < 1e-12,
+                "{c:?}"
+            );
+            assert!((c.momentum_spread[2] - 0.6).abs() < 1e-12, "{c:?}");
+            assert_eq!(c.foothold_sigma[0], 0.0, "{c:?}");
+            assert_eq!(c.momentum_sigma[2], 0.0, "{c:?}");
+            assert_eq!(c.complexity, [0.0; 3], "{c:?}");
+        }
+        // What rises above it stands out.
+        let c = cycle(&mut est, 1.0, 0.8);
+        assert!((c.momentum_sigma[2] - 0.2).abs() < 1e-12, "{c:?}");
+        let c = cycle(&mut est, 2.0, 0.6);
+        assert!(c.foothold_sigma[0] > 0.5, "{c:?}");
     }
 
     #[test]

@@ -32,6 +32,13 @@ pub struct ComplexityConfig {
     pub leg_weights: [f64; 4],
     /// Momentum window: q, the window holds q + 1 samples (ticks).
     pub momentum_window: usize,
+    /// The first gait cycles with foothold evidence that are still the gait's start-up: they
+    /// score 0 and stay out of the normalization windows on every axis, and the momentum
+    /// window fills only after them. Their steps are planned during the speed ramp and sway
+    /// less than the steady trot, so as a window's minimum they would score the steady walk
+    /// on flat ground as complexity for `normalization_cycles` cycles. 0: every cycle with
+    /// evidence counts (the momentum window still starts after the first).
+    pub startup_cycles: usize,
     /// Characteristic lengths (m) that normalize the foothold errors: x, y (step length scale)
     /// and z (foot clearance scale). Replace the paper's near-zero desired / previous coordinate.
     pub length_scale: [f64; 3],
@@ -54,6 +61,7 @@ impl Default for ComplexityConfig {
             theta: [0.5; 3],
             leg_weights: [1.0; 4],
             momentum_window: 200,
+            startup_cycles: 2,
             length_scale: [0.10, 0.10, 0.08],
             normalization_cycles: 20,
             foothold_range_floor: 0.2,
@@ -125,6 +133,9 @@ impl ComplexityConfig {
                 "must be in 1..=100000",
             ));
         }
+        if self.startup_cycles > 10_000 {
+            return Err(invalid("complexity.startup_cycles", "must be in 0..=10000"));
+        }
         if !self.length_scale.iter().all(|l| l.is_finite() && *l > 0.0) {
             return Err(invalid("complexity.length_scale", "must be finite and > 0"));
         }
@@ -186,6 +197,9 @@ mod tests {
         assert_eq!(TerrainConfig::default().validate(), Ok(()));
         let mut c = TerrainConfig::default();
         c.complexity.momentum_window = 0;
+        assert!(c.validate().is_err());
+        let mut c = TerrainConfig::default();
+        c.complexity.startup_cycles = 10_001;
         assert!(c.validate().is_err());
         let mut c = TerrainConfig::default();
         c.complexity.length_scale[2] = 0.0;
