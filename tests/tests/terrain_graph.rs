@@ -2,8 +2,11 @@
 //! due (its rate), its samples are recorded, and they decode with the reference ROS 2 readers.
 
 use kennel_recorder::playback::Playback;
-use kennel_tests::{Scratch, read_mcap, run_recorded, stack_graph};
-use shared_types::{TerrainAssessment, topics};
+use kennel_tests::{
+    Scratch, exclusive_cpu, kennel, read_mcap, run_recorded, spawn_kennel, stack_graph, text,
+};
+use shared_types::{ControllerDiagnostics, TerrainAssessment, topics};
+use std::time::Duration;
 
 #[test]
 fn the_terrain_evaluator_runs_in_the_stack_and_its_assessments_are_recorded() {
@@ -86,4 +89,62 @@ fn flat_ground_scores_alike_at_the_start_of_a_walk_and_later() {
             "axis {axis}: C_m {early:?} in 3-10 s, {late:?} in 14-24 s"
         );
     }
+}
+
+/// A commanded speed-up on flat ground is a new walk, with more sway: it is scored against
+/// itself after its start-up, not against the slower walk before it (which made C_m (0.12,
+/// 0.10, 0.09) for the 9 s after a command from 0.25 to 0.5 m/s, against 0.01-0.03 before).
+#[test]
+fn a_commanded_speed_up_on_flat_ground_is_not_scored_as_terrain() {
+    let _cpu = exclusive_cpu();
+    let scratch = Scratch::new("terrain-command");
+    let run_id = format!("terrain-command-{}", std::process::id());
+    let graph = stack_graph(
+        16.0,
+        1,
+        "a1",
+        "",
+        "vmc",
+        "[node.params.vmc]\nvelocity = [0.25, 0.0]\n\
+         [[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n",
+    )
+    .replace("clock = \"lockstep\"", "clock = \"realtime\"");
+    let path = scratch.write("g.toml", &graph);
+    let recording = scratch.0.join("run.mcap");
+    let run = spawn_kennel(&[
+        "run",
+        path.to_str().expect("utf-8"),
+        "--run-id",
+        &run_id,
+        "--record",
+        recording.to_str().expect("utf-8"),
+    ]);
+    std::thread::sleep(Duration::from_secs(5));
+    let faster = kennel(&["command", "--run-id", &run_id, "--velocity", "0.5,0"]);
+    let out = run.wait_with_output().expect("kennel ends");
+    assert!(out.status.success(), "{}", text(&out));
+    assert!(faster.status.success(), "{}", text(&faster));
+    let playback = Playback::read(recording.to_str().expect("utf-8")).expect("recording");
+    // The operator's command carries no sim time: it took effect where the controller's
+    // desired forward momentum starts its ramp up from the slow walk's.
+    let diagnostics = playback
+        .decode(topics::CONTROLLER_DIAGNOSTICS)
+        .expect("diagnostics");
+    let at = |d: &ControllerDiagnostics| d.header.sim_time_ns as f64 * 1e-9;
+    let slow = diagnostics
+        .iter()
+        .find(|d| at(d) >= 3.0)
+        .expect("diagnostics at 3 s")
+        .desired_momentum[0];
+    let commanded_at = diagnostics
+        .iter()
+        .find(|d| at(d) > 3.0 && d.desired_momentum[0] > 1.1 * slow)
+        .map(at)
+        .expect("the command never took effect");
+    let assessments = playback.decode(topics::TERRAIN).expect("assessments");
+    let after = mean_complexity(&assessments, (commanded_at, commanded_at + 9.0));
+    assert!(
+        after.iter().all(|c| *c < 0.05),
+        "C_m {after:?} in the 9 s after the command at {commanded_at:.2} s"
+    );
 }

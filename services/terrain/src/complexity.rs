@@ -250,6 +250,17 @@ impl ComplexityEstimator {
         self.last
     }
 
+    /// The walk changed (a new gait or speed commanded, another controller active): its sway
+    /// and landings have a new steady level, which the old cycles must not be the range of.
+    /// The windows start again with a start-up of `startup_cycles`; each leg's previous
+    /// touch-down stays, so the next cycle is evidence again.
+    pub fn restart_walk(&mut self) {
+        self.foothold_history.clear();
+        self.momentum_history.clear();
+        self.evidence_cycles = 0;
+        self.stepping_ticks = None;
+    }
+
     /// The last completed cycle (all zero before the first).
     pub fn last(&self) -> CycleComplexity {
         self.last
@@ -391,6 +402,53 @@ mod tests {
         assert!((c.momentum_sigma[2] - 0.2).abs() < 1e-12, "{c:?}");
         let c = cycle(&mut est, 2.0, 0.6);
         assert!(c.foothold_sigma[0] > 0.5, "{c:?}");
+    }
+
+    #[test]
+    fn a_new_walk_is_scored_against_itself_after_its_start_up() {
+        let cfg = ComplexityConfig {
+            startup_cycles: 2,
+            normalization_cycles: 20,
+            momentum_range_floor: 1.0,
+            ..cfg()
+        };
+        let cycle = |est: &mut ComplexityEstimator, sway: f64| {
+            for v in [sway, -sway, sway, -sway] {
+                est.push_momentum([0.0, 0.0, v], [0.0; 3]);
+            }
+            for (leg, dx) in [0.02, -0.02, 0.01, -0.01].into_iter().enumerate() {
+                est.touchdown(leg, [dx, 0.0, 0.0], [0.0; 3]);
+            }
+            est.end_cycle()
+        };
+        // A slow walk swaying by 0.4, then a faster one by 0.6: without a restart the faster
+        // walk scores d_sigma 0.2 against the slow one for 20 cycles.
+        let walk = |restart: bool| {
+            let mut est = ComplexityEstimator::new(cfg.clone()).expect("cfg");
+            for _ in 0..8 {
+                cycle(&mut est, 0.4);
+            }
+            if restart {
+                est.restart_walk();
+            }
+            (0..6)
+                .map(|_| cycle(&mut est, 0.6).momentum_sigma[2])
+                .collect::<Vec<_>>()
+        };
+        let kept = walk(false);
+        assert!(kept.iter().all(|d| (d - 0.2).abs() < 1e-12), "{kept:?}");
+        // With it: two start-up cycles, then the new walk is its own level.
+        assert_eq!(walk(true), [0.0; 6]);
+        let mut est = ComplexityEstimator::new(cfg).expect("cfg");
+        for _ in 0..8 {
+            cycle(&mut est, 0.4);
+        }
+        est.restart_walk();
+        for _ in 0..3 {
+            cycle(&mut est, 0.6);
+        }
+        let c = cycle(&mut est, 0.8);
+        assert!((c.momentum_sigma[2] - 0.2).abs() < 1e-12, "{c:?}");
     }
 
     #[test]

@@ -32,6 +32,9 @@ pub struct EvaluatorStats {
     /// Contact rises not counted as touch-downs (less than `complexity.min_air_time` in the
     /// air: lift-off scuffs, landing bounces).
     pub ignored_touchdowns: u64,
+    /// Times the walk changed (a motion command, another controller instance) and paper A's
+    /// normalization started again.
+    pub walk_restarts: u64,
 }
 
 /// A phase drop larger than this is a wrap-around (1 -> 0), not jitter.
@@ -51,6 +54,8 @@ pub struct Evaluator {
     /// the foot itself as desired once the leg is scheduled in stance).
     swing_target: [Option<[f64; 3]>; 4],
     normal: [f64; 3],
+    /// The controller instance whose diagnostics the last tick read.
+    controller_instance: Option<u64>,
     assessment: TerrainAssessment,
     stats: EvaluatorStats,
 }
@@ -76,6 +81,7 @@ impl Evaluator {
             lifted_at_ns: [None; 4],
             swing_target: [None; 4],
             normal: [0.0, 0.0, 1.0],
+            controller_instance: None,
             assessment: TerrainAssessment {
                 support_normal: [0.0, 0.0, 1.0],
                 ..TerrainAssessment::default()
@@ -101,6 +107,14 @@ impl Evaluator {
                 return Err(e);
             }
         };
+        // Another controller walks differently: a new walk for paper A's normalization.
+        if self
+            .controller_instance
+            .is_some_and(|i| i != diagnostics.controller_instance)
+        {
+            self.restart_walk();
+        }
+        self.controller_instance = Some(diagnostics.controller_instance);
         let [w, x, y, z] = q;
         // Body z axis in the world (third column of R(q)) and yaw (ZYX).
         let body_z = [
@@ -237,5 +251,13 @@ impl Evaluator {
     /// Counters.
     pub fn stats(&self) -> EvaluatorStats {
         self.stats
+    }
+
+    /// The walk was changed (the node calls this for each new motion command; a change of
+    /// controller instance does it in [`Self::step`]): paper A's spreads are normalized
+    /// against the new walk alone, after its start-up (`complexity.startup_cycles`).
+    pub fn restart_walk(&mut self) {
+        self.complexity.restart_walk();
+        self.stats.walk_restarts += 1;
     }
 }

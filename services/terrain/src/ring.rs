@@ -28,6 +28,12 @@ impl<T: Copy> Ring<T> {
         self.next = (self.next + 1) % self.capacity;
     }
 
+    /// Empties the ring; its storage stays allocated.
+    pub(crate) fn clear(&mut self) {
+        self.data.clear();
+        self.next = 0;
+    }
+
     pub(crate) fn len(&self) -> usize {
         self.data.len()
     }
@@ -56,5 +62,9 @@ mod tests {
         got.sort();
         assert_eq!(got, vec![2, 3, 4]);
         assert_eq!(r.len(), 3);
+        r.clear();
+        assert!(r.is_empty());
+        r.push(7);
+        assert_eq!(r.iter().copied().collect::<Vec<_>>(), vec![7]);
     }
 }

@@ -216,3 +216,34 @@ fn non_finite_input_is_refused_and_keeps_the_assessment() {
     assert_eq!(ev.stats().rejected_inputs, 2);
     assert_eq!(ev.assessment(), before);
 }
+
+#[test]
+fn another_controller_instance_starts_the_normalization_again() {
+    let mut ev = Evaluator::new(TerrainConfig::default()).expect("config");
+    let mut trot = Trot::new(ROUGH, 5);
+    let swap_cycle = 30;
+    let mut after_swap = Vec::new();
+    let mut last_cycle = 0;
+    for k in 0..(swap_cycle + 6) * CYCLE {
+        trot.tick(k);
+        trot.diagnostics.controller_instance = if k < swap_cycle * CYCLE { 1 } else { 2 };
+        let a = *ev
+            .step(&trot.estimate, &trot.contact, &trot.diagnostics)
+            .expect("finite input");
+        if a.gait_cycle != last_cycle {
+            last_cycle = a.gait_cycle;
+            if k >= swap_cycle * CYCLE {
+                after_swap.push(a.complexity);
+            }
+        }
+    }
+    assert_eq!(ev.stats().walk_restarts, 1);
+    // The cycle the swap fell in and the two start-up cycles after it score nothing; then
+    // rough ground is scored again.
+    assert!(after_swap.len() >= 5, "{after_swap:?}");
+    assert_eq!(&after_swap[..3], &[[0.0; 3]; 3], "{after_swap:?}");
+    assert!(
+        after_swap[3..].iter().any(|c| c.iter().any(|v| *v > 0.0)),
+        "{after_swap:?}"
+    );
+}

@@ -1,12 +1,13 @@
 //! The terrain evaluator node: reads the estimate, the sensor's contact flags and the
 //! controller's diagnostics (never ground truth) and publishes a terrain assessment each step.
+//! An operator's motion command, or another controller instance, is a new walk for paper A's
+//! normalization (`Evaluator::restart_walk`).
 //!
 //! ```toml
 //! [[node]]
 //! name = "terrain"
-//! # The orchestrator has no built-in `terrain` kind yet: run the executable directly.
-//! command = ["target/debug/terrain"]
-//! rate_hz = 1000.0
+//! kind = "terrain"
+//! rate_hz = 500.0
 //! [node.params.complexity]   # terrain::ComplexityConfig, every field optional
 //! rho = [0.5, 0.5, 0.5]
 //! [node.params.taac]         # terrain::TaacConfig, every field optional
@@ -15,7 +16,9 @@
 
 use anyhow::{Context, Result};
 use kennel_runtime::{InputHandle, Lag, Node, OutputHandle, StepContext, Task, TaskError};
-use shared_types::{ControllerDiagnostics, Estimate, SensorSample, TerrainAssessment, topics};
+use shared_types::{
+    ControllerDiagnostics, Estimate, MotionCommand, SensorSample, TerrainAssessment, topics,
+};
 use terrain::{Evaluator, TerrainConfig};
 
 kennel_runtime::count_allocations!();
@@ -25,11 +28,21 @@ struct TerrainTask {
     estimate: InputHandle<Estimate>,
     sensor: InputHandle<SensorSample>,
     diagnostics: InputHandle<ControllerDiagnostics>,
+    /// Operator commands to the controllers (`kennel command`); the newest one's seq.
+    motion: InputHandle<MotionCommand>,
+    motion_seq: Option<u64>,
     terrain: OutputHandle<TerrainAssessment>,
 }
 
 impl Task for TerrainTask {
     fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), TaskError> {
+        // A commanded speed or gait is a new walk, whose sway is no terrain.
+        if let Some(seq) = ctx.input(&self.motion).map(|m| m.header.seq)
+            && self.motion_seq != Some(seq)
+        {
+            self.motion_seq = Some(seq);
+            self.evaluator.restart_walk();
+        }
         // An estimate from a filter that has not levelled itself yet is no estimate.
         let estimate = ctx
             .input(&self.estimate)
@@ -73,12 +86,16 @@ fn run() -> Result<()> {
         |d: &ControllerDiagnostics| d.controller_instance,
         1,
     )?;
+    // Not waited for: commands are rare, and none may come.
+    let motion = node.input(topics::MOTION_COMMAND, Lag::Newest)?;
     let terrain = node.output(topics::TERRAIN)?;
     node.run(TerrainTask {
         evaluator,
         estimate,
         sensor,
         diagnostics,
+        motion,
+        motion_seq: None,
         terrain,
     })?;
     Ok(())
