@@ -69,6 +69,19 @@ pub fn spawn_kennel(args: &[&str]) -> std::process::Child {
         .expect("kennel starts")
 }
 
+/// Starts `kennel run GRAPH --run-id RUN_ID --record RECORDING` and returns at once: a run that
+/// a test acts on by its id while it goes and reads back afterwards.
+pub fn spawn_recorded(graph: &Path, run_id: &str, recording: &Path) -> std::process::Child {
+    spawn_kennel(&[
+        "run",
+        graph.to_str().expect("utf-8"),
+        "--run-id",
+        run_id,
+        "--record",
+        recording.to_str().expect("utf-8"),
+    ])
+}
+
 /// Runs `graph` with `kennel run --record` into `recording`; panics with the log if it fails.
 pub fn run_recorded(graph: &Path, recording: &Path) {
     let out = kennel(&[

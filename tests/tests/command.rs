@@ -4,7 +4,7 @@
 
 use kennel_recorder::playback::Playback;
 use kennel_tests::{
-    Scratch, binary, exclusive_cpu, kennel, spawn_kennel, stack_graph, text, workspace_root,
+    Scratch, binary, exclusive_cpu, kennel, spawn_recorded, stack_graph, text, workspace_root,
 };
 use shared_types::{ControllerDiagnostics, topics};
 use std::process::{Command, Stdio};
@@ -48,14 +48,7 @@ fn a_running_controller_takes_a_new_gait_and_velocity_and_keeps_them_across_a_sw
     .replace("clock = \"lockstep\"", "clock = \"realtime\"");
     let path = scratch.write("g.toml", &graph);
     let recording = scratch.0.join("run.mcap");
-    let run = spawn_kennel(&[
-        "run",
-        path.to_str().expect("utf-8"),
-        "--run-id",
-        &run_id,
-        "--record",
-        recording.to_str().expect("utf-8"),
-    ]);
+    let run = spawn_recorded(&path, &run_id, &recording);
     std::thread::sleep(Duration::from_secs(4));
     let good = kennel(&[
         "command",

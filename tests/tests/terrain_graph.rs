@@ -3,7 +3,7 @@
 
 use kennel_recorder::playback::Playback;
 use kennel_tests::{
-    Scratch, exclusive_cpu, kennel, read_mcap, run_recorded, spawn_kennel, stack_graph, text,
+    Scratch, exclusive_cpu, kennel, read_mcap, run_recorded, spawn_recorded, stack_graph, text,
 };
 use shared_types::{ControllerDiagnostics, TerrainAssessment, topics};
 use std::time::Duration;
@@ -111,14 +111,7 @@ fn a_commanded_speed_up_on_flat_ground_is_not_scored_as_terrain() {
     .replace("clock = \"lockstep\"", "clock = \"realtime\"");
     let path = scratch.write("g.toml", &graph);
     let recording = scratch.0.join("run.mcap");
-    let run = spawn_kennel(&[
-        "run",
-        path.to_str().expect("utf-8"),
-        "--run-id",
-        &run_id,
-        "--record",
-        recording.to_str().expect("utf-8"),
-    ]);
+    let run = spawn_recorded(&path, &run_id, &recording);
     std::thread::sleep(Duration::from_secs(5));
     let faster = kennel(&["command", "--run-id", &run_id, "--velocity", "0.5,0"]);
     let out = run.wait_with_output().expect("kennel ends");
