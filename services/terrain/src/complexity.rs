@@ -23,6 +23,17 @@ pub struct CycleComplexity {
     pub touchdowns: usize,
 }
 
+/// One touch-down's errors, as [`ComplexityEstimator::touchdown`] measured them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Landing {
+    /// Normalized x, y error against the desired foothold.
+    xy: [f64; 2],
+    /// The leg had touched down before (see `ComplexityEstimator::xy_known`).
+    known: bool,
+    /// Normalized z change against the leg's previous touch-down, if it had one.
+    z: Option<f64>,
+}
+
 /// Accumulates one gait cycle at a time; all storage is allocated in [`Self::new`].
 #[derive(Debug, Clone)]
 pub struct ComplexityEstimator {
@@ -41,6 +52,8 @@ pub struct ComplexityEstimator {
     z_valid: [bool; 4],
     /// Height of each leg's last touch-down, m (None before the first).
     last_touchdown_z: [Option<f64>; 4],
+    /// A leg's second touch-down in a cycle, held for the next one (see `touchdown`).
+    next_cycle: [Option<Landing>; 4],
     momentum_error: Ring<[f64; 3]>,
     /// Momentum ticks pushed since the last start-up cycle (`startup_cycles`, at least the
     /// first cycle with foothold evidence; saturating), so a momentum spread counts only once
@@ -118,31 +131,47 @@ impl ComplexityEstimator {
             z_error: [0.0; 4],
             z_valid: [false; 4],
             last_touchdown_z: [None; 4],
+            next_cycle: [None; 4],
             last: CycleComplexity::default(),
         })
     }
 
-    /// A touch-down of `leg` (0..4) at `actual`, planned at `desired` (world, m). Only the
-    /// first touch-down per leg per cycle counts, so contact chatter does not add samples.
-    /// Out-of-range legs are ignored.
-    pub fn touchdown(&mut self, leg: usize, actual: [f64; 3], desired: [f64; 3]) {
-        if leg >= 4 || self.xy_valid[leg] {
-            return;
+    /// A touch-down of `leg` (0..4) at `actual`, planned at `desired` (world, m), that ends a
+    /// swing (the caller tells chatter and scuffs apart). A leg lands once per cycle, but the
+    /// legs whose stance starts with the cycle land just before its end when the ground comes
+    /// early (rising ground): a second touch-down in a cycle is the next cycle's, and is held
+    /// for it. Returns false where it is not counted (a third, or an out-of-range leg).
+    pub fn touchdown(&mut self, leg: usize, actual: [f64; 3], desired: [f64; 3]) -> bool {
+        if leg >= 4 || self.next_cycle[leg].is_some() {
+            return false;
         }
         let l = self.cfg.length_scale;
-        let error = [
-            (actual[0] - desired[0]) / l[0],
-            (actual[1] - desired[1]) / l[1],
-        ];
-        self.xy_known[leg] = self.stepped[leg];
+        let landing = Landing {
+            xy: [
+                (actual[0] - desired[0]) / l[0],
+                (actual[1] - desired[1]) / l[1],
+            ],
+            known: self.stepped[leg],
+            z: self.last_touchdown_z[leg].map(|prev| (actual[2] - prev) / l[2]),
+        };
         self.stepped[leg] = true;
-        self.xy_error[leg] = error;
+        self.last_touchdown_z[leg] = Some(actual[2]);
+        if self.xy_valid[leg] {
+            self.next_cycle[leg] = Some(landing);
+        } else {
+            self.record(leg, landing);
+        }
+        true
+    }
+
+    fn record(&mut self, leg: usize, landing: Landing) {
+        self.xy_error[leg] = landing.xy;
         self.xy_valid[leg] = true;
-        if let Some(prev) = self.last_touchdown_z[leg] {
-            self.z_error[leg] = (actual[2] - prev) / l[2];
+        self.xy_known[leg] = landing.known;
+        if let Some(z) = landing.z {
+            self.z_error[leg] = z;
             self.z_valid[leg] = true;
         }
-        self.last_touchdown_z[leg] = Some(actual[2]);
     }
 
     /// One tick's centroidal linear momentum, desired and actual (kg m/s).
@@ -247,6 +276,11 @@ impl ComplexityEstimator {
         self.xy_valid = [false; 4];
         self.xy_known = [false; 4];
         self.z_valid = [false; 4];
+        for leg in 0..4 {
+            if let Some(landing) = self.next_cycle[leg].take() {
+                self.record(leg, landing);
+            }
+        }
         self.last
     }
 
@@ -537,12 +571,43 @@ mod tests {
         // Heights change by 0.01, 0.03, 0.02, 5.0 (leg 3 has weight 0): normalized 0.1, 0.3,
         // 0.2; weighted mean (0.1 + 0.3 + 0.4) / 4 = 0.2; variance (0.01 + 0.01 + 0) / 4.
         for (leg, z) in [0.01, 0.03, 0.02, 5.0].iter().enumerate() {
-            est.touchdown(leg, [0.0, 0.0, *z], [0.0; 3]);
-            // Chatter: a second touch-down in the same cycle is ignored.
-            est.touchdown(leg, [0.0, 0.0, 9.0], [0.0; 3]);
+            assert!(est.touchdown(leg, [0.0, 0.0, *z], [0.0; 3]));
         }
-        est.touchdown(7, [0.0; 3], [0.0; 3]);
+        assert!(!est.touchdown(7, [0.0; 3], [0.0; 3]));
         let c2 = est.end_cycle();
         assert!((c2.foothold_spread[2] - (0.02f64 / 4.0).sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_landing_before_the_cycle_ends_is_the_next_cycles() {
+        let mut est = ComplexityEstimator::new(cfg()).expect("cfg");
+        for leg in 0..4 {
+            est.touchdown(leg, [0.0; 3], [0.0; 3]);
+        }
+        est.end_cycle();
+        // Legs 0 and 3 land at the cycle's start, 1 and 2 in its middle, then 0 and 3 again
+        // just before its end: that is their landing of the next cycle.
+        for leg in 0..4 {
+            est.touchdown(leg, [0.0, 0.0, 0.01], [0.0; 3]);
+        }
+        for leg in [0, 3] {
+            assert!(est.touchdown(leg, [0.05, 0.0, 0.05], [0.0; 3]));
+        }
+        // A third landing in one cycle is nobody's.
+        assert!(!est.touchdown(0, [9.0; 3], [0.0; 3]));
+        let c = est.end_cycle();
+        assert_eq!(c.touchdowns, 4);
+        assert_eq!(c.foothold_spread[0], 0.0, "the early landings stayed out");
+        // The next cycle has them without a new touch-down of legs 0 and 3; its z change is
+        // against the landing before (0.04 m over the 0.1 m length scale).
+        for leg in [1, 2] {
+            est.touchdown(leg, [0.0, 0.0, 0.01], [0.0; 3]);
+        }
+        let next = est.end_cycle();
+        assert_eq!(next.touchdowns, 4);
+        // x errors 0.5, 0, 0, 0.5 (normalized): spread 0.25.
+        assert!((next.foothold_spread[0] - 0.25).abs() < 1e-12, "{next:?}");
+        // z changes 0.4, 0, 0, 0.4: spread 0.2.
+        assert!((next.foothold_spread[2] - 0.2).abs() < 1e-12, "{next:?}");
     }
 }

@@ -29,8 +29,9 @@ pub struct EvaluatorStats {
     pub support_fallbacks: u64,
     /// Completed gait cycles.
     pub cycles: u64,
-    /// Contact rises not counted as touch-downs (less than `complexity.min_air_time` in the
-    /// air: lift-off scuffs, landing bounces).
+    /// Contact rises not counted as touch-downs: less than `complexity.min_air_time` in the
+    /// air (lift-off scuffs, landing bounces), or a second one in a swing (a foot that bounced
+    /// off or hopped).
     pub ignored_touchdowns: u64,
     /// Times the walk changed (a motion command, another controller instance) and paper A's
     /// normalization started again.
@@ -50,6 +51,10 @@ pub struct Evaluator {
     prev_contact: Option<[bool; 4]>,
     /// Sim time of each foot's last contact fall, ns.
     lifted_at_ns: [Option<u64>; 4],
+    /// Each leg's scheduled swing (`stance == 0`) on the last tick.
+    swinging: [bool; 4],
+    /// The leg's swing has started and has not touched down yet: a swing ends in one landing.
+    landing_due: [bool; 4],
     /// Each leg's desired foothold at its last tick of scheduled swing (the controller reports
     /// the foot itself as desired once the leg is scheduled in stance).
     swing_target: [Option<[f64; 3]>; 4],
@@ -79,6 +84,8 @@ impl Evaluator {
             prev_phase: None,
             prev_contact: None,
             lifted_at_ns: [None; 4],
+            swinging: [false; 4],
+            landing_due: [false; 4],
             swing_target: [None; 4],
             normal: [0.0, 0.0, 1.0],
             controller_instance: None,
@@ -134,9 +141,14 @@ impl Evaluator {
             ];
             // Paper A's desired foot position is the swing's: hold it through the stance,
             // where the measured touch-down usually comes a few ticks after the schedule's.
-            if diagnostics.stance[leg] == 0 || self.swing_target[leg].is_none() {
+            let swinging = diagnostics.stance[leg] == 0;
+            if swinging || self.swing_target[leg].is_none() {
                 self.swing_target[leg] = Some(desired);
             }
+            if swinging && !self.swinging[leg] {
+                self.landing_due[leg] = true;
+            }
+            self.swinging[leg] = swinging;
         }
         let now_ns = estimate.header.sim_time_ns;
         let min_air_ns = (self.cfg.complexity.min_air_time * 1e9) as u64;
@@ -150,12 +162,13 @@ impl Evaluator {
                     // first landing (its feet start touching unloaded) is no swing's end.
                     let airborne = self.lifted_at_ns[leg]
                         .is_some_and(|t| now_ns.saturating_sub(t) >= min_air_ns);
-                    if !airborne {
+                    if !airborne || !self.landing_due[leg] {
                         self.stats.ignored_touchdowns += 1;
                         continue;
                     }
+                    self.landing_due[leg] = false;
                     let i = 3 * leg;
-                    self.complexity.touchdown(
+                    let counted = self.complexity.touchdown(
                         leg,
                         [
                             estimate.foot_position[i],
@@ -164,6 +177,9 @@ impl Evaluator {
                         ],
                         self.swing_target[leg].unwrap_or_default(),
                     );
+                    if !counted {
+                        self.stats.ignored_touchdowns += 1;
+                    }
                 }
             }
         }

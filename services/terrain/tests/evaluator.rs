@@ -247,3 +247,93 @@ fn another_controller_instance_starts_the_normalization_again() {
         "{after_swap:?}"
     );
 }
+
+/// Legs 0 and 3 start their stance with the cycle, and on the robot their contact rises a few
+/// ticks after it. On rising ground it comes just before the cycle ends, in the cycle that
+/// already holds their last landing: the same landings, some a little early, must score as
+/// they do on time (dropped, they would lose the evidence that early ground is).
+#[test]
+fn a_landing_just_before_the_cycle_ends_scores_as_one_just_after() {
+    const LATE: u64 = 20;
+    const EARLY: u64 = 10;
+    let cycles = 40;
+    let mut trot = Trot::new(ROUGH, 9);
+    let ticks: Vec<_> = (0..cycles * CYCLE)
+        .map(|k| {
+            trot.tick(k);
+            (trot.estimate, trot.contact, trot.diagnostics)
+        })
+        .collect();
+    let run = |early_every: u64| {
+        let mut ev = Evaluator::new(TerrainConfig::default()).expect("config");
+        let mut scores = Vec::new();
+        let mut last_cycle = 0;
+        for (k, (estimate, contact, diagnostics)) in ticks.iter().enumerate() {
+            let k = k as u64;
+            let (mut estimate, mut contact) = (*estimate, *contact);
+            let into_cycle = k % CYCLE;
+            let wrap = k - into_cycle;
+            let next_wrap = wrap + CYCLE;
+            let early = |wrap: u64| wrap > 0 && (wrap / CYCLE).is_multiple_of(early_every);
+            for leg in [0, 3] {
+                let i = 3 * leg..3 * leg + 3;
+                if into_cycle < LATE && !early(wrap) {
+                    contact[leg] = 0;
+                }
+                if early(next_wrap) && next_wrap < cycles * CYCLE && k + EARLY >= next_wrap {
+                    // The landing of the next wrap, where and as it will be, EARLY ticks sooner.
+                    contact[leg] = 1;
+                    let landed = ticks[next_wrap as usize].0.foot_position;
+                    estimate.foot_position[i.clone()].copy_from_slice(&landed[i]);
+                }
+            }
+            let a = *ev.step(&estimate, &contact, diagnostics).expect("finite");
+            if a.gait_cycle != last_cycle {
+                last_cycle = a.gait_cycle;
+                scores.push((a.complexity, a.foothold_sigma));
+            }
+        }
+        (scores, ev.stats())
+    };
+    let (on_time, on_time_stats) = run(u64::MAX);
+    let (some_early, stats) = run(3);
+    assert_eq!(on_time.len(), some_early.len());
+    assert_eq!(stats.ignored_touchdowns, on_time_stats.ignored_touchdowns);
+    assert_eq!(on_time, some_early);
+    assert!(
+        on_time.iter().any(|(c, _)| c[0] > 0.0),
+        "rough footholds scored nothing: {on_time:?}"
+    );
+}
+
+/// A stance foot that hops (in the air long enough to count, then down again) ends no swing:
+/// the cycles score as without the hop, and the next landing is still that leg's own.
+#[test]
+fn a_hop_in_stance_is_not_a_landing() {
+    let run = |hop: bool| {
+        let mut ev = Evaluator::new(TerrainConfig::default()).expect("config");
+        let mut trot = Trot::new(ROUGH, 4);
+        let mut scores = Vec::new();
+        let mut last_cycle = 0;
+        for k in 0..30 * CYCLE {
+            trot.tick(k);
+            let mut contact = trot.contact;
+            // Leg 1 stands from 0.5 to 1 of each cycle; it leaves the ground for 60 ms in it.
+            if hop && (330..390).contains(&(k % CYCLE)) && k / CYCLE == 12 {
+                contact[1] = 0;
+            }
+            let a = *ev
+                .step(&trot.estimate, &contact, &trot.diagnostics)
+                .expect("finite");
+            if a.gait_cycle != last_cycle {
+                last_cycle = a.gait_cycle;
+                scores.push(a.foothold_sigma);
+            }
+        }
+        (scores, ev.stats().ignored_touchdowns)
+    };
+    let (clean, ignored_clean) = run(false);
+    let (hopped, ignored) = run(true);
+    assert_eq!(ignored, ignored_clean + 1);
+    assert_eq!(clean, hopped);
+}
