@@ -26,7 +26,7 @@ pub struct TerrainAdaptParams {
     pub max_sigma: f64,
     /// Shortest gait period as a fraction of the configured one.
     pub min_period_ratio: f64,
-    /// Time constant of the average acceleration a_avg and of F_c, s.
+    /// Time constant of the average of f_pre - M a_avg that F_c scales, s.
     pub average_time_constant: f64,
     /// Bound on |F_c| per axis as a fraction of the robot's weight.
     pub max_compensation: f64,
@@ -86,8 +86,7 @@ pub struct Adaptation {
     pub compensation: Vector3<f64>,
 }
 
-/// The adaptation's state: the averaged acceleration and disturbance, and the newest
-/// assessment's coefficients.
+/// The adaptation's state: the averaged disturbance and the newest assessment's coefficients.
 #[derive(Debug, Clone, Copy)]
 pub struct TerrainAdapt {
     params: TerrainAdaptParams,
@@ -95,9 +94,8 @@ pub struct TerrainAdapt {
     foothold_sigma: [f64; 3],
     momentum_sigma: [f64; 3],
     previous_velocity: Option<Vector3<f64>>,
-    /// a_avg, world frame, m/s^2.
-    average_acceleration: Vector3<f64>,
-    /// f_pre - M a_avg, averaged, N.
+    /// f_pre - M a, both through one first-order average (so it is avg(f_pre) - M a_avg),
+    /// world frame, N.
     disturbance: Vector3<f64>,
 }
 
@@ -114,7 +112,6 @@ impl TerrainAdapt {
             foothold_sigma: [0.0; 3],
             momentum_sigma: [0.0; 3],
             previous_velocity: None,
-            average_acceleration: Vector3::zeros(),
             disturbance: Vector3::zeros(),
         })
     }
@@ -127,8 +124,8 @@ impl TerrainAdapt {
         self.momentum_sigma = a.momentum_sigma.map(|d| clamp01(d, p.max_sigma));
     }
 
-    /// Updates a_avg from the measured velocity and the disturbance from the net foot force
-    /// applied last tick (`previous_foot_force`: sum of the stance forces on the robot).
+    /// Updates the disturbance from the measured velocity and the net foot force applied
+    /// last tick (`previous_foot_force`: sum of the stance forces on the robot).
     pub fn observe(
         &mut self,
         dt: f64,
@@ -141,15 +138,16 @@ impl TerrainAdapt {
         }
         let blend = (dt / self.params.average_time_constant).min(1.0);
         if let Some(v0) = self.previous_velocity {
+            // The velocity change over the tick that force was applied in.
             let a = (velocity - v0) / dt;
-            self.average_acceleration += blend * (a - self.average_acceleration);
+            // f_pre: the force the feet applied beyond holding the weight (gravity is in b
+            // separately), so f_pre - M a is the part of it the body did not follow. Both go
+            // through the same average: averaging a alone (and then the difference) leaves
+            // the trot's own sway in it, half its force at the step frequency.
+            let f_pre = previous_foot_force - Vector3::new(0.0, 0.0, mass * GRAVITY_Z);
+            self.disturbance += blend * (f_pre - mass * a - self.disturbance);
         }
         self.previous_velocity = Some(*velocity);
-        // f_pre: the force the feet applied beyond holding the weight (gravity is in b
-        // separately), so f_pre - M a_avg is the part of it the body did not follow.
-        let f_pre = previous_foot_force - Vector3::new(0.0, 0.0, mass * GRAVITY_Z);
-        let d = f_pre - mass * self.average_acceleration;
-        self.disturbance += blend * (d - self.disturbance);
     }
 
     /// The adaptation for a configured gait period `period` (s) and robot mass (kg).
@@ -242,6 +240,32 @@ mod tests {
         }
         let limit = 0.3 * m * GRAVITY_Z;
         assert!(t2.adaptation(0.45, m).compensation.x <= limit + 1e-9);
+    }
+
+    #[test]
+    fn a_sway_the_feet_drive_is_no_disturbance() {
+        // The trot's lateral sway at its step frequency, driven by the feet alone: every tick's
+        // force is what the next velocity change needs, so nothing external acts and F_c must
+        // stay 0 (averaging the acceleration but not the force left about half of it).
+        let mut t = TerrainAdapt::new(TerrainAdaptParams::default()).expect("valid");
+        t.set_assessment(&assessment([0.0; 3], [0.0; 3], [0.0, 1.0, 0.0]));
+        let (m, dt) = (12.0, 0.002);
+        let (amplitude, omega) = (0.05, 2.0 * std::f64::consts::PI * 2.2);
+        let velocity = |k: usize| Vector3::new(0.4, amplitude * (omega * k as f64 * dt).sin(), 0.0);
+        let mut largest: f64 = 0.0;
+        for k in 1..2000 {
+            let applied = m * (velocity(k) - velocity(k - 1)) / dt;
+            let force = applied + Vector3::new(0.0, 0.0, m * GRAVITY_Z);
+            t.observe(dt, &velocity(k), &force, m);
+            if k > 500 {
+                largest = largest.max(t.adaptation(0.45, m).compensation.y.abs());
+            }
+        }
+        let sway_force = m * amplitude * omega;
+        assert!(
+            largest < 1e-9 * sway_force,
+            "F_c {largest} N against the sway's {sway_force} N"
+        );
     }
 
     #[test]
