@@ -46,6 +46,8 @@ pub struct StepTick<'a> {
     /// Desired base velocity and angular velocity.
     pub v_des: &'a Vector3<f64>,
     pub w_des: &'a Vector3<f64>,
+    /// The commanded heading (yaw): the foothold gains are per heading axis.
+    pub heading: &'a Rotation3<f64>,
     /// Standing foot positions, base frame: each hip's nominal foot point.
     pub nominal_foot: &'a [Vector3<f64>; LEGS],
     /// Legs that carry the body this tick, and their forces on the robot (0 on a swing leg).
@@ -133,6 +135,7 @@ impl Stepping {
                     tick.v_des,
                     t_st,
                     &g.foothold_gain,
+                    tick.heading,
                     0.0,
                 );
                 // Land on the fitted ground, not at the lift-off height (ramps, steps).

@@ -1,7 +1,7 @@
 //! Swing-foot trajectory (paper A's cubic spline through key points) and the Raibert-style
 //! foothold.
 
-use nalgebra::Vector3;
+use nalgebra::{Rotation3, Vector3};
 
 /// Knots of paper A's height profile, as (phase, fraction of the lift height): z0 at 0,
 /// z_h/2 at T/4, z_h at T/2, back to z0 at T.
@@ -96,20 +96,23 @@ fn hermite(t: f64, y0: f64, y1: f64, m0: f64, m1: f64) -> (f64, f64) {
     (v, dv)
 }
 
-/// Paper A's foothold, world frame: x_f = x_h + v T_st / 2 + K (v - v_d) per axis, where
-/// `hip_at_touchdown` is the nominal foot point under the hip predicted at touch-down.
+/// Paper A's foothold, world frame: x_f = x_h + v T_st / 2 + K (v - v_d), where
+/// `hip_at_touchdown` is the nominal foot point under the hip predicted at touch-down and K's
+/// two gains act along the heading's forward and left axes (`heading`: the commanded yaw).
 pub fn foothold(
     hip_at_touchdown: &Vector3<f64>,
     velocity: &Vector3<f64>,
     velocity_des: &Vector3<f64>,
     stance_time: f64,
     gain: &[f64; 2],
+    heading: &Rotation3<f64>,
     ground_z: f64,
 ) -> Vector3<f64> {
+    let error = heading.inverse() * (velocity - velocity_des);
+    let feedback = heading * Vector3::new(gain[0] * error.x, gain[1] * error.y, 0.0);
     let mut p = *hip_at_touchdown;
     for axis in 0..2 {
-        p[axis] +=
-            velocity[axis] * stance_time / 2.0 + gain[axis] * (velocity[axis] - velocity_des[axis]);
+        p[axis] += velocity[axis] * stance_time / 2.0 + feedback[axis];
     }
     p.z = ground_z;
     p
@@ -156,9 +159,28 @@ mod tests {
             &Vector3::new(0.3, 0.0, 0.0),
             0.2,
             &[0.1, 0.1],
+            &Rotation3::identity(),
             0.02,
         );
         assert!((p.x - (0.2 + 0.04 + 0.01)).abs() < 1e-12);
         assert_eq!(p.z, 0.02);
+    }
+
+    #[test]
+    fn the_foothold_gains_act_along_the_heading() {
+        // Forward gain 0.02 s, lateral 0.08 s; the robot faces world +y and lags 0.1 m/s
+        // behind its command: the forward gain must act, along world y.
+        let facing_y = Rotation3::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2);
+        let p = foothold(
+            &Vector3::zeros(),
+            &Vector3::new(0.0, 0.3, 0.0),
+            &Vector3::new(0.0, 0.4, 0.0),
+            0.2,
+            &[0.02, 0.08],
+            &facing_y,
+            0.0,
+        );
+        assert!((p.y - (0.03 - 0.002)).abs() < 1e-12, "{p}");
+        assert!(p.x.abs() < 1e-12, "{p}");
     }
 }

@@ -6,7 +6,7 @@ use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
 use robot_model::{Leg, RobotModel};
 use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, TerrainAssessment};
 
-use crate::axes::{clamp3, diag};
+use crate::axes::{clamp_along_heading, clamp3, diag};
 use crate::diagnostics::{self, TrunkDiagnostics};
 use crate::error::ControllerError;
 use crate::gait::Gait;
@@ -221,11 +221,10 @@ impl Vmc {
         let v_des = r_heading * Vector3::new(self.v_cmd[0], self.v_cmd[1], 0.0);
         let w_des = Vector3::new(0.0, 0.0, yaw_rate);
         self.p_des += v_des * dt;
-        for axis in 0..2 {
-            let e = (self.p_des[axis] - input.position[axis])
-                .clamp(-p.pos_error_limit, p.pos_error_limit);
-            self.p_des[axis] = input.position[axis] + e;
-        }
+        let lag = (self.p_des - input.position).xy();
+        let lag = clamp_along_heading(lag, &r_heading, p.pos_error_limit);
+        self.p_des.x = input.position.x + lag.x;
+        self.p_des.y = input.position.y + lag.y;
 
         let stance = self.gait.stance();
         let mut foot_b = [Vector3::zeros(); LEGS];
@@ -300,6 +299,7 @@ impl Vmc {
             w_world: &w_world,
             v_des: &v_des,
             w_des: &w_des,
+            heading: &r_heading,
             nominal_foot: &anchor.nominal_foot,
             support: &stance,
             forces: &qp.forces,

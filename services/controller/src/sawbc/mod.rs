@@ -18,6 +18,7 @@ use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
 use robot_model::{Leg, RobotModel};
 use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, TerrainAssessment};
 
+use crate::axes::clamp_along_heading;
 use crate::diagnostics::{self, TrunkDiagnostics};
 use crate::error::ControllerError;
 use crate::gait::{EarlyTouchdown, Gait};
@@ -68,6 +69,9 @@ pub struct Sawbc {
     observer: WrenchObserver,
     /// Wrench of the last commanded forces and gravity (acts until this tick).
     applied: Vector6<f64>,
+    /// In shadow (a swap, before the switch-over) the robot stands on the predecessor's
+    /// forces, not on this controller's: its newest ones, world frame, for this tick's wrench.
+    predecessor_forces: Option<[Vector3<f64>; LEGS]>,
     probe: SawbcProbe,
 }
 
@@ -151,6 +155,7 @@ impl Sawbc {
             qp,
             anchor: None,
             take_over: None,
+            predecessor_forces: None,
             p_des: Vector3::zeros(),
             yaw_des: 0.0,
             v_cmd: [0.0; 2],
@@ -340,11 +345,10 @@ impl Sawbc {
         let a_des = rh * Vector3::new(a_cmd[0], a_cmd[1], 0.0);
         let w_des = Vector3::new(0.0, 0.0, yaw_rate);
         self.p_des += v_des * dt;
-        for axis in 0..2 {
-            let e = (self.p_des[axis] - input.position[axis])
-                .clamp(-p.pos_error_limit, p.pos_error_limit);
-            self.p_des[axis] = input.position[axis] + e;
-        }
+        let lag = (self.p_des - input.position).xy();
+        let lag = clamp_along_heading(lag, &r_head, p.pos_error_limit);
+        self.p_des.x = input.position.x + lag.x;
+        self.p_des.y = input.position.y + lag.y;
         self.p_des.z = self.plane.height(input.position.x, input.position.y) + anchor.height;
 
         // TAAC orientation: roll and pitch from the evaluator, heading from the command.
@@ -397,13 +401,24 @@ impl Sawbc {
             jacobian_world: Leg::ALL.map(|leg| r_wb * self.model.leg_jacobian(&input.q, leg)),
         };
         let qp = self.qp.solve(&stance, &prob);
-        let mut f_sum = Vector3::new(0.0, 0.0, -self.mass * GRAVITY_Z);
-        let mut m_sum = Vector3::zeros();
-        for i in 0..LEGS {
-            f_sum += qp.forces[i];
-            m_sum += prob.r[i].cross(&qp.forces[i]);
-        }
-        self.applied = join(&f_sum, &m_sum);
+        // The wrench of a set of foot forces and gravity about the COM.
+        let wrench = |forces: &[Vector3<f64>; LEGS]| {
+            let mut f_sum = Vector3::new(0.0, 0.0, -self.mass * GRAVITY_Z);
+            let mut m_sum = Vector3::zeros();
+            for (f, r) in forces.iter().zip(&prob.r) {
+                f_sum += f;
+                m_sum += r.cross(f);
+            }
+            (f_sum, m_sum)
+        };
+        let (f_sum, m_sum) = wrench(&qp.forces);
+        self.applied = match self.predecessor_forces.take() {
+            Some(forces) => {
+                let (f, m) = wrench(&forces);
+                join(&f, &m)
+            }
+            None => join(&f_sum, &m_sum),
+        };
         let (fa, ma) = (rh.transpose() * f_sum, rh.transpose() * m_sum);
         let raw: [f64; 6] = std::array::from_fn(|i| fb[i] + damp[i]);
         self.probe = SawbcProbe {
@@ -436,6 +451,7 @@ impl Sawbc {
             w_world: &w_world,
             v_des: &v_des,
             w_des: &w_des,
+            heading: &r_head,
             nominal_foot: &anchor.nominal_foot,
             support: &stance,
             forces: &qp.forces,
@@ -503,8 +519,24 @@ impl WholeBody for Sawbc {
         (self.params.gait_period, self.params.duty_factor)
     }
 
+    /// In shadow the wrench observer also takes the predecessor's forces as the applied ones:
+    /// its own would read the difference between the two controllers as an external wrench,
+    /// and the stiffness would adapt to it.
     fn take_over(&mut self, from: &ControllerDiagnostics) -> bool {
         let started = self.anchor.is_some();
+        if started {
+            let forces = std::array::from_fn(|i| {
+                Vector3::new(
+                    from.foot_force[3 * i],
+                    from.foot_force[3 * i + 1],
+                    from.foot_force[3 * i + 2],
+                )
+            });
+            self.predecessor_forces = forces
+                .iter()
+                .all(|f: &Vector3<f64>| f.iter().all(|v| v.is_finite()))
+                .then_some(forces);
+        }
         let duty = self.params.duty_factor;
         takeover::accept(&mut self.take_over, started, &mut self.gait, from, duty)
     }

@@ -28,7 +28,7 @@ use nalgebra::{Matrix3, Rotation3, Vector2, Vector3};
 use robot_model::{Leg, RobotModel};
 use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, TerrainAssessment};
 
-use crate::axes::{clamp3, diag};
+use crate::axes::{clamp_along_heading, clamp3, diag};
 use crate::diagnostics::{self, TrunkDiagnostics};
 use crate::error::ControllerError;
 use crate::gait::{EarlyTouchdown, Gait};
@@ -249,8 +249,7 @@ impl Zmp {
 
         // Reference: horizontal COM track at the commanded velocity, error clamped.
         self.com_ref += v_des_xy * dt;
-        let e_xy =
-            (com.xy() - self.com_ref).map(|e| e.clamp(-p.pos_error_limit, p.pos_error_limit));
+        let e_xy = clamp_along_heading(com.xy() - self.com_ref, &r_heading, p.pos_error_limit);
         self.com_ref = com.xy() - e_xy;
         let v_des = lift(&v_des_xy);
         let w_world = r_wb * input.angular_velocity;
@@ -310,6 +309,7 @@ impl Zmp {
             w_world: &w_world,
             v_des: &v_des,
             w_des: &w_des,
+            heading: &r_heading,
             nominal_foot: &anchor.nominal_foot,
             support: &stance,
             forces: &forces_w,
