@@ -18,7 +18,7 @@ pub const SETTLED_S: f64 = 0.5;
 pub const SETTLED_MEAN_S: f64 = 1.0;
 /// A trace that ends this close to the window's end still covers it, s (5 ticks at 500 Hz).
 const WINDOW_END_SLACK_S: f64 = 0.01;
-/// The gait period for a recording whose diagnostics carry none (sawbc's), s.
+/// The gait period for a recording whose diagnostics carry none (a standing controller), s.
 pub const DEFAULT_STEP_PERIOD_S: f64 = 0.45;
 /// The gait's own rocking is the largest |roll error| over this long before the push, s.
 const ROCKING_S: f64 = 2.0;
