@@ -1,7 +1,9 @@
 //! The estimator as a process in a real lockstep graph: `kennel accuracy` prints paper B's
 //! Table 1 for the run, and the errors stay within bounds we can defend.
 
-use kennel_tests::{Scratch, kennel, mcap_python, read_mcap, run_recorded, stack_graph, text};
+use kennel_tests::{
+    Scratch, exclusive_cpu, kennel, mcap_python, read_mcap, run_recorded, stack_graph, text,
+};
 use std::path::Path;
 use std::process::Command;
 
@@ -254,4 +256,69 @@ with open(sys.argv[1], "rb") as f:
             heights.append(m.base_position[2])
 print(json.dumps({"max_kp": kp, "max_abs_tau_ff": tau, "min_kd": kd,
                   "start_height": heights[0], "end_height": heights[-1]}))
+"#;
+
+/// In realtime the estimator stepping at the plant's own phase races it, and some steps find
+/// the previous sensor sample still the newest. Its measurements are used once: the estimate
+/// of a step that met a sample again is the one before it, unchanged (the leg and GPS updates
+/// ran again on it before).
+#[test]
+fn in_realtime_a_sample_met_again_is_not_used_twice() {
+    let _cpu = exclusive_cpu();
+    let scratch = Scratch::new("repeated-sample");
+    let graph = r#"clock = "realtime"
+duration_s = 3.0
+seed = 1
+[[node]]
+name = "plant"
+kind = "sim_plant"
+rate_hz = 1000.0
+[[node]]
+name = "estimator"
+kind = "estimator"
+rate_hz = 1000.0
+phase_s = 0.0
+[node.params.filter.init]
+level_ground = true
+"#;
+    let path = scratch.write("g.toml", graph);
+    let mcap = scratch.0.join("run.mcap");
+    run_recorded(&path, &mcap);
+    let out = Command::new(mcap_python())
+        .arg("-c")
+        .arg(REPEATED_ESTIMATES)
+        .arg(&mcap)
+        .output()
+        .expect("python runs");
+    assert!(out.status.success(), "{}", text(&out));
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let repeated = report["repeated"].as_u64().expect("repeated");
+    // Without a repeat the run shows nothing: the race happens on a few per cent of steps.
+    assert!(repeated > 0, "{report}");
+    assert_eq!(report["changed"], 0, "{report}");
+}
+
+/// Counts the estimates whose sensor sample (`header.origin_seq`) is the previous aligned
+/// estimate's, and how many of those differ from it in any field but the header.
+const REPEATED_ESTIMATES: &str = r#"
+import json, sys
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+repeated, changed, previous, fields, first = 0, 0, None, None, None
+with open(sys.argv[1], "rb") as f:
+    reader = make_reader(f, decoder_factories=[DecoderFactory()])
+    for _, _, _, m in reader.iter_decoded_messages(topics=["/kennel/estimate"]):
+        if fields is None:
+            fields = [a for a in dir(m) if not a.startswith("_") and a != "header"]
+        values = [repr(getattr(m, a)) for a in fields]
+        # Before the first sample the estimate is the unaligned default, stamped with the
+        # node's own tick: the first aligned one may carry the same number.
+        if previous is not None and previous[0] == m.header.origin_seq and previous[2]:
+            repeated += 1
+            if values != previous[1]:
+                changed += 1
+                first = first or {"origin_seq": m.header.origin_seq, "aligned": m.aligned,
+                                  "fields": [a for a, u, v in zip(fields, values, previous[1]) if u != v]}
+        previous = (m.header.origin_seq, values, m.aligned == 1)
+print(json.dumps({"repeated": repeated, "changed": changed, "first_changed": first}))
 "#;

@@ -23,8 +23,11 @@ struct EstimatorTask {
     filter: Filter,
     sensor: InputHandle<SensorSample>,
     estimate: OutputHandle<Estimate>,
-    /// Sim time of the previous step, ns (None before the first).
+    /// Sim time of the previous sample's step, ns (None before the first).
     last_ns: Option<u64>,
+    /// The last sample the filter took (its seq and publish time): a realtime step can meet
+    /// the same newest sample again, and its measurements must not be used twice.
+    last_sample: Option<(u64, u64)>,
     /// Step length before the first pair of steps exists, s.
     nominal_dt: f64,
 }
@@ -37,7 +40,10 @@ impl Task for EstimatorTask {
             Some(last) => now.saturating_sub(last) as f64 * 1e-9,
             None => self.nominal_dt,
         };
-        if let Some(sample) = ctx.input(&self.sensor).copied() {
+        if let Some(sample) = ctx.input(&self.sensor).copied()
+            && self.last_sample != Some((sample.header.seq, sample.header.publish_wall_ns))
+        {
+            self.last_sample = Some((sample.header.seq, sample.header.publish_wall_ns));
             let refused = self.filter.stats().level_ground_refused;
             if let StepOutcome::Resumed = self.filter.step(&sample, dt) {
                 let gap_ns = self.filter.stats().resumed_after_ns.unwrap_or(0);
@@ -85,6 +91,7 @@ fn run() -> Result<()> {
         sensor,
         estimate,
         last_ns: None,
+        last_sample: None,
         nominal_dt: if rate > 0.0 { 1.0 / rate } else { 1e-3 },
     })?;
     Ok(())
