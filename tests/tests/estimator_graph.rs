@@ -7,6 +7,18 @@ use kennel_tests::{
 use std::path::Path;
 use std::process::Command;
 
+/// What the Python `script` (run with the MCAP readers) prints about `recording`, as JSON.
+fn script_report(script: &str, recording: &Path) -> serde_json::Value {
+    let out = Command::new(mcap_python())
+        .arg("-c")
+        .arg(script)
+        .arg(recording)
+        .output()
+        .expect("python runs");
+    assert!(out.status.success(), "{}", text(&out));
+    serde_json::from_slice(&out.stdout).expect("the script prints JSON")
+}
+
 /// `kennel accuracy GRAPH --from 2 --json`: the six rows of Table 1.
 fn table1(graph: &Path) -> Vec<serde_json::Value> {
     let out = kennel(&[
@@ -218,14 +230,7 @@ variant = "vmc"
     assert_eq!(count("/kennel/estimate"), 500);
     assert_eq!(count("/kennel/joint_command"), 250);
     assert_eq!(count("/odom"), 0);
-    let commands = Command::new(mcap_python())
-        .arg("-c")
-        .arg(COMMANDS_AND_HEIGHT)
-        .arg(&mcap)
-        .output()
-        .expect("python runs");
-    assert!(commands.status.success(), "{}", text(&commands));
-    let report: serde_json::Value = serde_json::from_slice(&commands.stdout).expect("JSON");
+    let report = script_report(COMMANDS_AND_HEIGHT, &mcap);
     assert_eq!(report["max_kp"], 0.0, "{report}");
     assert_eq!(report["max_abs_tau_ff"], 0.0, "{report}");
     assert_eq!(report["min_kd"], 4.0, "{report}");
@@ -284,14 +289,7 @@ level_ground = true
     let path = scratch.write("g.toml", graph);
     let mcap = scratch.0.join("run.mcap");
     run_recorded(&path, &mcap);
-    let out = Command::new(mcap_python())
-        .arg("-c")
-        .arg(REPEATED_ESTIMATES)
-        .arg(&mcap)
-        .output()
-        .expect("python runs");
-    assert!(out.status.success(), "{}", text(&out));
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let report = script_report(REPEATED_ESTIMATES, &mcap);
     let repeated = report["repeated"].as_u64().expect("repeated");
     // Without a repeat the run shows nothing: the race happens on a few per cent of steps.
     assert!(repeated > 0, "{report}");
