@@ -219,9 +219,9 @@ fn accel_bias_step_is_tracked() {
     );
     println!("accel bias z error every 2 s after a {step} m/s^2 step at 4 s: {errs:?}");
     // The filter models the bias as a slow random walk (the sim's 3e-3 m/s^3/sqrt(Hz)) under
-    // 0.05 m/s^2/sqrt(Hz) of vibration, so a step is followed with a time constant of about
-    // sqrt(q_v / q_ba) = 17 s: the error must shrink every 2 s and be below half the step
-    // 16 s after it.
+    // 0.015 m/s^2/sqrt(Hz) of velocity noise, so a step is followed with a time constant of about
+    // sqrt(q_v / q_ba) = 5 s (about 4 s measured): the error must shrink every 2 s and be below
+    // half the step 16 s after it.
     for w in errs[1..].windows(2) {
         assert!(w[1].abs() < w[0].abs(), "not converging: {errs:?}");
     }
