@@ -111,39 +111,81 @@ fn observe(
             bail!("observer setup failed");
         }
     };
-    let mut ticks = vec![u64::MAX; RING];
-    let mut poses = vec![
-        PoseSample {
-            position: [0.0; 3],
-            orientation: [1.0, 0.0, 0.0, 0.0]
-        };
-        RING
-    ];
-    let mut accumulator = Table1Accumulator::default();
+    let mut pairing = Pairing::new(from_tick);
     // Lockstep topics are lossless: this loop must keep draining or it holds the plant back.
     while !stop.load(Ordering::Relaxed) {
         estimate_rx.wait(Duration::from_millis(1))?;
+        pairing.drain(&truth_rx, &estimate_rx)?;
+    }
+    // The nodes have stopped: what they published last is still in the buffers.
+    pairing.drain(&truth_rx, &estimate_rx)?;
+    Ok(pairing.accumulator)
+}
+
+/// Pairs each estimate with the ground truth of its tick, whichever of the two arrives first,
+/// so the table does not depend on how the processes were scheduled (an estimate taken
+/// before its truth arrived used to be dropped, a different few on every run).
+struct Pairing {
+    from_tick: u64,
+    /// Ground-truth poses by tick (`tick % RING`), with the tick each slot holds (`u64::MAX`:
+    /// none yet); a slot that holds a later tick lost the earlier one.
+    truth_ticks: Vec<u64>,
+    truth: Vec<PoseSample>,
+    /// Estimates waiting for their truth, oldest first (ticks rise).
+    waiting: std::collections::VecDeque<(u64, PoseSample)>,
+    accumulator: Table1Accumulator,
+}
+
+impl Pairing {
+    fn new(from_tick: u64) -> Self {
+        let identity = PoseSample {
+            position: [0.0; 3],
+            orientation: [1.0, 0.0, 0.0, 0.0],
+        };
+        Self {
+            from_tick,
+            truth_ticks: vec![u64::MAX; RING],
+            truth: vec![identity; RING],
+            waiting: std::collections::VecDeque::with_capacity(RING),
+            accumulator: Table1Accumulator::default(),
+        }
+    }
+
+    fn drain(
+        &mut self,
+        truth_rx: &kennel_runtime::TopicSubscriber<shared_types::GroundTruth>,
+        estimate_rx: &kennel_runtime::TopicSubscriber<shared_types::Estimate>,
+    ) -> Result<()> {
         while let Some(t) = truth_rx.try_receive()? {
             let i = (t.header.origin_seq % RING as u64) as usize;
-            ticks[i] = t.header.origin_seq;
-            poses[i] = PoseSample {
+            self.truth_ticks[i] = t.header.origin_seq;
+            self.truth[i] = PoseSample {
                 position: t.base_position,
                 orientation: t.base_orientation,
             };
         }
         while let Some(e) = estimate_rx.try_receive()? {
-            let tick = e.header.origin_seq;
-            let i = (tick % RING as u64) as usize;
-            if tick >= from_tick && ticks[i] == tick && e.aligned == 1 {
-                let estimate = PoseSample {
+            if e.header.origin_seq >= self.from_tick && e.aligned == 1 {
+                let pose = PoseSample {
                     position: e.position,
                     orientation: e.orientation,
                 };
-                accumulator.add(&estimate, &poses[i])?;
+                self.waiting.push_back((e.header.origin_seq, pose));
             }
         }
+        while let Some(&(tick, estimate)) = self.waiting.front() {
+            let i = (tick % RING as u64) as usize;
+            let held = self.truth_ticks[i];
+            if held == u64::MAX || held < tick {
+                break; // its truth is still on the way
+            }
+            self.waiting.pop_front();
+            if held == tick {
+                self.accumulator.add(&estimate, &self.truth[i])?;
+            }
+        }
+        Ok(())
     }
-    Ok(accumulator)
 }
 
 fn print(table: &Table1) {
@@ -157,6 +199,10 @@ fn print(table: &Table1) {
             name, unit, s.max, s.min, s.mean, s.rmse, paper
         );
     }
+    println!(
+        "over {} estimates, each against the ground truth of its tick",
+        table.samples
+    );
 }
 
 fn json(table: &Table1) -> serde_json::Value {
@@ -168,5 +214,5 @@ fn json(table: &Table1) -> serde_json::Value {
             serde_json::json!({"error": name, "unit": unit, "max": s.max, "min": s.min, "mean": s.mean, "rmse": s.rmse, "paper_b_rmse": paper})
         })
         .collect();
-    serde_json::json!({ "rows": rows })
+    serde_json::json!({ "rows": rows, "samples": table.samples })
 }

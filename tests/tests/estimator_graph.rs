@@ -19,8 +19,9 @@ fn script_report(script: &str, recording: &Path) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).expect("the script prints JSON")
 }
 
-/// `kennel accuracy GRAPH --from 2 --json`: the six rows of Table 1.
-fn table1(graph: &Path) -> Vec<serde_json::Value> {
+/// `kennel accuracy GRAPH --from 2 --json`: the six rows of Table 1, and how many estimates
+/// they are over.
+fn table1_over(graph: &Path) -> (Vec<serde_json::Value>, u64) {
     let out = kennel(&[
         "accuracy",
         graph.to_str().expect("utf-8"),
@@ -32,7 +33,12 @@ fn table1(graph: &Path) -> Vec<serde_json::Value> {
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON document");
     let rows = report["rows"].as_array().expect("rows").clone();
     assert_eq!(rows.len(), 6);
-    rows
+    (rows, report["samples"].as_u64().expect("samples"))
+}
+
+/// The six rows of [`table1_over`].
+fn table1(graph: &Path) -> Vec<serde_json::Value> {
+    table1_over(graph).0
 }
 
 /// Every row names its error in order, has max >= min, and an RMSE within its bound.
@@ -62,7 +68,11 @@ fn standing_on_the_slope_the_estimate_tracks_the_truth() {
             "",
         ),
     );
-    let rows = table1(&graph);
+    let (rows, samples) = table1_over(&graph);
+    // Every estimate of 2-8 s, each against its own tick's truth, whichever of the two the
+    // observer received first (it used to drop those that came before their truth: a
+    // different few on every run, so the table changed from run to run).
+    assert_eq!(samples, 6000);
     // Position: paper B's Table 1 RMSE. Attitude: standing still, the accelerometer bias
     // (0.05, -0.04, 0.08) m/s^2 in the plant's default IMU) is not separable from tilt, so roll
     // and pitch carry up to |b| / g = 0.0065 rad; yaw drifts with the gyro bias between GPS
