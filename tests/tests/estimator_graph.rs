@@ -22,13 +22,20 @@ fn script_report(script: &str, recording: &Path) -> serde_json::Value {
 /// `kennel accuracy GRAPH --from 2 --json`: the six rows of Table 1, and how many estimates
 /// they are over.
 fn table1_over(graph: &Path) -> (Vec<serde_json::Value>, u64) {
-    let out = kennel(&[
+    table1_with(graph, &[])
+}
+
+/// [`table1_over`] with more arguments (`--set ...`).
+fn table1_with(graph: &Path, more: &[&str]) -> (Vec<serde_json::Value>, u64) {
+    let mut args = vec![
         "accuracy",
         graph.to_str().expect("utf-8"),
         "--from",
         "2",
         "--json",
-    ]);
+    ];
+    args.extend_from_slice(more);
+    let out = kennel(&args);
     assert!(out.status.success(), "{}", text(&out));
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON document");
     let rows = report["rows"].as_array().expect("rows").clone();
@@ -146,6 +153,31 @@ fn walking_up_the_slope_with_sawbc_the_estimate_tracks_the_truth() {
         ("E_Z", 0.0127),
         ("E_roll", 0.0065),
         ("E_pitch", 0.014),
+        ("E_yaw", 0.01),
+    ];
+    assert_within(&rows, &bounds);
+}
+
+/// An estimator at a tenth of the plant's rate propagates with the mean of the ten IMU
+/// readings of each step and takes the fixes that fell between its steps
+/// (`estimator::merge`). Measured on the shipped rugged course (sawbc, seed 1, 2-10 s): RMSE
+/// X 0.0030, Y 0.0042, Z 0.0020 m, roll 0.0006, pitch 0.0016, yaw 0.0048 rad (at 1 kHz:
+/// 0.0017, 0.0031, 0.0030, 0.0008, 0.0052, 0.0032); the newest reading alone gave Y 0.0064,
+/// Z 0.0122 m and roll 0.0022 rad.
+#[test]
+fn an_estimator_at_a_tenth_of_the_plants_rate_uses_every_reading() {
+    let graph = kennel_tests::workspace_root().join("graphs/sawbc-rugged.toml");
+    let (rows, samples) = table1_with(
+        &graph,
+        &["--duration", "10", "--set", "estimator.rate_hz=100"],
+    );
+    assert_eq!(samples, 800, "every 100 Hz estimate of 2-10 s");
+    let bounds = [
+        ("E_X", 0.006),
+        ("E_Y", 0.0075),
+        ("E_Z", 0.005),
+        ("E_roll", 0.0015),
+        ("E_pitch", 0.0067),
         ("E_yaw", 0.01),
     ];
     assert_within(&rows, &bounds);

@@ -1,5 +1,5 @@
 //! A real graph of three processes in lockstep: each node steps exactly as often as its rate
-//! says, shutdown leaves no child process and no shared memory of the run, and two runs with
+//! says, a slower node can take every sample its producer published, shutdown leaves no child process and no shared memory of the run, and two runs with
 //! the same seed publish bit-identical samples.
 
 use kennel_tests::{Scratch, example, kennel, leftover_ipc_files, pid_alive, read_summary, text};
@@ -54,7 +54,13 @@ fn run(scratch: &Scratch, tag: &str, duration_s: f64, seed: u64) -> (serde_json:
 #[test]
 fn every_node_steps_as_its_rate_says_and_nothing_is_left_behind() {
     let scratch = Scratch::new("lockstep");
-    let (summary, _) = run(&scratch, "a", 2.0, 7);
+    let (summary, out) = run(&scratch, "a", 2.0, 7);
+    // The 100 Hz node takes every reading of the 1 kHz plant, also those between its steps:
+    // ticks 0 to 1990, its last step's.
+    assert!(
+        out.contains("[imu] mean specific force over 1991 samples"),
+        "{out}"
+    );
     let nodes = summary["nodes"].as_array().expect("nodes");
     let expected = [
         ("plant", 2000),

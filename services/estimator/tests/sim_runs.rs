@@ -56,21 +56,30 @@ fn chi2_mean_bounds(k: f64, n: f64) -> (f64, f64) {
 /// runs of the planted-feet filter, started at 1 s (after the drop onto the slope, when the
 /// feet slide while the trunk settles: outside the model), one sample a second from 2 s.
 fn mean_nees(seeds: &[u64]) -> (f64, f64) {
+    mean_nees_every(seeds, 1)
+}
+
+/// As [`mean_nees`], the filter taking every `stride`-th sample.
+fn mean_nees_every(seeds: &[u64], stride: usize) -> (f64, f64) {
     let (mut sum_p, mut sum_full) = (0.0, 0.0);
     for &seed in seeds {
         let mut plant = plant("paper-b-slope", 9.0, &format!("[sensors]\nseed = {seed}\n"));
         let model = robot_model::load_robot("a1").expect("a1 model");
         let mut f = Filter::new(EstimatorConfig::planted_feet(), model).expect("filter");
         let (mut run_p, mut run_full, mut n) = (0.0, 0.0, 0.0);
-        run_from(
+        run_every(
             &mut plant,
             &mut f,
             1.0,
             20.0,
+            stride,
             |_, _| {},
             |t, o, f, p| {
                 let tick = (t * 1000.0).round() as u64;
-                if o == StepOutcome::Updated && t > 2.0 && tick % 1000 == 50 {
+                if o == StepOutcome::Updated
+                    && t > 2.0
+                    && (50..50 + stride as u64).contains(&(tick % 1000))
+                {
                     let e = error_state(f, p);
                     let cov = f.covariance();
                     let ep = e.fixed_rows::<3>(0);
@@ -107,6 +116,26 @@ fn nees_is_within_chi_square_bounds() {
     let (lo_f, hi_f) = chi2_mean_bounds(15.0, n);
     println!(
         "mean position NEES {mean_p:.3} in [{lo_p:.2}, {hi_p:.2}], full {mean_full:.3} in [{lo_f:.2}, {hi_f:.2}]"
+    );
+    assert!((lo_p..=hi_p).contains(&mean_p), "position NEES {mean_p}");
+    assert!((lo_f..=hi_f).contains(&mean_full), "full NEES {mean_full}");
+}
+
+/// An estimator node at half the plant's rate merges the two readings of each step
+/// (`estimator::merge`): the mean IMU reading and joint velocity stand for the step, and the
+/// filter stays consistent. Taking only the newest of the two put the full NEES at 49.9 and
+/// the velocity and gyro-bias blocks at 18 and 12 (against 3): one reading's noise and
+/// vibration held over two readings' time, and one joint-velocity difference carrying the
+/// whole noise the leg update's 1 kHz setting assumes is mostly cancelled between readings.
+#[test]
+fn nees_is_within_chi_square_bounds_at_half_the_imu_rate() {
+    let seeds = [1, 2, 3, 4, 5, 6, 7, 8];
+    let (mean_p, mean_full) = mean_nees_every(&seeds, 2);
+    let n = seeds.len() as f64;
+    let (lo_p, hi_p) = chi2_mean_bounds(3.0, n);
+    let (lo_f, hi_f) = chi2_mean_bounds(15.0, n);
+    println!(
+        "every 2nd sample: mean position NEES {mean_p:.3} in [{lo_p:.2}, {hi_p:.2}], full {mean_full:.3} in [{lo_f:.2}, {hi_f:.2}]"
     );
     assert!((lo_p..=hi_p).contains(&mean_p), "position NEES {mean_p}");
     assert!((lo_f..=hi_f).contains(&mean_full), "full NEES {mean_full}");

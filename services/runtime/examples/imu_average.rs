@@ -1,5 +1,6 @@
 //! A user's own node in ten lines of logic: it subscribes to the plant's sensor samples at its
-//! own rate, keeps the running mean of the accelerometer, and prints it when the run ends.
+//! own rate, keeps the running mean of the accelerometer over every reading (also those that
+//! arrive between its steps), and prints it when the run ends.
 //! Put it into a graph as an external command:
 //!
 //! ```toml
@@ -22,7 +23,7 @@ struct ImuAverage {
 
 impl Task for ImuAverage {
     fn step(&mut self, ctx: &mut StepContext<'_>) -> Result<(), TaskError> {
-        if let Some(sample) = ctx.input(&self.sensor) {
+        for sample in ctx.inputs_this_step(&self.sensor) {
             for (sum, value) in self.sum.iter_mut().zip(sample.imu_specific_force) {
                 *sum += value;
             }
@@ -50,7 +51,7 @@ fn main() -> std::process::ExitCode {
 
 fn run() -> Result<(), kennel_runtime::RuntimeError> {
     let mut node = Node::from_env()?;
-    let sensor = node.input(topics::SENSOR, Lag::SameTick)?;
+    let sensor = node.input_every_sample(topics::SENSOR, Lag::SameTick)?;
     node.run(ImuAverage {
         sensor,
         sum: [0.0; 3],

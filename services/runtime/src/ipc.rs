@@ -12,7 +12,7 @@ const MAX_SUBSCRIBERS: usize = 16;
 /// Publishers per topic: two controllers during a swap; every node on the status topic.
 const MAX_PUBLISHERS: usize = 32;
 /// Samples a subscriber can hold: lockstep consumers lag by at most a few ticks.
-const SUBSCRIBER_BUFFER: usize = 16;
+pub(crate) const SUBSCRIBER_BUFFER: usize = 16;
 /// Nodes that may open one service.
 const MAX_NODES: usize = 40;
 /// Topics whose samples may be dropped even in lockstep.

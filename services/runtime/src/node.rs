@@ -78,6 +78,22 @@ impl Node {
         Ok(InputHandle::new(self.inputs.len() - 1))
     }
 
+    /// As [`Node::input`], and also keeps every sample taken for a step, oldest first
+    /// ([`StepContext::inputs_this_step`]): for a node slower than its producer that must not
+    /// lose what arrives between its steps (an estimator averaging the IMU readings, a GPS fix
+    /// on a tick it skips).
+    pub fn input_every_sample<T: WireSample + ZeroCopySend>(
+        &mut self,
+        topic: topics::Topic<T>,
+        lag: Lag,
+    ) -> Result<InputHandle<T>, RuntimeError> {
+        let service = TopicService::open(&self.iceoryx, topic, self.config.clock)?;
+        let mut port = InputPort::open(&service, lag)?;
+        port.keep_every_sample();
+        self.inputs.push(Box::new(port));
+        Ok(InputHandle::new(self.inputs.len() - 1))
+    }
+
     /// Subscribes to `topic`, a topic several controller instances publish on, taking only
     /// the samples of `instance` (`instance_of` reads it from a sample). The orchestrator's
     /// [`ControlCommand::Activate`] switches it at a tick boundary.
@@ -288,6 +304,9 @@ impl Node {
         task: &T,
         tick: u64,
     ) -> Result<bool, RuntimeError> {
+        for input in &mut self.inputs {
+            input.begin_step();
+        }
         for index in 0..self.inputs.len() {
             let target = match self.inputs[index].lag() {
                 Lag::SameTick => tick,
@@ -359,6 +378,7 @@ impl Node {
             return Ok(false);
         }
         for input in &mut self.inputs {
+            input.begin_step();
             input.take_newest()?;
         }
         Ok(true)

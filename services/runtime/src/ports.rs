@@ -70,7 +70,15 @@ pub(crate) struct InputPort<T: WireSample + ZeroCopySend> {
     /// Selection by controller instance: only samples whose instance equals the key count;
     /// the others are dropped as they arrive (a swap's shadow controller).
     selection: Option<Selection<T>>,
+    /// Every sample taken for the step, oldest first, where the task asked for them (a node
+    /// slower than its producer that must not lose what falls between its steps). Its
+    /// capacity is reserved at opening, so the step never allocates.
+    spanned: Option<Vec<T>>,
 }
+
+/// Most samples an every-sample input keeps for one step: the subscriber's buffer and the one
+/// sample taken ahead.
+const SPANNED_CAPACITY: usize = crate::ipc::SUBSCRIBER_BUFFER + 1;
 
 /// Which samples of a multi-publisher topic an input takes.
 pub(crate) struct Selection<T> {
@@ -89,7 +97,30 @@ impl<T: WireSample + ZeroCopySend> InputPort<T> {
             received_wall_ns: 0,
             ahead: None,
             selection: None,
+            spanned: None,
         })
+    }
+
+    /// Also keeps every sample taken for a step ([`InputPort::spanned`]).
+    pub(crate) fn keep_every_sample(&mut self) {
+        self.spanned = Some(Vec::with_capacity(SPANNED_CAPACITY));
+    }
+
+    /// Every sample taken for this step, oldest first (empty unless kept).
+    pub(crate) fn spanned(&self) -> &[T] {
+        self.spanned.as_deref().unwrap_or(&[])
+    }
+
+    /// `sample` is now the one in use.
+    fn make_current(&mut self, sample: T, received_wall_ns: u64) {
+        if let Some(spanned) = &mut self.spanned {
+            if spanned.len() == SPANNED_CAPACITY {
+                spanned.remove(0);
+            }
+            spanned.push(sample);
+        }
+        self.current = Some(sample);
+        self.received_wall_ns = received_wall_ns;
     }
 
     /// Takes only samples of controller instance `instance` (see [`Selection`]).
@@ -134,6 +165,8 @@ pub(crate) trait ErasedInput {
     fn as_any(&self) -> &dyn Any;
     fn topic(&self) -> &'static str;
     fn lag(&self) -> Lag;
+    /// A new step begins: the samples kept for the last one are done with.
+    fn begin_step(&mut self);
     /// Lockstep: consumes samples up to the one covering `tick`.
     fn advance_to(&mut self, tick: u64) -> Result<Coverage, RuntimeError>;
     /// Realtime: consumes everything, keeping the newest.
@@ -159,13 +192,18 @@ impl<T: WireSample + ZeroCopySend> ErasedInput for InputPort<T> {
         self.lag
     }
 
+    fn begin_step(&mut self) {
+        if let Some(spanned) = &mut self.spanned {
+            spanned.clear();
+        }
+    }
+
     fn advance_to(&mut self, tick: u64) -> Result<Coverage, RuntimeError> {
         loop {
             if let Some((next, received)) = self.ahead {
                 if next.header().origin_seq <= tick {
-                    self.current = Some(next);
-                    self.received_wall_ns = received;
                     self.ahead = None;
+                    self.make_current(next, received);
                 } else {
                     break;
                 }
@@ -188,12 +226,10 @@ impl<T: WireSample + ZeroCopySend> ErasedInput for InputPort<T> {
 
     fn take_newest(&mut self) -> Result<(), RuntimeError> {
         if let Some((sample, received)) = self.ahead.take() {
-            self.current = Some(sample);
-            self.received_wall_ns = received;
+            self.make_current(sample, received);
         }
         while let Some((sample, received)) = self.take_one_timed()? {
-            self.current = Some(sample);
-            self.received_wall_ns = received;
+            self.make_current(sample, received);
         }
         Ok(())
     }

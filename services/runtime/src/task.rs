@@ -63,6 +63,16 @@ impl StepContext<'_> {
             .and_then(|port| port.latest())
     }
 
+    /// Every sample of an input opened with [`crate::Node::input_every_sample`] taken for this
+    /// step, oldest first; its last is [`StepContext::input`]'s. Empty for other inputs and
+    /// where nothing new arrived.
+    pub fn inputs_this_step<T: WireSample + ZeroCopySend>(&self, handle: &InputHandle<T>) -> &[T] {
+        self.inputs[handle.index]
+            .as_any()
+            .downcast_ref::<InputPort<T>>()
+            .map_or(&[], |port| port.spanned())
+    }
+
     /// Wall time (`CLOCK_MONOTONIC`, ns) at which this node took the input's current sample
     /// from shared memory (0 before the first), for latency tracing.
     pub fn input_received_wall_ns<T: WireSample + ZeroCopySend>(

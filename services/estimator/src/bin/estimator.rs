@@ -13,7 +13,7 @@
 //! ```
 
 use anyhow::Result;
-use estimator::{Filter, NodeParams, StepOutcome};
+use estimator::{Filter, NodeParams, StepOutcome, merge};
 use kennel_runtime::{InputHandle, Lag, Node, OutputHandle, StepContext, Task, TaskError};
 use shared_types::{Estimate, SensorSample, topics};
 
@@ -25,9 +25,6 @@ struct EstimatorTask {
     estimate: OutputHandle<Estimate>,
     /// Sim time of the previous sample's step, ns (None before the first).
     last_ns: Option<u64>,
-    /// The last sample the filter took (its seq and publish time): a realtime step can meet
-    /// the same newest sample again, and its measurements must not be used twice.
-    last_sample: Option<(u64, u64)>,
     /// Step length before the first pair of steps exists, s.
     nominal_dt: f64,
 }
@@ -40,10 +37,11 @@ impl Task for EstimatorTask {
             Some(last) => now.saturating_sub(last) as f64 * 1e-9,
             None => self.nominal_dt,
         };
-        if let Some(sample) = ctx.input(&self.sensor).copied()
-            && self.last_sample != Some((sample.header.seq, sample.header.publish_wall_ns))
-        {
-            self.last_sample = Some((sample.header.seq, sample.header.publish_wall_ns));
+        // Every reading that arrived since the last step: at a lower rate than the plant's the
+        // filter propagates with their mean and keeps a fix that fell between its steps. A
+        // realtime step that ran before the next reading has none, and leaves the filter
+        // alone (its measurements must not be used twice).
+        if let Some(sample) = merge(ctx.inputs_this_step(&self.sensor)) {
             let refused = self.filter.stats().level_ground_refused;
             if let StepOutcome::Resumed = self.filter.step(&sample, dt) {
                 let gap_ns = self.filter.stats().resumed_after_ns.unwrap_or(0);
@@ -84,14 +82,13 @@ fn run() -> Result<()> {
     let params: NodeParams = node.params()?;
     let filter = params.build()?;
     let rate = node.config().rate_hz;
-    let sensor = node.input(topics::SENSOR, Lag::SameTick)?;
+    let sensor = node.input_every_sample(topics::SENSOR, Lag::SameTick)?;
     let estimate = node.output(topics::ESTIMATE)?;
     node.run(EstimatorTask {
         filter,
         sensor,
         estimate,
         last_ns: None,
-        last_sample: None,
         nominal_dt: if rate > 0.0 { 1.0 / rate } else { 1e-3 },
     })?;
     Ok(())

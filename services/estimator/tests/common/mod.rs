@@ -116,11 +116,28 @@ pub fn run_from(
     filter: &mut Filter,
     start: f64,
     seconds: f64,
+    tamper: impl FnMut(f64, &mut SensorSample),
+    each: impl FnMut(f64, StepOutcome, &Filter, &Plant),
+) {
+    run_every(plant, filter, start, seconds, 1, tamper, each);
+}
+
+/// As [`run_from`], but the filter steps on every `stride`-th sample, `stride` ticks apart,
+/// with the readings since its last step merged (`estimator::merge`), as an estimator node at
+/// 1 / `stride` of the plant's rate does. Each sample's header counts the plant's ticks, as
+/// the plant node's publisher does.
+pub fn run_every(
+    plant: &mut Plant,
+    filter: &mut Filter,
+    start: f64,
+    seconds: f64,
+    stride: usize,
     mut tamper: impl FnMut(f64, &mut SensorSample),
     mut each: impl FnMut(f64, StepOutcome, &Filter, &Plant),
 ) {
     let steps = (seconds / DT).round() as usize;
     let skip = (start / DT).round() as usize;
+    let mut since_step = Vec::with_capacity(stride);
     for k in 0..=steps {
         if k > 0 {
             let t = plant.time();
@@ -131,8 +148,16 @@ pub fn run_from(
             continue;
         }
         let mut s = sensor_sample(&out);
+        s.header.seq = k as u64;
+        s.header.sim_time_ns = (k as u64) * 1_000_000;
         tamper(plant.time(), &mut s);
-        let o = filter.step(&s, DT);
+        since_step.push(s);
+        if !(k - skip).is_multiple_of(stride) {
+            continue;
+        }
+        let merged = estimator::merge(&since_step).expect("a reading");
+        since_step.clear();
+        let o = filter.step(&merged, DT * stride as f64);
         each(plant.time(), o, filter, plant);
     }
 }
