@@ -160,10 +160,10 @@ fn walking_up_the_slope_with_sawbc_the_estimate_tracks_the_truth() {
 
 /// An estimator at a tenth of the plant's rate propagates with the mean of the ten IMU
 /// readings of each step and takes the fixes that fell between its steps
-/// (`estimator::merge`). Measured on the shipped rugged course (sawbc, seed 1, 2-10 s): RMSE
-/// X 0.0030, Y 0.0042, Z 0.0020 m, roll 0.0006, pitch 0.0016, yaw 0.0048 rad (at 1 kHz:
-/// 0.0017, 0.0031, 0.0030, 0.0008, 0.0052, 0.0032); the newest reading alone gave Y 0.0064,
-/// Z 0.0122 m and roll 0.0022 rad.
+/// (`estimator::merge`, `Filter::step_merged`). Measured on the shipped rugged course (sawbc,
+/// seed 1, 2-10 s): RMSE X 0.0025, Y 0.0042, Z 0.0027 m, roll 0.0006, pitch 0.0023, yaw 0.0049
+/// rad (at 1 kHz: 0.0017, 0.0031, 0.0030, 0.0008, 0.0052, 0.0032); the newest reading alone
+/// gave Y 0.0064, Z 0.0122 m and roll 0.0022 rad.
 #[test]
 fn an_estimator_at_a_tenth_of_the_plants_rate_uses_every_reading() {
     let graph = kennel_tests::workspace_root().join("graphs/sawbc-rugged.toml");

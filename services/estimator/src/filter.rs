@@ -123,6 +123,14 @@ impl Filter {
     /// Processes one sensor sample taken `dt` seconds after the previous one. Never
     /// allocates.
     pub fn step(&mut self, s: &SensorSample, dt: f64) -> StepOutcome {
+        self.step_merged(s, dt, 1)
+    }
+
+    /// As [`Filter::step`], with `s` the merge of the last `readings` readings of the plant
+    /// (`readings::merge`: an estimator slower than the plant). Its rates and joint
+    /// velocities are their means, which stand for the middle of the step, not its end: the
+    /// leg updates compare them with the velocity the state had there. Never allocates.
+    pub fn step_merged(&mut self, s: &SensorSample, dt: f64, readings: usize) -> StepOutcome {
         let dt = if dt.is_finite() { dt.max(0.0) } else { 0.0 };
         if !sample_is_finite(s) {
             self.stats.rejected_samples += 1;
@@ -160,7 +168,16 @@ impl Filter {
                 &self.cfg.imu,
             );
         }
-        self.leg_updates(s, &qd, &w_m, dt);
+        // How much the velocity changed from the readings' centre, (readings - 1) / 2 readings
+        // before the newest, to the step's end (0 for one reading).
+        let lead = if readings > 1 && dt > 0.0 {
+            let before = (readings - 1) as f64 / 2.0 * dt / readings as f64;
+            let r = self.x.orientation.to_rotation_matrix();
+            (r * (f_m - self.x.accel_bias) + self.gravity) * before
+        } else {
+            Vector3::zeros()
+        };
+        self.leg_updates(s, &qd, &w_m, dt, &lead);
         if self.level.is_some() {
             self.level_update(s, &f_m, dt);
         }
@@ -171,7 +188,16 @@ impl Filter {
         StepOutcome::Updated
     }
 
-    fn leg_updates(&mut self, s: &SensorSample, qd: &Vec12, w_m: &Vector3<f64>, dt: f64) {
+    /// One velocity update per trusted stance foot; `lead` is the velocity change since the
+    /// instant the sample's rates stand for (`step_merged`).
+    fn leg_updates(
+        &mut self,
+        s: &SensorSample,
+        qd: &Vec12,
+        w_m: &Vector3<f64>,
+        dt: f64,
+        lead: &Vector3<f64>,
+    ) {
         let nd = self.cfg.imu.gyro_noise_density;
         // Per-sample gyro variance; a zero dt (repeated sample) is treated as a 1 ms sample.
         let gyro_var = nd * nd / dt.max(1e-3);
@@ -196,7 +222,12 @@ impl Filter {
                 continue;
             }
             let (p, j) = &self.legs[i];
-            let m = leg_measurement(p, j, &self.x, qd, w_m, leg, &self.cfg.leg, gyro_var, weight);
+            // The state as it was at that instant (itself where `lead` is 0).
+            let then = NominalState {
+                velocity: self.x.velocity - lead,
+                ..self.x
+            };
+            let m = leg_measurement(p, j, &then, qd, w_m, leg, &self.cfg.leg, gyro_var, weight);
             let gate = Gate {
                 chi2: if forced { f64::INFINITY } else { chi2 },
                 noise: &m.gate_noise,

@@ -121,21 +121,22 @@ fn nees_is_within_chi_square_bounds() {
     assert!((lo_f..=hi_f).contains(&mean_full), "full NEES {mean_full}");
 }
 
-/// An estimator node at half the plant's rate merges the two readings of each step
-/// (`estimator::merge`): the mean IMU reading and joint velocity stand for the step, and the
-/// filter stays consistent. Taking only the newest of the two put the full NEES at 49.9 and
-/// the velocity and gyro-bias blocks at 18 and 12 (against 3): one reading's noise and
-/// vibration held over two readings' time, and one joint-velocity difference carrying the
-/// whole noise the leg update's 1 kHz setting assumes is mostly cancelled between readings.
+/// An estimator node at a tenth of the plant's rate merges the ten readings of each step
+/// (`estimator::merge`, `Filter::step_merged`), and the filter stays consistent: full NEES
+/// 12.9 (14.8 at the plant's rate). Taking the newest reading alone put it at 166: one
+/// reading's noise held over ten readings' time, and one joint-velocity difference carrying
+/// all its noise where the leg update's setting counts on consecutive differences cancelling.
+/// The merge alone left 32.9: its means stand for the middle of the step, 4.5 ms before its
+/// end, where the sway's acceleration had moved the velocity by more than its uncertainty.
 #[test]
-fn nees_is_within_chi_square_bounds_at_half_the_imu_rate() {
+fn nees_is_within_chi_square_bounds_at_a_tenth_of_the_imu_rate() {
     let seeds = [1, 2, 3, 4, 5, 6, 7, 8];
-    let (mean_p, mean_full) = mean_nees_every(&seeds, 2);
+    let (mean_p, mean_full) = mean_nees_every(&seeds, 10);
     let n = seeds.len() as f64;
     let (lo_p, hi_p) = chi2_mean_bounds(3.0, n);
     let (lo_f, hi_f) = chi2_mean_bounds(15.0, n);
     println!(
-        "every 2nd sample: mean position NEES {mean_p:.3} in [{lo_p:.2}, {hi_p:.2}], full {mean_full:.3} in [{lo_f:.2}, {hi_f:.2}]"
+        "every 10th sample: mean position NEES {mean_p:.3} in [{lo_p:.2}, {hi_p:.2}], full {mean_full:.3} in [{lo_f:.2}, {hi_f:.2}]"
     );
     assert!((lo_p..=hi_p).contains(&mean_p), "position NEES {mean_p}");
     assert!((lo_f..=hi_f).contains(&mean_full), "full NEES {mean_full}");

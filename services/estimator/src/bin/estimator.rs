@@ -41,9 +41,10 @@ impl Task for EstimatorTask {
         // filter propagates with their mean and keeps a fix that fell between its steps. A
         // realtime step that ran before the next reading has none, and leaves the filter
         // alone (its measurements must not be used twice).
-        if let Some(sample) = merge(ctx.inputs_this_step(&self.sensor)) {
+        let readings = ctx.inputs_this_step(&self.sensor);
+        if let Some(sample) = merge(readings) {
             let refused = self.filter.stats().level_ground_refused;
-            if let StepOutcome::Resumed = self.filter.step(&sample, dt) {
+            if let StepOutcome::Resumed = self.filter.step_merged(&sample, dt, readings.len()) {
                 let gap_ns = self.filter.stats().resumed_after_ns.unwrap_or(0);
                 eprintln!(
                     "estimator: resumed from the estimate of {:.3} s before this sample \

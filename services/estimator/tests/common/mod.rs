@@ -123,8 +123,8 @@ pub fn run_from(
 }
 
 /// As [`run_from`], but the filter steps on every `stride`-th sample, `stride` ticks apart,
-/// with the readings since its last step merged (`estimator::merge`), as an estimator node at
-/// 1 / `stride` of the plant's rate does. Each sample's header counts the plant's ticks, as
+/// with the readings since its last step merged (`estimator::merge`, `Filter::step_merged`),
+/// as an estimator node at 1 / `stride` of the plant's rate does. Each sample's header counts the plant's ticks, as
 /// the plant node's publisher does.
 pub fn run_every(
     plant: &mut Plant,
@@ -156,8 +156,8 @@ pub fn run_every(
             continue;
         }
         let merged = estimator::merge(&since_step).expect("a reading");
+        let o = filter.step_merged(&merged, DT * stride as f64, since_step.len());
         since_step.clear();
-        let o = filter.step(&merged, DT * stride as f64);
         each(plant.time(), o, filter, plant);
     }
 }
