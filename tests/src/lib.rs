@@ -287,6 +287,11 @@ pub fn node_pid(run_id: &str, node: &str) -> Option<u32> {
     })
 }
 
+/// The terrain evaluator as a graph node, at the controllers' 500 Hz: the piece of graph text
+/// every test with a terrain-reading controller adds.
+pub const TERRAIN_NODE: &str =
+    "[[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n";
+
 /// A lockstep graph of the whole stack on `robot` (the plant, the estimator and the controller
 /// all model it): the plant at 1 kHz (more of its `[node.params]` given as TOML lines), the
 /// estimator at 1 kHz, the controller at 500 Hz with `variant`, then `extra` (more controller

@@ -4,7 +4,8 @@
 
 use kennel_recorder::playback::Playback;
 use kennel_tests::{
-    Scratch, binary, exclusive_cpu, kennel, spawn_recorded, stack_graph, text, workspace_root,
+    Scratch, TERRAIN_NODE, binary, exclusive_cpu, kennel, spawn_recorded, stack_graph, text,
+    workspace_root,
 };
 use shared_types::{ControllerDiagnostics, topics};
 use std::process::{Command, Stdio};
@@ -42,8 +43,7 @@ fn a_running_controller_takes_a_new_gait_and_velocity_and_keeps_them_across_a_sw
         "",
         "vmc",
         // The terrain evaluator, for the terrain-vmc swapped in below.
-        "[node.params.vmc]\nvelocity = [0.4, 0.0]\n\
-         [[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n",
+        &format!("[node.params.vmc]\nvelocity = [0.4, 0.0]\n{TERRAIN_NODE}"),
     )
     .replace("clock = \"lockstep\"", "clock = \"realtime\"");
     let path = scratch.write("g.toml", &graph);

@@ -2,7 +2,8 @@
 //! Table 1 for the run, and the errors stay within bounds we can defend.
 
 use kennel_tests::{
-    Scratch, exclusive_cpu, kennel, mcap_python, read_mcap, run_recorded, stack_graph, text,
+    Scratch, TERRAIN_NODE, exclusive_cpu, kennel, mcap_python, read_mcap, run_recorded,
+    stack_graph, text,
 };
 use std::path::Path;
 use std::process::Command;
@@ -118,11 +119,7 @@ kind = "estimator"
 rate_hz = 1000.0
 [node.params]
 robot = "paper-b"
-[[node]]
-name = "terrain"
-kind = "terrain"
-rate_hz = 500.0
-[[node]]
+{TERRAIN_NODE}[[node]]
 name = "controller"
 kind = "controller"
 rate_hz = 500.0

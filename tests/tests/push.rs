@@ -2,7 +2,7 @@
 //! sawbc, hp and sp each catch it and keep walking (judged from the recorded ground truth).
 
 use kennel_recorder::playback::Playback;
-use kennel_tests::{Scratch, run_recorded, stack_graph};
+use kennel_tests::{Scratch, TERRAIN_NODE, run_recorded, stack_graph};
 use shared_types::{GroundTruth, topics};
 
 const PUSH_AT: f64 = 10.0;
@@ -27,8 +27,7 @@ fn pushed(variant: &str) -> Vec<GroundTruth> {
             "paper-b",
             &plant,
             variant,
-            "[node.params.sawbc]\nvelocity = [0.45, 0.0]\n\
-             [[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n",
+            &format!("[node.params.sawbc]\nvelocity = [0.45, 0.0]\n{TERRAIN_NODE}"),
         ),
     );
     let recording = scratch.0.join("run.mcap");

@@ -3,7 +3,9 @@
 //! predecessor's last estimate, so the robot walks on.
 
 use kennel_recorder::playback::Playback;
-use kennel_tests::{Scratch, exclusive_cpu, node_pid, read_summary, run_of, spawn_kennel, text};
+use kennel_tests::{
+    Scratch, TERRAIN_NODE, exclusive_cpu, node_pid, read_summary, run_of, spawn_kennel, text,
+};
 use shared_types::{Estimate, GroundTruth, topics};
 use std::time::{Duration, Instant};
 
@@ -111,7 +113,7 @@ fn each_node_kind_killed_in_turn_is_restarted_and_a_killed_plant_ends_the_run() 
             "clock = \"realtime\"\nduration_s = 5.0\n\
              [[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 1000.0\n\
              [[node]]\nname = \"estimator\"\nkind = \"estimator\"\nrate_hz = 1000.0\n{restart}\n\
-             [[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n{restart}\n\
+             {TERRAIN_NODE}{restart}\n\
              [[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 500.0\n{restart}\n\
              [node.params]\nvariant = \"terrain-vmc\"\n"
         ),
@@ -335,7 +337,7 @@ fn killed_controller_walks_on(
              [node.params]\nrobot = \"{robot}\"\n\
              [[node]]\nname = \"estimator\"\nkind = \"estimator\"\nrate_hz = 1000.0\n\
              [node.params]\nrobot = \"{robot}\"\n\
-             [[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n\
+             {TERRAIN_NODE}\
              [[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 500.0\n\
              restart = {{ limit = 2, backoff_s = 0.05 }}\n\
              [node.params]\nvariant = \"{variant}\"\nrobot = \"{robot}\"\n"

@@ -9,8 +9,8 @@
 //! torque steps at the switch-overs no larger than the gait's own.
 
 use kennel_tests::{
-    Scratch, example, exclusive_cpu, kennel, mcap_python, read_summary, spawn_kennel, text,
-    workspace_root,
+    Scratch, TERRAIN_NODE, example, exclusive_cpu, kennel, mcap_python, read_summary, spawn_kennel,
+    text, workspace_root,
 };
 use std::process::Command;
 use std::time::Duration;
@@ -28,11 +28,7 @@ rate_hz = 1000.0
 name = "estimator"
 kind = "estimator"
 rate_hz = 1000.0
-[[node]]
-name = "terrain"
-kind = "terrain"
-rate_hz = 500.0
-[[node]]
+{TERRAIN_NODE}[[node]]
 name = "controller"
 kind = "controller"
 rate_hz = 500.0
@@ -216,10 +212,7 @@ fn kennel_swap_acts_on_a_running_graph_and_a_bad_request_leaves_it_running() {
         .split("[[node]]\nname = \"monitor\"")
         .next()
         .expect("the graph");
-    let without_terrain = graph.replace(
-        "[[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n",
-        "",
-    );
+    let without_terrain = graph.replace(TERRAIN_NODE, "");
     assert!(
         !without_terrain.contains("kind = \"terrain\"") && !without_terrain.contains("command")
     );

@@ -3,7 +3,8 @@
 
 use kennel_recorder::playback::Playback;
 use kennel_tests::{
-    Scratch, exclusive_cpu, kennel, read_mcap, run_recorded, spawn_recorded, stack_graph, text,
+    Scratch, TERRAIN_NODE, exclusive_cpu, kennel, read_mcap, run_recorded, spawn_recorded,
+    stack_graph, text,
 };
 use shared_types::{ControllerDiagnostics, TerrainAssessment, topics};
 use std::time::Duration;
@@ -19,7 +20,7 @@ fn the_terrain_evaluator_runs_in_the_stack_and_its_assessments_are_recorded() {
             "a1",
             "[node.params.terrain]\nscenario = \"paper-a-regions\"",
             "vmc",
-            "[[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n",
+            TERRAIN_NODE,
         ),
     );
     let recording = scratch.0.join("run.mcap");
@@ -68,14 +69,7 @@ fn flat_ground_scores_alike_at_the_start_of_a_walk_and_later() {
     let scratch = Scratch::new("terrain-flat");
     let graph = scratch.write(
         "g.toml",
-        &stack_graph(
-            24.0,
-            2,
-            "a1",
-            "",
-            "vmc",
-            "[[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n",
-        ),
+        &stack_graph(24.0, 2, "a1", "", "vmc", TERRAIN_NODE),
     );
     let recording = scratch.0.join("run.mcap");
     run_recorded(&graph, &recording);
@@ -105,8 +99,7 @@ fn a_commanded_speed_up_on_flat_ground_is_not_scored_as_terrain() {
         "a1",
         "",
         "vmc",
-        "[node.params.vmc]\nvelocity = [0.25, 0.0]\n\
-         [[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n",
+        &format!("[node.params.vmc]\nvelocity = [0.25, 0.0]\n{TERRAIN_NODE}"),
     )
     .replace("clock = \"lockstep\"", "clock = \"realtime\"");
     let path = scratch.write("g.toml", &graph);

@@ -3,7 +3,7 @@
 //! least 10 m without falling: trunk above 60 % of its standing height, roll and pitch within
 //! 0.6 rad at all times (judged from the ground truth by examples/truth_monitor.rs).
 
-use kennel_tests::{Scratch, example, kennel, plant_walk_line, stack_graph, text};
+use kennel_tests::{Scratch, TERRAIN_NODE, example, kennel, plant_walk_line, stack_graph, text};
 
 /// Trunk height above the terrain of the A1 standing in its stand pose (feet just touching).
 const STANDING_HEIGHT: f64 = 0.28;
@@ -30,7 +30,7 @@ fn trot(
             &format!("[node.params.terrain]\nscenario = \"{scenario}\""),
             variant,
             &format!(
-                "{controller_params}\n[[node]]\nname = \"terrain\"\nkind = \"terrain\"\nrate_hz = 500.0\n\
+                "{controller_params}\n{TERRAIN_NODE}\
                  [[node]]\nname = \"monitor\"\ncommand = [\"{}\"]\nrate_hz = 100.0\n",
                 example("truth_monitor").display()
             ),
