@@ -269,3 +269,82 @@ fn kennel_swap_acts_on_a_running_graph_and_a_bad_request_leaves_it_running() {
     // process started with it and died of its params.
     assert!(!log.contains("invalid parameters"), "{log}");
 }
+
+/// After the shadow the new controller walks its own gait: ten ticks after the old one's
+/// diagnostics stop it leaves the old gait period for its own (docs/architecture.md, Live
+/// controller swap, step 5). Activate, which switches every input selected by controller
+/// instance to the new one, used to switch the new controller's own hand-over input too: it
+/// then took over from itself every tick and kept the old period for good.
+#[test]
+fn after_a_swap_the_new_controller_walks_its_own_gait_period() {
+    let _cpu = exclusive_cpu();
+    let scratch = Scratch::new("swap-period");
+    let graph = r#"clock = "realtime"
+duration_s = 4.0
+seed = 2
+[[node]]
+name = "plant"
+kind = "sim_plant"
+rate_hz = 1000.0
+[[node]]
+name = "estimator"
+kind = "estimator"
+rate_hz = 1000.0
+[[node]]
+name = "controller"
+kind = "controller"
+rate_hz = 500.0
+[node.params]
+variant = "vmc"
+[node.params.vmc]
+velocity = [0.3, 0.0]
+gait_period = 0.45
+[node.params.zmp]
+velocity = [0.3, 0.0]
+gait_period = 0.4
+[[swap]]
+node = "controller"
+to = "zmp"
+at_s = 1.5
+"#;
+    let path = scratch.write("g.toml", graph);
+    let recording = scratch.0.join("run.mcap");
+    let out = kennel(&[
+        "run",
+        path.to_str().expect("utf-8"),
+        "--record",
+        recording.to_str().expect("utf-8"),
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+    // The new controller's (instance 2) step period from 1 s after the swap's start: the
+    // shadow (0.3 s) and the old process's stop are over by then.
+    let script = r#"
+import json, sys
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+periods = []
+with open(sys.argv[1], "rb") as f:
+    reader = make_reader(f, decoder_factories=[DecoderFactory()])
+    for _, _, msg, m in reader.iter_decoded_messages(topics=["/kennel/controller_diagnostics"]):
+        if m.controller_instance == 2 and msg.log_time >= 2_500_000_000:
+            periods.append(m.step_period)
+print(json.dumps({"n": len(periods), "min": min(periods), "max": max(periods)}))
+"#;
+    let report = Command::new(mcap_python())
+        .arg("-c")
+        .arg(script)
+        .arg(&recording)
+        .output()
+        .expect("python runs");
+    assert!(report.status.success(), "{}", text(&report));
+    let report: serde_json::Value = serde_json::from_slice(&report.stdout).expect("JSON");
+    eprintln!("new controller's step period from 2.5 s: {report}");
+    assert!(report["n"].as_u64().expect("n") > 500, "{report}");
+    for key in ["min", "max"] {
+        let period = report[key].as_f64().expect("period");
+        assert!(
+            (period - 0.4).abs() < 1e-9,
+            "{key} step period {period}: {report}"
+        );
+    }
+}

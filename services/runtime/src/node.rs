@@ -104,9 +104,33 @@ impl Node {
         instance_of: fn(&T) -> u64,
         instance: u64,
     ) -> Result<InputHandle<T>, RuntimeError> {
+        self.selected_input(topic, lag, instance_of, instance, true)
+    }
+
+    /// As [`Node::input_of_instance`], but for good: Activate does not switch it. For a new
+    /// controller that follows the one it takes over from, which Activate must not turn into
+    /// a follower of itself.
+    pub fn input_of_one_instance<T: WireSample + ZeroCopySend>(
+        &mut self,
+        topic: topics::Topic<T>,
+        lag: Lag,
+        instance_of: fn(&T) -> u64,
+        instance: u64,
+    ) -> Result<InputHandle<T>, RuntimeError> {
+        self.selected_input(topic, lag, instance_of, instance, false)
+    }
+
+    fn selected_input<T: WireSample + ZeroCopySend>(
+        &mut self,
+        topic: topics::Topic<T>,
+        lag: Lag,
+        instance_of: fn(&T) -> u64,
+        instance: u64,
+        follows_activation: bool,
+    ) -> Result<InputHandle<T>, RuntimeError> {
         let service = TopicService::open(&self.iceoryx, topic, self.config.clock)?;
         let mut port = InputPort::open(&service, lag)?;
-        port.select(instance_of, instance);
+        port.select(instance_of, instance, follows_activation);
         self.inputs.push(Box::new(port));
         Ok(InputHandle::new(self.inputs.len() - 1))
     }

@@ -84,6 +84,9 @@ const SPANNED_CAPACITY: usize = crate::ipc::SUBSCRIBER_BUFFER + 1;
 pub(crate) struct Selection<T> {
     pub(crate) instance_of: fn(&T) -> u64,
     pub(crate) instance: Cell<u64>,
+    /// Whether Activate switches it to the newly active instance (the plant's commands), or
+    /// it keeps its instance (a new controller following the one it takes over from).
+    pub(crate) follows_activation: bool,
 }
 
 impl<T: WireSample + ZeroCopySend> InputPort<T> {
@@ -124,10 +127,16 @@ impl<T: WireSample + ZeroCopySend> InputPort<T> {
     }
 
     /// Takes only samples of controller instance `instance` (see [`Selection`]).
-    pub(crate) fn select(&mut self, instance_of: fn(&T) -> u64, instance: u64) {
+    pub(crate) fn select(
+        &mut self,
+        instance_of: fn(&T) -> u64,
+        instance: u64,
+        follows_activation: bool,
+    ) {
         self.selection = Some(Selection {
             instance_of,
             instance: Cell::new(instance),
+            follows_activation,
         });
     }
 
@@ -177,7 +186,8 @@ pub(crate) trait ErasedInput {
     fn origin(&self) -> Option<(u64, u64)>;
     /// Connects to every publisher that exists now.
     fn connect(&self) -> Result<(), RuntimeError>;
-    /// Switches a selected input to controller instance `instance` (no-op otherwise).
+    /// Switches an input that follows activation to controller instance `instance` (no-op
+    /// otherwise).
     fn activate(&self, instance: u64);
 }
 
@@ -243,7 +253,9 @@ impl<T: WireSample + ZeroCopySend> ErasedInput for InputPort<T> {
     }
 
     fn activate(&self, instance: u64) {
-        if let Some(sel) = &self.selection {
+        if let Some(sel) = &self.selection
+            && sel.follows_activation
+        {
             sel.instance.set(instance);
         }
     }

@@ -224,8 +224,10 @@ fn run_whole_body<C: WholeBody>(mut node: Node, controller: C, setup: Setup) -> 
     } else {
         None
     };
+    // The old controller's diagnostics, also after Activate has made this one the active
+    // instance: until they stop coming, the robot may still walk on its forces.
     let takeover = match takeover_from {
-        Some(from) => Some(node.input_of_instance(
+        Some(from) => Some(node.input_of_one_instance(
             topics::CONTROLLER_DIAGNOSTICS,
             Lag::Newest,
             |d: &ControllerDiagnostics| d.controller_instance,
