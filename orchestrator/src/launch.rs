@@ -1,5 +1,6 @@
 //! Starting node processes: each gets its config file, its own process group (so Ctrl-C
-//! reaches only the orchestrator, which stops the nodes in order), and forwarded output.
+//! reaches only the orchestrator, which stops the nodes in order), forwarded output, and
+//! SIGTERM from the kernel should the orchestrator die without stopping it.
 
 use crate::graph::{ResolvedGraph, ResolvedNode};
 use anyhow::{Context, Result};
@@ -78,21 +79,40 @@ pub fn spawn(
         .with_context(|| format!("serializing the config of node '{}'", node.spec.name))?;
     std::fs::write(&config_path, text)
         .with_context(|| format!("writing {}", config_path.display()))?;
-    let mut child = Command::new(&node.program)
+    let mut command = Command::new(&node.program);
+    command
         .args(&node.args)
         .env(CONFIG_ENV, &config_path)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
-        .process_group(0)
-        .spawn()
-        .with_context(|| {
-            format!(
-                "node '{}': starting {}",
-                node.spec.name,
-                node.program.display()
-            )
-        })?;
+        .process_group(0);
+    let orchestrator = std::process::id();
+    // SAFETY: between fork and exec the closure calls only prctl and getppid, which are
+    // async-signal-safe, and allocates nothing.
+    unsafe {
+        command.pre_exec(move || {
+            // Killed (SIGKILL, the OOM killer) or its terminal gone, the orchestrator cannot stop
+            // its nodes: the kernel sends each SIGTERM instead, which ends it as a stop does (a
+            // recorder finalizes its file). The signal follows the thread that spawned the node:
+            // the supervisor's, which outlives its nodes.
+            if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            // The orchestrator died before the prctl: the signal will never come.
+            if libc::getppid() as u32 != orchestrator {
+                return Err(std::io::Error::other("the orchestrator is gone"));
+            }
+            Ok(())
+        });
+    }
+    let mut child = command.spawn().with_context(|| {
+        format!(
+            "node '{}': starting {}",
+            node.spec.name,
+            node.program.display()
+        )
+    })?;
     let tail = Arc::new(Mutex::new(VecDeque::new()));
     if let Some(out) = child.stdout.take() {
         forward(out, node.spec.name.clone(), Arc::clone(&tail));

@@ -4,7 +4,8 @@
 
 use kennel_recorder::playback::Playback;
 use kennel_tests::{
-    Scratch, TERRAIN_NODE, exclusive_cpu, node_pid, read_summary, run_of, spawn_kennel, text,
+    Scratch, TERRAIN_NODE, exclusive_cpu, node_pid, pid_alive, read_mcap, read_summary, run_of,
+    spawn_kennel, text,
 };
 use shared_types::{Estimate, GroundTruth, topics};
 use std::time::{Duration, Instant};
@@ -362,4 +363,49 @@ fn killed_controller_walks_on(
     );
     let playback = Playback::read(recording.to_str().expect("utf-8")).expect("recording");
     assert_walked_on(&playback, min_height, min_walked);
+}
+
+/// kennel killed outright (SIGKILL, the OOM killer) cannot stop its nodes: the kernel sends
+/// each SIGTERM, so none outlives it, and the recorder still finalizes its file. Before, the
+/// nodes of an unbounded realtime run went on for good, the recording without its summary.
+#[test]
+fn the_nodes_end_when_kennel_is_killed_and_the_recording_is_finalized() {
+    let scratch = Scratch::new("supervision-orphans");
+    let graph = scratch.write(
+        "g.toml",
+        "clock = \"realtime\"\nduration_s = 0.0\n\
+         [[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 500.0\n\
+         [[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 250.0\n\
+         [node.params]\nvariant = \"stand\"\n",
+    );
+    let recording = scratch.0.join("run.mcap");
+    let mut child = spawn_kennel(&[
+        "run",
+        graph.to_str().expect("utf-8"),
+        "--record",
+        recording.to_str().expect("utf-8"),
+    ]);
+    let pids: Vec<u32> = ["plant", "controller", "recorder"]
+        .iter()
+        .map(|node| wait_node_pid(child.id(), node, None))
+        .collect();
+    std::thread::sleep(Duration::from_millis(1000));
+    // SAFETY: SIGKILL to the kennel process this test started.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGKILL) }, 0);
+    let _ = child.wait();
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while pids.iter().any(|&pid| pid_alive(pid)) {
+        assert!(
+            Instant::now() < deadline,
+            "nodes outlived kennel by 10 s: {:?}",
+            pids.iter().filter(|&&p| pid_alive(p)).collect::<Vec<_>>()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // The seeking reader needs the summary section the recorder writes as it finishes.
+    let decoded = read_mcap(&recording, false);
+    let truth = &decoded["channels"]["/kennel/ground_truth"]["count"];
+    eprintln!("ground-truth samples recorded: {truth}");
+    assert!(truth.as_u64().expect("a count") > 100, "{decoded}");
+    assert_eq!(decoded["errors"], serde_json::json!([]), "{decoded}");
 }

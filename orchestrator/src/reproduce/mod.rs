@@ -375,8 +375,13 @@ fn report(r: &impl Reproduction, plots: Vec<PathBuf>) -> Result<Report> {
 /// nodes are stopped and its recording is finalized.
 pub(crate) fn run_all(experiments: &[experiment::Experiment], out: &Path) -> Result<Vec<PathBuf>> {
     let interrupted = Arc::new(AtomicBool::new(false));
-    signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&interrupted))?;
-    signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&interrupted))?;
+    for signal in [
+        signal_hook::consts::SIGINT,
+        signal_hook::consts::SIGTERM,
+        signal_hook::consts::SIGHUP,
+    ] {
+        signal_hook::flag::register(signal, Arc::clone(&interrupted))?;
+    }
     let bar = ProgressBar::new(experiments.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("{spinner} [{elapsed_precise}] run {pos}/{len}: {msg}")

@@ -98,8 +98,14 @@ impl Supervisor {
             None
         };
         let interrupted = Arc::new(AtomicBool::new(false));
-        signal_hook::flag::register(signal_hook::consts::SIGINT, Arc::clone(&interrupted))?;
-        signal_hook::flag::register(signal_hook::consts::SIGTERM, Arc::clone(&interrupted))?;
+        // SIGHUP: the terminal kennel runs in was closed.
+        for signal in [
+            signal_hook::consts::SIGINT,
+            signal_hook::consts::SIGTERM,
+            signal_hook::consts::SIGHUP,
+        ] {
+            signal_hook::flag::register(signal, Arc::clone(&interrupted))?;
+        }
         let statuses = vec![None; graph.nodes.len()];
         let restarts = vec![0; graph.nodes.len()];
         Ok(Self {
