@@ -351,7 +351,7 @@ fn kennel_check_refuses_an_input_without_a_producer() {
     // the swap (the graph's own variant has all it reads).
     let scratch = Scratch::new("swap-to-terrain-vmc");
     let body = format!(
-        "{}{plant}{estimator}{}[[swap]]\nnode = \"ctl\"\nto = \"terrain-vmc\"\nat_s = 1.0\n",
+        "{}{plant}{estimator}{}[[swap]]\nnode = \"ctl\"\nto = \"terrain-vmc\"\nat_s = 0.05\n",
         HEADER.replace("lockstep", "realtime"),
         controller("vmc")
     );
@@ -360,7 +360,7 @@ fn kennel_check_refuses_an_input_without_a_producer() {
     let message = text(&out);
     assert!(!out.status.success(), "accepted:\n{message}");
     for needle in [
-        "node[2] (name = \"ctl\", variant = \"vmc\"): its swap at 1 s to \"terrain-vmc\"",
+        "node[2] (name = \"ctl\", variant = \"vmc\"): its swap at 0.05 s to \"terrain-vmc\"",
         "'terrain'",
         "kind \"terrain\"",
     ] {

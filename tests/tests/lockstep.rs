@@ -5,6 +5,10 @@
 use kennel_tests::{Scratch, example, kennel, leftover_ipc_files, pid_alive, read_summary, text};
 
 fn graph(duration_s: f64, seed: u64) -> String {
+    graph_with_imu_at(duration_s, seed, 100.0)
+}
+
+fn graph_with_imu_at(duration_s: f64, seed: u64, imu_hz: f64) -> String {
     format!(
         r#"name = "three-nodes"
 clock = "lockstep"
@@ -26,7 +30,7 @@ variant = "stand"
 [[node]]
 name = "imu"
 command = ["{imu}"]
-rate_hz = 100.0
+rate_hz = {imu_hz:.1}
 
 [[node]]
 name = "digest"
@@ -107,4 +111,22 @@ fn same_graph_and_seed_give_bit_identical_samples() {
     assert_eq!(a, b, "same seed must give identical samples");
     // A different seed changes the sensor noise (and so the controller's commands).
     assert_ne!(a[0], c[0], "the seed must reach the sensor noise");
+}
+
+/// A node 20 plant ticks slower than its producer: it takes every sample of each 20-tick step,
+/// and after its last step the plant's last 19 ticks wait in its input buffer. With a 16-sample
+/// buffer the plant blocked at tick 997 waiting for room and the run stalled, and each step
+/// had lost 3 of its 20 readings (834 of 981 counted).
+#[test]
+fn a_node_twenty_ticks_slower_than_the_plant_takes_every_sample() {
+    let scratch = Scratch::new("lockstep-slow");
+    let path = scratch.write("slow.toml", &graph_with_imu_at(1.0, 7, 50.0));
+    let out = kennel(&["run", path.to_str().expect("utf-8")]);
+    let log = text(&out);
+    assert!(out.status.success(), "{log}");
+    // Ticks 0 to 980, its last step's.
+    assert!(
+        log.contains("[imu] mean specific force over 981 samples"),
+        "{log}"
+    );
 }

@@ -28,6 +28,9 @@ pub const KINDS: &[(&str, &str)] = &[
 pub const TERRAIN_KIND: &str = "terrain";
 /// The kind that records the run; it is stopped last so it keeps every sample.
 pub const RECORDER_KIND: &str = "recorder";
+/// Longest time any field may give, s (115 days): far beyond a run, and far below what a
+/// `Duration` or a deadline on the monotonic clock can hold.
+const MAX_SECONDS: f64 = 1e7;
 /// The kind whose node is the run's clock.
 pub const PLANT_KIND: &str = "sim_plant";
 /// The kind that publishes the estimate; restarted, it resumes from its predecessor's last.
@@ -307,9 +310,9 @@ fn validate(
     if graph.nodes.is_empty() {
         return Err(err("the graph has no [[node]]".into()));
     }
-    if !(graph.duration_s >= 0.0 && graph.duration_s.is_finite()) {
+    if !(graph.duration_s >= 0.0 && graph.duration_s <= MAX_SECONDS) {
         return Err(err(format!(
-            "duration_s = {}: must be zero or positive",
+            "duration_s = {}: must be zero or positive, at most {MAX_SECONDS} s",
             graph.duration_s
         )));
     }
@@ -318,8 +321,10 @@ fn validate(
         ("stall_timeout_s", graph.stall_timeout_s),
         ("heartbeat_s", graph.heartbeat_s),
     ] {
-        if !(value > 0.0 && value.is_finite()) {
-            return Err(err(format!("{field} = {value}: must be positive")));
+        if !(value > 0.0 && value <= MAX_SECONDS) {
+            return Err(err(format!(
+                "{field} = {value}: must be positive, at most {MAX_SECONDS} s"
+            )));
         }
     }
     let mut names = HashSet::new();
@@ -364,15 +369,21 @@ fn validate(
                 "{at}: needs clock = \"realtime\": in lockstep a new process cannot join a running tick"
             )));
         }
-        if !(swap.at_s >= 0.0 && swap.at_s.is_finite()) {
+        if !(swap.at_s >= 0.0 && swap.at_s <= MAX_SECONDS) {
             return Err(err(format!(
-                "{at}: field at_s = {}: must be >= 0",
+                "{at}: field at_s = {}: must be >= 0, at most {MAX_SECONDS} s",
                 swap.at_s
             )));
         }
-        if !(swap.shadow_s >= 0.0 && swap.shadow_s.is_finite()) {
+        if graph.duration_s > 0.0 && swap.at_s >= graph.duration_s {
             return Err(err(format!(
-                "{at}: field shadow_s = {}: must be >= 0",
+                "{at}: field at_s = {}: the run ends at duration_s = {} s, before the swap",
+                swap.at_s, graph.duration_s
+            )));
+        }
+        if !(swap.shadow_s >= 0.0 && swap.shadow_s <= MAX_SECONDS) {
+            return Err(err(format!(
+                "{at}: field shadow_s = {}: must be >= 0, at most {MAX_SECONDS} s",
                 swap.shadow_s
             )));
         }
@@ -427,6 +438,7 @@ fn validate(
             graph.duration_s
         )));
     }
+    check_recorder_paths(&graph).map_err(err)?;
     let mut nodes = Vec::new();
     // Built-in nodes' topics, for the producers check below; None: an external command.
     let mut node_topics: Vec<Option<crate::node_check::NodeTopics>> = Vec::new();
@@ -439,6 +451,20 @@ fn validate(
                 node.rate_hz,
                 tick_rate_hz,
                 tick_rate_hz / 2.0
+            )));
+        }
+        // Every input is a producer at the plant's rate or slower, so a step takes at most
+        // `divisor` samples of each.
+        if graph.clock == ClockMode::Lockstep
+            && divisor.round() > kennel_runtime::SUBSCRIBER_BUFFER as f64
+        {
+            return Err(err(format!(
+                "{at}: field rate_hz = {}: in lockstep a node must step at least every {} plant \
+                 ticks (at least {} Hz here): its inputs hold no more unread samples, and the \
+                 run would stall",
+                node.rate_hz,
+                kennel_runtime::SUBSCRIBER_BUFFER,
+                tick_rate_hz / kennel_runtime::SUBSCRIBER_BUFFER as f64
             )));
         }
         let period_s = divisor.round() / tick_rate_hz;
@@ -523,17 +549,47 @@ fn check_restart(policy: &RestartPolicy, node: &GraphNode, clock: ClockMode) -> 
             "the plant cannot be restarted: the robot's physical state would be lost".into(),
         );
     }
+    if node.kind.as_deref() == Some(RECORDER_KIND) {
+        return Err(
+            "a recorder cannot be restarted: it would start its file again and lose what it \
+             had recorded"
+                .into(),
+        );
+    }
     if clock == ClockMode::Lockstep {
         return Err("needs clock = \"realtime\": in lockstep a restarted node cannot rejoin the tick it died in".into());
     }
     if policy.limit == 0 {
         return Err("limit must be at least 1 (omit restart for none)".into());
     }
-    if !(policy.backoff_s >= 0.0 && policy.backoff_s.is_finite()) {
+    if !(policy.backoff_s >= 0.0 && policy.backoff_s <= MAX_SECONDS) {
         return Err(format!(
-            "backoff_s = {}: must be zero or positive",
+            "backoff_s = {}: must be zero or positive, at most {MAX_SECONDS} s",
             policy.backoff_s
         ));
+    }
+    Ok(())
+}
+
+/// Two recorders writing one file would write into each other's records.
+fn check_recorder_paths(graph: &Graph) -> Result<(), String> {
+    let mut seen: Vec<(PathBuf, usize)> = Vec::new();
+    for (i, node) in graph.nodes.iter().enumerate() {
+        if node.kind.as_deref() != Some(RECORDER_KIND) {
+            continue;
+        }
+        let Some(path) = node.params.get("path").and_then(|p| p.as_str()) else {
+            continue; // the recorder's own check names the missing field
+        };
+        let file = std::path::absolute(path).unwrap_or_else(|_| PathBuf::from(path));
+        if let Some((_, first)) = seen.iter().find(|(f, _)| *f == file) {
+            return Err(format!(
+                "node[{i}] (name = \"{}\"): field params.path = \"{path}\": node[{first}] (name = \
+                 \"{}\") records into the same file",
+                node.name, graph.nodes[*first].name
+            ));
+        }
+        seen.push((file, i));
     }
     Ok(())
 }
@@ -572,6 +628,98 @@ mod tests {
 
     fn graph_with(node_lines: &str) -> String {
         format!("clock = \"lockstep\"\nduration_s = 1.0\ntick_rate_hz = 100.0\n{node_lines}")
+    }
+
+    /// A realtime graph of a stand-in plant (`tick_rate_hz`) with `nodes` appended.
+    fn realtime_with(duration_s: f64, nodes: &str) -> String {
+        format!(
+            "clock = \"realtime\"\nduration_s = {duration_s:?}\ntick_rate_hz = 100.0\n\
+             [[node]]\nname = \"a\"\ncommand = [\"/bin/true\"]\nrate_hz = 100.0\n{nodes}"
+        )
+    }
+
+    #[test]
+    fn rejects_a_recorder_that_would_restart_or_share_a_file() {
+        let recorder = |name: &str, path: &str, extra: &str| {
+            format!(
+                "[[node]]\nname = \"{name}\"\nkind = \"recorder\"\nrate_hz = 100.0\n{extra}\
+                 [node.params]\npath = \"{path}\"\n"
+            )
+        };
+        let restarted = realtime_with(
+            2.0,
+            &recorder("rec", "/tmp/x.mcap", "restart = { limit = 1 }\n"),
+        );
+        let e = parse("g.toml", &restarted).unwrap_err().to_string();
+        assert!(
+            e.contains("node[1] (name = \"rec\"): field restart") && e.contains("lose"),
+            "{e}"
+        );
+        // The same file named relative to the working directory and absolutely.
+        let here = std::env::current_dir().expect("cwd").join("x.mcap");
+        let two = realtime_with(
+            2.0,
+            &format!(
+                "{}{}",
+                recorder("one", "x.mcap", ""),
+                recorder("two", &here.display().to_string(), "")
+            ),
+        );
+        let e = parse("g.toml", &two).unwrap_err().to_string();
+        assert!(
+            e.contains("node[2] (name = \"two\"): field params.path")
+                && e.contains("node[1] (name = \"one\") records into the same file"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn rejects_times_a_deadline_cannot_hold_and_a_swap_after_the_end() {
+        let huge = realtime_with(2.0, "").replace(
+            "tick_rate_hz = 100.0",
+            "tick_rate_hz = 100.0\nready_timeout_s = 1e20",
+        );
+        let e = parse("g.toml", &huge).unwrap_err().to_string();
+        assert!(
+            e.contains("ready_timeout_s = 100000000000000000000") && e.contains("at most"),
+            "{e}"
+        );
+        let late = |at_s: f64| {
+            realtime_with(
+                2.0,
+                &format!(
+                    "[[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 100.0\n\
+                     [[swap]]\nnode = \"controller\"\nto = \"zmp\"\nat_s = {at_s:?}\n"
+                ),
+            )
+        };
+        let e = parse("g.toml", &late(2.0)).unwrap_err().to_string();
+        assert!(
+            e.contains("swap[0]") && e.contains("field at_s = 2") && e.contains("before the swap"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn rejects_a_lockstep_node_slower_than_its_inputs_can_wait_for() {
+        let node = |rate: f64| {
+            format!(
+                "clock = \"lockstep\"\nduration_s = 1.0\ntick_rate_hz = 1000.0\n\
+                 [[node]]\nname = \"slow\"\ncommand = [\"/bin/true\"]\nrate_hz = {rate:?}\n"
+            )
+        };
+        let e = parse("g.toml", &node(25.0)).unwrap_err().to_string();
+        assert!(
+            e.contains("g.toml")
+                && e.contains("node[0] (name = \"slow\")")
+                && e.contains("rate_hz = 25")
+                && e.contains("31.25 Hz"),
+            "{e}"
+        );
+        assert!(parse("g.toml", &node(31.25)).is_ok());
+        assert!(parse("g.toml", &node(50.0)).is_ok());
+        let realtime = node(25.0).replace("lockstep", "realtime");
+        assert!(parse("g.toml", &realtime).is_ok());
     }
 
     #[test]

@@ -11,8 +11,11 @@ use shared_types::topics::{self, Topic};
 const MAX_SUBSCRIBERS: usize = 16;
 /// Publishers per topic: two controllers during a swap; every node on the status topic.
 const MAX_PUBLISHERS: usize = 32;
-/// Samples a subscriber can hold: lockstep consumers lag by at most a few ticks.
-pub(crate) const SUBSCRIBER_BUFFER: usize = 16;
+/// Samples a subscriber can hold unread. In lockstep a producer waits for room, so a node must
+/// take its inputs at least every this many of their samples: a slower one filled a buffer
+/// while it waited for another input (or after its last step) and the run stalled. The graph
+/// check refuses such a node.
+pub const SUBSCRIBER_BUFFER: usize = 32;
 /// Nodes that may open one service.
 const MAX_NODES: usize = 40;
 /// Topics whose samples may be dropped even in lockstep.
