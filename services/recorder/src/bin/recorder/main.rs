@@ -148,10 +148,14 @@ fn run() -> Result<()> {
     let outcome: Result<()> = loop {
         let started = monotonic_ns();
         let mut writer_gone = false;
-        let moved = inputs.drain(|sample| {
+        // A failed receive ends the loop, not the process: the recording is finished below.
+        let moved = match inputs.drain(|sample| {
             writer_gone |= !state.handle(sample, &writer);
             Ok(())
-        })?;
+        }) {
+            Ok(moved) => moved,
+            Err(e) => break Err(e),
+        };
         if phase != NodeState::Ready && moved > 0 {
             heartbeat.loop_stats.record(monotonic_ns() - started);
         }
@@ -162,10 +166,12 @@ fn run() -> Result<()> {
             Some(ControlCommand::Stop) => break Ok(()),
             Some(ControlCommand::Connect) if phase == NodeState::Ready => {
                 // Every port of the run exists now: a receive pass connects to them all.
-                inputs.drain(|sample| {
+                if let Err(e) = inputs.drain(|sample| {
                     state.handle(sample, &writer);
                     Ok(())
-                })?;
+                }) {
+                    break Err(e);
+                }
                 heartbeat.publish(
                     NodeState::Connected,
                     &progress(&state, LoopAllocations::default(), phase),
@@ -183,10 +189,12 @@ fn run() -> Result<()> {
         }
         if finishes && phase == NodeState::Running && state.peers.all_others_done() {
             // Everything the others published is queued now; take it before saying so.
-            inputs.drain(|sample| {
+            if let Err(e) = inputs.drain(|sample| {
                 state.handle(sample, &writer);
                 Ok(())
-            })?;
+            }) {
+                break Err(e);
+            }
             phase = NodeState::Finished;
             heartbeat.publish(phase, &progress(&state, allocations_at_start, phase));
         }
@@ -195,10 +203,12 @@ fn run() -> Result<()> {
             // publisher appeared; until then a lockstep publisher drops what exceeds the
             // subscriber's buffer instead of waiting. Every node has its publishers open before
             // it reports, so one more pass now connects them all before any sample flows.
-            inputs.drain(|sample| {
+            if let Err(e) = inputs.drain(|sample| {
                 state.handle(sample, &writer);
                 Ok(())
-            })?;
+            }) {
+                break Err(e);
+            }
             heartbeat.publish(phase, &progress(&state, LoopAllocations::default(), phase));
             announced = true;
         }
@@ -213,11 +223,13 @@ fn run() -> Result<()> {
             break Err(e);
         }
     };
-    // Stopped (or interrupted): whatever is still queued belongs to the run.
-    inputs.drain(|sample| {
+    // Stopped (or interrupted, or failed): whatever is still queued belongs to the run, and the
+    // file is finished whatever ended the loop, so what was recorded stays readable.
+    let last_drain = inputs.drain(|sample| {
         state.handle(sample, &writer);
         Ok(())
-    })?;
+    });
+    let outcome = outcome.and(last_drain.map(|_| ()));
     let final_progress = progress(&state, allocations_at_start, phase);
     let recording = match writer.join() {
         Ok(r) => r,
@@ -226,7 +238,6 @@ fn run() -> Result<()> {
             return Err(e.context(format!("writing {path}")));
         }
     };
-    outcome?;
     let received = recording.received();
     let messages = recording.messages();
     let missed = state.loss.missed();
@@ -235,6 +246,12 @@ fn run() -> Result<()> {
         bail!("finishing {path}: {e}");
     }
     report(&path, messages, &received, &missed, &state.dropped);
+    if let Err(e) = outcome {
+        heartbeat.publish(NodeState::Failed, &final_progress);
+        return Err(e.context(format!(
+            "{path} is finished with what was received until then"
+        )));
+    }
     heartbeat.publish(NodeState::Stopped, &final_progress);
     Ok(())
 }
