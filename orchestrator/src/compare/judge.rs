@@ -90,13 +90,14 @@ pub fn judge(
     })
 }
 
-/// The roll error around the run's first push, from `from_s` on, with its start and length, s
-/// (None: the run has no push): what the judged recovery and the recovery plot both read.
-pub fn recovery_from_push(data: &RunData, from_s: f64) -> Option<(RecoveryTrace, f64, f64)> {
+/// The roll error around the run's first push, with its start and length, s (None: the run
+/// has no push): what the judged recovery and the recovery plot both read. The push's own
+/// window (the rocking before it, the return after it), whatever `--from` cuts off the
+/// other figures: cut there, a push at 12 s judged from 13 s showed a recovery of 0 s.
+pub fn recovery_from_push(data: &RunData) -> Option<(RecoveryTrace, f64, f64)> {
     let (start, end) = recovery::first_push(data)?;
     let rows = data.rows();
-    let judged = rows.iter().filter(|r| r.t >= from_s);
-    Some((RecoveryTrace::of(judged, start), start, end - start))
+    Some((RecoveryTrace::of(rows.iter(), start), start, end - start))
 }
 
 /// A result with every figure 0 and the given push recovery, for the tables' and the speed-ups'

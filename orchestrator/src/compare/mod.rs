@@ -353,7 +353,7 @@ fn run_variants(
     let mut push_s = None;
     for (variant, path) in args.variants.iter().zip(&recordings) {
         let data = RunData::read(path)?;
-        let pushed = recovery_from_push(&data, args.from).map(|(trace, start, length)| {
+        let pushed = recovery_from_push(&data).map(|(trace, start, length)| {
             push_s.get_or_insert(length);
             Recovered::new(variant, trace, start)
         });

@@ -16,6 +16,9 @@ pub struct RecoverySpeedup {
     pub percent: SeedSpread,
     /// Seeds on which both recovered.
     pub seeds: usize,
+    /// Seeds on which the other variant's roll error never left the band (a recovery of 0 s):
+    /// no speed-up over it exists, and they are left out of `percent`, but said.
+    pub other_never_left: usize,
 }
 
 /// Each seed's results in the order of the variants; none without a push or a second variant.
@@ -35,16 +38,25 @@ pub fn recovery_speedups<'a>(
                 .clone()
                 .map(
                     |results| match (recovery(&results[0]), recovery(&results[other])) {
-                        (Some(ours), Some(theirs)) => 100.0 * improvement(theirs, ours),
+                        (Some(ours), Some(theirs)) if theirs > 0.0 => {
+                            100.0 * improvement(theirs, ours)
+                        }
                         _ => f64::NAN,
                     },
                 )
                 .collect();
+            let other_never_left = seeds
+                .clone()
+                .filter(|results| {
+                    recovery(&results[0]).is_some() && recovery(&results[other]) == Some(0.0)
+                })
+                .count();
             RecoverySpeedup {
                 variant: first[0].variant.clone(),
                 over: first[other].variant.clone(),
                 seeds: per_seed.iter().filter(|v| v.is_finite()).count(),
                 percent: spread(&per_seed),
+                other_never_left,
             }
         })
         .collect()
@@ -56,7 +68,12 @@ pub fn line(speedups: &[RecoverySpeedup], of_seeds: usize) -> Option<String> {
     let parts: Vec<String> = speedups
         .iter()
         .map(|s| {
-            let value = if s.seeds == 0 {
+            let value = if s.seeds == 0 && s.other_never_left > 0 {
+                format!(
+                    "– ({} never left the band on {} of {of_seeds} seeds, and no other seed had both recover)",
+                    s.over, s.other_never_left
+                )
+            } else if s.seeds == 0 {
                 "– (no seed on which both recovered)".to_string()
             } else if of_seeds == 1 {
                 format!("{:.1} %", s.percent.mean)
@@ -68,7 +85,15 @@ pub fn line(speedups: &[RecoverySpeedup], of_seeds: usize) -> Option<String> {
                     s.percent.mean, s.percent.ci95, s.seeds
                 )
             };
-            format!("over {} {value}", s.over)
+            let never_left = if s.seeds > 0 && s.other_never_left > 0 {
+                format!(
+                    "; {} never left the band on {} more, left out",
+                    s.over, s.other_never_left
+                )
+            } else {
+                String::new()
+            };
+            format!("over {} {value}{never_left}", s.over)
         })
         .collect();
     let how = if of_seeds == 1 {
@@ -102,6 +127,34 @@ mod tests {
                 settled_roll_error_rad: 0.0,
             }),
         )
+    }
+
+    /// A baseline that never left the band has no speed-up over it: such a seed is left out of
+    /// the mean and said, not dropped as if one had not recovered (its (0 - t) / 0 was -inf).
+    #[test]
+    fn a_baseline_that_never_left_the_band_is_counted_and_said() {
+        let seeds = [
+            vec![result("a", Some(0.5)), result("b", Some(0.0))],
+            vec![result("a", Some(1.0)), result("b", Some(2.0))],
+        ];
+        let s = recovery_speedups(seeds.iter().map(Vec::as_slice));
+        assert_eq!((s[0].seeds, s[0].other_never_left), (1, 1));
+        assert!(
+            (s[0].percent.mean - 50.0).abs() < 1e-12,
+            "{:?}",
+            s[0].percent
+        );
+        let text = line(&s, 2).expect("a line");
+        assert!(
+            text.contains("b never left the band on 1 more, left out"),
+            "{text}"
+        );
+        let only = [vec![result("a", Some(0.5)), result("b", Some(0.0))]];
+        let text = line(&recovery_speedups(only.iter().map(Vec::as_slice)), 1).expect("a line");
+        assert!(
+            text.contains("b never left the band on 1 of 1 seeds"),
+            "{text}"
+        );
     }
 
     #[test]

@@ -258,8 +258,10 @@ pub fn analyse(seed: u64, quick: bool, recordings: &[RunData]) -> Result<PaperB>
         .map(|(i, d)| variant_run(i, d))
         .collect::<Result<_>>()?;
     let speedup = |other: usize, time: fn(&PushRecovery) -> Option<f64>| {
+        // A baseline that never left the band (0 s) has no speed-up over it: NaN, as for a
+        // run that did not recover (the table says which).
         let ours = match (time(&runs[other].push), time(&runs[OURS].push)) {
-            (Some(theirs), Some(ours)) => improvement(theirs, ours),
+            (Some(theirs), Some(ours)) if theirs > 0.0 => improvement(theirs, ours),
             _ => f64::NAN,
         };
         let paper = improvement(PAPER_RECOVERY_S[other], PAPER_RECOVERY_S[OURS]);
@@ -445,7 +447,7 @@ impl Reproduction for PaperB {
             if x.is_finite() {
                 format!("{:.0} %", 100.0 * x)
             } else {
-                "– (one did not recover)".into()
+                "– (one did not recover, or the other never left the band)".into()
             }
         };
         for ((name, [ours, paper]), (_, [first, _])) in
