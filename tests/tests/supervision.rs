@@ -7,7 +7,7 @@ use kennel_tests::{
     Scratch, TERRAIN_NODE, exclusive_cpu, node_pid, pid_alive, read_mcap, read_summary, run_of,
     spawn_kennel, text,
 };
-use shared_types::{Estimate, GroundTruth, topics};
+use shared_types::{Estimate, GroundTruth, TerrainAssessment, topics};
 use std::time::{Duration, Instant};
 
 fn monotonic_ns() -> u64 {
@@ -408,4 +408,87 @@ fn the_nodes_end_when_kennel_is_killed_and_the_recording_is_finalized() {
     eprintln!("ground-truth samples recorded: {truth}");
     assert!(truth.as_u64().expect("a count") > 100, "{decoded}");
     assert_eq!(decoded["errors"], serde_json::json!([]), "{decoded}");
+}
+
+/// After a swap the robot walks on controller instance 2. A node restarted then must follow
+/// it: the restarted controller (it took over from instance 1, which is gone) resumes its own
+/// gait, and the restarted terrain evaluator, whose input starts on instance 1, is told the
+/// active one. Before, the controller waited for instance 1's diagnostics and never published
+/// a command, and the evaluator never assessed again.
+#[test]
+fn after_a_swap_a_restarted_controller_and_terrain_node_follow_the_active_instance() {
+    let _cpu = exclusive_cpu();
+    let scratch = Scratch::new("supervision-after-swap");
+    let recording = scratch.0.join("run.mcap");
+    let graph = scratch.write(
+        "g.toml",
+        &format!(
+            "clock = \"realtime\"\nduration_s = 8.0\n\
+             [[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 1000.0\n\
+             [[node]]\nname = \"estimator\"\nkind = \"estimator\"\nrate_hz = 1000.0\n\
+             {TERRAIN_NODE}restart = {{ limit = 2, backoff_s = 0.05 }}\n\
+             [[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 500.0\n\
+             restart = {{ limit = 2, backoff_s = 0.05 }}\n\
+             [node.params]\nvariant = \"vmc\"\n\
+             [node.params.vmc]\nvelocity = [0.3, 0.0]\n\
+             [[swap]]\nnode = \"controller\"\nto = \"terrain-vmc\"\nat_s = 1.5\n"
+        ),
+    );
+    let child = spawn_kennel(&[
+        "run",
+        graph.to_str().expect("utf-8"),
+        "--record",
+        recording.to_str().expect("utf-8"),
+    ]);
+    let first = wait_node_pid(child.id(), "controller", None);
+    // The swap at 1.5 s and its shadow are over by 3 s.
+    std::thread::sleep(Duration::from_millis(3000));
+    let swapped_in = wait_node_pid(child.id(), "controller", Some(first));
+    // SAFETY: SIGKILL to node processes this test's run started.
+    assert_eq!(unsafe { libc::kill(swapped_in as i32, libc::SIGKILL) }, 0);
+    wait_node_pid(child.id(), "controller", Some(swapped_in));
+    std::thread::sleep(Duration::from_millis(1000));
+    let terrain = wait_node_pid(child.id(), "terrain", None);
+    assert_eq!(unsafe { libc::kill(terrain as i32, libc::SIGKILL) }, 0);
+    wait_node_pid(child.id(), "terrain", Some(terrain));
+    let out = child.wait_with_output().expect("kennel finishes");
+    let log = text(&out);
+    assert!(out.status.success(), "{log}");
+    assert!(log.contains("(instance 2)"), "no swap in\n{log}");
+    assert!(
+        log.contains("controller: resumed the gait of instance 2"),
+        "{log}"
+    );
+
+    let playback = Playback::read(recording.to_str().expect("utf-8")).expect("recording");
+    let truth: Vec<GroundTruth> = playback.decode(topics::GROUND_TRUTH).expect("ground truth");
+    // The last 2 s: the restarted controller drives the robot.
+    let end = truth.last().expect("ground truth").header.sim_time_ns;
+    let last: Vec<&GroundTruth> = truth
+        .iter()
+        .filter(|g| g.header.sim_time_ns + 2_000_000_000 >= end)
+        .collect();
+    let commanded = last
+        .iter()
+        .filter(|g| g.applied_command_seq != u64::MAX)
+        .count();
+    eprintln!(
+        "{commanded} of {} ticks of the last 2 s commanded",
+        last.len()
+    );
+    assert!(
+        commanded * 10 >= last.len() * 9,
+        "{commanded} of {}",
+        last.len()
+    );
+    // The restarted evaluator goes on assessing gait cycles of the active controller.
+    let assessments: Vec<TerrainAssessment> = playback.decode(topics::TERRAIN).expect("terrain");
+    let cycles: std::collections::BTreeSet<u64> = assessments
+        .iter()
+        .filter(|a| a.header.sim_time_ns + 1_500_000_000 >= end)
+        .map(|a| a.gait_cycle)
+        .collect();
+    eprintln!("gait cycles assessed in the last 1.5 s: {cycles:?}");
+    assert!(cycles.len() >= 2, "{cycles:?}");
+    assert_walked_on(&playback, 0.2, 1.5);
 }

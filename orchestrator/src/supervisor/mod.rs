@@ -50,6 +50,9 @@ pub struct Supervisor {
     /// The same for a restartable controller: its last walking diagnostics.
     diagnostics_rx: Option<TopicSubscriber<ControllerDiagnostics>>,
     last_diagnostics: Option<ControllerResume>,
+    /// The controller instance the last Activate named (1 before any swap): a node restarted
+    /// after a swap is told it too.
+    active_instance: u64,
     interrupted: Arc<AtomicBool>,
     /// Set once every node was told to start (observers that publish wait for it).
     started: Arc<AtomicBool>,
@@ -123,6 +126,7 @@ impl Supervisor {
             last_estimate: None,
             diagnostics_rx,
             last_diagnostics: None,
+            active_instance: 1,
             interrupted,
             started: Arc::new(AtomicBool::new(false)),
             _iceoryx: iceoryx,

@@ -51,6 +51,11 @@ impl Supervisor {
             self.wait_node_ready(i)?;
             self.connect(node.index)?;
             self.send(ControlCommand::Start, node.index)?;
+            // A node that selects by controller instance starts on the first one; after a
+            // swap the robot walks on another.
+            if self.active_instance != 1 {
+                self.send_argument(ControlCommand::Activate, node.index, self.active_instance)?;
+            }
             eprintln!(
                 "kennel: node '{name}' restarted and running {:.1} ms after its death was detected",
                 (kennel_runtime::monotonic_ns() - detected_ns) as f64 * 1e-6
@@ -97,6 +102,10 @@ impl Supervisor {
                 }
             }
             Some(CONTROLLER_KIND) => {
+                // Swapped in, it took over from an instance that was stopped at the switch-over
+                // (restarts happen only between swaps): waiting for that one's diagnostics, it
+                // would never start.
+                params.remove("takeover_from");
                 let instance = params
                     .get("instance")
                     .and_then(toml::Value::as_integer)

@@ -110,6 +110,7 @@ impl Supervisor {
         }
         // Every node with an instance-selected input switches at its next tick boundary.
         self.send_argument(ControlCommand::Activate, ALL_NODES, new_instance)?;
+        self.active_instance = new_instance;
         let activated = kennel_runtime::monotonic_ns();
         let old_index = self.processes[old].node.index;
         self.send(ControlCommand::Stop, old_index)?;
