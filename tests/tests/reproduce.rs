@@ -83,6 +83,27 @@ fn paper_a_quick_reproduction_bears_out_its_findings() {
         }
     }
     check_findings(&json, &PAPER_A_NOT_REPRODUCED);
+    // Analysed again, the recordings must be of the run asked for: their tables would be
+    // titled with the seed and length given, and land in that seed's place in a document.
+    let out_dir = scratch.0.join("results");
+    let out_arg = out_dir.to_str().expect("utf-8");
+    for (args, says) in [
+        (vec!["--quick", "--seed", "7"], "not the seed 7 asked for"),
+        (vec![], "--quick must be given as it was"),
+    ] {
+        let mut all = vec![
+            "reproduce",
+            "paper-a",
+            "--from-recordings",
+            "--out",
+            out_arg,
+        ];
+        all.extend(args);
+        let out = kennel(&all);
+        let log = text(&out);
+        assert!(!out.status.success(), "accepted: {log}");
+        assert!(log.contains(says) && log.contains(".mcap"), "{log}");
+    }
 }
 
 /// Paper A's claims not asserted (docs/results.md, seeds 1-24). On flat ground (region 1)

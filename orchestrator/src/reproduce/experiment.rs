@@ -47,6 +47,16 @@ impl Experiment {
         Ok(())
     }
 
+    /// The seed and the length (s) the graph runs with, where it sets them.
+    pub fn seed_and_duration(&self) -> (Option<u64>, Option<f64>) {
+        let seed = self.graph.get("seed").and_then(toml::Value::as_integer);
+        let duration = self
+            .graph
+            .get("duration_s")
+            .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)));
+        (seed.map(|s| s as u64), duration)
+    }
+
     /// Sets a top-level key (`duration_s`, `seed`).
     pub fn set(&mut self, key: &str, value: impl Into<toml::Value>) {
         self.graph.insert(key.to_string(), value.into());

@@ -222,6 +222,11 @@ fn reproduce_seed(args: &ReproduceArgs, seed: u64, out: &Path) -> Result<SeedOut
         .iter()
         .map(|p| series::RunData::read(p))
         .collect::<Result<Vec<_>>>()?;
+    if args.from_recordings {
+        for (e, d) in experiments.iter().zip(&data) {
+            check_recorded_as_asked(e, d)?;
+        }
+    }
     let (report, figures, findings) = match args.paper {
         Paper::PaperA => {
             let r = paper_a::analyse(seed, args.quick, &data)?;
@@ -295,6 +300,32 @@ fn experiments(args: &ReproduceArgs, seed: u64) -> Result<Vec<experiment::Experi
         bail!("{o}: no run of {} has that element", args.paper.name());
     }
     Ok(experiments)
+}
+
+/// A recording analysed again must be of the run asked for: its tables are titled with the
+/// seed and length given (`--seed`, `--quick`), and written into that seed's place in a
+/// results document.
+fn check_recorded_as_asked(e: &experiment::Experiment, d: &series::RunData) -> Result<()> {
+    let (seed, duration_s) = e.seed_and_duration();
+    if let (Some(asked), Some(recorded)) = (seed, d.seed)
+        && asked != recorded
+    {
+        bail!(
+            "{}: recorded with seed {recorded}, not the seed {asked} asked for (--seed {recorded} \
+             analyses it)",
+            d.path
+        );
+    }
+    if let (Some(asked), Some(recorded)) = (duration_s, d.duration_s)
+        && (asked - recorded).abs() > 1e-6
+    {
+        bail!(
+            "{}: a {recorded} s run, not the {asked} s asked for (--quick must be given as it was \
+             for the run)",
+            d.path
+        );
+    }
+    Ok(())
 }
 
 /// The `--set` changes the recordings' graphs were run with, read from their recorded source
@@ -428,6 +459,8 @@ mod tests {
         series::RunData {
             path: "run.mcap".into(),
             graph_source: source.map(str::to_string),
+            seed: None,
+            duration_s: None,
             truth: Vec::new(),
             estimates: Vec::new(),
             terrain: Vec::new(),

@@ -15,6 +15,9 @@ pub struct RunData {
     pub path: String,
     /// The recorded graph's source (`reproduction vmc`, or `... with --set ...` when changed).
     pub graph_source: Option<String>,
+    /// The seed and the length (s) the run had (its `kennel.run` metadata).
+    pub seed: Option<u64>,
+    pub duration_s: Option<f64>,
     pub truth: Vec<GroundTruth>,
     pub estimates: Vec<Estimate>,
     pub terrain: Vec<TerrainAssessment>,
@@ -47,6 +50,8 @@ impl RunData {
             terrain: playback.decode(topics::TERRAIN)?,
             diagnostics: playback.decode(topics::CONTROLLER_DIAGNOSTICS)?,
             graph_source: playback.graph_source.clone(),
+            seed: playback.run.get("seed").and_then(|s| s.parse().ok()),
+            duration_s: playback.run.get("duration_s").and_then(|s| s.parse().ok()),
             path: name,
         };
         if data.truth.is_empty() || data.diagnostics.is_empty() {
