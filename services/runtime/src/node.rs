@@ -317,7 +317,8 @@ impl Node {
             origin_seq,
             origin_wall_ns,
             tick_period: config.divisor(),
-            sim_time_ns: origin_seq * config.tick_ns(),
+            // Saturating: in realtime `origin_seq` comes from another process's header.
+            sim_time_ns: origin_seq.saturating_mul(config.tick_ns()),
         }
     }
 
@@ -511,7 +512,7 @@ impl Runner {
             origin_seq: tick,
             origin_wall_ns: now,
             tick_period: self.tick_period,
-            sim_time_ns: tick * self.tick_ns,
+            sim_time_ns: tick.saturating_mul(self.tick_ns),
         };
         // A lost heartbeat is not fatal; the orchestrator notices missing ones.
         let _ = port.send(status, stamp);

@@ -225,7 +225,7 @@ impl<T: WireSample + ZeroCopySend> ErasedInput for InputPort<T> {
         }
         let covered = self.current.as_ref().is_some_and(|s| {
             let h = s.header();
-            h.origin_seq <= tick && tick < h.origin_seq + h.tick_period.max(1)
+            h.origin_seq <= tick && tick < h.origin_seq.saturating_add(h.tick_period.max(1))
         });
         Ok(if covered {
             Coverage::Covered
