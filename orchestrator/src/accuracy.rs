@@ -56,9 +56,18 @@ pub fn run(args: AccuracyArgs<'_>) -> Result<()> {
             resolved.source
         );
     }
+    if !(args.from_s >= 0.0 && args.from_s < g.duration_s) {
+        bail!(
+            "--from {}: must be at least 0 and before the run's end ({} s of {})",
+            args.from_s,
+            g.duration_s,
+            resolved.source
+        );
+    }
     resolved = graph::revalidate(&resolved.source, &resolved.text, g)?;
     let tick_ns = (1e9 / resolved.tick_rate_hz).round() as u64;
-    let from_tick = (args.from_s * 1e9) as u64 / tick_ns.max(1);
+    // The first tick at or after --from (as the reproductions count).
+    let from_tick = ((args.from_s * 1e9) as u64).div_ceil(tick_ns.max(1));
     let stop = Arc::new(AtomicBool::new(false));
     let observer_stop = Arc::clone(&stop);
     let attach = move |run_id: &str, _started| {
