@@ -19,7 +19,7 @@ use crate::supervisor;
 use anyhow::{Result, bail};
 use kennel_runtime::{ClockMode, TopicService, WaitMode};
 use serde::Serialize;
-use shared_types::{Estimate, GroundTruth, JointCommand, topics};
+use shared_types::{Estimate, JointCommand, topics};
 use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -231,11 +231,22 @@ fn observe(
     let mut commands = Ring::new();
     let mut last_applied: Option<u64> = None;
     let mut received_commands = Vec::with_capacity(RING);
-    while !stop.load(Ordering::Relaxed) {
-        truth_rx.wait(Duration::from_millis(5))?;
-        // Commands first, then estimates: a command's estimate was published before it, so it
-        // is in the ring by the time the command is matched. In the other order an estimate
-        // published between the two reads left its command unmatched.
+    let mut received_applied = Vec::with_capacity(RING);
+    let mut stopped = false;
+    loop {
+        // A last pass after the stop: what the nodes published last is still in the buffers.
+        stopped |= stop.load(Ordering::Relaxed);
+        if !stopped {
+            truth_rx.wait(Duration::from_millis(5))?;
+        }
+        // Each stream before the one it refers to: a plant tick's applied command was
+        // published before the tick, and a command's estimate before the command, so whatever
+        // a sample taken here refers to is in the ring by the time it is matched. In the other
+        // order a sample published between two reads left its partner unmatched (a different
+        // few on every run).
+        while let Some(t) = truth_rx.try_receive()? {
+            received_applied.push((t.applied_command_seq, t.applied_command_received_wall_ns));
+        }
         while let Some(c) = command_rx.try_receive()? {
             received_commands.push(c.header);
         }
@@ -266,20 +277,30 @@ fn observe(
                 None => {}
             }
         }
-        while let Some(t) = truth_rx.try_receive()? {
-            observe_applied(&t, &commands, &mut last_applied, &mut hops);
+        for (seq, received_wall_ns) in received_applied.drain(..) {
+            observe_applied(
+                seq,
+                received_wall_ns,
+                &commands,
+                &mut last_applied,
+                &mut hops,
+            );
+        }
+        if stopped {
+            break;
         }
     }
     Ok(hops)
 }
 
+/// A plant tick that applied command `seq`, taken from shared memory at `received_wall_ns`.
 fn observe_applied(
-    t: &GroundTruth,
+    seq: u64,
+    received_wall_ns: u64,
     commands: &Ring,
     last_applied: &mut Option<u64>,
     hops: &mut Hops,
 ) {
-    let seq = t.applied_command_seq;
     if seq == u64::MAX || *last_applied == Some(seq) {
         return;
     }
@@ -290,15 +311,7 @@ fn observe_applied(
     }
     *last_applied = Some(seq);
     if let Some((published, origin_wall)) = commands.get(seq) {
-        record(
-            &mut hops.controller_plant,
-            t.applied_command_received_wall_ns,
-            published,
-        );
-        record(
-            &mut hops.end_to_end,
-            t.applied_command_received_wall_ns,
-            origin_wall,
-        );
+        record(&mut hops.controller_plant, received_wall_ns, published);
+        record(&mut hops.end_to_end, received_wall_ns, origin_wall);
     }
 }
