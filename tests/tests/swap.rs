@@ -322,13 +322,18 @@ at_s = 1.5
 import json, sys
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
-periods = []
+periods, activations = [], []
 with open(sys.argv[1], "rb") as f:
     reader = make_reader(f, decoder_factories=[DecoderFactory()])
-    for _, _, msg, m in reader.iter_decoded_messages(topics=["/kennel/controller_diagnostics"]):
-        if m.controller_instance == 2 and msg.log_time >= 2_500_000_000:
+    topics = ["/kennel/controller_diagnostics", "/kennel/control"]
+    for _, channel, msg, m in reader.iter_decoded_messages(topics=topics):
+        if channel.topic == "/kennel/control":
+            if m.command == 4:  # Activate
+                activations.append(msg.log_time)
+        elif m.controller_instance == 2 and msg.log_time >= 2_500_000_000:
             periods.append(m.step_period)
-print(json.dumps({"n": len(periods), "min": min(periods), "max": max(periods)}))
+print(json.dumps({"n": len(periods), "min": min(periods), "max": max(periods),
+                  "activations": activations}))
 "#;
     let report = Command::new(mcap_python())
         .arg("-c")
@@ -347,4 +352,10 @@ print(json.dumps({"n": len(periods), "min": min(periods), "max": max(periods)}))
             "{key} step period {period}: {report}"
         );
     }
+    // The switch-over is on the recording's timeline where it happened: after the swap's
+    // start at 1.5 s and its 0.3 s shadow (it was at 0 until the recorder stamped it).
+    let activations = report["activations"].as_array().expect("activations");
+    assert_eq!(activations.len(), 1, "{report}");
+    let at_s = activations[0].as_f64().expect("log time") * 1e-9;
+    assert!((1.8..2.5).contains(&at_s), "Activate at {at_s} s: {report}");
 }

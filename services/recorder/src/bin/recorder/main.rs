@@ -13,7 +13,7 @@ use kennel_recorder::run_info::RunInfo;
 use kennel_recorder::{LOSSY_TOPICS, LossCounter, Recording, Sample, TopicCounts};
 use kennel_runtime::alloc_count::LoopAllocations;
 use kennel_runtime::{ClockMode, NodeConfig, TopicService, monotonic_ns};
-use shared_types::{ALL_NODES, ControlCommand, NodeState, topics};
+use shared_types::{ALL_NODES, Control, ControlCommand, MotionCommand, NodeState, topics};
 use status::{Heartbeat, Peers, Progress};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -41,6 +41,8 @@ struct Loop {
     node_index: u32,
     sensor_samples: u64,
     last_tick: u64,
+    /// Simulated time of the newest plant tick recorded, ns.
+    last_sim_time_ns: u64,
     lossless: bool,
 }
 
@@ -54,12 +56,25 @@ impl Loop {
     }
 
     /// Looks at a sample on its way to the writer; returns `false` when the writer is gone.
-    fn handle(&mut self, sample: Sample, writer: &WriterThread) -> bool {
+    fn handle(&mut self, mut sample: Sample, writer: &WriterThread) -> bool {
         self.loss.observe(&sample);
+        // The orchestrator's control samples and operator commands carry no simulated time:
+        // they get the last plant tick's, so a swap or a command shows where it happened on
+        // the recording's timeline instead of at 0.
+        match &mut sample {
+            Sample::Control(Control { header, .. })
+            | Sample::Motion(MotionCommand { header, .. })
+                if header.sim_time_ns == 0 =>
+            {
+                header.sim_time_ns = self.last_sim_time_ns;
+            }
+            _ => {}
+        }
         match &sample {
             Sample::Sensor(s) => {
                 self.sensor_samples += 1;
                 self.last_tick = self.last_tick.max(s.header.origin_seq);
+                self.last_sim_time_ns = self.last_sim_time_ns.max(s.header.sim_time_ns);
             }
             Sample::Status(s) => self.peers.observe(s),
             Sample::Control(c) if c.target == self.node_index || c.target == ALL_NODES => {
@@ -121,6 +136,7 @@ fn run() -> Result<()> {
         node_index: config.node_index,
         sensor_samples: 0,
         last_tick: 0,
+        last_sim_time_ns: 0,
         lossless: lockstep,
     };
     // Lockstep and bounded: report Finished once every other node has, after a last drain.
