@@ -359,3 +359,85 @@ print(json.dumps({"n": len(periods), "min": min(periods), "max": max(periods),
     let at_s = activations[0].as_f64().expect("log time") * 1e-9;
     assert!((1.8..2.5).contains(&at_s), "Activate at {at_s} s: {report}");
 }
+
+/// Pids of the processes of node `node` of run `run_id` (both controllers during a swap).
+fn node_pids(run_id: &str, node: &str) -> Vec<u32> {
+    let config = std::env::temp_dir()
+        .join("kennel-runs")
+        .join(run_id)
+        .join(format!("{node}.toml"));
+    let marker = format!("KENNEL_NODE_CONFIG={}", config.display());
+    let Ok(entries) = std::fs::read_dir("/proc") else {
+        return Vec::new();
+    };
+    entries
+        .flatten()
+        .filter_map(|entry| {
+            let pid = entry.file_name().to_str()?.parse::<u32>().ok()?;
+            let environ = std::fs::read(entry.path().join("environ")).ok()?;
+            String::from_utf8_lossy(&environ)
+                .split('\0')
+                .any(|v| v == marker)
+                .then_some(pid)
+        })
+        .filter(|&pid| kennel_tests::pid_alive(pid))
+        .collect()
+}
+
+/// The new controller dying in its shadow fails the swap, not the run: the request is answered
+/// with the reason, the old controller walks on, and the run ends well. Before, the dead
+/// process stayed in the run's list and the next check of the nodes ended the run with it.
+#[test]
+fn a_new_controller_that_dies_in_its_shadow_fails_the_swap_not_the_run() {
+    let _cpu = exclusive_cpu();
+    let scratch = Scratch::new("swap-shadow-death");
+    let run_id = format!("swapdeath-{}", std::process::id());
+    let graph = graph(0).replace("duration_s = 3", "duration_s = 6");
+    let graph = graph
+        .split("[[node]]\nname = \"monitor\"")
+        .next()
+        .expect("the graph")
+        .replace(TERRAIN_NODE, "");
+    let path = scratch.write("g.toml", &graph);
+    let run = spawn_kennel(&["run", path.to_str().expect("utf-8"), "--run-id", &run_id]);
+    std::thread::sleep(Duration::from_secs(2));
+    let old = node_pids(&run_id, "controller");
+    assert_eq!(old.len(), 1, "{old:?}");
+    let swap = spawn_kennel(&[
+        "swap",
+        "controller",
+        "--to",
+        "zmp",
+        "--shadow-s",
+        "2.0",
+        "--run-id",
+        &run_id,
+    ]);
+    let deadline = std::time::Instant::now() + Duration::from_secs(5);
+    let new = loop {
+        if let Some(&pid) = node_pids(&run_id, "controller")
+            .iter()
+            .find(|p| !old.contains(p))
+        {
+            break pid;
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "no swapped-in controller"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    std::thread::sleep(Duration::from_millis(300));
+    // SAFETY: SIGKILL to the controller process this test's swap started.
+    assert_eq!(unsafe { libc::kill(new as i32, libc::SIGKILL) }, 0);
+    let answer = swap.wait_with_output().expect("kennel swap ends");
+    let out = run.wait_with_output().expect("kennel run ends");
+    let log = text(&out);
+    assert!(!answer.status.success(), "{}", text(&answer));
+    assert!(
+        text(&answer).contains("the new controller exited in its shadow"),
+        "{}",
+        text(&answer)
+    );
+    assert!(out.status.success(), "{log}");
+}

@@ -90,21 +90,24 @@ impl Supervisor {
         self.restarts.push(0);
         let new = self.processes.len() - 1;
         if let Err(e) = self.start_swapped_in(new) {
-            // The old controller still drives the robot: drop the new process, keep the run.
-            let mut failed = self.processes.pop().expect("just pushed");
-            if failed.poll_exit().is_none() {
-                let _ = failed.child.kill();
-                let _ = failed.child.wait();
-            }
-            self.statuses.pop();
-            self.restarts.pop();
-            kennel_runtime::remove_run_resources(&self.run.id);
+            self.drop_swapped_in();
             return Err(e.context(format!("swap of '{}' to {}", swap.node, swap.to)));
         }
         let started = kennel_runtime::monotonic_ns();
         let shadow_end = Instant::now() + Duration::from_secs_f64(swap.shadow_s);
         while Instant::now() < shadow_end {
             self.drain_statuses()?;
+            // The new process dying in shadow fails the swap, not the run: the old controller
+            // still drives the robot. (Another node dying is the run's failure, as always.)
+            if let Some(exit) = self.processes[new].poll_exit() {
+                let output = self.processes[new].last_output();
+                self.drop_swapped_in();
+                bail!(
+                    "swap of '{}' to {}: the new controller exited in its shadow ({exit}):\n  {output}",
+                    swap.node,
+                    swap.to
+                );
+            }
             self.check_exits("during a swap's shadow")?;
             self.status_rx.wait(WATCH_POLL)?;
         }
@@ -130,6 +133,19 @@ impl Supervisor {
     }
 
     /// Brings a swapped-in controller up to running (it takes over once it steps).
+    /// Removes the process just launched for a swap that failed before its switch-over: the
+    /// old controller still drives the robot, and the run goes on.
+    fn drop_swapped_in(&mut self) {
+        let mut failed = self.processes.pop().expect("a swapped-in process");
+        if failed.poll_exit().is_none() {
+            let _ = failed.child.kill();
+            let _ = failed.child.wait();
+        }
+        self.statuses.pop();
+        self.restarts.pop();
+        kennel_runtime::remove_run_resources(&self.run.id);
+    }
+
     fn start_swapped_in(&mut self, i: usize) -> Result<()> {
         self.wait_node_ready(i)?;
         kennel_runtime::restrict_run_files(&self.run.id)?;
