@@ -492,3 +492,44 @@ fn after_a_swap_a_restarted_controller_and_terrain_node_follow_the_active_instan
     assert!(cycles.len() >= 2, "{cycles:?}");
     assert_walked_on(&playback, 0.2, 1.5);
 }
+
+/// A node stuck in its step (here SIGSTOPped) is alive, so no exit shows it: it sends no more
+/// heartbeats, and after `stall_timeout_s` kennel kills it, and its restart policy brings it
+/// back. Before, nothing noticed it, and the robot's commands stopped for good.
+#[test]
+fn a_node_that_stops_sending_heartbeats_is_killed_and_restarted() {
+    let scratch = Scratch::new("supervision-silent");
+    let graph = scratch.write(
+        "g.toml",
+        "clock = \"realtime\"\nduration_s = 4.0\nstall_timeout_s = 1.0\n\
+         [[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 500.0\n\
+         [[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 250.0\n\
+         restart = { limit = 1, backoff_s = 0.05 }\n\
+         [node.params]\nvariant = \"stand\"\n",
+    );
+    let summary = scratch.0.join("s.json");
+    let child = spawn_kennel(&[
+        "run",
+        graph.to_str().expect("utf-8"),
+        "--summary-json",
+        summary.to_str().expect("utf-8"),
+    ]);
+    let pid = wait_node_pid(child.id(), "controller", None);
+    std::thread::sleep(Duration::from_millis(800));
+    // SAFETY: SIGSTOP to the controller process this test's run started.
+    assert_eq!(unsafe { libc::kill(pid as i32, libc::SIGSTOP) }, 0);
+    let out = child.wait_with_output().expect("kennel finishes");
+    let log = text(&out);
+    assert!(out.status.success(), "{log}");
+    assert!(
+        log.contains("node 'controller' sent no heartbeat for"),
+        "{log}"
+    );
+    assert!(log.contains("restarted and running"), "{log}");
+    let s = read_summary(&summary);
+    assert_eq!(s["nodes"][1]["restarts"], 1, "{}", s["nodes"][1]);
+    assert!(
+        !pid_alive(pid),
+        "the stopped controller {pid} is still there"
+    );
+}

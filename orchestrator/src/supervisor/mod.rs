@@ -53,6 +53,8 @@ pub struct Supervisor {
     /// The controller instance the last Activate named (1 before any swap): a node restarted
     /// after a swap is told it too.
     active_instance: u64,
+    /// When each process (by pid) was last heard from on the status topic.
+    heard: HashMap<u32, Instant>,
     interrupted: Arc<AtomicBool>,
     /// Set once every node was told to start (observers that publish wait for it).
     started: Arc<AtomicBool>,
@@ -127,6 +129,7 @@ impl Supervisor {
             diagnostics_rx,
             last_diagnostics: None,
             active_instance: 1,
+            heard: HashMap::new(),
             interrupted,
             started: Arc::new(AtomicBool::new(false)),
             _iceoryx: iceoryx,
@@ -216,6 +219,7 @@ impl Supervisor {
             }
             self.drain_statuses()?;
             self.keep_last_states()?;
+            self.kill_silent_nodes();
             self.restart_dead_nodes()?;
             self.check_exits("during the run")?;
             if let Some((i, _)) = self
@@ -247,6 +251,33 @@ impl Supervisor {
             {
                 return Err(e.into());
             }
+        }
+    }
+
+    /// Kills a running node that has sent no heartbeat for `stall_timeout_s`: a process stuck
+    /// in its step (a deadlock, an endless loop, SIGSTOP) is alive, so nothing else would notice
+    /// it. Killed, it is a dead node: restarted by its policy, or the end of the run.
+    fn kill_silent_nodes(&mut self) {
+        let timeout = Duration::from_secs_f64(self.graph.graph.stall_timeout_s);
+        for i in 0..self.processes.len() {
+            let running = self.statuses[i].is_some_and(|s| {
+                s.state == NodeState::Running as u32 || s.state == NodeState::Finished as u32
+            });
+            let pid = self.processes[i].child.id();
+            let Some(last) = self.heard.get(&pid).copied() else {
+                continue;
+            };
+            if !running || self.processes[i].exit.is_some() || last.elapsed() < timeout {
+                continue;
+            }
+            eprintln!(
+                "kennel: node '{}' sent no heartbeat for {:.1} s (stall_timeout_s = {} s): killing it",
+                self.processes[i].name(),
+                last.elapsed().as_secs_f64(),
+                self.graph.graph.stall_timeout_s
+            );
+            self.heard.remove(&pid);
+            let _ = self.processes[i].child.kill();
         }
     }
 
@@ -330,6 +361,7 @@ impl Supervisor {
                 .is_none_or(|p| p.child.id() == status.pid);
             if let (Some(slot), true) = (self.statuses.get_mut(i), current) {
                 *slot = Some(status);
+                self.heard.insert(status.pid, Instant::now());
             }
         }
         Ok(())
