@@ -243,6 +243,19 @@ pub fn read_mcap(path: &Path, stream: bool) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).expect("read_mcap.py prints JSON")
 }
 
+/// What the Python `script` (run with the MCAP readers, the recording as its argument) prints
+/// about `recording`, as JSON.
+pub fn script_report(script: &str, recording: &Path) -> serde_json::Value {
+    let out = Command::new(mcap_python())
+        .arg("-c")
+        .arg(script)
+        .arg(recording)
+        .output()
+        .expect("python runs");
+    assert!(out.status.success(), "{}", text(&out));
+    serde_json::from_slice(&out.stdout).expect("the script prints JSON")
+}
+
 /// Pid of a running node process of the workspace binary `name` whose node config file
 /// contains `needle` (tests running at once tell their nodes apart this way).
 pub fn node_pid_with_config(name: &str, needle: &str) -> Option<u32> {

@@ -2,23 +2,10 @@
 //! Table 1 for the run, and the errors stay within bounds we can defend.
 
 use kennel_tests::{
-    Scratch, TERRAIN_NODE, exclusive_cpu, kennel, mcap_python, read_mcap, run_recorded,
+    Scratch, TERRAIN_NODE, exclusive_cpu, kennel, read_mcap, run_recorded, script_report,
     stack_graph, text,
 };
 use std::path::Path;
-use std::process::Command;
-
-/// What the Python `script` (run with the MCAP readers) prints about `recording`, as JSON.
-fn script_report(script: &str, recording: &Path) -> serde_json::Value {
-    let out = Command::new(mcap_python())
-        .arg("-c")
-        .arg(script)
-        .arg(recording)
-        .output()
-        .expect("python runs");
-    assert!(out.status.success(), "{}", text(&out));
-    serde_json::from_slice(&out.stdout).expect("the script prints JSON")
-}
 
 /// `kennel accuracy GRAPH --from 2 --json`: the six rows of Table 1, and how many estimates
 /// they are over.

@@ -9,8 +9,8 @@
 //! torque steps at the switch-overs no larger than the gait's own.
 
 use kennel_tests::{
-    Scratch, TERRAIN_NODE, example, exclusive_cpu, kennel, mcap_python, read_summary, spawn_kennel,
-    text, workspace_root,
+    Scratch, TERRAIN_NODE, example, exclusive_cpu, kennel, mcap_python, read_summary,
+    script_report, spawn_kennel, text, workspace_root,
 };
 use std::process::Command;
 use std::time::Duration;
@@ -195,6 +195,21 @@ fn a_swap_in_a_lockstep_graph_is_refused_naming_the_field() {
     assert!(log.contains("swap[0]") && log.contains("realtime"), "{log}");
 }
 
+/// [`graph`] without swaps, without the terrain evaluator and the monitor, `duration_s` long:
+/// only built-in nodes, so the graph is checked for producers (what an external node
+/// publishes is not known) and terrain-vmc's input has none. The robot's survival across
+/// swaps is ten_live_swaps' to show, with the monitor.
+fn built_in_nodes_only(duration_s: u32) -> String {
+    let graph = graph(0).replace("duration_s = 3", &format!("duration_s = {duration_s}"));
+    let graph = graph
+        .split("[[node]]\nname = \"monitor\"")
+        .next()
+        .expect("the graph")
+        .replace(TERRAIN_NODE, "");
+    assert!(!graph.contains("kind = \"terrain\"") && !graph.contains("command"));
+    graph
+}
+
 /// `kennel swap` on a running graph: a good request is done and answered with its report; a
 /// request for a variant that does not exist is refused with the controller's own error, one
 /// for a variant whose input no node publishes (terrain-vmc in a graph without a terrain
@@ -204,19 +219,7 @@ fn kennel_swap_acts_on_a_running_graph_and_a_bad_request_leaves_it_running() {
     let _cpu = exclusive_cpu();
     let scratch = Scratch::new("swap-cli");
     let run_id = format!("swapcli-{}", std::process::id());
-    // No terrain evaluator, and no external node (what one publishes is not known, so a
-    // graph with one is not checked for producers): only built-in nodes. The robot's
-    // survival across swaps is ten_live_swaps' to show, with the monitor.
-    let graph = graph(0).replace("duration_s = 3", "duration_s = 8");
-    let graph = graph
-        .split("[[node]]\nname = \"monitor\"")
-        .next()
-        .expect("the graph");
-    let without_terrain = graph.replace(TERRAIN_NODE, "");
-    assert!(
-        !without_terrain.contains("kind = \"terrain\"") && !without_terrain.contains("command")
-    );
-    let path = scratch.write("g.toml", &without_terrain);
+    let path = scratch.write("g.toml", &built_in_nodes_only(8));
     let summary_path = scratch.0.join("summary.json");
     let run = spawn_kennel(&[
         "run",
@@ -335,14 +338,7 @@ with open(sys.argv[1], "rb") as f:
 print(json.dumps({"n": len(periods), "min": min(periods), "max": max(periods),
                   "activations": activations}))
 "#;
-    let report = Command::new(mcap_python())
-        .arg("-c")
-        .arg(script)
-        .arg(&recording)
-        .output()
-        .expect("python runs");
-    assert!(report.status.success(), "{}", text(&report));
-    let report: serde_json::Value = serde_json::from_slice(&report.stdout).expect("JSON");
+    let report = script_report(script, &recording);
     eprintln!("new controller's step period from 2.5 s: {report}");
     assert!(report["n"].as_u64().expect("n") > 500, "{report}");
     for key in ["min", "max"] {
@@ -392,13 +388,7 @@ fn a_new_controller_that_dies_in_its_shadow_fails_the_swap_not_the_run() {
     let _cpu = exclusive_cpu();
     let scratch = Scratch::new("swap-shadow-death");
     let run_id = format!("swapdeath-{}", std::process::id());
-    let graph = graph(0).replace("duration_s = 3", "duration_s = 6");
-    let graph = graph
-        .split("[[node]]\nname = \"monitor\"")
-        .next()
-        .expect("the graph")
-        .replace(TERRAIN_NODE, "");
-    let path = scratch.write("g.toml", &graph);
+    let path = scratch.write("g.toml", &built_in_nodes_only(6));
     let run = spawn_kennel(&["run", path.to_str().expect("utf-8"), "--run-id", &run_id]);
     std::thread::sleep(Duration::from_secs(2));
     let old = node_pids(&run_id, "controller");
