@@ -18,6 +18,8 @@ pub struct NodeSummary {
     pub step_allocations: u64,
     pub ipc_allocations: u64,
     pub rejected_inputs: u64,
+    /// Samples of every-sample inputs that no step saw (a node too slow for its producer).
+    pub lost_inputs: u64,
     pub fault_events: u64,
     /// Times the orchestrator restarted the node after it died.
     pub restarts: u32,
@@ -48,7 +50,7 @@ pub fn print_table(summary: &RunSummary) {
         summary.run_id, summary.graph, summary.clock, summary.ticks, summary.wall_s
     );
     println!(
-        "{:<16} {:>8} {:>10} {:>10} {:>10} {:>10} {:>10} {:>8} {:>7} {:>9} {:>9}",
+        "{:<16} {:>8} {:>10} {:>10} {:>10} {:>10} {:>10} {:>8} {:>7} {:>7} {:>9} {:>9}",
         "node",
         "steps",
         "rate Hz",
@@ -57,13 +59,14 @@ pub fn print_table(summary: &RunSummary) {
         "p99 us",
         "max us",
         "misses",
+        "lost",
         "allocs",
         "ipc alloc",
         "state"
     );
     for n in &summary.nodes {
         println!(
-            "{:<16} {:>8} {:>10.1} {:>10.1} {:>10.1} {:>10.1} {:>10.1} {:>8} {:>7} {:>9} {:>9}",
+            "{:<16} {:>8} {:>10.1} {:>10.1} {:>10.1} {:>10.1} {:>10.1} {:>8} {:>7} {:>7} {:>9} {:>9}",
             n.name,
             n.steps,
             n.rate_hz,
@@ -72,6 +75,7 @@ pub fn print_table(summary: &RunSummary) {
             n.loop_p99_ns as f64 / 1e3,
             n.loop_max_ns as f64 / 1e3,
             n.deadline_misses,
+            n.lost_inputs,
             n.step_allocations,
             n.ipc_allocations,
             n.final_state

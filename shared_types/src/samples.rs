@@ -273,6 +273,9 @@ crate::wire_sample! {
         pub ipc_allocations: u64,
         /// Inputs the node rejected (non-finite, wrong source) so far.
         pub rejected_inputs: u64,
+        /// Samples of inputs that take every sample (`Node::input_every_sample`) that no step
+        /// saw: overwritten before a late step took them (realtime), so far.
+        pub lost_inputs: u64,
         /// Node-specific fault events (plant: safe-mode entries; controller: QP failures).
         pub fault_events: u64,
         /// Index of the node in the graph.

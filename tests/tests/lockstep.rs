@@ -1,17 +1,18 @@
 //! A real graph of three processes in lockstep: each node steps exactly as often as its rate
-//! says, a slower node can take every sample its producer published, shutdown leaves no child process and no shared memory of the run, and two runs with
-//! the same seed publish bit-identical samples.
+//! says, a slower node can take every sample its producer published, shutdown leaves no child
+//! process and no shared memory of the run, and two runs with the same seed publish
+//! bit-identical samples. In realtime, what such a node could not take is counted.
 
 use kennel_tests::{Scratch, example, kennel, leftover_ipc_files, pid_alive, read_summary, text};
 
 fn graph(duration_s: f64, seed: u64) -> String {
-    graph_with_imu_at(duration_s, seed, 100.0)
+    graph_with_imu_at("lockstep", duration_s, seed, 100.0)
 }
 
-fn graph_with_imu_at(duration_s: f64, seed: u64, imu_hz: f64) -> String {
+fn graph_with_imu_at(clock: &str, duration_s: f64, seed: u64, imu_hz: f64) -> String {
     format!(
         r#"name = "three-nodes"
-clock = "lockstep"
+clock = "{clock}"
 duration_s = {duration_s}
 seed = {seed}
 
@@ -44,15 +45,7 @@ rate_hz = 1000.0
 
 fn run(scratch: &Scratch, tag: &str, duration_s: f64, seed: u64) -> (serde_json::Value, String) {
     let path = scratch.write(&format!("{tag}.toml"), &graph(duration_s, seed));
-    let summary = scratch.0.join(format!("{tag}.json"));
-    let out = kennel(&[
-        "run",
-        path.to_str().expect("utf-8"),
-        "--summary-json",
-        summary.to_str().expect("utf-8"),
-    ]);
-    assert!(out.status.success(), "{}", text(&out));
-    (read_summary(&summary), text(&out))
+    run_with_summary(&path)
 }
 
 #[test]
@@ -78,6 +71,7 @@ fn every_node_steps_as_its_rate_says_and_nothing_is_left_behind() {
         assert_eq!(node["steps"], steps, "{node}");
         assert_eq!(node["final_state"], "stopped", "{node}");
         assert_eq!(node["exit_code"], 0, "{node}");
+        assert_eq!(node["lost_inputs"], 0, "{node}");
         let pid = node["pid"].as_u64().expect("pid") as u32;
         assert!(!pid_alive(pid), "{name} (pid {pid}) is still running");
     }
@@ -120,13 +114,59 @@ fn same_graph_and_seed_give_bit_identical_samples() {
 #[test]
 fn a_node_twenty_ticks_slower_than_the_plant_takes_every_sample() {
     let scratch = Scratch::new("lockstep-slow");
-    let path = scratch.write("slow.toml", &graph_with_imu_at(1.0, 7, 50.0));
-    let out = kennel(&["run", path.to_str().expect("utf-8")]);
-    let log = text(&out);
-    assert!(out.status.success(), "{log}");
+    let path = scratch.write("slow.toml", &graph_with_imu_at("lockstep", 1.0, 7, 50.0));
+    let (summary, log) = run_with_summary(&path);
     // Ticks 0 to 980, its last step's.
     assert!(
         log.contains("[imu] mean specific force over 981 samples"),
         "{log}"
     );
+    assert_eq!(node(&summary, "imu")["lost_inputs"], 0, "{summary}");
+}
+
+/// In realtime nothing holds the plant back: a 5 Hz node's input buffer (32 samples) holds a
+/// sixth of the 200 readings of each of its periods, and the rest are overwritten before it
+/// takes them. The node's status says how many it never saw.
+#[test]
+fn a_realtime_node_too_slow_for_every_sample_counts_what_it_lost() {
+    let scratch = Scratch::new("realtime-slow");
+    let path = scratch.write("slow.toml", &graph_with_imu_at("realtime", 3.0, 7, 5.0));
+    let (summary, log) = run_with_summary(&path);
+    let taken: u64 = log
+        .split("[imu] mean specific force over ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no count of readings in {log}"));
+    let lost = node(&summary, "imu")["lost_inputs"].as_u64().expect("lost");
+    let published = node(&summary, "plant")["steps"].as_u64().expect("steps");
+    assert!(lost > taken, "{taken} taken, {lost} lost: {summary}");
+    // Taken and lost span the readings from the first it saw to its last step's: at most
+    // all, and at least all but what came before its first readings and after its last step
+    // (two of its periods, 400 readings, and a margin for a loaded machine's late steps).
+    assert!(taken + lost <= published, "{taken} + {lost} of {published}");
+    assert!(
+        taken + lost + 500 >= published,
+        "{taken} + {lost} of {published}"
+    );
+}
+
+/// Runs a graph file, its summary written beside it.
+fn run_with_summary(graph: &std::path::Path) -> (serde_json::Value, String) {
+    let summary = graph.with_extension("json");
+    let out = kennel(&[
+        "run",
+        graph.to_str().expect("utf-8"),
+        "--summary-json",
+        summary.to_str().expect("utf-8"),
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+    (read_summary(&summary), text(&out))
+}
+
+fn node<'a>(summary: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
+    summary["nodes"]
+        .as_array()
+        .and_then(|nodes| nodes.iter().find(|n| n["name"] == name))
+        .unwrap_or_else(|| panic!("no node {name} in {summary}"))
 }

@@ -483,6 +483,7 @@ impl Supervisor {
                     step_allocations: status.map_or(0, |s| s.step_allocations),
                     ipc_allocations: status.map_or(0, |s| s.ipc_allocations),
                     rejected_inputs: status.map_or(0, |s| s.rejected_inputs),
+                    lost_inputs: status.map_or(0, |s| s.lost_inputs),
                     fault_events: status.map_or(0, |s| s.fault_events),
                     restarts: self.restarts[i],
                     final_state: state_name(status),

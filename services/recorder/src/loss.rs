@@ -2,21 +2,22 @@
 //! gap in one publisher's `seq` is samples overwritten before the recorder read them.
 
 use crate::Sample;
+use kennel_runtime::SeqGaps;
 
 /// Sources tracked per topic; more (controllers during many swaps) share the last slot.
 const SOURCES: usize = 40;
 const TOPICS: usize = shared_types::topics::ALL.len();
 
-/// Per topic and source, the next `seq` expected and the samples missed.
+/// Per topic and source, the next `seq` expected; per topic, the samples missed.
 pub struct LossCounter {
-    next_seq: [[Option<u64>; SOURCES]; TOPICS],
+    sources: [[SeqGaps; SOURCES]; TOPICS],
     missed: [u64; TOPICS],
 }
 
 impl Default for LossCounter {
     fn default() -> Self {
         Self {
-            next_seq: [[None; SOURCES]; TOPICS],
+            sources: [[SeqGaps::default(); SOURCES]; TOPICS],
             missed: [0; TOPICS],
         }
     }
@@ -27,15 +28,7 @@ impl LossCounter {
     pub fn observe(&mut self, sample: &Sample) {
         let topic = sample.topic_index();
         let source = (sample.source() as usize).min(SOURCES - 1);
-        let seq = sample.header().seq;
-        let slot = &mut self.next_seq[topic][source];
-        if let Some(expected) = *slot
-            && seq > expected
-        {
-            self.missed[topic] += seq - expected;
-        }
-        // A publisher that subscribed late starts mid-sequence: its first sample is no gap.
-        *slot = Some(seq + 1);
+        self.missed[topic] += self.sources[topic][source].observe(sample.header().seq);
     }
 
     /// Samples missed per topic (`shared_types::topics::ALL` order).

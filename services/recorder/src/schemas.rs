@@ -126,6 +126,7 @@ float64 achieved_rate_hz
 uint64 step_allocations
 uint64 ipc_allocations
 uint64 rejected_inputs
+uint64 lost_inputs
 uint64 fault_events
 uint32 node_index
 uint32 state

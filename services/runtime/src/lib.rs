@@ -20,6 +20,8 @@ mod node;
 mod pacer;
 mod permissions;
 mod ports;
+mod seq_gaps;
+pub use seq_gaps::SeqGaps;
 mod signals;
 mod stats;
 pub use stats::LoopStats;

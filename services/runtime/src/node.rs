@@ -269,6 +269,7 @@ impl Node {
                 runner.ipc_allocations = loop_allocations.ipc;
                 runner.allocations = loop_allocations.own;
             }
+            runner.lost_inputs = self.inputs.iter().map(|input| input.lost()).sum();
             runner.heartbeat_if_due(&mut self.status, NodeState::Running, task, stamp.origin_seq);
             if matches!(self.poll_control()?, Some(ControlCommand::Stop))
                 || self.termination.requested()
@@ -439,6 +440,8 @@ struct Runner {
     steps: u64,
     allocations: u64,
     ipc_allocations: u64,
+    /// Samples of every-sample inputs no step saw, as of the last step.
+    lost_inputs: u64,
     last_tick: u64,
     tick_period: u64,
     tick_ns: u64,
@@ -456,6 +459,7 @@ impl Runner {
             steps: 0,
             allocations: 0,
             ipc_allocations: 0,
+            lost_inputs: 0,
             last_tick: 0,
             tick_period: config.divisor(),
             tick_ns: config.tick_ns(),
@@ -502,6 +506,7 @@ impl Runner {
             step_allocations: self.allocations,
             ipc_allocations: self.ipc_allocations,
             rejected_inputs: task.rejected_inputs(),
+            lost_inputs: self.lost_inputs,
             fault_events: task.fault_events(),
             node_index: self.node_index,
             state: state as u32,

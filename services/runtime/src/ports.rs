@@ -1,7 +1,7 @@
 //! Input and output ports. The runtime owns them; a task holds typed handles.
 
 use crate::endpoints::{TopicPublisher, TopicSubscriber};
-use crate::{RuntimeError, TaskError, TopicService};
+use crate::{RuntimeError, SeqGaps, TaskError, TopicService};
 use iceoryx2::prelude::*;
 use shared_types::WireSample;
 use std::any::Any;
@@ -74,6 +74,10 @@ pub(crate) struct InputPort<T: WireSample + ZeroCopySend> {
     /// slower than its producer that must not lose what falls between its steps). Its
     /// capacity is reserved at opening, so the step never allocates.
     spanned: Option<Vec<T>>,
+    /// Where every sample is kept: the producer's numbering, to count samples that never
+    /// reached a step (overwritten in the subscriber's buffer, or beyond the kept ones).
+    gaps: Cell<SeqGaps>,
+    lost: u64,
 }
 
 /// Most samples an every-sample input keeps for one step: the subscriber's buffer and the one
@@ -101,6 +105,8 @@ impl<T: WireSample + ZeroCopySend> InputPort<T> {
             ahead: None,
             selection: None,
             spanned: None,
+            gaps: Cell::new(SeqGaps::default()),
+            lost: 0,
         })
     }
 
@@ -117,8 +123,10 @@ impl<T: WireSample + ZeroCopySend> InputPort<T> {
     /// `sample` is now the one in use.
     fn make_current(&mut self, sample: T, received_wall_ns: u64) {
         if let Some(spanned) = &mut self.spanned {
+            self.lost += self.gaps.get_mut().observe(sample.header().seq);
             if spanned.len() == SPANNED_CAPACITY {
                 spanned.remove(0);
+                self.lost += 1;
             }
             spanned.push(sample);
         }
@@ -189,6 +197,8 @@ pub(crate) trait ErasedInput {
     /// Switches an input that follows activation to controller instance `instance` (no-op
     /// otherwise).
     fn activate(&self, instance: u64);
+    /// Samples of an every-sample input that no step saw (0 for the others).
+    fn lost(&self) -> u64;
 }
 
 impl<T: WireSample + ZeroCopySend> ErasedInput for InputPort<T> {
@@ -257,7 +267,15 @@ impl<T: WireSample + ZeroCopySend> ErasedInput for InputPort<T> {
             && sel.follows_activation
         {
             sel.instance.set(instance);
+            // The new instance is another publisher, numbering its samples from its own start.
+            let mut gaps = self.gaps.get();
+            gaps.restart();
+            self.gaps.set(gaps);
         }
+    }
+
+    fn lost(&self) -> u64 {
+        self.lost
     }
 
     fn origin(&self) -> Option<(u64, u64)> {
