@@ -212,6 +212,20 @@ pub fn read_summary(path: &Path) -> serde_json::Value {
     serde_json::from_str(&text).expect("summary json parses")
 }
 
+/// Runs a graph file to its end with its summary written beside it (`g.toml` -> `g.json`):
+/// the summary and kennel's output, after asserting that the run succeeded.
+pub fn run_summarized(graph: &Path) -> (serde_json::Value, String) {
+    let summary = graph.with_extension("json");
+    let out = kennel(&[
+        "run",
+        graph.to_str().expect("utf-8"),
+        "--summary-json",
+        summary.to_str().expect("utf-8"),
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+    (read_summary(&summary), text(&out))
+}
+
 /// The Python that has the reference MCAP readers: scripts/setup-python.sh creates the repo's
 /// .venv and installs `mcap` and `mcap-ros2-support` the first time.
 pub fn mcap_python() -> PathBuf {

@@ -3,7 +3,7 @@
 //! process and no shared memory of the run, and two runs with the same seed publish
 //! bit-identical samples. In realtime, what such a node could not take is counted.
 
-use kennel_tests::{Scratch, example, kennel, leftover_ipc_files, pid_alive, read_summary, text};
+use kennel_tests::{Scratch, example, leftover_ipc_files, pid_alive, run_summarized};
 
 fn graph(duration_s: f64, seed: u64) -> String {
     graph_with_imu_at("lockstep", duration_s, seed, 100.0)
@@ -45,7 +45,7 @@ rate_hz = 1000.0
 
 fn run(scratch: &Scratch, tag: &str, duration_s: f64, seed: u64) -> (serde_json::Value, String) {
     let path = scratch.write(&format!("{tag}.toml"), &graph(duration_s, seed));
-    run_with_summary(&path)
+    run_summarized(&path)
 }
 
 #[test]
@@ -115,7 +115,7 @@ fn same_graph_and_seed_give_bit_identical_samples() {
 fn a_node_twenty_ticks_slower_than_the_plant_takes_every_sample() {
     let scratch = Scratch::new("lockstep-slow");
     let path = scratch.write("slow.toml", &graph_with_imu_at("lockstep", 1.0, 7, 50.0));
-    let (summary, log) = run_with_summary(&path);
+    let (summary, log) = run_summarized(&path);
     // Ticks 0 to 980, its last step's.
     assert!(
         log.contains("[imu] mean specific force over 981 samples"),
@@ -131,7 +131,7 @@ fn a_node_twenty_ticks_slower_than_the_plant_takes_every_sample() {
 fn a_realtime_node_too_slow_for_every_sample_counts_what_it_lost() {
     let scratch = Scratch::new("realtime-slow");
     let path = scratch.write("slow.toml", &graph_with_imu_at("realtime", 3.0, 7, 5.0));
-    let (summary, log) = run_with_summary(&path);
+    let (summary, log) = run_summarized(&path);
     let taken: u64 = log
         .split("[imu] mean specific force over ")
         .nth(1)
@@ -149,19 +149,6 @@ fn a_realtime_node_too_slow_for_every_sample_counts_what_it_lost() {
         taken + lost + 500 >= published,
         "{taken} + {lost} of {published}"
     );
-}
-
-/// Runs a graph file, its summary written beside it.
-fn run_with_summary(graph: &std::path::Path) -> (serde_json::Value, String) {
-    let summary = graph.with_extension("json");
-    let out = kennel(&[
-        "run",
-        graph.to_str().expect("utf-8"),
-        "--summary-json",
-        summary.to_str().expect("utf-8"),
-    ]);
-    assert!(out.status.success(), "{}", text(&out));
-    (read_summary(&summary), text(&out))
 }
 
 fn node<'a>(summary: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {

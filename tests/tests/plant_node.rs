@@ -1,6 +1,6 @@
 //! The plant as a process: safe mode without commands, and clear errors for bad parameters.
 
-use kennel_tests::{Scratch, kennel, plant_walk_line, read_summary, text};
+use kennel_tests::{Scratch, kennel, plant_walk_line, run_summarized, text};
 
 fn plant_graph(clock: &str, params: &str) -> String {
     format!(
@@ -13,15 +13,7 @@ fn plant_graph(clock: &str, params: &str) -> String {
 fn without_a_controller_the_realtime_plant_goes_safe_and_counts_it() {
     let scratch = Scratch::new("plant-safe");
     let graph = scratch.write("g.toml", &plant_graph("realtime", ""));
-    let summary = scratch.0.join("s.json");
-    let out = kennel(&[
-        "run",
-        graph.to_str().expect("utf-8"),
-        "--summary-json",
-        summary.to_str().expect("utf-8"),
-    ]);
-    assert!(out.status.success(), "{}", text(&out));
-    let s = read_summary(&summary);
+    let (s, _) = run_summarized(&graph);
     let plant = &s["nodes"][0];
     assert_eq!(plant["final_state"], "stopped");
     assert_eq!(
@@ -35,15 +27,8 @@ fn without_a_controller_the_realtime_plant_goes_safe_and_counts_it() {
 fn an_unactuated_lockstep_plant_runs_without_waiting_for_commands() {
     let scratch = Scratch::new("plant-free");
     let graph = scratch.write("g.toml", &plant_graph("lockstep", "expect_command = false"));
-    let summary = scratch.0.join("s.json");
-    let out = kennel(&[
-        "run",
-        graph.to_str().expect("utf-8"),
-        "--summary-json",
-        summary.to_str().expect("utf-8"),
-    ]);
-    assert!(out.status.success(), "{}", text(&out));
-    assert_eq!(read_summary(&summary)["nodes"][0]["steps"], 250);
+    let (summary, _) = run_summarized(&graph);
+    assert_eq!(summary["nodes"][0]["steps"], 250);
 }
 
 #[test]

@@ -99,6 +99,15 @@ fn wait_node_pid(kennel_pid: u32, node: &str, not: Option<u32>) -> u32 {
     }
 }
 
+/// Waits for `node` of kennel's run, lets it run for `after`, and sends it `signal`: its pid.
+fn signal_node(kennel_pid: u32, node: &str, after: Duration, signal: libc::c_int) -> u32 {
+    let pid = wait_node_pid(kennel_pid, node, None);
+    std::thread::sleep(after);
+    // SAFETY: a signal to a node process of the run this test started.
+    assert_eq!(unsafe { libc::kill(pid as i32, signal) }, 0);
+    pid
+}
+
 /// Every restartable kind in turn: the estimator, the terrain evaluator and the controller of
 /// a walking stack are SIGKILLed one after the other; each is detected and restarted, and the
 /// run completes. The plant is the robot: it cannot be restarted, and killing it ends the run
@@ -127,10 +136,7 @@ fn each_node_kind_killed_in_turn_is_restarted_and_a_killed_plant_ends_the_run() 
         summary.to_str().expect("utf-8"),
     ]);
     for node in ["estimator", "terrain", "controller"] {
-        let pid = wait_node_pid(child.id(), node, None);
-        std::thread::sleep(Duration::from_millis(800));
-        // SAFETY: SIGKILL to a node process this test's run started.
-        assert_eq!(unsafe { libc::kill(pid as i32, libc::SIGKILL) }, 0);
+        let pid = signal_node(child.id(), node, Duration::from_millis(800), libc::SIGKILL);
         wait_node_pid(child.id(), node, Some(pid));
     }
     let out = child.wait_with_output().expect("kennel finishes");
@@ -206,10 +212,12 @@ fn an_estimator_or_controller_killed_mid_walk_takes_over_and_the_robot_walks_on(
     ]);
     // Walking by the first kill: the stand and the speed ramp take 1.5 s.
     for (node, after_ms) in [("estimator", 3500), ("controller", 2500)] {
-        let pid = wait_node_pid(child.id(), node, None);
-        std::thread::sleep(Duration::from_millis(after_ms));
-        // SAFETY: SIGKILL to a node process this test's run started.
-        assert_eq!(unsafe { libc::kill(pid as i32, libc::SIGKILL) }, 0);
+        let pid = signal_node(
+            child.id(),
+            node,
+            Duration::from_millis(after_ms),
+            libc::SIGKILL,
+        );
         wait_node_pid(child.id(), node, Some(pid));
     }
     let out = child.wait_with_output().expect("kennel finishes");
@@ -350,10 +358,12 @@ fn killed_controller_walks_on(
         "--record",
         recording.to_str().expect("utf-8"),
     ]);
-    let pid = wait_node_pid(child.id(), "controller", None);
-    std::thread::sleep(Duration::from_millis(3500));
-    // SAFETY: SIGKILL to the controller process this test's run started.
-    assert_eq!(unsafe { libc::kill(pid as i32, libc::SIGKILL) }, 0);
+    signal_node(
+        child.id(),
+        "controller",
+        Duration::from_millis(3500),
+        libc::SIGKILL,
+    );
     let out = child.wait_with_output().expect("kennel finishes");
     let log = text(&out);
     assert!(out.status.success(), "{log}");
@@ -514,10 +524,12 @@ fn a_node_that_stops_sending_heartbeats_is_killed_and_restarted() {
         "--summary-json",
         summary.to_str().expect("utf-8"),
     ]);
-    let pid = wait_node_pid(child.id(), "controller", None);
-    std::thread::sleep(Duration::from_millis(800));
-    // SAFETY: SIGSTOP to the controller process this test's run started.
-    assert_eq!(unsafe { libc::kill(pid as i32, libc::SIGSTOP) }, 0);
+    let pid = signal_node(
+        child.id(),
+        "controller",
+        Duration::from_millis(800),
+        libc::SIGSTOP,
+    );
     let out = child.wait_with_output().expect("kennel finishes");
     let log = text(&out);
     assert!(out.status.success(), "{log}");
