@@ -74,7 +74,7 @@ pub(crate) struct InputPort<T: WireSample + ZeroCopySend> {
     /// slower than its producer that must not lose what falls between its steps). Its
     /// capacity is reserved at opening, so the step never allocates.
     spanned: Option<Vec<T>>,
-    /// Where every sample is kept: the producer's numbering, to count samples that never
+    /// For an every-sample input, the producer's numbering: to count the samples that never
     /// reached a step (overwritten in the subscriber's buffer, or beyond the kept ones).
     gaps: Cell<SeqGaps>,
     lost: u64,
@@ -268,9 +268,7 @@ impl<T: WireSample + ZeroCopySend> ErasedInput for InputPort<T> {
         {
             sel.instance.set(instance);
             // The new instance is another publisher, numbering its samples from its own start.
-            let mut gaps = self.gaps.get();
-            gaps.restart();
-            self.gaps.set(gaps);
+            self.gaps.set(SeqGaps::default());
         }
     }
 

@@ -1,7 +1,7 @@
 //! Counting samples a subscriber never saw: each publisher numbers its samples from 0
 //! (`Header::seq`), so a jump forward in one publisher's numbers is samples lost on the way.
 
-/// The next `seq` expected from one publisher.
+/// The next `seq` expected from one publisher (a new one for another publisher).
 #[derive(Debug, Default, Clone, Copy)]
 pub struct SeqGaps {
     next: Option<u64>,
@@ -20,11 +20,6 @@ impl SeqGaps {
         self.next = Some(seq.saturating_add(1));
         missed
     }
-
-    /// The next sample comes from another publisher: it starts a new sequence.
-    pub fn restart(&mut self) {
-        self.next = None;
-    }
 }
 
 #[cfg(test)]
@@ -36,7 +31,5 @@ mod tests {
         let mut gaps = SeqGaps::default();
         let missed: Vec<u64> = [5, 6, 9, 10, 0, 1, 3].map(|s| gaps.observe(s)).to_vec();
         assert_eq!(missed, [0, 0, 2, 0, 0, 0, 1]);
-        gaps.restart();
-        assert_eq!(gaps.observe(40), 0);
     }
 }
