@@ -9,7 +9,7 @@
 //! torque steps at the switch-overs no larger than the gait's own.
 
 use kennel_tests::{
-    Scratch, TERRAIN_NODE, example, exclusive_cpu, kennel, mcap_python, read_summary,
+    Scratch, TERRAIN_NODE, example, exclusive_cpu, kennel, mcap_python, read_summary, run_recorded,
     script_report, spawn_kennel, text, workspace_root,
 };
 use std::process::Command;
@@ -312,13 +312,7 @@ at_s = 1.5
 "#;
     let path = scratch.write("g.toml", graph);
     let recording = scratch.0.join("run.mcap");
-    let out = kennel(&[
-        "run",
-        path.to_str().expect("utf-8"),
-        "--record",
-        recording.to_str().expect("utf-8"),
-    ]);
-    assert!(out.status.success(), "{}", text(&out));
+    run_recorded(&path, &recording);
     // The new controller's (instance 2) step period from 1 s after the swap's start: the
     // shadow (0.3 s) and the old process's stop are over by then.
     let script = r#"
