@@ -37,6 +37,22 @@ impl Default for RobotState {
 
 impl RobotState {
     /// Generalized velocity `v` = [lin vel world (3), ang vel base (3), joint rates (12)].
+    /// Whether every value is finite (an integration that blew up is not).
+    pub fn is_finite(&self) -> bool {
+        let [x, y, z, w] = [
+            self.base_quat.i,
+            self.base_quat.j,
+            self.base_quat.k,
+            self.base_quat.w,
+        ];
+        [x, y, z, w].iter().all(|v| v.is_finite())
+            && self.base_pos.iter().all(|v| v.is_finite())
+            && self.base_lin_vel.iter().all(|v| v.is_finite())
+            && self.base_ang_vel.iter().all(|v| v.is_finite())
+            && self.q.iter().all(|v| v.is_finite())
+            && self.qd.iter().all(|v| v.is_finite())
+    }
+
     pub fn velocity(&self) -> SVector<f64, DOF> {
         let mut v = SVector::<f64, DOF>::zeros();
         v.fixed_rows_mut::<3>(0).copy_from(&self.base_lin_vel);

@@ -30,7 +30,9 @@ use crate::terrain::Terrain;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ContactParams {
-    /// Foot sphere radius, m (A1: 0.02).
+    /// Foot sphere radius, m (A1: 0.02). Not a `[contact]` key: the robot's URDF gives each
+    /// foot's sphere, and the plant steps each foot with its own.
+    #[serde(skip)]
     pub foot_radius: f64,
     /// Normal spring stiffness k, N/m.
     pub normal_stiffness: f64,

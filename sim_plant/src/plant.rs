@@ -4,7 +4,7 @@
 
 use crate::actuator_disturbance::{ActuatorDisturbance, ActuatorDisturbanceConfig};
 use crate::contact::{ContactOutput, ContactParams};
-use crate::error::ConfigError;
+use crate::error::{ConfigError, finite, finite3, non_negative};
 use crate::joint_stop::JointStop;
 use crate::sensors::{EncoderSample, FootContactSample, GpsSample, ImuSample};
 use crate::{N_FEET, N_JOINTS, PlantWorld, PlantWorldConfig};
@@ -167,6 +167,9 @@ impl Plant {
                 reason: "must be zero or positive".into(),
             });
         }
+        non_negative("physics.safe_mode_damping", physics.safe_mode_damping)?;
+        validate_drives(&model)?;
+        validate_initial(initial, &model)?;
         let stop = JointStop {
             stiffness: physics.joint_stop_stiffness,
             damping: physics.joint_stop_damping,
@@ -190,10 +193,7 @@ impl Plant {
         )?;
         let mut model = model;
         model.set_armature([physics.armature; N_JOINTS]);
-        let mut world_config = world_config.clone();
-        // The foot sphere is the robot's, not a world setting.
-        world_config.contact.foot_radius = model.foot_radius(Leg::FR);
-        let world = PlantWorld::new(&world_config, tick_dt)?;
+        let world = PlantWorld::new(world_config, tick_dt)?;
         let state = initial_state(&model, &world, initial);
         let effort_limit = model.effort_limits();
         let model_limits = (model.lower_limits(), model.upper_limits());
@@ -265,14 +265,21 @@ impl Plant {
                 Some(c) => c.tau_ff[j] + c.kp[j] * (c.q_des[j] - q) + c.kd[j] * (c.qd_des[j] - qd),
                 None => -self.physics.safe_mode_damping * qd,
             };
+            // Finite gains and targets can still give NaN (an infinite gain times a zero
+            // error): that joint gets the safe mode's damping instead.
+            let t = if t.is_nan() {
+                -self.physics.safe_mode_damping * qd
+            } else {
+                t
+            };
             tau[j] = t.clamp(-self.effort_limit[j], self.effort_limit[j]);
         }
         let mut ext = ExternalForces::NONE;
         for leg in Leg::ALL {
             let p = self.model.foot_position_world(&self.state, leg);
             let v = self.model.foot_velocity_world(&self.state, leg);
-            let out =
-                self.world.feet[leg.index()].step(&self.world.contact, &self.world.terrain, &p, &v);
+            let contact = self.foot_contact(leg);
+            let out = self.world.feet[leg.index()].step(&contact, &self.world.terrain, &p, &v);
             if out.in_contact {
                 ext.add_point_force(BodyId::foot(leg), out.force, p);
             }
@@ -325,17 +332,23 @@ impl Plant {
         tau
     }
 
+    /// The contact model of one foot: the world's, with the robot's foot sphere (a world
+    /// setting it is not).
+    fn foot_contact(&self, leg: Leg) -> ContactParams {
+        ContactParams {
+            foot_radius: self.model.foot_radius(leg),
+            ..self.world.contact
+        }
+    }
+
     /// Contact outputs for the current state without stepping (for the first tick's sensors).
     fn update_contacts_only(&mut self) {
         for leg in Leg::ALL {
             let p = self.model.foot_position_world(&self.state, leg);
             let mut probe = self.world.feet[leg.index()];
-            self.contacts[leg.index()] = probe.step(
-                &self.world.contact,
-                &self.world.terrain,
-                &p,
-                &Vector3::zeros(),
-            );
+            let contact = self.foot_contact(leg);
+            self.contacts[leg.index()] =
+                probe.step(&contact, &self.world.terrain, &p, &Vector3::zeros());
         }
     }
 
@@ -356,6 +369,13 @@ impl Plant {
             foot_contact: sensors.foot_contact.sample(&normal),
             gps: sensors.gps.sample(self.time, &self.state.base_pos),
         }
+    }
+
+    /// Whether the simulation still holds a finite state. It does not once the integration
+    /// has blown up (a gain or contact stiffness beyond the explicit step's stability), and
+    /// then nothing the plant senses means anything.
+    pub fn is_finite(&self) -> bool {
+        self.state.is_finite()
     }
 
     pub fn state(&self) -> &RobotState {
@@ -393,6 +413,66 @@ impl Plant {
     }
 }
 
+/// The URDF's drive limits and passive joint terms, which the plant applies as written: a
+/// file without `<limit effort>` reads 0 (every torque clamped to nothing), a revolute joint
+/// without `<limit>` reads [0, 0] (the end stops pin it), and a negative damping or friction
+/// feeds energy into the joint.
+fn validate_drives(model: &RobotModel) -> Result<(), ConfigError> {
+    let names = model.joint_names();
+    for (limits, name) in model.joint_limits().iter().zip(names) {
+        let bad = |reason: String| ConfigError::Invalid {
+            field: "robot".into(),
+            reason: format!("joint `{name}` of `{}`: {reason}", model.name()),
+        };
+        if !(limits.effort > 0.0 && limits.effort.is_finite()) {
+            return Err(bad(format!(
+                "<limit effort> is {} N m; it must be finite and > 0, since every torque is \
+                 clamped to it",
+                limits.effort
+            )));
+        }
+        // NaN bounds are no interval either.
+        if limits.lower.partial_cmp(&limits.upper) != Some(std::cmp::Ordering::Less) {
+            return Err(bad(format!(
+                "<limit lower upper> is [{}, {}] rad; lower must be below upper",
+                limits.lower, limits.upper
+            )));
+        }
+        for (what, v) in [("damping", limits.damping), ("friction", limits.friction)] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(bad(format!(
+                    "<dynamics {what}> is {v}; it must be finite and >= 0"
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The start pose's values: finite, the feet not below the ground, and every joint inside
+/// its limits (outside them the end stops would kick the legs in the first substep).
+fn validate_initial(initial: &InitialState, model: &RobotModel) -> Result<(), ConfigError> {
+    finite("initial.x", initial.x)?;
+    finite("initial.y", initial.y)?;
+    finite("initial.yaw", initial.yaw)?;
+    non_negative("initial.drop_height", initial.drop_height)?;
+    finite3("initial.leg_pose", &initial.leg_pose)?;
+    let (lower, upper) = (model.lower_limits(), model.upper_limits());
+    for (j, name) in model.joint_names().iter().enumerate() {
+        let angle = initial.leg_pose[j % 3];
+        if !(lower[j]..=upper[j]).contains(&angle) {
+            return Err(ConfigError::Invalid {
+                field: format!("initial.leg_pose[{}]", j % 3),
+                reason: format!(
+                    "{angle} rad is outside joint `{name}`'s limits [{}, {}] rad",
+                    lower[j], upper[j]
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// The start pose: legs in `leg_pose`, the lowest foot `drop_height` above the terrain.
 fn initial_state(model: &RobotModel, world: &PlantWorld, initial: &InitialState) -> RobotState {
     let mut q = Vec12::zeros();
@@ -407,12 +487,11 @@ fn initial_state(model: &RobotModel, world: &PlantWorld, initial: &InitialState)
     };
     state.base_pos = Vector3::new(initial.x, initial.y, 0.0);
     // Lift the base until every foot sphere clears the terrain under it by drop_height.
-    let radius = model.foot_radius(Leg::FR);
     let lift = Leg::ALL
         .iter()
         .map(|&leg| {
             let p = model.foot_position_world(&state, leg);
-            world.terrain.height(p.x, p.y) + radius + initial.drop_height - p.z
+            world.terrain.height(p.x, p.y) + model.foot_radius(leg) + initial.drop_height - p.z
         })
         .fold(f64::NEG_INFINITY, f64::max);
     state.base_pos.z = lift;

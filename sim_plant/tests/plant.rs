@@ -222,6 +222,105 @@ fn a_negative_joint_stop_is_refused_naming_the_field() {
     assert!(e.to_string().contains("physics.joint_stop_damping"), "{e}");
 }
 
+/// The error of building the A1's plant with these settings, `None` if it builds.
+fn build_error(urdf: &str, physics: PhysicsConfig, initial: InitialState) -> Option<String> {
+    let model = RobotModel::from_urdf_str(urdf).expect("the URDF loads");
+    Plant::new(model, &world(Scenario::Flat, 0), physics, &initial, TICK)
+        .err()
+        .map(|e| e.to_string())
+}
+
+#[test]
+fn a_start_pose_or_safe_mode_the_plant_cannot_use_is_refused_naming_the_field() {
+    let initial = |f: fn(&mut InitialState)| {
+        let mut i = InitialState::default();
+        f(&mut i);
+        i
+    };
+    let physics = PhysicsConfig::default;
+    let cases: [(&str, PhysicsConfig, InitialState); 5] = [
+        ("initial.yaw", physics(), initial(|i| i.yaw = f64::NAN)),
+        // Feet below the ground: the contact springs would launch the robot.
+        (
+            "initial.drop_height",
+            physics(),
+            initial(|i| i.drop_height = -0.03),
+        ),
+        (
+            "initial.leg_pose[1]",
+            physics(),
+            initial(|i| i.leg_pose[1] = f64::INFINITY),
+        ),
+        // The A1's knee bends to -2.697 rad at most.
+        (
+            "initial.leg_pose[2]",
+            physics(),
+            initial(|i| i.leg_pose[2] = -2.9),
+        ),
+        (
+            "physics.safe_mode_damping",
+            PhysicsConfig {
+                safe_mode_damping: -1.0,
+                ..physics()
+            },
+            InitialState::default(),
+        ),
+    ];
+    for (field, physics, initial) in cases {
+        let e = build_error(A1, physics, initial).expect(field);
+        assert!(e.starts_with(field), "{field}: {e}");
+    }
+    assert_eq!(build_error(A1, physics(), InitialState::default()), None);
+}
+
+/// A URDF read as written: a joint without an effort limit would clamp every torque to 0, and
+/// one without position limits would be pinned at 0 by the end stops.
+#[test]
+fn drive_limits_the_plant_cannot_apply_are_refused_naming_the_joint() {
+    let joint = r#"<joint name="FR_calf_joint" type="revolute">"#;
+    let start = A1.find(joint).expect("the A1 has FR_calf_joint");
+    let limit = start + A1[start..].find("<limit").expect("a <limit>");
+    let end = limit + A1[limit..].find("/>").expect("<limit/> closes") + 2;
+    let with_limit = |l: &str| format!("{}{l}{}", &A1[..limit], &A1[end..]);
+    let cases = [
+        (
+            with_limit(r#"<limit lower="-2.7" upper="-0.9" velocity="21"/>"#),
+            "<limit effort>",
+        ),
+        (
+            with_limit(r#"<limit effort="33.5" velocity="21"/>"#),
+            "<limit lower upper>",
+        ),
+    ];
+    for (urdf, needle) in cases {
+        let e =
+            build_error(&urdf, PhysicsConfig::default(), InitialState::default()).expect(needle);
+        assert!(
+            e.starts_with("robot") && e.contains("FR_calf_joint") && e.contains(needle),
+            "{e}"
+        );
+    }
+}
+
+/// Finite gains and targets whose terms are +inf and -inf: the torque would be NaN.
+#[test]
+fn a_command_whose_torque_is_not_a_number_leaves_the_state_finite() {
+    let mut p = plant(Scenario::Flat, 0.0, 1);
+    let mut command = stand();
+    for j in 0..12 {
+        command.kp[j] = f64::MAX;
+        command.kd[j] = f64::MAX;
+        command.q_des[j] = p.state().q[j] + 10.0;
+        command.qd_des[j] = -10.0;
+    }
+    assert!(command.is_finite());
+    for _ in 0..10 {
+        p.advance(Some(&command));
+    }
+    assert!(p.is_finite(), "{:?}", p.state());
+    assert!(p.applied_torque().iter().all(|t| t.is_finite()));
+}
+
 #[test]
 fn a_tick_that_is_not_a_whole_number_of_substeps_is_an_error() {
     let e = Plant::new(

@@ -63,6 +63,14 @@ impl Task for PlantTask {
             if let Some((_, trace)) = command {
                 applied = trace;
             }
+            if !self.plant.is_finite() {
+                return Err(TaskError::Other(format!(
+                    "the simulation diverged at t = {:.4} s: its state is no longer finite \
+                     (a gain or a contact or end-stop stiffness beyond what the physics step \
+                     can integrate)",
+                    self.plant.time(),
+                )));
+            }
         }
         let output = self.plant.sense();
         ctx.publish(&self.sensor, wire::sensor_sample(&output))?;
