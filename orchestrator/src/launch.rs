@@ -11,9 +11,14 @@ use std::os::unix::process::CommandExt;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 /// Lines of a node's output kept for error reports.
 const TAIL_LINES: usize = 8;
+/// How long an error report waits for a failing node's last words (its exit, and its pipes
+/// read to the end).
+const OUTPUT_GRACE: Duration = Duration::from_secs(1);
 
 /// A launched node process.
 pub struct NodeProcess {
@@ -21,6 +26,8 @@ pub struct NodeProcess {
     pub child: Child,
     pub tail: Arc<Mutex<VecDeque<String>>>,
     pub exit: Option<std::process::ExitStatus>,
+    /// The threads forwarding its stdout and stderr; each ends when its pipe closes.
+    forwarders: Vec<JoinHandle<()>>,
 }
 
 impl NodeProcess {
@@ -28,8 +35,17 @@ impl NodeProcess {
         &self.node.spec.name
     }
 
-    /// The last lines the node printed, for error messages.
-    pub fn last_output(&self) -> String {
+    /// The last lines the node printed, for error messages. A failing node says why as it
+    /// exits, and its failed status or its exit can come before its forwarders have read that
+    /// line: so this first waits (up to `OUTPUT_GRACE`) for the node to exit and its pipes to
+    /// be read to the end.
+    pub fn last_output(&mut self) -> String {
+        let deadline = Instant::now() + OUTPUT_GRACE;
+        while (self.poll_exit().is_none() || !self.forwarders.iter().all(|f| f.is_finished()))
+            && Instant::now() < deadline
+        {
+            std::thread::sleep(Duration::from_millis(5));
+        }
         let tail = self
             .tail
             .lock()
@@ -114,17 +130,19 @@ pub fn spawn(
         )
     })?;
     let tail = Arc::new(Mutex::new(VecDeque::new()));
+    let mut forwarders = Vec::new();
     if let Some(out) = child.stdout.take() {
-        forward(out, node.spec.name.clone(), Arc::clone(&tail));
+        forwarders.push(forward(out, node.spec.name.clone(), Arc::clone(&tail)));
     }
     if let Some(err) = child.stderr.take() {
-        forward(err, node.spec.name.clone(), Arc::clone(&tail));
+        forwarders.push(forward(err, node.spec.name.clone(), Arc::clone(&tail)));
     }
     Ok(NodeProcess {
         node: node.clone(),
         child,
         tail,
         exit: None,
+        forwarders,
     })
 }
 
@@ -132,7 +150,7 @@ fn forward(
     stream: impl std::io::Read + Send + 'static,
     name: String,
     tail: Arc<Mutex<VecDeque<String>>>,
-) {
+) -> JoinHandle<()> {
     std::thread::spawn(move || {
         for line in BufReader::new(stream).lines() {
             let Ok(line) = line else { break };
@@ -144,5 +162,5 @@ fn forward(
                 t.push_back(line);
             }
         }
-    });
+    })
 }

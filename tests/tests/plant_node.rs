@@ -70,3 +70,29 @@ fn the_plant_logs_that_an_unactuated_robot_fell() {
     let line = plant_walk_line(&[graph.to_str().expect("utf-8")]);
     assert!(line.contains("FELL at"), "{line}");
 }
+
+/// A contact spring far too stiff for the 0.5 ms step blows the integration up at the first
+/// touch: the plant ends the run saying so, and kennel's error carries the plant's reason
+/// (its failed status used to come before the line saying why: "(no output)").
+#[test]
+fn a_diverging_simulation_ends_the_run_with_the_plants_reason() {
+    let scratch = Scratch::new("plant-diverged");
+    let graph = scratch.write(
+        "g.toml",
+        &plant_graph(
+            "lockstep",
+            "expect_command = false\n[node.params.contact]\nnormal_stiffness = 1e12",
+        ),
+    );
+    let out = kennel(&["run", graph.to_str().expect("utf-8")]);
+    assert!(!out.status.success());
+    let t = text(&out);
+    let error = t
+        .lines()
+        .find(|l| l.starts_with("kennel: error:"))
+        .unwrap_or_else(|| panic!("no error line:\n{t}"));
+    assert!(
+        error.contains("node 'plant' failed") && error.contains("the simulation diverged at t ="),
+        "{t}"
+    );
+}

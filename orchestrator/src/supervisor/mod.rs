@@ -228,11 +228,8 @@ impl Supervisor {
                 .enumerate()
                 .find(|(_, s)| s.is_some_and(|s| s.state == NodeState::Failed as u32))
             {
-                bail!(
-                    "node '{}' failed: {}",
-                    self.processes[i].name(),
-                    self.processes[i].last_output()
-                );
+                let output = self.processes[i].last_output();
+                bail!("node '{}' failed: {output}", self.processes[i].name());
             }
             if lockstep_bounded && self.all_in(&[NodeState::Finished, NodeState::Stopped]) {
                 return Ok(());
@@ -326,10 +323,10 @@ impl Supervisor {
         let deadline = Instant::now() + Duration::from_secs_f64(self.graph.graph.ready_timeout_s);
         while self.statuses[i].is_none() {
             if let Some(exit) = self.processes[i].poll_exit() {
+                let output = self.processes[i].last_output();
                 bail!(
-                    "node '{}' exited while restarting ({exit}):\n  {}",
+                    "node '{}' exited while restarting ({exit}):\n  {output}",
                     self.processes[i].name(),
-                    self.processes[i].last_output()
                 );
             }
             if Instant::now() > deadline {
@@ -373,11 +370,11 @@ impl Supervisor {
                 let stopped =
                     self.statuses[i].is_some_and(|s| s.state == NodeState::Stopped as u32);
                 if !stopped || !exit.success() {
-                    let p = &self.processes[i];
+                    let p = &mut self.processes[i];
+                    let output = p.last_output();
                     return Err(anyhow!(
-                        "node '{}' exited {when} ({exit}):\n  {}",
+                        "node '{}' exited {when} ({exit}):\n  {output}",
                         p.name(),
-                        p.last_output()
                     ));
                 }
             }
