@@ -116,7 +116,9 @@ pub struct Plant {
     physics: PhysicsConfig,
     passive: PassiveOptions,
     state: RobotState,
-    time: f64,
+    /// Substeps integrated so far: the sim time is this times dt, not a running sum of dt,
+    /// which drifts (2e-8 s after 1000 s) off the runtime's integer tick clock.
+    substeps_done: u64,
     substeps: u32,
     effort_limit: [f64; N_JOINTS],
     lower_limit: [f64; N_JOINTS],
@@ -207,7 +209,7 @@ impl Plant {
             },
             physics,
             state,
-            time: 0.0,
+            substeps_done: 0,
             substeps: substeps as u32,
             effort_limit,
             lower_limit: model_limits.0,
@@ -305,7 +307,7 @@ impl Plant {
         let (push_force, push_moment) = self
             .world
             .pushes
-            .wrench_at(self.time, &self.state.base_quat);
+            .wrench_at(self.time(), &self.state.base_quat);
         self.push_force = push_force;
         if push_force != Vector3::zeros() {
             // wrench_at's moment is about the trunk origin; add_wrench wants it about the
@@ -328,7 +330,7 @@ impl Plant {
         }
         let acc = self.model.forward_dynamics(&self.state, &total, &ext);
         self.state = robot_model::integrate_semi_implicit(&self.state, &acc, dt);
-        self.time += dt;
+        self.substeps_done += 1;
         tau
     }
 
@@ -357,6 +359,7 @@ impl Plant {
         let q: [f64; N_JOINTS] = self.state.q.into();
         let tau: [f64; N_JOINTS] = self.applied_torque.into();
         let normal: [f64; N_FEET] = std::array::from_fn(|i| self.contacts[i].normal_force);
+        let time = self.time();
         let sensors = &mut self.world.sensors;
         TickOutput {
             imu: sensors.imu.sample(
@@ -367,7 +370,7 @@ impl Plant {
             encoders: sensors.encoders.sample(&q),
             measured_torque: sensors.joint_torque.sample(&tau),
             foot_contact: sensors.foot_contact.sample(&normal),
-            gps: sensors.gps.sample(self.time, &self.state.base_pos),
+            gps: sensors.gps.sample(time, &self.state.base_pos),
         }
     }
 
@@ -387,8 +390,9 @@ impl Plant {
     pub fn world(&self) -> &PlantWorld {
         &self.world
     }
+    /// Sim time, s.
     pub fn time(&self) -> f64 {
-        self.time
+        self.substeps_done as f64 * self.physics.dt
     }
     pub fn applied_torque(&self) -> &Vec12 {
         &self.applied_torque

@@ -321,6 +321,32 @@ fn a_command_whose_torque_is_not_a_number_leaves_the_state_finite() {
     assert!(p.applied_torque().iter().all(|t| t.is_finite()));
 }
 
+/// The clock counts substeps: a push starting at 1 s acts from substep 2000 on, the one that
+/// starts at 1 s. Summing dt made it 0.5 ms late (the sum of 2000 substeps is below 1 s).
+#[test]
+fn a_push_acts_from_the_substep_at_its_start() {
+    let substep = PhysicsConfig::default().dt;
+    let mut world = world(Scenario::Flat, 1);
+    world.pushes = sim_plant::push::PushSchedule {
+        pushes: vec![sim_plant::push::Push::paper_b_lateral(1.0)],
+    };
+    let mut p = Plant::new(
+        model(),
+        &world,
+        PhysicsConfig::default(),
+        &InitialState::default(),
+        substep,
+    )
+    .expect("plant builds");
+    for _ in 0..2000 {
+        p.advance(Some(&stand()));
+    }
+    assert_eq!(p.time(), 1.0);
+    assert_eq!(*p.push_force(), nalgebra::Vector3::zeros());
+    p.advance(Some(&stand()));
+    assert_eq!(p.push_force().y, 100.0, "the substep starting at 1 s");
+}
+
 #[test]
 fn a_tick_that_is_not_a_whole_number_of_substeps_is_an_error() {
     let e = Plant::new(

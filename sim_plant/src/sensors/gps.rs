@@ -91,7 +91,8 @@ pub struct Gps {
     rng: ChaCha8Rng,
 }
 
-/// Tolerance on the fix schedule, s: sim times built by summing ticks land a hair early.
+/// Tolerance on the fix schedule, s: a sim time n dt in floating point can land a hair below
+/// the fix time it stands for.
 const TIME_TOLERANCE: f64 = 1e-9;
 
 impl Gps {
