@@ -4,6 +4,7 @@
 //! The whole-body core (issue 6): [`gait`] scheduler, [`swing`] trajectory and foothold,
 //! [`qp`] force distribution (clarabel), and the [`vmc`] controller that combines them.
 
+mod anchor;
 pub mod attitude;
 pub mod axes;
 pub mod clarabel_qp;

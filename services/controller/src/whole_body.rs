@@ -1,7 +1,7 @@
 //! The interface every walking variant implements, so the node, the in-process tests and the
 //! benches drive them all the same way.
 
-use shared_types::{ControllerDiagnostics, JointCommand, TerrainAssessment};
+use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, TerrainAssessment};
 
 use crate::error::ControllerError;
 use crate::input::ControlInput;
@@ -11,6 +11,30 @@ use crate::input::ControlInput;
 pub struct ControlOutput {
     pub command: JointCommand,
     pub diagnostics: ControllerDiagnostics,
+}
+
+impl ControlOutput {
+    /// Nothing commanded yet, stamped with the controller's `instance`.
+    pub fn blank(instance: u64) -> Self {
+        Self {
+            command: JointCommand {
+                controller_instance: instance,
+                ..JointCommand::default()
+            },
+            diagnostics: ControllerDiagnostics {
+                controller_instance: instance,
+                ..ControllerDiagnostics::default()
+            },
+        }
+    }
+
+    /// What a variant commands when it cannot control (a non-finite input or result): joint
+    /// damping `kd` on every joint, no torque.
+    pub fn damping_only(instance: u64, kd: f64) -> Self {
+        let mut out = Self::blank(instance);
+        out.command.kd = [kd; JOINTS];
+        out
+    }
 }
 
 /// A whole-body controller: one call per control tick, no allocation, never fails (a bad

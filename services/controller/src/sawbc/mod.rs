@@ -16,8 +16,9 @@ pub mod wbc_qp;
 
 use nalgebra::{Matrix3, Rotation3, Vector3, Vector6};
 use robot_model::{Leg, RobotModel};
-use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, TerrainAssessment};
+use shared_types::{ControllerDiagnostics, LEGS, TerrainAssessment};
 
+use crate::anchor::Anchor;
 use crate::axes::clamp_along_heading;
 use crate::diagnostics::{self, TrunkDiagnostics};
 use crate::error::ControllerError;
@@ -34,17 +35,6 @@ use stiffness::AdaptiveStiffness;
 use wbc_qp::{WbcProblem, WbcQp};
 
 const GRAVITY_Z: f64 = 9.81;
-
-/// References fixed at the first tick.
-#[derive(Debug, Clone, Copy)]
-struct Anchor {
-    t_start: f64,
-    t_last: f64,
-    height: f64,
-    nominal_foot: [Vector3<f64>; LEGS],
-    /// Composite inertia about the COM, base axes.
-    inertia: Matrix3<f64>,
-}
 
 /// The controller's state.
 pub struct Sawbc {
@@ -280,29 +270,20 @@ impl Sawbc {
         terrain: Option<&TerrainAssessment>,
         instance: u64,
     ) -> ControlOutput {
-        let mut command = JointCommand {
-            controller_instance: instance,
-            ..JointCommand::default()
-        };
-        let mut diagnostics = ControllerDiagnostics {
-            controller_instance: instance,
-            ..ControllerDiagnostics::default()
-        };
         if !input.is_finite() {
-            command.kd = [self.params.swing_joint_kd; JOINTS];
-            return ControlOutput {
-                command,
-                diagnostics,
-            };
+            return ControlOutput::damping_only(instance, self.params.swing_joint_kd);
         }
+        let ControlOutput {
+            mut command,
+            mut diagnostics,
+        } = ControlOutput::blank(instance);
         let r_wb = input.orientation.to_rotation_matrix().into_inner();
         let mut anchor = self.anchor(t, input, &r_wb);
         let p = self.params;
-        let dt = (t - anchor.t_last).clamp(0.0, 0.02);
-        anchor.t_last = t;
+        let dt = anchor.advance(t);
         self.anchor = Some(anchor);
 
-        if !self.gait.running() && t - anchor.t_start >= p.stand_time {
+        if !self.gait.running() && anchor.stood(t, p.stand_time) {
             self.gait.start();
         }
         self.gait.advance(dt);

@@ -26,8 +26,9 @@ pub use support::SupportPolygon;
 
 use nalgebra::{Matrix3, Rotation3, Vector2, Vector3};
 use robot_model::{Leg, RobotModel};
-use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, TerrainAssessment};
+use shared_types::{ControllerDiagnostics, LEGS, TerrainAssessment};
 
+use crate::anchor::Anchor;
 use crate::axes::{clamp_along_heading, clamp3, diag};
 use crate::diagnostics::{self, TrunkDiagnostics};
 use crate::error::ControllerError;
@@ -40,18 +41,6 @@ use crate::whole_body::{ControlOutput, WholeBody};
 use crate::zmp_params::ZmpParams;
 
 const GRAVITY: f64 = 9.81;
-
-/// References fixed at the first tick.
-#[derive(Debug, Clone, Copy)]
-struct Anchor {
-    t_start: f64,
-    t_last: f64,
-    /// Desired COM height above the support plane, m.
-    height: f64,
-    /// Nominal (standing) foot positions in the base frame.
-    nominal_foot: [Vector3<f64>; LEGS],
-    inertia: Matrix3<f64>,
-}
 
 /// The `zmp` controller's state.
 pub struct Zmp {
@@ -105,20 +94,6 @@ impl Zmp {
         self.last.as_ref()
     }
 
-    fn damping_only(&self, instance: u64) -> ControlOutput {
-        ControlOutput {
-            command: JointCommand {
-                controller_instance: instance,
-                kd: [self.params.swing_joint_kd; JOINTS],
-                ..JointCommand::default()
-            },
-            diagnostics: ControllerDiagnostics {
-                controller_instance: instance,
-                ..ControllerDiagnostics::default()
-            },
-        }
-    }
-
     fn anchor(&mut self, t: f64, input: &ControlInput, r_wb: &Matrix3<f64>) -> Anchor {
         if let Some(a) = self.anchor {
             return a;
@@ -167,7 +142,7 @@ impl Zmp {
     /// or a non-finite result, gives a damping-only command).
     pub fn tick(&mut self, t: f64, input: &ControlInput, instance: u64) -> ControlOutput {
         if !input.is_finite() {
-            return self.damping_only(instance);
+            return ControlOutput::damping_only(instance, self.params.swing_joint_kd);
         }
         let out = self.control(t, input, instance);
         let finite = out
@@ -180,27 +155,22 @@ impl Zmp {
         if finite {
             out
         } else {
-            self.damping_only(instance)
+            ControlOutput::damping_only(instance, self.params.swing_joint_kd)
         }
     }
 
     fn control(&mut self, t: f64, input: &ControlInput, instance: u64) -> ControlOutput {
-        let mut command = JointCommand {
-            controller_instance: instance,
-            ..JointCommand::default()
-        };
-        let mut diagnostics = ControllerDiagnostics {
-            controller_instance: instance,
-            ..ControllerDiagnostics::default()
-        };
+        let ControlOutput {
+            mut command,
+            mut diagnostics,
+        } = ControlOutput::blank(instance);
         let r_wb = input.orientation.to_rotation_matrix().into_inner();
         let mut anchor = self.anchor(t, input, &r_wb);
         let p = self.params;
-        let dt = (t - anchor.t_last).clamp(0.0, 0.02);
-        anchor.t_last = t;
+        let dt = anchor.advance(t);
         self.anchor = Some(anchor);
 
-        if !self.gait.running() && t - anchor.t_start >= p.stand_time {
+        if !self.gait.running() && anchor.stood(t, p.stand_time) {
             self.gait.start();
         }
         self.gait.advance(dt);
