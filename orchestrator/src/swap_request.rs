@@ -26,11 +26,14 @@ pub fn take(path: &Path) -> Result<Swap> {
     })
 }
 
-/// The `kennel swap` command: files the request and waits for the outcome.
+/// The `kennel swap` command: files the request and waits for the outcome, which comes
+/// after the shadow: `timeout` beyond it.
 pub fn request(run_id: &str, node: &str, to: &str, shadow_s: f64, timeout: Duration) -> Result<()> {
     if !(shadow_s >= 0.0 && shadow_s.is_finite()) {
         bail!("--shadow-s {shadow_s}: must be >= 0");
     }
+    let timeout =
+        timeout.saturating_add(Duration::try_from_secs_f64(shadow_s).unwrap_or(Duration::MAX));
     let body = Request {
         node: node.into(),
         to: to.into(),

@@ -203,7 +203,7 @@ fn kennel_check_refuses_bad_node_parameters_naming_node_and_field() {
             format!(
                 "{plant}[[node]]\nname = \"ctl\"\nkind = \"controller\"\nrate_hz = 100.0\n\
                  [node.params]\nvariant = \"vmc\"\n[node.params.zmp]\nmu = -0.5\n\
-                 [[swap]]\nnode = \"ctl\"\nto = \"zmp\"\nat_s = 0.05\n"
+                 [[swap]]\nnode = \"ctl\"\nto = \"zmp\"\nat_s = 0.05\nshadow_s = 0.01\n"
             ),
             &[
                 "node[1] (name = \"ctl\")",
@@ -351,7 +351,7 @@ fn kennel_check_refuses_an_input_without_a_producer() {
     // the swap (the graph's own variant has all it reads).
     let scratch = Scratch::new("swap-to-terrain-vmc");
     let body = format!(
-        "{}{plant}{estimator}{}[[swap]]\nnode = \"ctl\"\nto = \"terrain-vmc\"\nat_s = 0.05\n",
+        "{}{plant}{estimator}{}[[swap]]\nnode = \"ctl\"\nto = \"terrain-vmc\"\nat_s = 0.05\nshadow_s = 0.01\n",
         HEADER.replace("lockstep", "realtime"),
         controller("vmc")
     );

@@ -425,3 +425,55 @@ fn a_new_controller_that_dies_in_its_shadow_fails_the_swap_not_the_run() {
     );
     assert!(out.status.success(), "{log}");
 }
+
+/// A shadow is watched like the rest of the run: one longer than the run has left is refused
+/// at once, and a Ctrl-C during one ends the run in order, with the swap abandoned and the
+/// old controller still in charge. Before, the shadow's loop saw neither the run's end nor
+/// the interrupt: a 30 s shadow held a 4 s run for 31.6 s, and the swap went through after it.
+#[test]
+fn a_swap_shadow_neither_outlasts_the_run_nor_holds_off_a_ctrl_c() {
+    let _cpu = exclusive_cpu();
+    let scratch = Scratch::new("swap-shadow-end");
+    let run_id = format!("swapend-{}", std::process::id());
+    let path = scratch.write("g.toml", &built_in_nodes_only(8));
+    let run = spawn_kennel(&["run", path.to_str().expect("utf-8"), "--run-id", &run_id]);
+    std::thread::sleep(Duration::from_secs(2));
+    let swap = |shadow_s: &str| {
+        spawn_kennel(&[
+            "swap",
+            "controller",
+            "--to",
+            "zmp",
+            "--shadow-s",
+            shadow_s,
+            "--run-id",
+            &run_id,
+        ])
+    };
+    let too_long = swap("30").wait_with_output().expect("kennel swap ends");
+    assert!(!too_long.status.success(), "{}", text(&too_long));
+    assert!(
+        text(&too_long).contains("outlasts the run"),
+        "{}",
+        text(&too_long)
+    );
+    let interrupted = swap("4");
+    std::thread::sleep(Duration::from_secs(1));
+    // SAFETY: SIGINT to the kennel process this test started.
+    assert_eq!(unsafe { libc::kill(run.id() as i32, libc::SIGINT) }, 0);
+    let answer = interrupted.wait_with_output().expect("kennel swap ends");
+    let out = run.wait_with_output().expect("kennel run ends");
+    let log = text(&out);
+    assert!(!answer.status.success(), "{}", text(&answer));
+    assert!(
+        text(&answer).contains("the run ended during the swap's shadow"),
+        "{}",
+        text(&answer)
+    );
+    assert!(
+        log.contains("abandoned: the run was interrupted during its shadow"),
+        "{log}"
+    );
+    assert!(!log.contains("swap 'controller' -> zmp"), "{log}");
+    assert!(out.status.success(), "{log}");
+}

@@ -387,6 +387,13 @@ fn validate(
                 swap.shadow_s
             )));
         }
+        if graph.duration_s > 0.0 && swap.at_s + swap.shadow_s >= graph.duration_s {
+            return Err(err(format!(
+                "{at}: field shadow_s = {}: the run ends at duration_s = {} s, before the \
+                 shadow that starts at {} s is over",
+                swap.shadow_s, graph.duration_s, swap.at_s
+            )));
+        }
         if swap.to.is_empty() {
             return Err(err(format!("{at}: field to must name a variant")));
         }
@@ -698,6 +705,15 @@ mod tests {
             e.contains("swap[0]") && e.contains("field at_s = 2") && e.contains("before the swap"),
             "{e}"
         );
+        // The default shadow of 0.3 s from 1.8 s would end after the run.
+        let e = parse("g.toml", &late(1.8)).unwrap_err().to_string();
+        assert!(
+            e.contains("swap[0]") && e.contains("field shadow_s = 0.3") && e.contains("before the"),
+            "{e}"
+        );
+        // (This graph's controller has no variant: only that is wrong with it.)
+        let e = parse("g.toml", &late(1.6)).unwrap_err().to_string();
+        assert!(!e.contains("shadow_s") && e.contains("variant"), "{e}");
     }
 
     #[test]

@@ -29,6 +29,15 @@ const WATCH_POLL: Duration = Duration::from_millis(1);
 /// How often `kennel swap` and `kennel command` requests are looked for.
 const REQUEST_POLL: Duration = Duration::from_millis(50);
 
+/// Why a run is over.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum RunEnd {
+    /// Its duration is up (realtime) or every node finished its ticks (lockstep).
+    Finished,
+    /// SIGINT, SIGTERM or SIGHUP.
+    Interrupted,
+}
+
 pub struct Supervisor {
     graph: ResolvedGraph,
     run: RunDir,
@@ -55,6 +64,8 @@ pub struct Supervisor {
     active_instance: u64,
     /// When each process (by pid) was last heard from on the status topic.
     heard: HashMap<u32, Instant>,
+    /// Realtime with a duration: when the run ends (set when it starts).
+    run_deadline: Option<Instant>,
     interrupted: Arc<AtomicBool>,
     /// Set once every node was told to start (observers that publish wait for it).
     started: Arc<AtomicBool>,
@@ -130,6 +141,7 @@ impl Supervisor {
             last_diagnostics: None,
             active_instance: 1,
             heard: HashMap::new(),
+            run_deadline: None,
             interrupted,
             started: Arc::new(AtomicBool::new(false)),
             _iceoryx: iceoryx,
@@ -195,14 +207,12 @@ impl Supervisor {
     }
 
     fn watch(&mut self) -> Result<()> {
-        let wall_deadline = match (self.graph.graph.clock, self.graph.graph.duration_s) {
+        self.run_deadline = match (self.graph.graph.clock, self.graph.graph.duration_s) {
             (ClockMode::Realtime, d) if d > 0.0 => {
                 Some(Instant::now() + Duration::from_secs_f64(d))
             }
             _ => None,
         };
-        let lockstep_bounded =
-            self.graph.graph.clock == ClockMode::Lockstep && self.graph.ticks() > 0;
         let run_start = Instant::now();
         let mut next_request_poll = Instant::now();
         loop {
@@ -217,38 +227,58 @@ impl Supervisor {
                 self.serve_swap_requests()?;
                 self.serve_command_requests()?;
             }
-            self.drain_statuses()?;
-            self.keep_last_states()?;
-            self.kill_silent_nodes();
-            self.restart_dead_nodes()?;
-            self.check_exits("during the run")?;
-            if let Some((i, _)) = self
-                .statuses
-                .iter()
-                .enumerate()
-                .find(|(_, s)| s.is_some_and(|s| s.state == NodeState::Failed as u32))
-            {
-                let output = self.processes[i].last_output();
-                bail!("node '{}' failed: {output}", self.processes[i].name());
-            }
-            if lockstep_bounded && self.all_in(&[NodeState::Finished, NodeState::Stopped]) {
+            if let Some(end) = self.tend()? {
+                if end == RunEnd::Interrupted {
+                    eprintln!("kennel: interrupted; stopping the nodes");
+                }
                 return Ok(());
             }
-            if wall_deadline.is_some_and(|d| Instant::now() >= d) {
-                return Ok(());
-            }
-            if self.interrupted.load(Ordering::Relaxed) {
-                eprintln!("kennel: interrupted; stopping the nodes");
-                return Ok(());
-            }
-            // SIGINT interrupts the wait itself (iceoryx2 reports InterruptSignal): the flag
-            // checked above then ends the run in order instead of failing it.
-            if let Err(e) = self.status_rx.wait(WATCH_POLL)
-                && !self.interrupted.load(Ordering::Relaxed)
-            {
-                return Err(e.into());
-            }
+            self.wait_for_status()?;
         }
+    }
+
+    /// One round of watching the running nodes: statuses, stalls, restarts, exits and
+    /// failures, then whether the run is over. Shared by the run's loop and a swap's shadow,
+    /// so a long shadow neither hides a dead node nor outlasts the run or a Ctrl-C.
+    fn tend(&mut self) -> Result<Option<RunEnd>> {
+        self.drain_statuses()?;
+        self.keep_last_states()?;
+        self.kill_silent_nodes();
+        self.restart_dead_nodes()?;
+        self.check_exits("during the run")?;
+        if let Some((i, _)) = self
+            .statuses
+            .iter()
+            .enumerate()
+            .find(|(_, s)| s.is_some_and(|s| s.state == NodeState::Failed as u32))
+        {
+            let output = self.processes[i].last_output();
+            bail!("node '{}' failed: {output}", self.processes[i].name());
+        }
+        let lockstep_bounded =
+            self.graph.graph.clock == ClockMode::Lockstep && self.graph.ticks() > 0;
+        if lockstep_bounded && self.all_in(&[NodeState::Finished, NodeState::Stopped]) {
+            return Ok(Some(RunEnd::Finished));
+        }
+        if self.run_deadline.is_some_and(|d| Instant::now() >= d) {
+            return Ok(Some(RunEnd::Finished));
+        }
+        if self.interrupted.load(Ordering::Relaxed) {
+            return Ok(Some(RunEnd::Interrupted));
+        }
+        Ok(None)
+    }
+
+    /// Waits for the next status sample (at most `WATCH_POLL`). SIGINT interrupts the wait
+    /// itself (iceoryx2 reports InterruptSignal): the flag `tend` checks then ends the run in
+    /// order instead of failing it.
+    fn wait_for_status(&mut self) -> Result<()> {
+        if let Err(e) = self.status_rx.wait(WATCH_POLL)
+            && !self.interrupted.load(Ordering::Relaxed)
+        {
+            return Err(e.into());
+        }
+        Ok(())
     }
 
     /// Kills a running node that has sent no heartbeat for `stall_timeout_s`: a process stuck

@@ -2,10 +2,10 @@
 
 use anyhow::{Result, anyhow, bail};
 use kennel_runtime::ClockMode;
-use shared_types::{ALL_NODES, ControlCommand};
+use shared_types::{ALL_NODES, ControlCommand, NodeState};
 use std::time::{Duration, Instant};
 
-use super::{STOP_GRACE, Supervisor, WATCH_POLL};
+use super::{RunEnd, STOP_GRACE, Supervisor};
 use crate::{launch, request};
 
 impl Supervisor {
@@ -32,12 +32,32 @@ impl Supervisor {
             } else {
                 None
             };
+            let refusal = refusal.or_else(|| {
+                let left = self
+                    .run_deadline?
+                    .saturating_duration_since(Instant::now())
+                    .as_secs_f64();
+                (swap.shadow_s >= left).then(|| {
+                    format!(
+                        "a shadow of {} s outlasts the run, which ends in {left:.1} s",
+                        swap.shadow_s
+                    )
+                })
+            });
             if let Some(reason) = refusal {
                 request::answer(&path, Err(reason));
                 continue;
             }
             match self.swap(&swap) {
-                Ok(report) => request::answer(&path, Ok(report)),
+                Ok(Some(report)) => request::answer(&path, Ok(report)),
+                Ok(None) => request::answer(
+                    &path,
+                    Err(
+                        "the run ended during the swap's shadow; the old controller drove to \
+                         the end"
+                            .into(),
+                    ),
+                ),
                 // Refused before the switch-over (e.g. an unknown variant): the old controller
                 // runs on. After it, a failure is a node failure and ends the run.
                 Err(e) => {
@@ -52,8 +72,9 @@ impl Supervisor {
     /// A live controller swap: a new process of the node with the new variant takes over the
     /// running one's state, runs in shadow, becomes the plant's command source at a tick
     /// boundary (Activate), and the old process is stopped. Every step is on the control topic,
-    /// so the recording has it.
-    pub(super) fn swap(&mut self, swap: &crate::graph::Swap) -> Result<String> {
+    /// so the recording has it. `None`: the run ended (its duration, or a Ctrl-C) during the
+    /// shadow, and the swap was abandoned with the old controller still in charge.
+    pub(super) fn swap(&mut self, swap: &crate::graph::Swap) -> Result<Option<String>> {
         let began = kennel_runtime::monotonic_ns();
         // The running process of that node: its newest (a node may have been swapped before).
         let Some(old) = self.running_process_of(&swap.node) else {
@@ -97,19 +118,41 @@ impl Supervisor {
         let shadow_end = Instant::now() + Duration::from_secs_f64(swap.shadow_s);
         while Instant::now() < shadow_end {
             self.drain_statuses()?;
-            // The new process dying in shadow fails the swap, not the run: the old controller
-            // still drives the robot. (Another node dying is the run's failure, as always.)
-            if let Some(exit) = self.processes[new].poll_exit() {
+            // The new process failing in shadow fails the swap, not the run: the old controller
+            // still drives the robot. (Another node failing is the run's failure, as always.)
+            let failed = self.statuses[new].is_some_and(|s| s.state == NodeState::Failed as u32);
+            if failed || self.processes[new].poll_exit().is_some() {
                 let output = self.processes[new].last_output();
+                let how = self.processes[new]
+                    .poll_exit()
+                    .map_or("failed in its shadow".to_string(), |exit| {
+                        format!("exited in its shadow ({exit})")
+                    });
                 self.drop_swapped_in();
                 bail!(
-                    "swap of '{}' to {}: the new controller exited in its shadow ({exit}):\n  {output}",
+                    "swap of '{}' to {}: the new controller {how}:\n  {output}",
                     swap.node,
                     swap.to
                 );
             }
+            // Any other exit ends the run here, as it did before shadows were tended: a
+            // restart in the middle of a hand-over would start a third controller.
             self.check_exits("during a swap's shadow")?;
-            self.status_rx.wait(WATCH_POLL)?;
+            if let Some(end) = self.tend()? {
+                self.drop_swapped_in();
+                eprintln!(
+                    "kennel: swap of '{}' to {} abandoned: the run {} during its shadow; the \
+                     old controller drove to the end",
+                    swap.node,
+                    swap.to,
+                    match end {
+                        RunEnd::Finished => "ended",
+                        RunEnd::Interrupted => "was interrupted",
+                    }
+                );
+                return Ok(None);
+            }
+            self.wait_for_status()?;
         }
         // Every node with an instance-selected input switches at its next tick boundary.
         self.send_argument(ControlCommand::Activate, ALL_NODES, new_instance)?;
@@ -129,7 +172,7 @@ impl Supervisor {
             (activated - started) as f64 * 1e-6,
         );
         eprintln!("{report}");
-        Ok(report)
+        Ok(Some(report))
     }
 
     /// Brings a swapped-in controller up to running (it takes over once it steps).
