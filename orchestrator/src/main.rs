@@ -10,6 +10,7 @@ mod latency;
 mod launch;
 mod motion_request;
 mod node_check;
+mod outputs;
 mod record;
 mod replay;
 mod reproduce;
@@ -194,6 +195,11 @@ fn real_main() -> Result<()> {
             run_id,
             set,
         } => {
+            let outputs = [
+                ("--record", record.as_deref()),
+                ("--summary-json", summary_json.as_deref()),
+            ];
+            outputs::refuse_overwriting(graph.as_deref(), &outputs)?;
             let mut resolved = graph::load(graph.as_deref(), &set)?;
             if let Some(d) = duration {
                 let text = resolved.text.clone();

@@ -420,3 +420,24 @@ fn every_shipped_graph_passes_kennel_check() {
         );
     }
 }
+
+/// `--record` or `--summary-json` pointed at the graph file would have replaced it with the
+/// recording (a typo away from `--record g.mcap`): refused, and the file is left as it was.
+#[test]
+fn an_output_onto_the_graph_file_is_refused_and_the_graph_kept() {
+    let scratch = Scratch::new("output-onto-graph");
+    let body = "[[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 100.0\n";
+    let graph = format!("{HEADER}{body}");
+    let path = scratch.write("graph.toml", &graph);
+    let path = path.to_str().expect("utf-8 path");
+    for flag in ["--record", "--summary-json"] {
+        let out = kennel(&["run", path, flag, path]);
+        assert!(!out.status.success(), "{flag}: {}", text(&out));
+        assert!(
+            text(&out).contains(&format!("{flag} {path}: that is the graph file being run")),
+            "{}",
+            text(&out)
+        );
+        assert_eq!(std::fs::read_to_string(path).expect("the graph"), graph);
+    }
+}
