@@ -108,10 +108,21 @@ pub fn run(recording: &Path, node_name: &str) -> Result<()> {
         .parse()
         .with_context(|| format!("{path}: kennel.run seed"))?;
     g.tick_rate_hz = Some(tick_rate);
-    g.duration_s = number("ticks")? / tick_rate;
+    // Up to the node's last recorded output: a run stopped early (Ctrl-C, or duration_s = 0)
+    // holds fewer ticks than its graph asked for, and the node would wait for the rest.
+    let ticks = recorded_ticks(&playback, outputs[0])
+        .ok_or_else(|| anyhow!("{path}: the recording has no '{}' samples", outputs[0]))?;
+    let graph_ticks = number("ticks")?;
+    if graph_ticks == 0.0 || (ticks as f64) < graph_ticks {
+        println!(
+            "{path}: the run was stopped at tick {ticks}; replaying ticks 0-{}",
+            ticks - 1
+        );
+    }
+    g.duration_s = ticks as f64 / tick_rate;
     let single = graph::revalidate_fed(&source, &text, g, &FEEDABLE)?;
 
-    let feed = feed_in_tick_order(&playback, outputs)?;
+    let feed = feed_in_tick_order(&playback, outputs, ticks)?;
     let stop = Arc::new(AtomicBool::new(false));
     let worker_stop = Arc::clone(&stop);
     let attach = move |run_id: &str, started: Arc<AtomicBool>| {
@@ -147,9 +158,20 @@ pub fn run(recording: &Path, node_name: &str) -> Result<()> {
     Ok(())
 }
 
-/// The recorded inputs of the replayed node, merged by tick and pipeline order, so that it
-/// never waits for a sample queued behind another.
-fn feed_in_tick_order(playback: &Playback, outputs: &[&str]) -> Result<Vec<(usize, Vec<u8>)>> {
+/// The ticks a replay of the node publishing `output` covers: through its last recorded
+/// sample's.
+fn recorded_ticks(playback: &Playback, output: &str) -> Option<u64> {
+    let last = playback.samples.get(output)?.last()?;
+    Some(header_of(last)?.origin_seq + 1)
+}
+
+/// The recorded inputs of the replayed node for ticks before `ticks`, merged by tick and
+/// pipeline order, so that it never waits for a sample queued behind another.
+fn feed_in_tick_order(
+    playback: &Playback,
+    outputs: &[&str],
+    ticks: u64,
+) -> Result<Vec<(usize, Vec<u8>)>> {
     let mut feed = Vec::new();
     for (rank, topic) in FEEDABLE.iter().enumerate() {
         if outputs.contains(topic) {
@@ -158,7 +180,9 @@ fn feed_in_tick_order(playback: &Playback, outputs: &[&str]) -> Result<Vec<(usiz
         for bytes in playback.samples.get(*topic).into_iter().flatten() {
             let header = header_of(bytes)
                 .ok_or_else(|| anyhow!("a recorded '{topic}' sample is too short"))?;
-            feed.push((header.origin_seq, rank, bytes.clone()));
+            if header.origin_seq < ticks {
+                feed.push((header.origin_seq, rank, bytes.clone()));
+            }
         }
     }
     feed.sort_by_key(|(tick, rank, _)| (*tick, *rank));

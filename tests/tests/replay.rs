@@ -1,6 +1,7 @@
 //! Replay of the estimator and the controller from a recorded lockstep run is bit-identical.
 
-use kennel_tests::{Scratch, kennel, text};
+use kennel_tests::{Scratch, kennel, spawn_kennel, text};
+use std::time::Duration;
 
 #[test]
 fn replaying_the_estimator_and_the_controller_reproduces_their_outputs() {
@@ -57,4 +58,25 @@ fn replaying_the_estimator_and_the_controller_reproduces_their_outputs() {
     assert!(error.contains("cut.mcap"), "{error}");
     let reason = error.rsplit(": ").next().expect("a reason");
     assert_eq!(error.matches(reason).count(), 1, "{error}");
+}
+
+/// A lockstep run stopped early (Ctrl-C; here a run of "until stopped") is replayed through
+/// the ticks it recorded. Before, the replay asked for the graph's ticks (none, or all of its
+/// duration), and the node waited for samples that were never recorded: "lockstep stall".
+#[test]
+fn a_run_stopped_early_is_replayed_through_its_last_recorded_tick() {
+    let scratch = Scratch::new("replay-stopped");
+    let recording = scratch.0.join("run.mcap");
+    let rec = recording.to_str().expect("utf-8");
+    let run = spawn_kennel(&["run", "--duration", "0", "--record", rec]);
+    std::thread::sleep(Duration::from_secs(3));
+    // SAFETY: SIGINT to the kennel process this test started.
+    assert_eq!(unsafe { libc::kill(run.id() as i32, libc::SIGINT) }, 0);
+    let out = run.wait_with_output().expect("kennel ends");
+    assert!(out.status.success(), "{}", text(&out));
+    let out = kennel(&["replay", rec, "--node", "controller"]);
+    let log = text(&out);
+    assert!(out.status.success(), "{log}");
+    assert!(log.contains("the run was stopped at tick"), "{log}");
+    assert!(log.contains("bit-identical to the recording"), "{log}");
 }
