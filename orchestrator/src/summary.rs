@@ -32,9 +32,33 @@ pub struct RunSummary {
     pub run_id: String,
     pub graph: String,
     pub clock: String,
+    /// The ticks the graph asked for (0: until stopped).
     pub ticks: u64,
+    /// The ticks the plant stepped; `None` in a graph without a plant.
+    pub ticks_run: Option<u64>,
+    /// Whether a signal (Ctrl-C, SIGTERM, SIGHUP) ended the run.
+    pub interrupted: bool,
     pub wall_s: f64,
     pub nodes: Vec<NodeSummary>,
+}
+
+/// "1000 ticks", or what ran of them: "41060 of 1000000 ticks, interrupted", "41060 ticks,
+/// until interrupted".
+fn ticks_text(summary: &RunSummary) -> String {
+    let asked = summary.ticks;
+    match summary.ticks_run {
+        Some(run) if asked == 0 => format!("{run} ticks, until interrupted"),
+        Some(run) if run < asked || summary.interrupted => {
+            let how = if summary.interrupted {
+                ", interrupted"
+            } else {
+                ""
+            };
+            format!("{run} of {asked} ticks{how}")
+        }
+        _ if summary.interrupted => format!("{asked} ticks, interrupted"),
+        _ => format!("{asked} ticks"),
+    }
 }
 
 pub fn state_name(status: Option<&NodeStatus>) -> String {
@@ -46,8 +70,12 @@ pub fn state_name(status: Option<&NodeStatus>) -> String {
 
 pub fn print_table(summary: &RunSummary) {
     println!(
-        "run {} ({}, {}, {} ticks, {:.2} s wall)",
-        summary.run_id, summary.graph, summary.clock, summary.ticks, summary.wall_s
+        "run {} ({}, {}, {}, {:.2} s wall)",
+        summary.run_id,
+        summary.graph,
+        summary.clock,
+        ticks_text(summary),
+        summary.wall_s
     );
     println!(
         "{:<16} {:>8} {:>10} {:>10} {:>10} {:>10} {:>10} {:>8} {:>7} {:>7} {:>9} {:>9}",

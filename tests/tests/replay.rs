@@ -1,6 +1,6 @@
 //! Replay of the estimator and the controller from a recorded lockstep run is bit-identical.
 
-use kennel_tests::{Scratch, kennel, spawn_kennel, text};
+use kennel_tests::{Scratch, kennel, read_summary, spawn_kennel, text};
 use std::time::Duration;
 
 #[test]
@@ -68,12 +68,34 @@ fn a_run_stopped_early_is_replayed_through_its_last_recorded_tick() {
     let scratch = Scratch::new("replay-stopped");
     let recording = scratch.0.join("run.mcap");
     let rec = recording.to_str().expect("utf-8");
-    let run = spawn_kennel(&["run", "--duration", "0", "--record", rec]);
+    let summary = scratch.0.join("summary.json");
+    let run = spawn_kennel(&[
+        "run",
+        "--duration",
+        "0",
+        "--record",
+        rec,
+        "--summary-json",
+        summary.to_str().expect("utf-8"),
+    ]);
     std::thread::sleep(Duration::from_secs(3));
     // SAFETY: SIGINT to the kennel process this test started.
     assert_eq!(unsafe { libc::kill(run.id() as i32, libc::SIGINT) }, 0);
     let out = run.wait_with_output().expect("kennel ends");
     assert!(out.status.success(), "{}", text(&out));
+    // The summary says how the run ended and how far it got.
+    assert!(
+        text(&out).contains("ticks, until interrupted"),
+        "{}",
+        text(&out)
+    );
+    let summary = read_summary(&summary);
+    assert_eq!(summary["interrupted"], true, "{summary}");
+    assert_eq!(summary["ticks"], 0, "{summary}");
+    assert!(
+        summary["ticks_run"].as_u64().expect("ticks run") > 0,
+        "{summary}"
+    );
     let out = kennel(&["replay", rec, "--node", "controller"]);
     let log = text(&out);
     assert!(out.status.success(), "{log}");

@@ -476,4 +476,5 @@ fn a_swap_shadow_neither_outlasts_the_run_nor_holds_off_a_ctrl_c() {
     );
     assert!(!log.contains("swap 'controller' -> zmp"), "{log}");
     assert!(out.status.success(), "{log}");
+    assert!(log.contains(" ticks, interrupted, "), "{log}");
 }

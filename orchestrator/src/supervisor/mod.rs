@@ -490,7 +490,7 @@ impl Supervisor {
         } else {
             self.graph.nodes.iter().collect()
         };
-        let nodes = launched
+        let nodes: Vec<NodeSummary> = launched
             .into_iter()
             .enumerate()
             .map(|(i, node)| {
@@ -531,6 +531,13 @@ impl Supervisor {
             },
             clock: format!("{:?}", self.graph.graph.clock).to_lowercase(),
             ticks,
+            ticks_run: self
+                .graph
+                .nodes
+                .iter()
+                .position(|n| n.is_plant)
+                .map(|i| nodes[i].steps),
+            interrupted: self.interrupted.load(Ordering::Relaxed),
             wall_s,
             nodes,
         }
