@@ -502,4 +502,14 @@ fn every_variant_walks_the_command_of_the_graph_s_own_variant() {
         assert!(log.contains(needle), "lacks {needle:?}: {log}");
     }
     assert!(!out.exists(), "a recording folder was made");
+
+    // The bound `kennel command` applies to an operator's velocity (it was not checked).
+    let too_fast = run(&path, &["--velocity", "100,0"]);
+    let log = text(&too_fast);
+    assert!(!too_fast.status.success(), "{log}");
+    assert!(
+        log.contains("--velocity 100,0: the speed must be at most 1.5 m/s"),
+        "{log}"
+    );
+    assert!(!out.exists(), "a recording folder was made");
 }

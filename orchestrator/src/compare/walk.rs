@@ -37,10 +37,14 @@ pub fn shared_walk(
         }
         return Ok(None);
     }
-    if let Some(v) = velocity
-        && !v.iter().all(|x| x.is_finite())
+    // The bound an operator's `kennel command` meets: one rule for a commanded walk.
+    if let Some([vx, vy]) = velocity
+        && !(vx.hypot(vy).is_finite() && vx.hypot(vy) <= controller::motion::MAX_SPEED)
     {
-        bail!("--velocity {v:?}: must be finite");
+        bail!(
+            "--velocity {vx},{vy}: the speed must be at most {} m/s",
+            controller::motion::MAX_SPEED
+        );
     }
     Ok(match (params.walk_command(), velocity) {
         (Some(walk), Some(velocity)) => Some(WalkCommand { velocity, ..walk }),
