@@ -71,6 +71,8 @@ pub fn file_and_wait(
     request: &impl Serialize,
     timeout: Duration,
 ) -> Result<()> {
+    // Before it names a directory: `..` would file the request in the runs' parent.
+    crate::run_dir::check_run_id(run_id)?;
     let dir = runs_root().join(run_id);
     if !dir.is_dir() {
         bail!("no run '{run_id}' on this machine (start it with `kennel run --run-id {run_id}`)");

@@ -63,7 +63,7 @@ impl Drop for RunDir {
 /// A run id given by the user: letters, digits and '-'. No '_', since iceoryx2 files are
 /// found by the prefix `kennel_<id>_`, which must not be the prefix of another run's; no '.'
 /// or '/', since it names a directory.
-fn check_run_id(id: &str) -> Result<()> {
+pub fn check_run_id(id: &str) -> Result<()> {
     let ok = !id.is_empty()
         && id.len() <= MAX_RUN_ID_LEN
         && id.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'-');

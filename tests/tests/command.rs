@@ -175,3 +175,23 @@ fn a_command_is_refused_in_lockstep_and_when_it_cannot_be_walked() {
     assert!(!refused.status.success());
     assert!(text(&refused).contains("realtime"), "{}", text(&refused));
 }
+
+/// A run id that is not one is refused at once, before it names a directory: `..` used to
+/// file the request in the runs' parent and wait 20 s for an answer that could not come.
+#[test]
+fn a_request_to_a_run_id_that_is_not_one_is_refused_at_once() {
+    for id in ["..", ".", "a/b"] {
+        for args in [
+            vec!["command", "--run-id", id, "--velocity", "0.1,0"],
+            vec!["swap", "controller", "--to", "zmp", "--run-id", id],
+        ] {
+            let out = kennel(&args);
+            assert!(!out.status.success(), "{args:?}: {}", text(&out));
+            assert!(
+                text(&out).contains(&format!("invalid run id '{id}'")),
+                "{args:?}: {}",
+                text(&out)
+            );
+        }
+    }
+}
