@@ -88,15 +88,24 @@ pub fn run(recording: &Path, node_name: &str) -> Result<()> {
             )
         })?;
     let kind = node.kind.clone().unwrap_or_default();
-    let outputs = outputs_of(&kind).ok_or_else(|| {
+    let kind_outputs = outputs_of(&kind).ok_or_else(|| {
         anyhow!(
             "node '{node_name}' is of kind '{kind}': replay supports kinds estimator and controller"
         )
     })?;
-    for topic in outputs {
-        if !playback.samples.contains_key(*topic) {
-            bail!("{path}: the recording has no '{topic}' samples to compare with");
-        }
+    // What the recorded node published of its kind's outputs (the stand controller publishes
+    // no diagnostics): each is compared.
+    let outputs: Vec<&'static str> = kind_outputs
+        .iter()
+        .copied()
+        .filter(|topic| playback.samples.contains_key(*topic))
+        .collect();
+    if outputs.is_empty() {
+        bail!(
+            "{path}: the recording has no samples of node '{node_name}''s outputs ({}) to \
+             compare with",
+            kind_outputs.join(", ")
+        );
     }
     let tick_rate = number("tick_rate_hz")?;
     let mut g = graph::Graph {
@@ -110,10 +119,14 @@ pub fn run(recording: &Path, node_name: &str) -> Result<()> {
     g.tick_rate_hz = Some(tick_rate);
     // Up to the node's last recorded output: a run stopped early (Ctrl-C, or duration_s = 0)
     // holds fewer ticks than its graph asked for, and the node would wait for the rest.
-    let ticks = recorded_ticks(&playback, outputs[0])
+    let recorded = recorded_ticks(&playback, outputs[0])
         .ok_or_else(|| anyhow!("{path}: the recording has no '{}' samples", outputs[0]))?;
-    let graph_ticks = number("ticks")?;
-    if graph_ticks == 0.0 || (ticks as f64) < graph_ticks {
+    let graph_ticks = number("ticks")? as u64;
+    let ticks = match graph_ticks {
+        0 => recorded,
+        all => recorded.min(all),
+    };
+    if ticks < graph_ticks || graph_ticks == 0 {
         println!(
             "{path}: the run was stopped at tick {ticks}; replaying ticks 0-{}",
             ticks - 1
@@ -122,14 +135,22 @@ pub fn run(recording: &Path, node_name: &str) -> Result<()> {
     g.duration_s = ticks as f64 / tick_rate;
     let single = graph::revalidate_fed(&source, &text, g, &FEEDABLE)?;
 
-    let feed = feed_in_tick_order(&playback, outputs, ticks)?;
+    let feed = feed_in_tick_order(&playback, &outputs, ticks)?;
+    let feeder_outputs = outputs.clone();
     let stop = Arc::new(AtomicBool::new(false));
     let worker_stop = Arc::clone(&stop);
     let attach = move |run_id: &str, started: Arc<AtomicBool>| {
         let run_id = run_id.to_string();
         let (ready_tx, ready_rx) = std::sync::mpsc::channel();
         let handle = std::thread::spawn(move || {
-            feed_and_collect(&run_id, feed, outputs, &started, &worker_stop, &ready_tx)
+            feed_and_collect(
+                &run_id,
+                feed,
+                &feeder_outputs,
+                &started,
+                &worker_stop,
+                &ready_tx,
+            )
         });
         match ready_rx.recv() {
             Ok(Ok(())) => Ok(handle),
@@ -158,11 +179,11 @@ pub fn run(recording: &Path, node_name: &str) -> Result<()> {
     Ok(())
 }
 
-/// The ticks a replay of the node publishing `output` covers: through its last recorded
-/// sample's.
+/// The ticks a replay of the node publishing `output` covers: through the last recorded
+/// sample's (a node slower than the plant stands for several ticks with each).
 fn recorded_ticks(playback: &Playback, output: &str) -> Option<u64> {
-    let last = playback.samples.get(output)?.last()?;
-    Some(header_of(last)?.origin_seq + 1)
+    let last = header_of(playback.samples.get(output)?.last()?)?;
+    Some(last.origin_seq + last.tick_period.max(1))
 }
 
 /// The recorded inputs of the replayed node for ticks before `ticks`, merged by tick and

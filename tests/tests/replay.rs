@@ -24,6 +24,7 @@ fn replaying_the_estimator_and_the_controller_reproduces_their_outputs() {
         let out = kennel(&["replay", rec, "--node", node]);
         let log = text(&out);
         assert!(out.status.success(), "{node}: {log}");
+        assert!(!log.contains("stopped at"), "a whole run: {log}");
         for t in topics {
             assert!(
                 log.contains(&format!("{t}, bit-identical")),
@@ -101,4 +102,25 @@ fn a_run_stopped_early_is_replayed_through_its_last_recorded_tick() {
     assert!(out.status.success(), "{log}");
     assert!(log.contains("the run was stopped at tick"), "{log}");
     assert!(log.contains("bit-identical to the recording"), "{log}");
+}
+
+/// The stand controller publishes commands and no diagnostics: its replay compares the
+/// commands (it was refused for want of diagnostics to compare with).
+#[test]
+fn the_stand_controller_is_replayed_on_its_commands() {
+    let scratch = Scratch::new("replay-stand");
+    let recording = scratch.0.join("stand.mcap");
+    let rec = recording.to_str().expect("utf-8");
+    let graph = kennel_tests::workspace_root().join("graphs/stand.toml");
+    let graph = graph.to_str().expect("utf-8");
+    let out = kennel(&["run", graph, "--duration", "1", "--record", rec]);
+    assert!(out.status.success(), "{}", text(&out));
+    let out = kennel(&["replay", rec, "--node", "controller"]);
+    let log = text(&out);
+    assert!(out.status.success(), "{log}");
+    assert!(
+        log.contains("joint_command: 500 samples, bit-identical"),
+        "{log}"
+    );
+    assert!(!log.contains("controller_diagnostics"), "{log}");
 }
