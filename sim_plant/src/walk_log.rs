@@ -66,7 +66,9 @@ impl WalkLog {
         let reference = self.standing_height_m.unwrap_or(self.start_height_m);
         let sunk = height < FALL_HEIGHT_RATIO * reference;
         let tipped = roll.abs() > FALL_TILT_RAD || pitch.abs() > FALL_TILT_RAD;
-        if (sunk || tipped) && self.fell_at_s.is_none() {
+        // A state that is not finite is no walk (the comparisons above are all false on NaN).
+        let lost = !(height.is_finite() && roll.is_finite() && pitch.is_finite());
+        if (sunk || tipped || lost) && self.fell_at_s.is_none() {
             self.fell_at_s = Some(t);
         }
     }
@@ -96,6 +98,9 @@ impl WalkLog {
 impl fmt::Display for WalkLog {
     /// One line for the run's log (what a fall is: docs/plant.md, or the constants above).
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.start.is_none() {
+            return write!(f, "no tick was simulated");
+        }
         let [dx, dy] = self.displacement_m();
         write!(
             f,
@@ -145,6 +150,18 @@ mod tests {
             line.contains("went 1.20 m") && line.contains("did not fall"),
             "{line}"
         );
+    }
+
+    #[test]
+    fn a_state_that_is_not_finite_is_a_fall_and_no_tick_says_so() {
+        let mut log = WalkLog::default();
+        assert_eq!(log.to_string(), "no tick was simulated");
+        log.observe(0.0, &sample(0.0, 0.3, 0.0));
+        log.observe(0.1, &sample(0.0, f64::NAN, 0.0));
+        assert_eq!(log.fell_at_s(), Some(0.1));
+        let mut tilted = WalkLog::default();
+        tilted.observe(0.0, &sample(0.0, 0.3, f64::NAN));
+        assert_eq!(tilted.fell_at_s(), Some(0.0));
     }
 
     #[test]
