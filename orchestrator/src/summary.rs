@@ -6,6 +6,8 @@ use shared_types::{NodeState, NodeStatus};
 #[derive(Debug, Clone, Serialize)]
 pub struct NodeSummary {
     pub name: String,
+    /// A controller's instance (1, then one more per swap); `None` for other nodes.
+    pub instance: Option<u64>,
     pub pid: u32,
     pub rate_hz: f64,
     pub steps: u64,
@@ -92,10 +94,19 @@ pub fn print_table(summary: &RunSummary) {
         "ipc alloc",
         "state"
     );
+    let swapped = summary
+        .nodes
+        .iter()
+        .any(|n| n.instance.is_some_and(|i| i > 1));
     for n in &summary.nodes {
+        // After a swap one node has several rows: each says its instance.
+        let name = match n.instance {
+            Some(i) if swapped => format!("{}#{i}", n.name),
+            _ => n.name.clone(),
+        };
         println!(
             "{:<16} {:>8} {:>10.1} {:>10.1} {:>10.1} {:>10.1} {:>10.1} {:>8} {:>7} {:>7} {:>9} {:>9}",
-            n.name,
+            name,
             n.steps,
             n.rate_hz,
             n.achieved_rate_hz,

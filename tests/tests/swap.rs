@@ -176,6 +176,17 @@ fn ten_live_swaps_round_vmc_terrain_vmc_and_zmp_while_trotting() {
         controllers.iter().all(|c| c["final_state"] == "stopped"),
         "{controllers:?}"
     );
+    // Each row says which instance it was, and the table names them apart.
+    let instances: Vec<u64> = controllers
+        .iter()
+        .map(|c| c["instance"].as_u64().expect("an instance"))
+        .collect();
+    assert_eq!(instances, (1..=11).collect::<Vec<u64>>());
+    assert!(
+        log.contains("\ncontroller#11 ") && log.contains("\ncontroller#1 "),
+        "{log}"
+    );
+    assert_eq!(nodes[0]["instance"], serde_json::Value::Null, "the plant");
     // Eleven processes joining the run leave the other nodes' step loops allocation-free:
     // connecting to them is iceoryx2's work, counted apart (`ipc_allocations`).
     for name in ["plant", "estimator", "terrain"] {

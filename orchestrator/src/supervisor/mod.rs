@@ -498,6 +498,8 @@ impl Supervisor {
                 let divisor = (self.graph.tick_rate_hz / node.spec.rate_hz).round() as u64;
                 NodeSummary {
                     name: node.spec.name.clone(),
+                    instance: (node.spec.kind.as_deref() == Some(CONTROLLER_KIND))
+                        .then(|| controller_instance(&node.spec.params)),
                     pid: self.processes.get(i).map(|p| p.child.id()).unwrap_or(0),
                     rate_hz: node.spec.rate_hz,
                     steps: status.map_or(0, |s| s.steps),
@@ -542,6 +544,14 @@ impl Supervisor {
             nodes,
         }
     }
+}
+
+/// The instance a controller process runs as, from its params: 1, or what a swap gave it.
+fn controller_instance(params: &toml::Table) -> u64 {
+    params
+        .get("instance")
+        .and_then(toml::Value::as_integer)
+        .map_or(1, |i| i as u64)
 }
 
 impl Drop for Supervisor {

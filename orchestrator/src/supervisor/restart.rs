@@ -7,7 +7,7 @@ use estimator::{RESUME_PARAM_PATH, ResumeState};
 use shared_types::{ControlCommand, NodeState};
 use std::time::Duration;
 
-use super::Supervisor;
+use super::{Supervisor, controller_instance};
 use crate::graph::{CONTROLLER_KIND, ESTIMATOR_KIND, ResolvedNode};
 use crate::launch;
 
@@ -106,10 +106,7 @@ impl Supervisor {
                 // (restarts happen only between swaps): waiting for that one's diagnostics, it
                 // would never start.
                 params.remove("takeover_from");
-                let instance = params
-                    .get("instance")
-                    .and_then(toml::Value::as_integer)
-                    .map_or(1, |i| i as u64);
+                let instance = controller_instance(params);
                 if let Some(state) = self
                     .last_diagnostics
                     .filter(|d| d.controller_instance == instance)

@@ -5,7 +5,7 @@ use kennel_runtime::ClockMode;
 use shared_types::{ALL_NODES, ControlCommand, NodeState};
 use std::time::{Duration, Instant};
 
-use super::{RunEnd, STOP_GRACE, Supervisor};
+use super::{RunEnd, STOP_GRACE, Supervisor, controller_instance};
 use crate::{launch, request};
 
 impl Supervisor {
@@ -80,13 +80,7 @@ impl Supervisor {
         let Some(old) = self.running_process_of(&swap.node) else {
             bail!("swap of '{}': the node is not running", swap.node);
         };
-        let old_instance = self.processes[old]
-            .node
-            .spec
-            .params
-            .get("instance")
-            .and_then(toml::Value::as_integer)
-            .unwrap_or(1) as u64;
+        let old_instance = controller_instance(&self.processes[old].node.spec.params);
         let new_instance = old_instance + 1;
         let mut node = self.processes[old].node.clone();
         node.index = self.processes.len() as u32;
