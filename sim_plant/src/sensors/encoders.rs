@@ -109,7 +109,9 @@ impl JointEncoders {
         }
         if let Some(prev) = self.previous_counts {
             for ((v, c), p) in self.velocity.iter_mut().zip(&counts).zip(&prev) {
-                let raw = (c - p) as f64 * self.resolution / self.dt;
+                // Saturating: a diverging simulation's angles saturate the counts before they
+                // turn NaN (and the plant stops), and the difference must not overflow then.
+                let raw = c.saturating_sub(*p) as f64 * self.resolution / self.dt;
                 *v += self.alpha * (raw - *v);
             }
         }

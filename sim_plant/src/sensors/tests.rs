@@ -389,3 +389,17 @@ fn sensor_config_errors_name_the_field() {
     let msg = Sensors::new(&cfg, DT).unwrap_err().to_string();
     assert!(msg.starts_with("sensors.imu.gyro_initial_bias[1]"), "{msg}");
 }
+
+/// A diverging simulation's angles grow past what a count can hold before they turn NaN: the
+/// counts saturate and their difference must not overflow (it panicked in a debug build).
+#[test]
+fn encoder_counts_saturate_on_absurd_angles_without_overflow() {
+    let cfg = SensorsConfig::default();
+    let mut s = sensors(&cfg);
+    s.encoders.sample(&[-1e300; N_JOINTS]);
+    let m = s.encoders.sample(&[1e300; N_JOINTS]);
+    assert!(
+        m.velocity.iter().all(|v| v.is_finite() && *v > 0.0),
+        "{m:?}"
+    );
+}
