@@ -508,7 +508,9 @@ fn every_variant_walks_the_command_of_the_graph_s_own_variant() {
     let log = text(&too_fast);
     assert!(!too_fast.status.success(), "{log}");
     assert!(
-        log.contains("--velocity 100,0: the speed must be at most 1.5 m/s"),
+        log.contains(
+            "--velocity: parameter `velocity`: [100, 0] m/s: the speed must be at most 1.5 m/s"
+        ),
         "{log}"
     );
     assert!(!out.exists(), "a recording folder was made");

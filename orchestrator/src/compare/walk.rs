@@ -37,14 +37,14 @@ pub fn shared_walk(
         }
         return Ok(None);
     }
-    // The bound an operator's `kennel command` meets: one rule for a commanded walk.
-    if let Some([vx, vy]) = velocity
-        && !(vx.hypot(vy).is_finite() && vx.hypot(vy) <= controller::motion::MAX_SPEED)
-    {
-        bail!(
-            "--velocity {vx},{vy}: the speed must be at most {} m/s",
-            controller::motion::MAX_SPEED
-        );
+    // The rule an operator's `kennel command` meets: one rule for a commanded walk.
+    if let Some(velocity) = velocity {
+        let command = shared_types::MotionCommand {
+            fields: shared_types::MOTION_VELOCITY,
+            velocity,
+            ..shared_types::MotionCommand::default()
+        };
+        controller::motion::check(&command).map_err(|e| anyhow!("--velocity: {e}"))?;
     }
     Ok(match (params.walk_command(), velocity) {
         (Some(walk), Some(velocity)) => Some(WalkCommand { velocity, ..walk }),
