@@ -139,6 +139,18 @@ pub fn plant_walk_line(args: &[&str]) -> String {
         .to_string()
 }
 
+/// Sends `signal` to a process this test started (its kennel, or one of its run's nodes), as
+/// Ctrl-C or a crash would; `Err` when it is already gone.
+pub fn send_signal(pid: u32, signal: libc::c_int) -> std::io::Result<()> {
+    let pid = libc::pid_t::try_from(pid).map_err(std::io::Error::other)?;
+    // SAFETY: kill(2) reads no memory of ours; the tests only signal processes they started.
+    if unsafe { libc::kill(pid, signal) } == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
 /// Whether a process is alive (a zombie counts as gone).
 pub fn pid_alive(pid: u32) -> bool {
     match std::fs::read_to_string(format!("/proc/{pid}/stat")) {

@@ -4,8 +4,8 @@
 
 use kennel_recorder::playback::Playback;
 use kennel_tests::{
-    Scratch, TERRAIN_NODE, binary, exclusive_cpu, kennel, spawn_recorded, stack_graph, text,
-    workspace_root,
+    Scratch, TERRAIN_NODE, binary, exclusive_cpu, kennel, send_signal, spawn_recorded, stack_graph,
+    text, workspace_root,
 };
 use shared_types::{ControllerDiagnostics, topics};
 use std::process::{Command, Stdio};
@@ -169,7 +169,7 @@ fn a_command_is_refused_in_lockstep_and_when_it_cannot_be_walked() {
     std::thread::sleep(Duration::from_secs(2));
     let refused = kennel(&["command", "--run-id", &run_id, "--gait-period", "0.4"]);
     // SIGINT: the unbounded lockstep run stops in order.
-    unsafe { libc::kill(run.id() as i32, libc::SIGINT) };
+    send_signal(run.id(), libc::SIGINT).expect("SIGINT to the kennel this test started");
     let status = run.wait().expect("kennel ends");
     assert!(status.success());
     assert!(!refused.status.success());

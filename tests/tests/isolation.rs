@@ -1,7 +1,8 @@
 //! Runs do not see each other, and a crashed run's shared memory is cleaned by the next one.
 
 use kennel_tests::{
-    Scratch, binary, example, leftover_ipc_files, node_pid, pid_alive, read_summary, run_of, text,
+    Scratch, binary, example, leftover_ipc_files, node_pid, pid_alive, read_summary, run_of,
+    send_signal, text,
 };
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -81,8 +82,8 @@ fn a_crashed_run_is_cleaned_by_the_next_run() {
     // Kill the orchestrator and its node as a crash would.
     victim.kill().expect("kill kennel");
     victim.wait().expect("reap kennel");
-    // SAFETY: SIGKILL to this test's own run's node.
-    unsafe { libc::kill(node as i32, libc::SIGKILL) };
+    // The node may have gone with its parent already (it is told of the death by signal).
+    let _ = send_signal(node, libc::SIGKILL);
     while pid_alive(node) {
         std::thread::sleep(Duration::from_millis(10));
     }
@@ -136,8 +137,7 @@ fn ctrl_c_stops_an_unbounded_lockstep_run_in_order_and_cleanly() {
         std::thread::sleep(Duration::from_millis(20));
     }
     std::thread::sleep(Duration::from_millis(500));
-    // SAFETY: SIGINT to the kennel process this test started, as Ctrl-C would send.
-    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    send_signal(child.id(), libc::SIGINT).expect("SIGINT to the kennel this test started");
     let status = child.wait().expect("kennel exits");
     assert!(status.success(), "kennel exited with {status}");
     let s = read_summary(&summary);

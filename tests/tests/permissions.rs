@@ -3,7 +3,8 @@
 //! first alone.
 
 use kennel_tests::{
-    Scratch, binary, example, leftover_ipc_files, node_pid, pid_alive, read_summary, run_of, text,
+    Scratch, binary, example, leftover_ipc_files, node_pid, pid_alive, read_summary, run_of,
+    send_signal, text,
 };
 use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
@@ -114,8 +115,7 @@ fn wait_for(what: &str, timeout: Duration, mut found: impl FnMut() -> bool) {
 }
 
 fn sigint(child: &Child) {
-    // SAFETY: SIGINT to a kennel process this test started, as Ctrl-C would send.
-    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    send_signal(child.id(), libc::SIGINT).expect("SIGINT to the kennel this test started");
 }
 
 #[test]
@@ -310,8 +310,8 @@ fn a_crashed_owner_frees_its_run_and_the_next_owner_cleans_it() {
     std::thread::sleep(Duration::from_millis(300));
     victim.kill().expect("kill kennel");
     victim.wait().expect("reap kennel");
-    // SAFETY: SIGKILL to this test's own run's node, as a crash would leave it dead too.
-    unsafe { libc::kill(node as i32, libc::SIGKILL) };
+    // The node may have gone with its parent already (it is told of the death by signal).
+    let _ = send_signal(node, libc::SIGKILL);
     wait_for("the node's death", Duration::from_secs(5), || {
         !pid_alive(node)
     });

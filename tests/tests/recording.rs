@@ -5,7 +5,7 @@
 
 use kennel_tests::{
     Scratch, binary, kennel, mcap_python, node_pid_with_config, read_mcap, read_summary,
-    run_recorded, text, workspace_root,
+    run_recorded, send_signal, text, workspace_root,
 };
 use serde_json::Value;
 use std::path::Path;
@@ -390,8 +390,7 @@ fn sigint_finalizes_the_recording_with_every_sample() {
         mcap.to_str().expect("utf-8"),
     ]);
     wait_for_size(&mcap, 300_000, &mut child);
-    // SAFETY: SIGINT to the kennel process this test started.
-    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    send_signal(child.id(), libc::SIGINT).expect("SIGINT to the kennel this test started");
     let out = wait_with_timeout(child, Duration::from_secs(30));
     assert!(out.status.success(), "{}", text(&out));
     // The footer and summary are there: the indexed reader needs them.
@@ -424,8 +423,7 @@ fn a_recorder_killed_with_sigkill_leaves_its_complete_chunks_readable() {
     let mut child = spawn_kennel(&["run", &graph, "--duration", "0", "--record", mcap_str]);
     wait_for_size(&mcap, 500_000, &mut child);
     let pid = node_pid_with_config("recorder", mcap_str).expect("the recorder process");
-    // SAFETY: SIGKILL to the recorder of the run this test started.
-    unsafe { libc::kill(pid as i32, libc::SIGKILL) };
+    send_signal(pid, libc::SIGKILL).expect("SIGKILL to a process of this test's run");
     let out = wait_with_timeout(child, Duration::from_secs(60));
     assert!(!out.status.success(), "a killed node fails the run");
     assert!(text(&out).contains("recorder"), "{}", text(&out));

@@ -1,6 +1,6 @@
 //! Replay of the estimator and the controller from a recorded lockstep run is bit-identical.
 
-use kennel_tests::{Scratch, kennel, read_summary, spawn_kennel, text};
+use kennel_tests::{Scratch, kennel, read_summary, send_signal, spawn_kennel, text};
 use std::time::Duration;
 
 #[test]
@@ -80,8 +80,7 @@ fn a_run_stopped_early_is_replayed_through_its_last_recorded_tick() {
         summary.to_str().expect("utf-8"),
     ]);
     std::thread::sleep(Duration::from_secs(3));
-    // SAFETY: SIGINT to the kennel process this test started.
-    assert_eq!(unsafe { libc::kill(run.id() as i32, libc::SIGINT) }, 0);
+    send_signal(run.id(), libc::SIGINT).expect("SIGINT to the kennel this test started");
     let out = run.wait_with_output().expect("kennel ends");
     assert!(out.status.success(), "{}", text(&out));
     // The summary says how the run ended and how far it got.

@@ -5,7 +5,7 @@
 use kennel_recorder::playback::Playback;
 use kennel_tests::{
     Scratch, TERRAIN_NODE, exclusive_cpu, node_pid, pid_alive, read_mcap, read_summary, run_of,
-    spawn_kennel, text,
+    send_signal, spawn_kennel, text,
 };
 use shared_types::{Estimate, GroundTruth, TerrainAssessment, topics};
 use std::time::{Duration, Instant};
@@ -47,8 +47,7 @@ fn a_killed_controller_is_detected_restarted_and_the_run_completes() {
     };
     std::thread::sleep(Duration::from_millis(1000));
     let killed_ns = monotonic_ns();
-    // SAFETY: SIGKILL to the controller process this test's run started.
-    assert_eq!(unsafe { libc::kill(pid as i32, libc::SIGKILL) }, 0);
+    send_signal(pid, libc::SIGKILL).expect("SIGKILL to a process of this test's run");
     let out = child.wait_with_output().expect("kennel finishes");
     let log = text(&out);
     assert!(out.status.success(), "{log}");
@@ -103,8 +102,7 @@ fn wait_node_pid(kennel_pid: u32, node: &str, not: Option<u32>) -> u32 {
 fn signal_node(kennel_pid: u32, node: &str, after: Duration, signal: libc::c_int) -> u32 {
     let pid = wait_node_pid(kennel_pid, node, None);
     std::thread::sleep(after);
-    // SAFETY: a signal to a node process of the run this test started.
-    assert_eq!(unsafe { libc::kill(pid as i32, signal) }, 0);
+    send_signal(pid, signal).expect("a signal to a node of this test's run");
     pid
 }
 
@@ -167,8 +165,7 @@ fn each_node_kind_killed_in_turn_is_restarted_and_a_killed_plant_ends_the_run() 
         .map(|n| wait_node_pid(kennel_pid, n, None))
         .collect();
     std::thread::sleep(Duration::from_millis(500));
-    // SAFETY: SIGKILL to the plant process this test's run started.
-    assert_eq!(unsafe { libc::kill(plant as i32, libc::SIGKILL) }, 0);
+    send_signal(plant, libc::SIGKILL).expect("SIGKILL to a process of this test's run");
     let out = child.wait_with_output().expect("kennel finishes");
     let log = text(&out);
     assert!(
@@ -400,8 +397,7 @@ fn the_nodes_end_when_kennel_is_killed_and_the_recording_is_finalized() {
         .map(|node| wait_node_pid(child.id(), node, None))
         .collect();
     std::thread::sleep(Duration::from_millis(1000));
-    // SAFETY: SIGKILL to the kennel process this test started.
-    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGKILL) }, 0);
+    send_signal(child.id(), libc::SIGKILL).expect("SIGKILL to a process of this test's run");
     let _ = child.wait();
     let deadline = Instant::now() + Duration::from_secs(10);
     while pids.iter().any(|&pid| pid_alive(pid)) {
@@ -454,12 +450,11 @@ fn after_a_swap_a_restarted_controller_and_terrain_node_follow_the_active_instan
     // The swap at 1.5 s and its shadow are over by 3 s.
     std::thread::sleep(Duration::from_millis(3000));
     let swapped_in = wait_node_pid(child.id(), "controller", Some(first));
-    // SAFETY: SIGKILL to node processes this test's run started.
-    assert_eq!(unsafe { libc::kill(swapped_in as i32, libc::SIGKILL) }, 0);
+    send_signal(swapped_in, libc::SIGKILL).expect("SIGKILL to a process of this test's run");
     wait_node_pid(child.id(), "controller", Some(swapped_in));
     std::thread::sleep(Duration::from_millis(1000));
     let terrain = wait_node_pid(child.id(), "terrain", None);
-    assert_eq!(unsafe { libc::kill(terrain as i32, libc::SIGKILL) }, 0);
+    send_signal(terrain, libc::SIGKILL).expect("SIGKILL to a process of this test's run");
     wait_node_pid(child.id(), "terrain", Some(terrain));
     let out = child.wait_with_output().expect("kennel finishes");
     let log = text(&out);

@@ -10,7 +10,7 @@
 
 use kennel_tests::{
     Scratch, TERRAIN_NODE, example, exclusive_cpu, kennel, mcap_python, read_summary, run_recorded,
-    script_report, spawn_kennel, text, workspace_root,
+    script_report, send_signal, spawn_kennel, text, workspace_root,
 };
 use std::process::Command;
 use std::time::Duration;
@@ -423,8 +423,7 @@ fn a_new_controller_that_dies_in_its_shadow_fails_the_swap_not_the_run() {
         std::thread::sleep(Duration::from_millis(20));
     };
     std::thread::sleep(Duration::from_millis(300));
-    // SAFETY: SIGKILL to the controller process this test's swap started.
-    assert_eq!(unsafe { libc::kill(new as i32, libc::SIGKILL) }, 0);
+    send_signal(new, libc::SIGKILL).expect("SIGKILL to a process of this test's run");
     let answer = swap.wait_with_output().expect("kennel swap ends");
     let out = run.wait_with_output().expect("kennel run ends");
     let log = text(&out);
@@ -470,8 +469,7 @@ fn a_swap_shadow_neither_outlasts_the_run_nor_holds_off_a_ctrl_c() {
     );
     let interrupted = swap("4");
     std::thread::sleep(Duration::from_secs(1));
-    // SAFETY: SIGINT to the kennel process this test started.
-    assert_eq!(unsafe { libc::kill(run.id() as i32, libc::SIGINT) }, 0);
+    send_signal(run.id(), libc::SIGINT).expect("SIGINT to the kennel this test started");
     let answer = interrupted.wait_with_output().expect("kennel swap ends");
     let out = run.wait_with_output().expect("kennel run ends");
     let log = text(&out);
