@@ -382,24 +382,23 @@ impl Sawbc {
             jacobian_world: Leg::ALL.map(|leg| r_wb * self.model.leg_jacobian(&input.q, leg)),
         };
         let qp = self.qp.solve(&stance, &prob);
-        // The wrench of a set of foot forces and gravity about the COM.
-        let wrench = |forces: &[Vector3<f64>; LEGS]| {
+        // The wrench of a set of foot forces and gravity about the COM, over the feet `on`.
+        let wrench = |forces: &[Vector3<f64>; LEGS], on: &[bool; LEGS]| {
             let mut f_sum = Vector3::new(0.0, 0.0, -self.mass * GRAVITY_Z);
             let mut m_sum = Vector3::zeros();
-            for (f, r) in forces.iter().zip(&prob.r) {
+            for ((f, r), _) in forces.iter().zip(&prob.r).zip(on).filter(|(_, on)| **on) {
                 f_sum += f;
                 m_sum += r.cross(f);
             }
             (f_sum, m_sum)
         };
-        let (f_sum, m_sum) = wrench(&qp.forces);
-        self.applied = match self.predecessor_forces.take() {
-            Some(forces) => {
-                let (f, m) = wrench(&forces);
-                join(&f, &m)
-            }
-            None => join(&f_sum, &m_sum),
-        };
+        let (f_sum, m_sum) = wrench(&qp.forces, &[true; LEGS]);
+        // What the observer is told acted: a foot that has not touched down (a late landing
+        // the schedule already loads) pushes on nothing, so its commanded force is left out;
+        // counted, its missing load would read as an external wrench every step.
+        let applied = self.predecessor_forces.take().unwrap_or(qp.forces);
+        let (f, m) = wrench(&applied, &input.contact);
+        self.applied = join(&f, &m);
         let (fa, ma) = (rh.transpose() * f_sum, rh.transpose() * m_sum);
         let raw: [f64; 6] = std::array::from_fn(|i| fb[i] + damp[i]);
         self.probe = SawbcProbe {
