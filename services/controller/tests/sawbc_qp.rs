@@ -288,8 +288,8 @@ fn reference_solution_satisfies_kkt_and_matches_wbc_qp() {
 }
 
 /// Standing on the 0.4 rad slope needs tan 0.4 = 0.42 of tangential per normal force in the
-/// plane frame, more than mu = 0.4 (a world-z pyramid would accept the vertical forces and
-/// let the feet slip on a mu 0.4 plant); the support-plane pyramid with mu 0.55 supplies it.
+/// plane frame; the support-plane pyramid with mu 0.55 supplies it, and the robot stands.
+/// (Which frame the pyramid is taken in is the next test's.)
 #[test]
 fn plane_frame_pyramid_holds_the_robot_on_the_slope() {
     let mg = MASS * G;
@@ -307,6 +307,39 @@ fn plane_frame_pyramid_holds_the_robot_on_the_slope() {
     let fn_sum = total.dot(&prob.normal);
     let ratio = (total - prob.normal * fn_sum).norm() / fn_sum;
     assert!(ratio > 0.4, "plane-frame ratio of the sum {ratio}");
+}
+
+/// With mu = 0.3 < tan 0.4 the robot cannot stand still on the 0.4 rad slope: each foot's
+/// force stays inside the support plane's pyramid, so the net force leans off the vertical
+/// and the trunk accelerates down the slope. A pyramid about world z would take vertical
+/// forces (tangential 0 in its own frame) and stand, so this tells the two frames apart.
+#[test]
+fn the_pyramid_is_taken_about_the_support_plane() {
+    let mg = MASS * G;
+    let mu = 0.3;
+    let prob = problem(0.4, Vector6::new(0.0, 0.0, mg, 0.0, 0.0, 0.0));
+    let params = WbcQpParams {
+        mu,
+        ..WbcQpParams::default()
+    };
+    let mut wbc = WbcQp::new(params, MASS, &tuned_settings()).expect("builds");
+    let out = wbc.solve(&[true; 4], &prob);
+    assert_eq!(out.status, QpStatus::Solved);
+    let uphill = prob.tangent;
+    let across = prob.normal.cross(&uphill);
+    for f in &out.forces {
+        let fn_ = f.dot(&prob.normal);
+        for axis in [uphill, across] {
+            assert!(f.dot(&axis).abs() <= mu * fn_ + 1e-2, "{f} leaves the pyramid");
+        }
+    }
+    let total: Vector3<f64> = out.forces.iter().sum();
+    let fn_sum = total.dot(&prob.normal);
+    let ratio = total.dot(&uphill) / fn_sum;
+    println!("mu {mu}: total force {total:?}, acc {:?}", out.acc);
+    assert!(ratio < mu + 1e-3, "plane-frame ratio of the sum {ratio}");
+    let lean = total.x.atan2(total.z);
+    assert!(lean < -0.05, "the net force stays vertical: {total}");
 }
 
 #[test]
