@@ -2,8 +2,8 @@
 //! ∇Γ = Ė D^-1 - B T_e, taken per axis (diagonal K, D, B) and mapped from the gradient with
 //! respect to the stiffness force K_v E to the gradient with respect to K_v by the chain rule
 //! (one factor E), with the sign that stiffens while the error is being driven away and
-//! relaxes while it decays (dissipative; see [`AdaptiveStiffness::update`]). lambda is the control period, so gamma is a rate. A leak towards K_v = 0
-//! and a clamp keep K_v bounded and K_0 + K_v > 0.
+//! relaxes while it decays (see [`AdaptiveStiffness::update`]). lambda is the control period,
+//! so gamma is a rate. A leak towards K_v = 0 and a clamp keep K_v bounded and K_0 + K_v > 0.
 
 /// Diagonal adaptive stiffness of `N` axes.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,11 +47,12 @@ impl<const N: usize> AdaptiveStiffness<N> {
     /// One update over `dt` s with error E = desired - actual, its rate Ė, damping D and
     /// external wrench T_e (same axes): K̇_v = γ ∇Γ E - leak K_v. Both terms of the gradient
     /// raise K_v while the error grows along the disturbance (Ė E > 0, or T_e pushing the
-    /// trunk away from the reference, T_e E < 0) and lower it while the error decays, so the
-    /// variation removes energy (½ K̇_v E² is spent while the spring is loaded and recovered
-    /// at a lower stiffness). The opposite sign (soften while loaded, stiffen while
-    /// unloading) pumps energy into the error and breaks the paper's V̇ < 0; see
-    /// docs/papers.md. Non-finite inputs leave K_v unchanged.
+    /// trunk away from the reference, T_e E < 0) and lower it while the error decays. The Ė
+    /// term alone is γ/(2D) d(E²): unclamped and without the leak it makes K_v a function of
+    /// E (a hardening spring; the opposite sign, a softening one), which stores energy and
+    /// gives it back. Only the clamp and the leak make it lose some, and only the T_e term
+    /// gives K_v a memory of the disturbance; see docs/papers.md. Non-finite inputs leave K_v
+    /// unchanged.
     pub fn update(
         &mut self,
         e: &[f64; N],
