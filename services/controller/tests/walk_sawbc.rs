@@ -27,8 +27,10 @@ struct Sample {
     yaw: f64,
     kv: [f64; 6],
     ext: [f64; 6],
-    /// TAAC roll target: the roll error is roll - roll_d.
+    /// TAAC roll and pitch targets: the errors Table 2 measures are roll - roll_d and
+    /// pitch - pitch_d (the heading is held, so yaw's deviation is its own).
     roll_d: f64,
+    pitch_d: f64,
     /// D_com² / (K_0 + K_v) per axis: the damping ratio's square, up to the inertia.
     damping_ratio_sq: [f64; 6],
 }
@@ -64,6 +66,7 @@ impl WholeBody for Recorder {
             kv: self.inner.stiffness_variation(),
             ext: self.inner.external_wrench(),
             roll_d: self.inner.probe().roll_pitch_des[0],
+            pitch_d: self.inner.probe().roll_pitch_des[1],
             damping_ratio_sq: std::array::from_fn(|a| d[a] * d[a] / k[a]),
         });
         out
@@ -279,11 +282,11 @@ fn recovers_from_the_lateral_push_and_stiffness_adapts() {
         let log = &rec.log;
         let deg = 180.0 / std::f64::consts::PI;
         let (sr, sp, sy) = (
-            std_of(log, window.0, window.1, |s| s.roll) * deg,
-            std_of(log, window.0, window.1, |s| s.pitch) * deg,
+            std_of(log, window.0, window.1, |s| s.roll - s.roll_d) * deg,
+            std_of(log, window.0, window.1, |s| s.pitch - s.pitch_d) * deg,
             std_of(log, window.0, window.1, |s| s.yaw) * deg,
         );
-        let before = std_of(log, t_push - 3.0, t_push, |s| s.roll) * deg;
+        let before = std_of(log, t_push - 3.0, t_push, |s| s.roll - s.roll_d) * deg;
         let max_roll = log
             .iter()
             .filter(|s| s.t >= window.0 && s.t < window.1)
@@ -409,8 +412,8 @@ fn lateral_push_on_paper_b_rugged_sawbc_oscillates_least() {
         let deg = 180.0 / std::f64::consts::PI;
         let w = (t_push, t_push + 3.0);
         stats[m] = [
-            std_of(log, w.0, w.1, |s| s.roll) * deg,
-            std_of(log, w.0, w.1, |s| s.pitch) * deg,
+            std_of(log, w.0, w.1, |s| s.roll - s.roll_d) * deg,
+            std_of(log, w.0, w.1, |s| s.pitch - s.pitch_d) * deg,
             std_of(log, w.0, w.1, |s| s.yaw) * deg,
             settling(log, w.0, w.1, 0.02),
         ];
