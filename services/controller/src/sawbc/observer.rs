@@ -1,6 +1,7 @@
 //! External wrench T_com,e for the stiffness gradient: a momentum observer (no acceleration
 //! needed), r = K_o (h(t) - h(0) - ∫ (W_applied + r) dt), a first-order low-pass of the wrench
-//! the commanded foot forces and gravity do not explain. World frame, about the COM.
+//! the commanded forces of the feet in contact and gravity do not explain. World frame, about
+//! the COM.
 //! Its slow part (time constant `bias_time`) is the controller's own steady model error
 //! while walking (the plant's passive joint damping and friction brake every stance leg:
 //! about -20 N forward and 6 N m of pitch at 0.4 m/s); [`WrenchObserver::disturbance`] is
@@ -82,5 +83,23 @@ mod tests {
         // Over 1 s the slow part has taken up 1 - e^-0.5 ~ 40 % of it (less the rise time).
         let d = obs.disturbance()[1];
         assert!(d > 55.0 && d < 70.0, "{d}");
+    }
+
+    #[test]
+    fn the_applied_wrench_is_no_disturbance_and_a_missing_one_is() {
+        let dt = 0.002;
+        let force = Vector6::new(0.0, 0.0, 60.0, 0.0, 4.0, 0.0);
+        // The feet's net wrench drives the momentum exactly: nothing external.
+        let mut driven = WrenchObserver::new(20.0, 2.0);
+        // The feet are told to push, but the momentum does not change: the world pushed back.
+        let mut held = WrenchObserver::new(20.0, 2.0);
+        let mut h = Vector6::zeros();
+        for _ in 0..500 {
+            driven.update(&h, &force, dt);
+            held.update(&Vector6::zeros(), &force, dt);
+            h += force * dt;
+        }
+        assert!(driven.estimate().norm() < 1e-6, "{}", driven.estimate());
+        assert!((held.estimate() + force).norm() < 0.5, "{}", held.estimate());
     }
 }
