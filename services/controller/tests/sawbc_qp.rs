@@ -330,7 +330,10 @@ fn the_pyramid_is_taken_about_the_support_plane() {
     for f in &out.forces {
         let fn_ = f.dot(&prob.normal);
         for axis in [uphill, across] {
-            assert!(f.dot(&axis).abs() <= mu * fn_ + 1e-2, "{f} leaves the pyramid");
+            assert!(
+                f.dot(&axis).abs() <= mu * fn_ + 1e-2,
+                "{f} leaves the pyramid"
+            );
         }
     }
     let total: Vector3<f64> = out.forces.iter().sum();

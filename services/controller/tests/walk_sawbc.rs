@@ -328,7 +328,7 @@ fn recovers_from_the_lateral_push_and_stiffness_adapts() {
         for s in log {
             for a in 0..6 {
                 assert!(
-                    s.kv[a] >= p.kv_min[a] && s.kv[a] <= p.kv_max[a] && s.kv[a].is_finite(),
+                    s.kv[a] >= p.kv_min[a] && s.kv[a] <= p.kv_max()[a] && s.kv[a].is_finite(),
                     "{name}: K_v out of bounds {:?}",
                     s.kv
                 );
@@ -345,7 +345,7 @@ fn recovers_from_the_lateral_push_and_stiffness_adapts() {
             // The lateral stiffness moves clearly more under the push than in steady walking.
             let swing = |(lo, hi): (f64, f64)| hi - lo;
             assert!(
-                swing(kv_push[1]) > 0.2 * p.kv_max[1]
+                swing(kv_push[1]) > 0.2 * p.kv_max()[1]
                     && swing(kv_push[1]) > 2.0 * swing(kv_steady[1]),
                 "{name}: K_v,y did not adapt: {:?} vs {:?}",
                 kv_push[1],

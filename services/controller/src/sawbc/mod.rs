@@ -151,7 +151,7 @@ impl Sawbc {
             v_cmd: [0.0; 2],
             stepping: Stepping::default(),
             plane: GroundPlane::new([Vector3::zeros(); LEGS]),
-            k_com: AdaptiveStiffness::new(p.kv_min, p.kv_max, p.gamma1, p.b_ext, p.kv_leak),
+            k_com: AdaptiveStiffness::new(p.kv_min, p.kv_max(), p.gamma1, p.b_ext, p.kv_leak),
             k_sw: [k_sw; LEGS],
             observer: WrenchObserver::new(p.observer_gain, p.observer_bias_time),
             applied: Vector6::zeros(),

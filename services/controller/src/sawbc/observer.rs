@@ -100,6 +100,10 @@ mod tests {
             h += force * dt;
         }
         assert!(driven.estimate().norm() < 1e-6, "{}", driven.estimate());
-        assert!((held.estimate() + force).norm() < 0.5, "{}", held.estimate());
+        assert!(
+            (held.estimate() + force).norm() < 0.5,
+            "{}",
+            held.estimate()
+        );
     }
 }

@@ -60,11 +60,12 @@ pub struct SawbcParams {
     pub k_high: [f64; 6],
     /// D_com: N s/m, N m s/rad.
     pub d_com: [f64; 6],
-    /// Bounds of K_com,v (`sawbc`); K_soft + kv_min must stay > 0. Default [0, K_high - K_soft]:
-    /// the adaptation stiffens from sp's spring up to hp's and relaxes back, never below
-    /// (docs/papers.md, Adaptive stiffness).
+    /// Bounds of K_com,v (`sawbc`); K_soft + kv_min must stay > 0. Default [0, K_high - K_soft]
+    /// of the gains given (`kv_max` unset follows `k_soft` and `k_high`): the adaptation
+    /// stiffens from sp's spring up to hp's and relaxes back, never below (docs/papers.md,
+    /// Adaptive stiffness).
     pub kv_min: [f64; 6],
-    pub kv_max: [f64; 6],
+    pub kv_max: Option<[f64; 6]>,
     /// gamma_1 per axis, as a rate (the step per tick is gamma_1 * dt).
     pub gamma1: [f64; 6],
     /// B per axis: weight of the external wrench in the stiffness gradient.
@@ -129,7 +130,7 @@ impl Default for SawbcParams {
             k_high,
             d_com: [330.0, 330.0, 330.0, 8.0, 21.0, 25.0],
             kv_min: [0.0; 6],
-            kv_max: std::array::from_fn(|i| k_high[i] - k_soft[i]),
+            kv_max: None,
             gamma1: [4.0e6, 4.0e6, 4.0e6, 4.0e4, 8.0e4, 4.0e4],
             b_ext: [1.0e-3, 1.0e-3, 1.0e-3, 0.1, 0.1, 0.1],
             kv_leak: 1.0,
@@ -179,6 +180,12 @@ impl SawbcParams {
         }
     }
 
+    /// The upper bound of K_com,v: `kv_max`, or K_high - K_soft.
+    pub fn kv_max(&self) -> [f64; 6] {
+        self.kv_max
+            .unwrap_or_else(|| std::array::from_fn(|i| self.k_high[i] - self.k_soft[i]))
+    }
+
     pub fn validate(&self) -> Result<(), ControllerError> {
         self.qp.validate()?;
         let all = [
@@ -188,7 +195,7 @@ impl SawbcParams {
             &self.k_high,
             &self.d_com,
             &self.kv_min,
-            &self.kv_max,
+            &self.kv_max(),
             &self.gamma1,
             &self.b_ext,
             &self.wrench_limit,
@@ -239,8 +246,11 @@ impl SawbcParams {
             return bad("k_sw_high / wrench_limit", "must be > 0");
         }
         for i in 0..6 {
-            if !(self.kv_min[i] <= 0.0 && self.kv_max[i] >= 0.0) {
-                return bad("kv_min / kv_max", "need kv_min <= 0 <= kv_max");
+            if !(self.kv_min[i] <= 0.0 && self.kv_max()[i] >= 0.0) {
+                return bad(
+                    "kv_min / kv_max",
+                    "need kv_min <= 0 <= kv_max (unset: k_high - k_soft)",
+                );
             }
             if self.k_soft[i] + self.kv_min[i] <= 0.0 {
                 return bad("kv_min", "k_soft + kv_min must be > 0");
@@ -280,5 +290,31 @@ impl SawbcParams {
             return bad("swing_height / max_accel / pos_error_limit", "must be > 0");
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_adaptive_range_follows_the_gains_given() {
+        let p = SawbcParams {
+            k_soft: [100.0; 6],
+            k_high: [250.0; 6],
+            ..SawbcParams::default()
+        };
+        assert_eq!(p.kv_max(), [150.0; 6]);
+        let fixed = SawbcParams {
+            kv_max: Some([10.0; 6]),
+            ..p
+        };
+        assert_eq!(fixed.kv_max(), [10.0; 6]);
+        // hp softer than sp leaves sawbc no range to adapt in.
+        let inverted = SawbcParams {
+            k_high: [50.0; 6],
+            ..p
+        };
+        assert!(inverted.validate().is_err());
     }
 }
