@@ -11,6 +11,7 @@ use crate::error::EstimatorError;
 use crate::leg_odometry::{Vec12, leg_measurement};
 use crate::level;
 use crate::propagate::propagate;
+use crate::readings::merge;
 use crate::resume::ResumeState;
 use crate::stance::StanceTracker;
 use crate::state::{BA, BG, Cov, NominalState, P, TH, V};
@@ -124,6 +125,26 @@ impl Filter {
     /// allocates.
     pub fn step(&mut self, s: &SensorSample, dt: f64) -> StepOutcome {
         self.step_merged(s, dt, 1)
+    }
+
+    /// Processes the plant's readings since the last step, oldest first, spanning `dt` s (an
+    /// estimator slower than the plant gets several). One reading is [`Filter::step`]. Of
+    /// several, a reading with a non-finite field is dropped whole and counted, as `step`
+    /// drops one, and the filter steps once on the merge of the others ([`crate::merge`],
+    /// [`Filter::step_merged`]). Never allocates.
+    pub fn step_readings(&mut self, readings: &[SensorSample], dt: f64) -> StepOutcome {
+        if let [one] = readings {
+            return self.step(one, dt);
+        }
+        let corrupt = readings.iter().filter(|s| !sample_is_finite(s)).count();
+        let Some(merged) = merge(readings) else {
+            // None good (or none at all): the time is carried, as for one rejected sample.
+            self.stats.rejected_samples += corrupt as u64;
+            self.pending_dt += if dt.is_finite() { dt.max(0.0) } else { 0.0 };
+            return StepOutcome::Rejected;
+        };
+        self.stats.rejected_samples += corrupt as u64;
+        self.step_merged(&merged, dt, readings.len() - corrupt)
     }
 
     /// As [`Filter::step`], with `s` the merge of the last `readings` readings of the plant

@@ -10,22 +10,28 @@
 use nalgebra::{UnitQuaternion, Vector3};
 use shared_types::SensorSample;
 
+use crate::filter::sample_is_finite;
+
 /// Merges `samples` (oldest first) into the newest, with the mean IMU fields and joint
-/// velocities (of the readings where they are finite) and the newest GPS fix of them all;
-/// `None` when there are none.
+/// velocities and the newest GPS fix of them all; `None` when there are none. A reading with
+/// a non-finite field ([`sample_is_finite`]: most likely a corrupt packet) takes no part; one
+/// reading is returned as it is.
 pub fn merge(samples: &[SensorSample]) -> Option<SensorSample> {
-    let newest = samples.last()?;
-    let mut sample = *newest;
-    if samples.len() == 1 {
-        return Some(sample);
+    if let [one] = samples {
+        return Some(*one);
     }
+    let newest_at = samples.iter().rposition(sample_is_finite)?;
+    // The readings up to the newest good one: a corrupt one after it is dropped whole.
+    let samples = &samples[..=newest_at];
+    let newest = &samples[newest_at];
+    let mut sample = *newest;
     if let Some(mean) = mean_specific_force(samples) {
         sample.imu_specific_force = mean;
     }
-    if let Some(mean) = mean_where_finite(samples, |s| s.imu_angular_rate) {
+    if let Some(mean) = mean_of_good(samples, |s| s.imu_angular_rate) {
         sample.imu_angular_rate = mean;
     }
-    if let Some(mean) = mean_where_finite(samples, |s| s.joint_velocity) {
+    if let Some(mean) = mean_of_good(samples, |s| s.joint_velocity) {
         sample.joint_velocity = mean;
     }
     // A fix falls on one tick: a step that skipped it would lose it. It is applied at this
@@ -34,7 +40,7 @@ pub fn merge(samples: &[SensorSample]) -> Option<SensorSample> {
         && let Some(fix) = samples
             .iter()
             .rev()
-            .find(|s| s.gps_valid == 1 && s.gps_position.iter().all(|v| v.is_finite()))
+            .find(|s| s.gps_valid == 1 && sample_is_finite(s))
     {
         sample.gps_position = fix.gps_position;
         sample.gps_valid = 1;
@@ -42,18 +48,12 @@ pub fn merge(samples: &[SensorSample]) -> Option<SensorSample> {
     Some(sample)
 }
 
-/// The mean specific force of the readings with finite IMU fields, each turned into the
-/// newest reading's base frame first. A reading is the tick's mean acceleration seen in that
+/// The mean specific force of the good readings, each turned into the newest reading's base
+/// frame first. A reading is the tick's mean acceleration seen in that
 /// tick's base frame (sim_plant's IMU), and the filter turns the step's reading into the world
 /// with the step's end attitude: an older reading taken as it is would be off by the turn
 /// since, gravity with it.
 fn mean_specific_force(samples: &[SensorSample]) -> Option<[f64; 3]> {
-    let finite = |s: &SensorSample| {
-        s.imu_specific_force
-            .iter()
-            .chain(&s.imu_angular_rate)
-            .all(|v| v.is_finite())
-    };
     let (mut sum, mut count) = (Vector3::zeros(), 0_u32);
     // Newer to older: `turn` takes a reading's base frame into the newest's (R_end^T R_i).
     let mut turn = UnitQuaternion::identity();
@@ -68,7 +68,7 @@ fn mean_specific_force(samples: &[SensorSample]) -> Option<[f64; 3]> {
             }
         }
         newer = Some(s);
-        if finite(s) {
+        if sample_is_finite(s) {
             sum += turn * Vector3::from(s.imu_specific_force);
             count += 1;
         }
@@ -76,19 +76,17 @@ fn mean_specific_force(samples: &[SensorSample]) -> Option<[f64; 3]> {
     (count > 0).then(|| (sum / f64::from(count)).into())
 }
 
-/// The mean of `field` over the samples where it is finite (`None` where it is nowhere).
-fn mean_where_finite<const N: usize>(
+/// The mean of `field` over the good samples (`None` where there are none).
+fn mean_of_good<const N: usize>(
     samples: &[SensorSample],
     field: impl Fn(&SensorSample) -> [f64; N],
 ) -> Option<[f64; N]> {
     let (mut sum, mut count) = ([0.0; N], 0_u32);
-    for values in samples.iter().map(field) {
-        if values.iter().all(|v| v.is_finite()) {
-            for (s, v) in sum.iter_mut().zip(values) {
-                *s += v;
-            }
-            count += 1;
+    for values in samples.iter().filter(|s| sample_is_finite(s)).map(field) {
+        for (s, v) in sum.iter_mut().zip(values) {
+            *s += v;
         }
+        count += 1;
     }
     (count > 0).then(|| sum.map(|s| s / f64::from(count)))
 }

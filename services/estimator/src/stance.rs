@@ -21,7 +21,10 @@ use shared_types::LEGS;
 
 use crate::config::LegConfig;
 
-/// Readings the unloading test looks back over (4 ms at sim_plant's 1 kHz).
+/// Readings the unloading test looks back over (4 ms at sim_plant's 1 kHz). An estimator
+/// slower than the plant gives the tracker its steps, so there the look-back is longer (40 ms
+/// at 100 Hz), which kept the slope's late-stance slides out better than the tracker fed
+/// every reading did (docs/papers.md, Estimator).
 pub const UNLOAD_SAMPLES: usize = 4;
 /// Stances the settle time looks back over: it follows the longest, so a bounce at touch-down
 /// (20-50 ms contacts on rough ground) does not shorten it, while a faster gait does within

@@ -34,12 +34,19 @@ fn filter_step_does_not_allocate() {
         let e = f.estimate();
         checksum += e.position[2] + e.covariance_diagonal[0];
     }
+    // A tenth of the plant's rate: ten readings a step, merged, one of them corrupt.
+    let mut batch = [s; 10];
+    batch[4] = nan;
+    for _ in 0..20 {
+        f.step_readings(&batch, 0.01);
+        checksum += f.estimate().position[2];
+    }
     let after = kennel_runtime::alloc_count::thread_allocations() as usize;
     assert!(checksum.is_finite());
-    assert_eq!(f.stats().rejected_samples, 1);
+    assert_eq!(f.stats().rejected_samples, 21);
     assert_eq!(
         after - before,
         0,
-        "heap allocations in Filter::step/estimate"
+        "heap allocations in Filter::step/step_readings/estimate"
     );
 }

@@ -122,7 +122,7 @@ fn nees_is_within_chi_square_bounds() {
 }
 
 /// An estimator node at a tenth of the plant's rate merges the ten readings of each step
-/// (`estimator::merge`, `Filter::step_merged`), and the filter stays consistent: full NEES
+/// (`Filter::step_readings`), and the filter stays consistent: full NEES
 /// 12.9 (14.8 at the plant's rate). Taking the newest reading alone put it at 166: one
 /// reading's noise held over ten readings' time, and one joint-velocity difference carrying
 /// all its noise where the leg update's setting counts on consecutive differences cancelling.

@@ -13,7 +13,7 @@
 //! ```
 
 use anyhow::Result;
-use estimator::{Filter, NodeParams, StepOutcome, merge};
+use estimator::{Filter, NodeParams, StepOutcome};
 use kennel_runtime::{InputHandle, Lag, Node, OutputHandle, StepContext, Task, TaskError};
 use shared_types::{Estimate, SensorSample, topics};
 
@@ -42,9 +42,9 @@ impl Task for EstimatorTask {
         // realtime step that ran before the next reading has none, and leaves the filter
         // alone (its measurements must not be used twice).
         let readings = ctx.inputs_this_step(&self.sensor);
-        if let Some(sample) = merge(readings) {
+        if !readings.is_empty() {
             let refused = self.filter.stats().level_ground_refused;
-            if let StepOutcome::Resumed = self.filter.step_merged(&sample, dt, readings.len()) {
+            if let StepOutcome::Resumed = self.filter.step_readings(readings, dt) {
                 let gap_ns = self.filter.stats().resumed_after_ns.unwrap_or(0);
                 eprintln!(
                     "estimator: resumed from the estimate of {:.3} s before this sample \

@@ -123,7 +123,8 @@ pub fn run_from(
 }
 
 /// As [`run_from`], but the filter steps on every `stride`-th sample, `stride` ticks apart,
-/// with the readings since its last step merged (`estimator::merge`, `Filter::step_merged`),
+/// with the readings since its last step (`Filter::step_readings`: their merge, and each
+/// reading's contacts for the stance tracker),
 /// as an estimator node at 1 / `stride` of the plant's rate does. Each sample's header counts the plant's ticks, as
 /// the plant node's publisher does.
 pub fn run_every(
@@ -155,8 +156,7 @@ pub fn run_every(
         if !(k - skip).is_multiple_of(stride) {
             continue;
         }
-        let merged = estimator::merge(&since_step).expect("a reading");
-        let o = filter.step_merged(&merged, DT * stride as f64, since_step.len());
+        let o = filter.step_readings(&since_step, DT * stride as f64);
         since_step.clear();
         each(plant.time(), o, filter, plant);
     }
