@@ -103,6 +103,40 @@ fn a_node_modelling_another_robot_than_the_plant() {
     );
 }
 
+/// Yaw is not observable at rest: an estimator told another start heading than the plant's
+/// would track a turned world, so it is refused unless its prior covers the difference.
+#[test]
+fn an_estimator_started_at_another_heading_than_the_plant() {
+    let graph = |plant_yaw: f64, filter_init: &str| {
+        format!(
+            "[[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 100.0\n\
+             [node.params]\nexpect_command = false\n[node.params.initial]\nyaw = {plant_yaw:?}\n\
+             [[node]]\nname = \"estimator\"\nkind = \"estimator\"\nrate_hz = 100.0\n\
+             [node.params.filter.init]\n{filter_init}\n"
+        )
+    };
+    assert_fails_with(
+        "heading-mismatch",
+        &graph(0.5, "yaw = 0.0"),
+        &[
+            "graph.toml",
+            "node[1] (name = \"estimator\"): params.filter.init.yaw = 0",
+            "params.initial.yaw = 0.5",
+            "init.yaw_std",
+        ],
+    );
+    let scratch = Scratch::new("heading-check");
+    for (name, plant_yaw, init) in [
+        ("same.toml", 0.5, "yaw = 0.5"),
+        ("told.toml", 0.5, "yaw_std = 0.2"),
+        ("turn.toml", std::f64::consts::TAU + 0.5, "yaw = 0.5"),
+    ] {
+        let path = scratch.write(name, &format!("{HEADER}{}", graph(plant_yaw, init)));
+        let out = kennel(&["check", path.to_str().expect("utf-8 path")]);
+        assert!(out.status.success(), "{name}: {}", text(&out));
+    }
+}
+
 #[test]
 fn unknown_key_names_its_line() {
     assert_fails_with(

@@ -297,6 +297,40 @@ fn check_robots(graph: &Graph, plant: &GraphNode) -> Result<(), String> {
     Ok(())
 }
 
+/// Every estimator must start at the plant's heading, within its own prior: yaw is not
+/// observable at rest, so a filter told 0 rad on a robot started at 0.5 rad tracks a turned
+/// world (GPS takes it back only as the walk's direction shows it). Params that do not parse
+/// are left to the node check, which names the field.
+fn check_headings(graph: &Graph, plant: &GraphNode) -> Result<(), String> {
+    let Ok(plant_params) =
+        crate::node_check::parse::<sim_plant::node_params::PlantParams>(&plant.params)
+    else {
+        return Ok(());
+    };
+    let start = plant_params.initial.yaw;
+    for (i, node) in graph.nodes.iter().enumerate() {
+        if node.kind.as_deref() != Some(ESTIMATOR_KIND) {
+            continue;
+        }
+        let Ok(params) = crate::node_check::parse::<estimator::NodeParams>(&node.params) else {
+            continue;
+        };
+        let init = params.filter.init;
+        let apart = (init.yaw - start + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+            - std::f64::consts::PI;
+        if init.resume.is_none() && apart.abs() > 3.0 * init.yaw_std {
+            return Err(format!(
+                "node[{i}] (name = \"{}\"): params.filter.init.yaw = {} but the plant \"{}\" \
+                 starts at params.initial.yaw = {start}, more than 3 init.yaw_std ({} rad) \
+                 apart: yaw is not observable at rest, so the estimate would start that far off \
+                 (give both the same heading, or a wider init.yaw_std for a deliberate error)",
+                node.name, init.yaw, plant.name, init.yaw_std
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn validate(
     mut graph: Graph,
     source: &str,
@@ -414,6 +448,7 @@ fn validate(
     }
     if let Some(plant) = plants.first() {
         check_robots(&graph, plant).map_err(err)?;
+        check_headings(&graph, plant).map_err(err)?;
     }
     let tick_rate_hz = match (graph.tick_rate_hz, plants.first()) {
         (Some(rate), Some(plant)) if rate != plant.rate_hz => {

@@ -269,6 +269,13 @@ impl EstimatorConfig {
         positive("gps.horizontal_std", self.gps.horizontal_std)?;
         positive("gps.vertical_std", self.gps.vertical_std)?;
         positive("gps.gate_chi2", self.gps.gate_chi2)?;
+        if self.gps.max_consecutive_rejections == 0 {
+            // The guard forces a fix once this many were gated in a row: 0 forces every one.
+            return Err(EstimatorError::Config {
+                field: "gps.max_consecutive_rejections".into(),
+                reason: "must be at least 1 (0 would apply every fix ungated)".into(),
+            });
+        }
         let n = &self.init;
         for (k, v) in n.position.iter().enumerate() {
             if !v.is_finite() {

@@ -66,6 +66,8 @@ mod tests {
             gate.starts_with("params.filter: ") && gate.contains("gate_chi2"),
             "{gate}"
         );
+        let guard = build("[filter.gps]\nmax_consecutive_rejections = 0\n");
+        assert!(guard.contains("gps.max_consecutive_rejections"), "{guard}");
         let robot = build("robot = \"/nowhere/dog.urdf\"\n");
         assert!(
             robot.starts_with("params.robot = \"/nowhere/dog.urdf\""),

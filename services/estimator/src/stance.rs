@@ -131,8 +131,24 @@ mod tests {
             assert_eq!(t.weight(0, false, 0.0, DT, &cfg), 0.0);
         }
         assert_eq!(t.weight(0, true, 60.0, DT, &cfg), 0.0);
-        // Other feet are their own.
-        assert_eq!(t.weight(1, true, 60.0, DT, &cfg), 0.0);
+    }
+
+    #[test]
+    fn each_foot_keeps_its_own_stance() {
+        let (cfg, mut t) = (cfg(), StanceTracker::default());
+        // Foot 1 settles while foot 0 is in the air.
+        for _ in 0..30 {
+            t.weight(0, false, 0.0, DT, &cfg);
+            t.weight(1, true, 60.0, DT, &cfg);
+        }
+        assert_eq!(t.weight(1, true, 60.0, DT, &cfg), 1.0);
+        // Foot 0 lands and settles, then lifts off: foot 1 stays trusted throughout.
+        for k in 0..60 {
+            t.weight(0, k < 40, if k < 40 { 60.0 } else { 0.0 }, DT, &cfg);
+            assert_eq!(t.weight(1, true, 60.0, DT, &cfg), 1.0, "sample {k}");
+        }
+        // And foot 0's landing settles on its own clock, not on foot 1's.
+        assert_eq!(t.weight(0, true, 60.0, DT, &cfg), 0.0);
     }
 
     /// Keeps foot 0 flagged for `more` samples after its last landing's 100, then lifts it
