@@ -22,6 +22,9 @@ pub fn run(path: &Path) -> Result<()> {
         rec.first_log_time.unwrap_or(0) as f64 * 1e-9,
         rec.last_log_time.unwrap_or(0) as f64 * 1e-9,
     )?;
+    if let Some(line) = length_line(&rec) {
+        writeln!(out, "{line}")?;
+    }
     if let Some(why) = &rec.truncated {
         writeln!(
             out,
@@ -61,4 +64,31 @@ pub fn run(path: &Path) -> Result<()> {
         Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
         _ => Ok(()),
     }
+}
+
+/// How much of the run the file holds: `ticks: 16412 recorded of 60000 planned: the run ended
+/// early`. `kennel.run` has the planned length only (it is written before the run starts);
+/// `kennel.recording`, written when the recorder finished the file, what it came to.
+fn length_line(rec: &Inspection) -> Option<String> {
+    let record = |name: &str| {
+        rec.metadata
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, entries)| entries)
+    };
+    let planned = record("kennel.run")?.get("ticks")?;
+    let Some(finished) = record("kennel.recording") else {
+        return Some(format!(
+            "ticks: {planned} planned (0: until stopped); how many are recorded is unknown, \
+             the recorder did not finish the file"
+        ));
+    };
+    let recorded = finished.get("ticks_recorded")?;
+    Some(match (planned.as_str(), finished.get("ended_early")) {
+        ("0", _) => format!("ticks: {recorded} recorded (planned: until stopped)"),
+        (_, Some(early)) if early == "true" => {
+            format!("ticks: {recorded} recorded of {planned} planned: the run ended early")
+        }
+        _ => format!("ticks: {recorded} recorded of {planned} planned"),
+    })
 }

@@ -177,6 +177,9 @@ fn a_lockstep_recording_decodes_and_its_counts_match_the_rates_exactly() {
     assert_eq!(meta["kennel.seeds"]["run"], "1");
     assert_eq!(meta["kennel.recording"]["complete"], "true", "{meta}");
     assert_eq!(meta["kennel.recording"]["received.sensor"], "1000");
+    // It ran its planned length, and the file holds every tick of it.
+    assert_eq!(meta["kennel.recording"]["ticks_recorded"], "1000", "{meta}");
+    assert_eq!(meta["kennel.recording"]["ended_early"], "false", "{meta}");
     let attachments = rec["attachments"].to_string();
     assert!(
         attachments.contains("graph.toml") && attachments.contains("a1.urdf"),
@@ -362,6 +365,10 @@ fn kennel_inspect_shows_topics_counts_rates_duration_and_metadata() {
     assert_eq!(line("/tf")[2..], ["500", "1000.0"]);
     // Written once: a count, and no rate.
     assert_eq!(line("/tf_static")[2..], ["1", "–"]);
+    assert!(
+        report.contains("ticks: 500 recorded of 500 planned\n"),
+        "{report}"
+    );
     for needle in [
         "metadata kennel.run:",
         "  seed = 42",
@@ -373,6 +380,46 @@ fn kennel_inspect_shows_topics_counts_rates_duration_and_metadata() {
         assert!(report.contains(needle), "lacks {needle:?}:\n{report}");
     }
     assert!(!report.contains("incomplete"), "{report}");
+}
+
+/// A bounded run stopped by Ctrl-C: its recording says how many plant ticks it holds and
+/// that the run ended before its planned length (which `kennel.run` keeps, as planned), and
+/// it is not complete; `kennel inspect` says so.
+#[test]
+fn an_interrupted_run_s_recording_says_it_ended_early() {
+    let scratch = Scratch::new("record-early");
+    let mcap = scratch.0.join("run.mcap");
+    let mcap_str = mcap.to_str().expect("utf-8");
+    let graph = graph(&scratch, "lockstep");
+    let mut child = spawn_kennel(&["run", &graph, "--duration", "600", "--record", mcap_str]);
+    wait_for_size(&mcap, 300_000, &mut child);
+    send_signal(child.id(), libc::SIGINT).expect("SIGINT to the kennel this test started");
+    let out = wait_with_timeout(child, Duration::from_secs(30));
+    assert!(out.status.success(), "{}", text(&out));
+    let rec = read_mcap(&mcap, false);
+    assert_eq!(rec["errors"], Value::Array(vec![]), "{rec}");
+    let ticks = assert_contiguous(&rec["channels"], "/kennel/sensor", TICK_NS);
+    assert!((100..600_000).contains(&ticks), "{ticks}");
+    let meta = &rec["metadata"];
+    assert_eq!(meta["kennel.run"]["ticks"], "600000", "planned: {meta}");
+    assert_eq!(meta["kennel.run"]["duration_s"], "600", "planned: {meta}");
+    let recording = &meta["kennel.recording"];
+    assert_eq!(
+        recording["ticks_recorded"],
+        ticks.to_string().as_str(),
+        "{recording}"
+    );
+    assert_eq!(recording["ended_early"], "true", "{recording}");
+    assert_eq!(recording["complete"], "false", "{recording}");
+    let out = kennel(&["inspect", mcap_str]);
+    assert!(out.status.success(), "{}", text(&out));
+    let report = text(&out);
+    assert!(
+        report.contains(&format!(
+            "ticks: {ticks} recorded of 600000 planned: the run ended early\n"
+        )),
+        "{report}"
+    );
 }
 
 #[test]
@@ -411,7 +458,16 @@ fn sigint_finalizes_the_recording_with_every_sample() {
         commands.abs_diff(ticks.div_ceil(2)) <= 1,
         "{commands} vs {ticks}"
     );
-    assert_eq!(rec["metadata"]["kennel.recording"]["complete"], "true");
+    // Unbounded: stopped by Ctrl-C is how it was meant to end.
+    let recording = &rec["metadata"]["kennel.recording"];
+    assert_eq!(recording["complete"], "true", "{recording}");
+    assert_eq!(recording["ended_early"], "false", "{recording}");
+    assert_eq!(
+        recording["ticks_recorded"],
+        ticks.to_string().as_str(),
+        "{recording}"
+    );
+    assert_eq!(rec["metadata"]["kennel.run"]["ticks"], "0", "until Ctrl-C");
 }
 
 #[test]
@@ -488,7 +544,9 @@ fn a_realtime_recording_says_what_it_could_not_keep() {
         sensor.to_string().as_str(),
         "{recording}"
     );
-    // The file says whether it is complete, and it is exactly when nothing was lost.
+    // The run went its planned second; the file says whether it is complete, and it is
+    // exactly when nothing was lost.
+    assert_eq!(recording["ended_early"], "false", "{recording}");
     assert_eq!(
         recording["complete"],
         (missed + dropped == 0).to_string().as_str()

@@ -147,7 +147,7 @@ mod tests {
             d.desired_orientation = [0.1 * seq as f64, 0.2, 0.3];
             recording.write(&Sample::Diagnostics(d)).expect("write");
         }
-        recording.finish(&[0; 9], &[0; 9]).expect("finish");
+        recording.finish(&[0; 9], &[0; 9], 0).expect("finish");
         path
     }
 

@@ -45,6 +45,9 @@ pub struct Recording {
     derived: DerivedChannels,
     received: TopicCounts,
     messages: u64,
+    /// Plant ticks the run was to have (0: until stopped), to tell at the end whether it
+    /// stopped short of them.
+    planned_ticks: u64,
 }
 
 impl Recording {
@@ -127,6 +130,7 @@ impl Recording {
                 derived,
                 received: [0; topics::ALL.len()],
                 messages: 0,
+                planned_ticks: info.ticks,
             },
             warnings,
         ))
@@ -182,11 +186,14 @@ impl Recording {
         Ok(self.writer.flush()?)
     }
 
-    /// Writes the closing `kennel.recording` metadata (counts and losses) and the summary.
+    /// Writes the closing `kennel.recording` metadata (counts, losses, how much of the run the
+    /// file holds) and the summary. `plant_ticks` is how far the plant got as the recorder saw
+    /// it: the newest sensor sample's tick + 1 (0 without one), recorded or not.
     pub fn finish(
         mut self,
         missed: &TopicCounts,
         dropped: &TopicCounts,
+        plant_ticks: u64,
     ) -> Result<(), RecorderError> {
         let mut metadata = BTreeMap::new();
         for (i, topic) in topics::ALL.iter().enumerate() {
@@ -197,9 +204,18 @@ impl Recording {
         metadata.insert("messages".into(), self.messages.to_string());
         // Heartbeats and control are lossy by design; completeness is about the data topics.
         let lossless = |i: &usize| !LOSSY_TOPICS.contains(&topics::ALL[*i]);
-        let complete = (0..topics::ALL.len())
+        let lossless_ok = (0..topics::ALL.len())
             .filter(lossless)
             .all(|i| missed[i] == 0 && dropped[i] == 0);
+        // `kennel.run` holds the planned length, written before the run started; what the run
+        // came to is only known here. The plant publishes one sensor sample per tick.
+        let sensor = topics::ALL.iter().position(|t| *t == topics::SENSOR.name);
+        let ticks_recorded = sensor.map_or(0, |i| self.received[i]);
+        metadata.insert("ticks_recorded".into(), ticks_recorded.to_string());
+        let ended_early = self.planned_ticks > 0 && plant_ticks < self.planned_ticks;
+        metadata.insert("ended_early".into(), ended_early.to_string());
+        // Complete: the whole run, nothing lost.
+        let complete = lossless_ok && !ended_early;
         metadata.insert("complete".into(), complete.to_string());
         self.writer.write_metadata(&Metadata {
             name: "kennel.recording".into(),

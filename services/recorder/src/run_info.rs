@@ -13,6 +13,7 @@ pub struct RunInfo {
     pub clock: String,
     pub seed: u64,
     pub tick_rate_hz: f64,
+    /// The run's planned length (0: until stopped); what it came to is in `kennel.recording`.
     pub ticks: u64,
     /// Where the graph came from (a file path or the embedded default's name).
     pub graph_source: String,
@@ -125,6 +126,14 @@ impl RunInfo {
         run.insert(
             "duration_s".into(),
             (self.ticks as f64 / self.tick_rate_hz).to_string(),
+        );
+        // Written before the run starts, so the length is the planned one; a reader of an
+        // interrupted run's file is told where the real one is.
+        run.insert(
+            "planned".into(),
+            "ticks and duration_s are the planned length (0: until stopped); kennel.recording \
+             has ticks_recorded and ended_early"
+                .into(),
         );
         run.insert("kennel_version".into(), env!("CARGO_PKG_VERSION").into());
         run.insert(

@@ -257,7 +257,12 @@ fn run() -> Result<()> {
     let received = recording.received();
     let messages = recording.messages();
     let missed = state.loss.missed();
-    if let Err(e) = recording.finish(&missed, &state.dropped) {
+    let plant_ticks = if state.sensor_samples > 0 {
+        state.last_tick + 1
+    } else {
+        0
+    };
+    if let Err(e) = recording.finish(&missed, &state.dropped, plant_ticks) {
         heartbeat.publish(NodeState::Failed, &final_progress);
         bail!("finishing {path}: {e}");
     }
