@@ -181,6 +181,32 @@ fn parse_pair(text: &str) -> Result<[f64; 2], String> {
     Ok([number(x)?, number(y)?])
 }
 
+/// `--duration` and `--seed` of `kennel run`, as changes of the graph's `duration_s` and
+/// `seed`.
+fn run_options(duration: Option<f64>, seed: Option<u64>) -> Result<Vec<graph::Override>> {
+    let mut out = Vec::new();
+    if let Some(d) = duration {
+        out.push(graph::Override::option(
+            "--duration",
+            &d.to_string(),
+            "duration_s",
+            d.into(),
+        ));
+    }
+    if let Some(s) = seed {
+        // The recorded graph must hold it, and a TOML integer is an i64.
+        let value = i64::try_from(s)
+            .map_err(|_| anyhow::anyhow!("--seed {s}: at most {} (a graph's seed)", i64::MAX))?;
+        out.push(graph::Override::option(
+            "--seed",
+            &s.to_string(),
+            "seed",
+            value.into(),
+        ));
+    }
+    Ok(out)
+}
+
 fn real_main() -> Result<()> {
     // Before any run file or iceoryx2 resource exists; the nodes inherit it.
     kennel_runtime::restrict_new_files();
@@ -200,16 +226,11 @@ fn real_main() -> Result<()> {
                 ("--summary-json", summary_json.as_deref()),
             ];
             outputs::refuse_overwriting(graph.as_deref(), &outputs)?;
+            // Applied to the graph's text after the `--set`s, so the recorded graph (its
+            // attachment, `kennel.graph`) runs the same again and its source names them.
+            let mut set = set;
+            set.extend(run_options(duration, seed)?);
             let mut resolved = graph::load(graph.as_deref(), &set)?;
-            if let Some(d) = duration {
-                let text = resolved.text.clone();
-                let mut g = resolved.graph.clone();
-                g.duration_s = d;
-                resolved = graph::revalidate(&resolved.source, &text, g)?;
-            }
-            if let Some(s) = seed {
-                resolved.graph.seed = s;
-            }
             if let Some(path) = record {
                 resolved = record::append_recorder(resolved, &path)?;
             }

@@ -380,6 +380,33 @@ fn kennel_inspect_shows_topics_counts_rates_duration_and_metadata() {
         assert!(report.contains(needle), "lacks {needle:?}:\n{report}");
     }
     assert!(!report.contains("incomplete"), "{report}");
+
+    // `--seed` and `--duration` are in the recorded graph, so running the attached file
+    // reproduces this run, and its source says they changed the file.
+    let meta = &read_mcap(&mcap, false)["metadata"];
+    let recorded = &meta["kennel.graph"];
+    assert_eq!(recorded["seed"], "42", "{recorded}");
+    assert_eq!(recorded["duration_s"], "0.5", "{recorded}");
+    assert_eq!(
+        recorded["source"],
+        format!("{graph} with --duration 0.5 --seed 42").as_str(),
+        "{recorded}"
+    );
+    let attached = attached_graph(&mcap);
+    assert_eq!(attached["seed"], 42, "{attached}");
+    assert_eq!(attached["duration_s"], 0.5, "{attached}");
+    assert_eq!(attached["name"], "recording-test", "the rest kept");
+}
+
+/// The graph file attached to a recording, parsed (as JSON).
+fn attached_graph(mcap: &Path) -> Value {
+    let script = "import sys, json, tomllib\n\
+                  from mcap.reader import make_reader\n\
+                  with open(sys.argv[1], 'rb') as f:\n\
+                  \x20   a = [a for a in make_reader(f).iter_attachments()\n\
+                  \x20        if a.media_type == 'application/toml']\n\
+                  print(json.dumps(tomllib.loads(a[0].data.decode())))\n";
+    kennel_tests::script_report(script, mcap)
 }
 
 /// A bounded run stopped by Ctrl-C: its recording says how many plant ticks it holds and

@@ -32,18 +32,18 @@ enum Step {
     Index(usize),
 }
 
-/// One `--set PATH=VALUE`.
+/// One `--set PATH=VALUE` (or a command-line option that sets a graph key, `--seed 7`).
 #[derive(Debug, Clone)]
 pub struct Override {
-    /// As given, for messages.
-    spec: String,
+    /// As given on the command line (`--set a.b=1`, `--seed 7`), for messages and sources.
+    shown: String,
     path: Vec<Step>,
     value: toml::Value,
 }
 
 impl fmt::Display for Override {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "--set {}", self.spec)
+        f.write_str(&self.shown)
     }
 }
 
@@ -69,7 +69,7 @@ impl FromStr for Override {
             ));
         }
         Ok(Self {
-            spec: spec.to_string(),
+            shown: format!("--set {spec}"),
             path: steps,
             value: parse_value(value.trim()).map_err(|e| format!("`{spec}`: {e}"))?,
         })
@@ -117,8 +117,19 @@ impl Override {
         let mut steps = vec![Step::Key(node.to_string()), Step::Key("params".into())];
         steps.extend(path.iter().map(|k| Step::Key((*k).to_string())));
         Self {
-            spec: format!("{node}.params.{}={value}", path.join(".")),
+            shown: format!("--set {node}.params.{}={value}", path.join(".")),
             path: steps,
+            value,
+        }
+    }
+
+    /// The graph's own key `key` set to `value` by the command-line option `option`, given as
+    /// `given` (`kennel run --seed 7`): applied like a `--set` and named as the option, so the
+    /// recorded graph holds what ran and its source says why.
+    pub fn option(option: &str, given: &str, key: &str, value: toml::Value) -> Self {
+        Self {
+            shown: format!("{option} {given}"),
+            path: vec![Step::Key(key.to_string())],
             value,
         }
     }
@@ -432,6 +443,21 @@ mod tests {
         );
         let scalar = message("plant.rate_hz.x=1");
         assert!(scalar.contains("plant.rate_hz is not a table"), "{scalar}");
+    }
+
+    #[test]
+    fn an_option_sets_a_graph_key_and_is_named_as_given() {
+        let seed = Override::option("--seed", "7", "seed", 7.into());
+        let duration = Override::option("--duration", "1", "duration_s", 1.0.into());
+        let text = apply_all(GRAPH, &[seed.clone(), duration.clone()]).expect("applies");
+        let graph = text.parse::<toml::Table>().expect("valid TOML");
+        assert_eq!(graph["seed"].as_integer(), Some(7));
+        assert_eq!(graph["duration_s"].as_float(), Some(1.0));
+        let set: Override = "plant.params.terrain.scenario=flat".parse().expect("valid");
+        assert_eq!(
+            describe(&[set, duration, seed]),
+            "with --set plant.params.terrain.scenario=flat --duration 1 --seed 7"
+        );
     }
 
     #[test]
