@@ -189,7 +189,8 @@ fn ten_live_swaps_round_vmc_terrain_vmc_and_zmp_while_trotting() {
     assert_eq!(nodes[0]["instance"], serde_json::Value::Null, "the plant");
     // Eleven processes joining the run leave the other nodes' step loops allocation-free:
     // connecting to them is iceoryx2's work, counted apart (`ipc_allocations`).
-    for name in ["plant", "estimator", "terrain"] {
+    // The recorder's receiving loop too: it connects to every new controller's publishers.
+    for name in ["plant", "estimator", "terrain", "recorder"] {
         let node = nodes.iter().find(|n| n["name"] == name).expect(name);
         assert_eq!(node["step_allocations"], 0, "{node}");
     }

@@ -53,8 +53,9 @@ pub fn thread_allocations() -> u64 {
     THREAD_ALLOCATIONS.with(Cell::get)
 }
 
-/// Runs an iceoryx2 call and counts its allocations apart from the task's own.
-pub(crate) fn in_ipc<R>(call: impl FnOnce() -> R) -> R {
+/// Runs an iceoryx2 call and counts its allocations apart from the task's own. Public for a
+/// node that calls iceoryx2 itself rather than through the runtime's ports (the recorder).
+pub fn in_ipc<R>(call: impl FnOnce() -> R) -> R {
     let before = thread_allocations();
     let result = call();
     IPC_ALLOCATIONS.fetch_add(thread_allocations() - before, Ordering::Relaxed);

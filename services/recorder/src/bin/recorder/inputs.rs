@@ -9,7 +9,7 @@ use anyhow::{Result, anyhow};
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use kennel_recorder::Sample;
-use kennel_runtime::{ClockMode, TopicService, TopicSubscriber, service_name};
+use kennel_runtime::{ClockMode, TopicService, TopicSubscriber, alloc_count, service_name};
 use shared_types::{
     Control, ControllerDiagnostics, Estimate, GroundTruth, JointCommand, MotionCommand, NodeStatus,
     SensorSample, TerrainAssessment, WireSample, topics,
@@ -56,9 +56,10 @@ impl<T: WireSample + ZeroCopySend> Quiet<T> {
         sink: &mut impl FnMut(Sample) -> Result<()>,
     ) -> Result<usize> {
         let mut n = 0;
-        while let Some(sample) = self
-            .subscriber
-            .receive()
+        // Counted apart, as the runtime's subscribers do: a publisher that joins the run (a
+        // swapped-in or restarted node) is connected inside `receive`, and iceoryx2 allocates
+        // its connection state there, not the recorder's loop.
+        while let Some(sample) = alloc_count::in_ipc(|| self.subscriber.receive())
             .map_err(|e| anyhow!("receiving: {e:?}"))?
         {
             sink(wrap(*sample))?;
