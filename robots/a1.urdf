@@ -8,12 +8,20 @@
      rad/s from Unitree's URDF (the MJCF has none). dynamics: MJCF damping (1 abduction,
      2 others) and frictionloss 0.2. MJCF armature 0.01 has no URDF field. -->
 <robot name="a1">
+  <material name="kennel_grey">
+    <color rgba="0.55 0.57 0.6 1"/>
+  </material>
   <link name="trunk">
     <inertial>
       <origin xyz="0 0.0041 -0.0005" rpy="0 0 0"/>
       <mass value="4.713"/>
       <inertia ixx="0.0158533" ixy="-3.66e-05" ixz="-6.11e-05" iyy="0.0377999" iyz="-2.75e-05" izz="0.0456542"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.25 0.08 0.114"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><box size="0.25 0.08 0.114"/></geometry>
@@ -33,6 +41,11 @@
       <mass value="0.696"/>
       <inertia ixx="0.000469246039255" ixy="9.40915958804e-06" ixz="-3.42067266334e-07" iyy="0.000807489643728" iyz="4.66048854859e-07" izz="0.000552929317017"/>
     </inertial>
+    <visual>
+      <origin xyz="0 -0.055 0" rpy="1.57079632679 0 0"/>
+      <geometry><cylinder radius="0.04" length="0.08"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="FR_thigh_joint" type="revolute">
     <origin xyz="0 -0.08505 0" rpy="0 0 0"/>
@@ -48,6 +61,11 @@
       <mass value="1.013"/>
       <inertia ixx="0.00552906004086" ixy="-4.82497602251e-06" ixz="0.000343868466811" iyy="0.00513933854378" iyz="-2.24473901221e-05" izz="0.00136779141536"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.015" length="0.2"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="FR_calf_joint" type="revolute">
     <origin xyz="0 0 -0.2" rpy="0 0 0"/>
@@ -63,6 +81,11 @@
       <mass value="0.226"/>
       <inertia ixx="0.0033855625101" ixy="0" ixz="-0.000167426859" iyy="0.00340344" iyz="0" izz="4.3850889899e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.01" length="0.2"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="FR_foot_fixed" type="fixed">
     <origin xyz="0 0 -0.2" rpy="0 0 0"/>
@@ -70,6 +93,11 @@
     <child link="FR_foot"/>
   </joint>
   <link name="FR_foot">
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.02"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.02"/></geometry>
@@ -89,6 +117,11 @@
       <mass value="0.696"/>
       <inertia ixx="0.000469246039255" ixy="-9.40915958804e-06" ixz="-3.42067266334e-07" iyy="0.000807489643728" iyz="-4.66048854859e-07" izz="0.000552929317017"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0.055 0" rpy="1.57079632679 0 0"/>
+      <geometry><cylinder radius="0.04" length="0.08"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="FL_thigh_joint" type="revolute">
     <origin xyz="0 0.08505 0" rpy="0 0 0"/>
@@ -104,6 +137,11 @@
       <mass value="1.013"/>
       <inertia ixx="0.00552906004086" ixy="4.82497602251e-06" ixz="0.000343868466811" iyy="0.00513933854378" iyz="2.24473901221e-05" izz="0.00136779141536"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.015" length="0.2"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="FL_calf_joint" type="revolute">
     <origin xyz="0 0 -0.2" rpy="0 0 0"/>
@@ -119,6 +157,11 @@
       <mass value="0.226"/>
       <inertia ixx="0.0033855625101" ixy="0" ixz="-0.000167426859" iyy="0.00340344" iyz="0" izz="4.3850889899e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.01" length="0.2"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="FL_foot_fixed" type="fixed">
     <origin xyz="0 0 -0.2" rpy="0 0 0"/>
@@ -126,6 +169,11 @@
     <child link="FL_foot"/>
   </joint>
   <link name="FL_foot">
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.02"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.02"/></geometry>
@@ -145,6 +193,11 @@
       <mass value="0.696"/>
       <inertia ixx="0.000469246039255" ixy="-9.40915958804e-06" ixz="3.42067266334e-07" iyy="0.000807489643728" iyz="4.66048854859e-07" izz="0.000552929317017"/>
     </inertial>
+    <visual>
+      <origin xyz="0 -0.055 0" rpy="1.57079632679 0 0"/>
+      <geometry><cylinder radius="0.04" length="0.08"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="RR_thigh_joint" type="revolute">
     <origin xyz="0 -0.08505 0" rpy="0 0 0"/>
@@ -160,6 +213,11 @@
       <mass value="1.013"/>
       <inertia ixx="0.00552906004086" ixy="-4.82497602251e-06" ixz="0.000343868466811" iyy="0.00513933854378" iyz="-2.24473901221e-05" izz="0.00136779141536"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.015" length="0.2"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="RR_calf_joint" type="revolute">
     <origin xyz="0 0 -0.2" rpy="0 0 0"/>
@@ -175,6 +233,11 @@
       <mass value="0.226"/>
       <inertia ixx="0.0033855625101" ixy="0" ixz="-0.000167426859" iyy="0.00340344" iyz="0" izz="4.3850889899e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.01" length="0.2"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="RR_foot_fixed" type="fixed">
     <origin xyz="0 0 -0.2" rpy="0 0 0"/>
@@ -182,6 +245,11 @@
     <child link="RR_foot"/>
   </joint>
   <link name="RR_foot">
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.02"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.02"/></geometry>
@@ -201,6 +269,11 @@
       <mass value="0.696"/>
       <inertia ixx="0.000469246039255" ixy="9.40915958804e-06" ixz="3.42067266334e-07" iyy="0.000807489643728" iyz="-4.66048854859e-07" izz="0.000552929317017"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0.055 0" rpy="1.57079632679 0 0"/>
+      <geometry><cylinder radius="0.04" length="0.08"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="RL_thigh_joint" type="revolute">
     <origin xyz="0 0.08505 0" rpy="0 0 0"/>
@@ -216,6 +289,11 @@
       <mass value="1.013"/>
       <inertia ixx="0.00552906004086" ixy="4.82497602251e-06" ixz="0.000343868466811" iyy="0.00513933854378" iyz="2.24473901221e-05" izz="0.00136779141536"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.015" length="0.2"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="RL_calf_joint" type="revolute">
     <origin xyz="0 0 -0.2" rpy="0 0 0"/>
@@ -231,6 +309,11 @@
       <mass value="0.226"/>
       <inertia ixx="0.0033855625101" ixy="0" ixz="-0.000167426859" iyy="0.00340344" iyz="0" izz="4.3850889899e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.01" length="0.2"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="RL_foot_fixed" type="fixed">
     <origin xyz="0 0 -0.2" rpy="0 0 0"/>
@@ -238,6 +321,11 @@
     <child link="RL_foot"/>
   </joint>
   <link name="RL_foot">
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.02"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.02"/></geometry>

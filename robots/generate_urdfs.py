@@ -29,6 +29,12 @@ A1_RANGE = {
     "calf": (-2.69653, -0.916298),
 }
 FOOT_RADIUS = 0.02
+# One colour for every visual, defined once at the top of each file.
+VISUAL_MATERIAL = ("kennel_grey", "0.55 0.57 0.6 1")
+# A1 visuals: the MJCF's collision primitives, not its meshes (no mesh files to ship).
+A1_HIP_VISUAL = dict(radius=0.04, length=0.08, y=0.055)  # MJCF hip_left / hip_right cylinder
+A1_THIGH_RADIUS = 0.015  # MJCF thigh capsules
+A1_CALF_RADIUS = 0.01  # MJCF calf capsules
 
 
 def vec(s, n=3):
@@ -94,10 +100,19 @@ def inertial_xml(mass, com, inertia, indent="    "):
     )
 
 
-def link_xml(name, inertial=None, collisions=()):
+def link_xml(name, inertial=None, collisions=(), visuals=()):
     s = f'  <link name="{name}">\n'
     if inertial is not None:
         s += inertial_xml(*inertial)
+    # Drawn only (a viewer's URDF layer); nothing that simulates the robot reads <visual>.
+    for xyz, rpy, geom in visuals:
+        s += (
+            "    <visual>\n"
+            f'      <origin xyz="{fmtv(xyz)}" rpy="{fmtv(rpy)}"/>\n'
+            f"      <geometry>{geom}</geometry>\n"
+            f'      <material name="{VISUAL_MATERIAL[0]}"/>\n'
+            "    </visual>\n"
+        )
     for xyz, rpy, geom in collisions:
         s += (
             "    <collision>\n"
@@ -122,6 +137,25 @@ def joint_xml(name, kind, parent, child, xyz, rpy=(0, 0, 0), axis=None, limit=No
     return s + "  </joint>\n"
 
 
+def material_xml():
+    name, rgba = VISUAL_MATERIAL
+    return f'  <material name="{name}">\n    <color rgba="{rgba}"/>\n  </material>\n'
+
+
+def rod_visual(end, radius):
+    """A cylinder from the link's origin to `end` (the next joint, in the link frame)."""
+    length = math.sqrt(sum(x * x for x in end))
+    centre = [x / 2 for x in end]
+    # URDF cylinders lie along z: tilt z onto the rod (pitch about y, then yaw about z); a
+    # cylinder has no direction, so a rod pointing down needs no tilt.
+    d = [x / length for x in end]
+    if d[2] < 0:
+        d = [-x for x in d]
+    pitch = math.acos(max(-1.0, min(1.0, d[2])))
+    yaw = math.atan2(d[1], d[0]) if abs(d[0]) + abs(d[1]) > 1e-12 else 0.0
+    return (centre, (0, pitch, yaw), f'<cylinder radius="{fmt(radius)}" length="{fmt(length)}"/>')
+
+
 def body_pose(body):
     xyz = vec(body.get("pos", "0 0 0"))
     rpy = mat_to_rpy(quat_to_mat(vec(body.get("quat", "1 0 0 0"), 4)))
@@ -143,9 +177,11 @@ def a1_urdf(mjcf_path):
         "     rad/s from Unitree's URDF (the MJCF has none). dynamics: MJCF damping (1 abduction,\n"
         "     2 others) and frictionloss 0.2. MJCF armature 0.01 has no URDF field. -->\n",
         '<robot name="a1">\n',
+        material_xml(),
         link_xml(
             "trunk",
             (float(ti.get("mass")), vec(ti.get("pos")), inertia_from_mjcf(ti)),
+            [((0, 0, 0), (0, 0, 0), '<box size="0.25 0.08 0.114"/>')],
             [((0, 0, 0), (0, 0, 0), '<box size="0.25 0.08 0.114"/>')],
         ),
     ]
@@ -153,6 +189,16 @@ def a1_urdf(mjcf_path):
         hip = trunk.find(f"body[@name='{leg}_hip']")
         thigh = hip.find(f"body[@name='{leg}_thigh']")
         calf = thigh.find(f"body[@name='{leg}_calf']")
+        foot = calf.find("geom[@class='foot']")
+        foot_pos = vec(foot.get("pos")) if foot is not None and foot.get("pos") else [0, 0, -0.2]
+        sy = 1.0 if leg[1] == "L" else -1.0
+        hv = A1_HIP_VISUAL
+        visuals = {
+            "hip": [((0, sy * hv["y"], 0), (math.pi / 2, 0, 0),
+                     f'<cylinder radius="{fmt(hv["radius"])}" length="{fmt(hv["length"])}"/>')],
+            "thigh": [rod_visual(body_pose(calf)[0], A1_THIGH_RADIUS)],
+            "calf": [rod_visual(foot_pos, A1_CALF_RADIUS)],
+        }
         parent = "trunk"
         for part, body in (("hip", hip), ("thigh", thigh), ("calf", calf)):
             inertial = body.find("inertial")
@@ -178,15 +224,13 @@ def a1_urdf(mjcf_path):
                 link_xml(
                     f"{leg}_{part}",
                     (float(inertial.get("mass")), vec(inertial.get("pos")), inertia_from_mjcf(inertial)),
+                    visuals=visuals[part],
                 )
             )
             parent = f"{leg}_{part}"
-        foot = calf.find("geom[@class='foot']")
-        foot_pos = vec(foot.get("pos")) if foot is not None and foot.get("pos") else [0, 0, -0.2]
         out.append(joint_xml(f"{leg}_foot_fixed", "fixed", f"{leg}_calf", f"{leg}_foot", foot_pos))
-        out.append(
-            link_xml(f"{leg}_foot", None, [((0, 0, 0), (0, 0, 0), f'<sphere radius="{FOOT_RADIUS}"/>')])
-        )
+        sphere = [((0, 0, 0), (0, 0, 0), f'<sphere radius="{FOOT_RADIUS}"/>')]
+        out.append(link_xml(f"{leg}_foot", None, sphere, sphere))
     out.append("</robot>\n")
     return "".join(out)
 
@@ -231,9 +275,11 @@ def paper_b_urdf():
         "     + foot 0.020 (solid sphere r 0.02 on a fixed link at the shank end, merged into the calf).\n"
         "     Limits, damping and friction copied from the A1 (ranges, 33.5 N m, damping 1/2, friction 0.2). -->\n",
         '<robot name="paper_b">\n',
+        material_xml(),
         link_xml(
             "trunk",
             (b["mass"], (0, 0, 0), box_inertia(b["mass"], b["lx"], b["ly"], b["lz"])),
+            [((0, 0, 0), (0, 0, 0), f'<box size="{b["lx"]} {b["ly"]} {b["lz"]}"/>')],
             [((0, 0, 0), (0, 0, 0), f'<box size="{b["lx"]} {b["ly"]} {b["lz"]}"/>')],
         ),
     ]
@@ -251,20 +297,25 @@ def paper_b_urdf():
              (PB_CALF["mass"], (0, 0, -PB_L2 / 2),
               cylinder_inertia(PB_CALF["mass"], PB_CALF["radius"], PB_L2, "z"))),
         ]
+        # Each part drawn as the solid its inertia assumes.
+        visuals = {
+            "hip": [((0, sy * PB_HIP_OFFSET / 2, 0), (0, math.pi / 2, 0),
+                     f'<cylinder radius="{fmt(PB_HIP["radius"])}" length="{fmt(PB_HIP["length"])}"/>')],
+            "thigh": [rod_visual((0, 0, -PB_L1), PB_THIGH["radius"])],
+            "calf": [rod_visual((0, 0, -PB_L2), PB_CALF["radius"])],
+        }
         for part, parent, xyz, axis, inertial in parts:
             lo, hi = A1_RANGE[part]
             out.append(
                 joint_xml(f"{leg}_{part}_joint", "revolute", parent, f"{leg}_{part}", xyz, (0, 0, 0), axis,
                           (lo, hi, A1_EFFORT, A1_VELOCITY[part]), (A1_DAMPING[part], A1_FRICTION))
             )
-            out.append(link_xml(f"{leg}_{part}", inertial))
+            out.append(link_xml(f"{leg}_{part}", inertial, visuals=visuals[part]))
         fm, fr = PB_FOOT["mass"], PB_FOOT["radius"]
         ifoot = 0.4 * fm * fr * fr
         out.append(joint_xml(f"{leg}_foot_fixed", "fixed", f"{leg}_calf", f"{leg}_foot", (0, 0, -PB_L2)))
-        out.append(
-            link_xml(f"{leg}_foot", (fm, (0, 0, 0), [ifoot, ifoot, ifoot, 0, 0, 0]),
-                     [((0, 0, 0), (0, 0, 0), f'<sphere radius="{fr}"/>')])
-        )
+        sphere = [((0, 0, 0), (0, 0, 0), f'<sphere radius="{fr}"/>')]
+        out.append(link_xml(f"{leg}_foot", (fm, (0, 0, 0), [ifoot, ifoot, ifoot, 0, 0, 0]), sphere, sphere))
     out.append("</robot>\n")
     return "".join(out)
 

@@ -10,12 +10,20 @@
      + foot 0.020 (solid sphere r 0.02 on a fixed link at the shank end, merged into the calf).
      Limits, damping and friction copied from the A1 (ranges, 33.5 N m, damping 1/2, friction 0.2). -->
 <robot name="paper_b">
+  <material name="kennel_grey">
+    <color rgba="0.55 0.57 0.6 1"/>
+  </material>
   <link name="trunk">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="14.668"/>
       <inertia ixx="0.138887625" ixy="0" ixz="0" iyy="0.380665158333" iyz="0" izz="0.484349583333"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.545 0.315 0.12"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><box size="0.545 0.315 0.12"/></geometry>
@@ -35,6 +43,11 @@
       <mass value="0.1"/>
       <inertia ixx="8e-05" ixy="0" ixz="0" iyy="7e-05" iyz="0" izz="7e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 -0.03 0" rpy="0 1.57079632679 0"/>
+      <geometry><cylinder radius="0.04" length="0.06"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="FR_thigh_joint" type="revolute">
     <origin xyz="0 -0.06 0" rpy="0 0 0"/>
@@ -50,6 +63,11 @@
       <mass value="0.223"/>
       <inertia ixx="0.00061464375" ixy="0" ixz="0" iyy="0.00061464375" iyz="0" izz="2.50875e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.09" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.015" length="0.18"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="FR_calf_joint" type="revolute">
     <origin xyz="0 0 -0.18" rpy="0 0 0"/>
@@ -65,6 +83,11 @@
       <mass value="0.1"/>
       <inertia ixx="0.0002725" ixy="0" ixz="0" iyy="0.0002725" iyz="0" izz="5e-06"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.09" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.01" length="0.18"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="FR_foot_fixed" type="fixed">
     <origin xyz="0 0 -0.18" rpy="0 0 0"/>
@@ -77,6 +100,11 @@
       <mass value="0.02"/>
       <inertia ixx="3.2e-06" ixy="0" ixz="0" iyy="3.2e-06" iyz="0" izz="3.2e-06"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.02"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.02"/></geometry>
@@ -96,6 +124,11 @@
       <mass value="0.1"/>
       <inertia ixx="8e-05" ixy="0" ixz="0" iyy="7e-05" iyz="0" izz="7e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0.03 0" rpy="0 1.57079632679 0"/>
+      <geometry><cylinder radius="0.04" length="0.06"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="FL_thigh_joint" type="revolute">
     <origin xyz="0 0.06 0" rpy="0 0 0"/>
@@ -111,6 +144,11 @@
       <mass value="0.223"/>
       <inertia ixx="0.00061464375" ixy="0" ixz="0" iyy="0.00061464375" iyz="0" izz="2.50875e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.09" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.015" length="0.18"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="FL_calf_joint" type="revolute">
     <origin xyz="0 0 -0.18" rpy="0 0 0"/>
@@ -126,6 +164,11 @@
       <mass value="0.1"/>
       <inertia ixx="0.0002725" ixy="0" ixz="0" iyy="0.0002725" iyz="0" izz="5e-06"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.09" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.01" length="0.18"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="FL_foot_fixed" type="fixed">
     <origin xyz="0 0 -0.18" rpy="0 0 0"/>
@@ -138,6 +181,11 @@
       <mass value="0.02"/>
       <inertia ixx="3.2e-06" ixy="0" ixz="0" iyy="3.2e-06" iyz="0" izz="3.2e-06"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.02"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.02"/></geometry>
@@ -157,6 +205,11 @@
       <mass value="0.1"/>
       <inertia ixx="8e-05" ixy="0" ixz="0" iyy="7e-05" iyz="0" izz="7e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 -0.03 0" rpy="0 1.57079632679 0"/>
+      <geometry><cylinder radius="0.04" length="0.06"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="RR_thigh_joint" type="revolute">
     <origin xyz="0 -0.06 0" rpy="0 0 0"/>
@@ -172,6 +225,11 @@
       <mass value="0.223"/>
       <inertia ixx="0.00061464375" ixy="0" ixz="0" iyy="0.00061464375" iyz="0" izz="2.50875e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.09" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.015" length="0.18"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="RR_calf_joint" type="revolute">
     <origin xyz="0 0 -0.18" rpy="0 0 0"/>
@@ -187,6 +245,11 @@
       <mass value="0.1"/>
       <inertia ixx="0.0002725" ixy="0" ixz="0" iyy="0.0002725" iyz="0" izz="5e-06"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.09" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.01" length="0.18"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="RR_foot_fixed" type="fixed">
     <origin xyz="0 0 -0.18" rpy="0 0 0"/>
@@ -199,6 +262,11 @@
       <mass value="0.02"/>
       <inertia ixx="3.2e-06" ixy="0" ixz="0" iyy="3.2e-06" iyz="0" izz="3.2e-06"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.02"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.02"/></geometry>
@@ -218,6 +286,11 @@
       <mass value="0.1"/>
       <inertia ixx="8e-05" ixy="0" ixz="0" iyy="7e-05" iyz="0" izz="7e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0.03 0" rpy="0 1.57079632679 0"/>
+      <geometry><cylinder radius="0.04" length="0.06"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="RL_thigh_joint" type="revolute">
     <origin xyz="0 0.06 0" rpy="0 0 0"/>
@@ -233,6 +306,11 @@
       <mass value="0.223"/>
       <inertia ixx="0.00061464375" ixy="0" ixz="0" iyy="0.00061464375" iyz="0" izz="2.50875e-05"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.09" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.015" length="0.18"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="RL_calf_joint" type="revolute">
     <origin xyz="0 0 -0.18" rpy="0 0 0"/>
@@ -248,6 +326,11 @@
       <mass value="0.1"/>
       <inertia ixx="0.0002725" ixy="0" ixz="0" iyy="0.0002725" iyz="0" izz="5e-06"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.09" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.01" length="0.18"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
   </link>
   <joint name="RL_foot_fixed" type="fixed">
     <origin xyz="0 0 -0.18" rpy="0 0 0"/>
@@ -260,6 +343,11 @@
       <mass value="0.02"/>
       <inertia ixx="3.2e-06" ixy="0" ixz="0" iyy="3.2e-06" iyz="0" izz="3.2e-06"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.02"/></geometry>
+      <material name="kennel_grey"/>
+    </visual>
     <collision>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <geometry><sphere radius="0.02"/></geometry>

@@ -332,3 +332,82 @@ fn the_trunk_box_gives_eight_corners_in_the_base_frame() {
     let m = RobotModel::from_urdf_str(&mini_quadruped()).expect("mini quadruped");
     assert!(m.trunk_corners().is_none());
 }
+
+/// The shipped URDFs draw the robot in a viewer: every link has a `<visual>` (the trunk's
+/// box, each hip's, and a cylinder along each thigh and calf from its joint to the next, the
+/// foot's sphere), and the visuals change nothing the model reads.
+#[test]
+fn the_shipped_robots_have_a_visual_for_every_link_and_it_changes_no_dynamics() {
+    for (robot, text) in robot_model::SHIPPED_URDFS {
+        let urdf = urdf_rs::read_from_string(text).expect("shipped URDF");
+        let link = |name: &str| {
+            urdf.links
+                .iter()
+                .find(|l| l.name == name)
+                .unwrap_or_else(|| panic!("{robot}: no link {name}"))
+        };
+        let child_joint = |parent: &str| {
+            urdf.joints
+                .iter()
+                .find(|j| j.parent.link == parent)
+                .unwrap_or_else(|| panic!("{robot}: nothing hangs from {parent}"))
+        };
+        // urdf-rs geometries have no `PartialEq`; their Debug text names shape and size.
+        let shape = |g: Option<&urdf_rs::Geometry>| format!("{g:?}");
+        let trunk = link("trunk");
+        assert_eq!(
+            shape(trunk.visual.first().map(|v| &v.geometry)),
+            shape(trunk.collision.first().map(|c| &c.geometry)),
+            "{robot}: the trunk is drawn as its collision box"
+        );
+        for leg in ["FR", "FL", "RR", "RL"] {
+            assert!(
+                !link(&format!("{leg}_hip")).visual.is_empty(),
+                "{robot} {leg}_hip"
+            );
+            for part in ["thigh", "calf"] {
+                let name = format!("{leg}_{part}");
+                let visual = link(&name)
+                    .visual
+                    .first()
+                    .unwrap_or_else(|| panic!("{robot}: {name} has no visual"));
+                let urdf_rs::Geometry::Cylinder { length, .. } = visual.geometry else {
+                    panic!("{robot}: {name} is not drawn as a cylinder");
+                };
+                // From this link's joint (its origin) to the next one, centred between them.
+                let end = Vector3::from(child_joint(&name).origin.xyz.0);
+                let centre = Vector3::from(visual.origin.xyz.0);
+                let [r, p, y] = visual.origin.rpy.0;
+                let axis = Rotation3::from_euler_angles(r, p, y) * Vector3::z();
+                assert!((length - end.norm()).abs() < 1e-12, "{robot} {name}");
+                assert!((centre - end / 2.0).norm() < 1e-12, "{robot} {name}");
+                assert!(axis.cross(&end).norm() < 1e-12, "{robot} {name} axis");
+            }
+            let foot = link(&format!("{leg}_foot"));
+            assert_eq!(
+                shape(foot.visual.first().map(|v| &v.geometry)),
+                shape(foot.collision.first().map(|c| &c.geometry)),
+                "{robot}: the foot is drawn as its contact sphere"
+            );
+        }
+        // Without its visuals the robot is the same model, bit for bit.
+        let stripped = without_visuals(text);
+        assert!(!stripped.contains("<visual"), "{robot}");
+        let with = RobotModel::from_urdf_str(text).expect("shipped");
+        let without = RobotModel::from_urdf_str(&stripped).expect("stripped");
+        same_dynamics(&with, &without, f64::MIN_POSITIVE);
+        assert_eq!(with.trunk_corners(), without.trunk_corners(), "{robot}");
+    }
+}
+
+/// The URDF text with every `<visual>...</visual>` element removed.
+fn without_visuals(text: &str) -> String {
+    let mut out = String::new();
+    let mut rest = text;
+    while let Some(start) = rest.find("<visual>") {
+        out.push_str(&rest[..start]);
+        let end = rest[start..].find("</visual>").expect("a closed <visual>");
+        rest = &rest[start + end + "</visual>".len()..];
+    }
+    out + rest
+}
