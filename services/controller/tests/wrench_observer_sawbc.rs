@@ -5,7 +5,6 @@
 
 mod common;
 
-use controller::WholeBody;
 use controller::sawbc::{Sawbc, SawbcParams, StiffnessMode};
 use sim_plant::Scenario;
 
