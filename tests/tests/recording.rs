@@ -409,20 +409,28 @@ fn attached_graph(mcap: &Path) -> Value {
     kennel_tests::script_report(script, mcap)
 }
 
+/// Records a lockstep run of `duration` s (0: unbounded) and stops it with SIGINT, as Ctrl-C
+/// would, once the file has grown; the run must end cleanly. Returns the recording's path (in
+/// the scratch directory, kept while it lives).
+fn record_until_ctrl_c(tag: &str, duration: &str) -> (Scratch, std::path::PathBuf) {
+    let scratch = Scratch::new(tag);
+    let mcap = scratch.0.join("run.mcap");
+    let graph = graph(&scratch, "lockstep");
+    let mcap_str = mcap.to_str().expect("utf-8");
+    let mut child = spawn_kennel(&["run", &graph, "--duration", duration, "--record", mcap_str]);
+    wait_for_size(&mcap, 300_000, &mut child);
+    send_signal(child.id(), libc::SIGINT).expect("SIGINT to the kennel this test started");
+    let out = wait_with_timeout(child, Duration::from_secs(30));
+    assert!(out.status.success(), "{}", text(&out));
+    (scratch, mcap)
+}
+
 /// A bounded run stopped by Ctrl-C: its recording says how many plant ticks it holds and
 /// that the run ended before its planned length (which `kennel.run` keeps, as planned), and
 /// it is not complete; `kennel inspect` says so.
 #[test]
 fn an_interrupted_run_s_recording_says_it_ended_early() {
-    let scratch = Scratch::new("record-early");
-    let mcap = scratch.0.join("run.mcap");
-    let mcap_str = mcap.to_str().expect("utf-8");
-    let graph = graph(&scratch, "lockstep");
-    let mut child = spawn_kennel(&["run", &graph, "--duration", "600", "--record", mcap_str]);
-    wait_for_size(&mcap, 300_000, &mut child);
-    send_signal(child.id(), libc::SIGINT).expect("SIGINT to the kennel this test started");
-    let out = wait_with_timeout(child, Duration::from_secs(30));
-    assert!(out.status.success(), "{}", text(&out));
+    let (_scratch, mcap) = record_until_ctrl_c("record-early", "600");
     let rec = read_mcap(&mcap, false);
     assert_eq!(rec["errors"], Value::Array(vec![]), "{rec}");
     let ticks = assert_contiguous(&rec["channels"], "/kennel/sensor", TICK_NS);
@@ -438,7 +446,7 @@ fn an_interrupted_run_s_recording_says_it_ended_early() {
     );
     assert_eq!(recording["ended_early"], "true", "{recording}");
     assert_eq!(recording["complete"], "false", "{recording}");
-    let out = kennel(&["inspect", mcap_str]);
+    let out = kennel(&["inspect", mcap.to_str().expect("utf-8")]);
     assert!(out.status.success(), "{}", text(&out));
     let report = text(&out);
     assert!(
@@ -451,22 +459,8 @@ fn an_interrupted_run_s_recording_says_it_ended_early() {
 
 #[test]
 fn sigint_finalizes_the_recording_with_every_sample() {
-    let scratch = Scratch::new("record-sigint");
-    let mcap = scratch.0.join("run.mcap");
     // Unbounded lockstep: runs until interrupted.
-    let graph = graph(&scratch, "lockstep");
-    let mut child = spawn_kennel(&[
-        "run",
-        &graph,
-        "--duration",
-        "0",
-        "--record",
-        mcap.to_str().expect("utf-8"),
-    ]);
-    wait_for_size(&mcap, 300_000, &mut child);
-    send_signal(child.id(), libc::SIGINT).expect("SIGINT to the kennel this test started");
-    let out = wait_with_timeout(child, Duration::from_secs(30));
-    assert!(out.status.success(), "{}", text(&out));
+    let (_scratch, mcap) = record_until_ctrl_c("record-sigint", "0");
     // The footer and summary are there: the indexed reader needs them.
     let rec = read_mcap(&mcap, false);
     assert_eq!(rec["errors"], Value::Array(vec![]), "{rec}");
