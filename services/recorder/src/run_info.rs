@@ -136,6 +136,8 @@ impl RunInfo {
                 .into(),
         );
         run.insert("kennel_version".into(), env!("CARGO_PKG_VERSION").into());
+        // The build's git commit (build.rs): the version alone does not tell two builds apart.
+        run.insert("kennel_commit".into(), env!("KENNEL_COMMIT").into());
         run.insert(
             "log_time".into(),
             "sim_time_ns of the sample's plant tick; publish_time is CLOCK_MONOTONIC ns".into(),
