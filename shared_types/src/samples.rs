@@ -91,7 +91,8 @@ crate::wire_sample! {
         pub safe_mode_events: u64,
         /// Foot contact flags, 1 = in contact.
         pub foot_contact: [u8; LEGS],
-        /// Terrain region under the base (0 = the scenario has no regions).
+        /// Terrain region under the base: paper A's 1..=4, 0 past its last region or when the
+        /// scenario has none.
         pub terrain_region: u8,
         /// 1 while the plant is in its safe damping mode.
         pub safe_mode: u8,

@@ -45,7 +45,7 @@ fn view(scenario: Scenario) -> ((f64, f64), Vec<Band>) {
                 band(-1.0, 4.0, GREY, "region 1: flat"),
                 band(4.0, 10.0, GREEN, "region 2: moderate"),
                 band(10.0, 16.0, ORANGE, "region 3: high"),
-                band(16.0, 25.0, BLUE, "region 4: mild"),
+                band(16.0, 22.0, BLUE, "region 4: mild"),
             ],
         ),
         Scenario::PaperBSlope => (

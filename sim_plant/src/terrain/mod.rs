@@ -106,18 +106,20 @@ impl Terrain {
         self.surface(x, y).normal
     }
 
-    /// Ground-truth region label: 0 for scenarios without regions, else 1..=4 (paper A).
+    /// Ground-truth region label: 1..=4 on paper A's course, 0 past its last region and for
+    /// scenarios without regions.
     #[inline]
     pub fn region(&self, x: f64, _y: f64) -> u8 {
-        if self.region_bounds.is_empty() {
+        let passed = self.region_bounds.iter().filter(|b| x >= **b).count();
+        if passed == self.region_bounds.len() {
             return 0;
         }
-        let passed = self.region_bounds.iter().filter(|b| x >= **b).count();
-        // At most 3 bounds, so the label fits; saturate rather than wrap if that changes.
+        // At most 4 bounds, so the label fits; saturate rather than wrap if that changes.
         u8::try_from(passed + 1).unwrap_or(u8::MAX)
     }
 
-    /// Region boundaries along x, m (empty for scenarios without regions).
+    /// Region boundaries along x, m: region k (1-based) ends at the k-th, region 1 is open
+    /// behind; the last is the end of the last region (empty for scenarios without regions).
     pub fn region_bounds(&self) -> &'static [f64] {
         self.region_bounds
     }

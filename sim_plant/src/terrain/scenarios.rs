@@ -45,8 +45,11 @@ pub(crate) fn build(cfg: &TerrainConfig) -> Result<Parts, ConfigError> {
 // ---------------------------------------------------------------------------------------
 // paper-a-regions
 
-/// Region boundaries along x, m: region 1 is x < 4, 2 is [4, 10), 3 is [10, 16), 4 is x >= 16.
-pub(crate) const PAPER_A_BOUNDS: [f64; 3] = [4.0, 10.0, 16.0];
+/// Region boundaries along x, m: region 1 is x < 4, 2 is [4, 10), 3 is [10, 16), 4 is
+/// [16, 22). 22 m is where region 4's ramp comes down; past it the ground keeps region 4's
+/// light roughness but not its slope, and is no region (label 0), so that each region's
+/// figures are over its own ground, not the run-out after the course.
+pub(crate) const PAPER_A_BOUNDS: [f64; 4] = [4.0, 10.0, 16.0, 22.0];
 /// Ramp angles of regions 2, 3, 4, rad (6, 10 and 3 degrees).
 pub(crate) const PAPER_A_RAMP_DEG: [f64; 3] = [6.0, 10.0, 3.0];
 /// Rounding of every ramp kink (crests, troughs, region joints), m.
@@ -73,7 +76,7 @@ fn paper_a(seed: u64) -> Parts {
         (14.5, -g3),
         (16.0, g4),
         (19.0, -g4),
-        (22.0, 0.0),
+        (PAPER_A_BOUNDS[3], 0.0),
     ];
     let profile = Profile::from_segments(&segments, PAPER_A_ROUNDING);
     let [_, r2, r3, r4] = PAPER_A_ROUGHNESS;

@@ -91,7 +91,10 @@ fn paper_a_regions_are_labelled_and_ordered_by_steepness() {
     assert_eq!(t.region(4.0, 0.0), 2);
     assert_eq!(t.region(12.0, 5.0), 3);
     assert_eq!(t.region(16.0, 0.0), 4);
-    assert_eq!(t.region(100.0, 0.0), 4);
+    assert_eq!(t.region(21.99, 0.0), 4);
+    // Past region 4's ramp: the run-out after the course, no region.
+    assert_eq!(t.region(22.0, 0.0), 0);
+    assert_eq!(t.region(100.0, 0.0), 0);
     // Flat up to where the rounding of the first ramp begins.
     for x in [-5.0, 0.0, 2.0, 3.8] {
         assert_eq!(t.height(x, 0.2), 0.0);
