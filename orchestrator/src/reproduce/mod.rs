@@ -7,6 +7,7 @@ pub(crate) mod experiment;
 mod paper_a;
 mod paper_b;
 pub(crate) mod plots;
+mod recorded;
 pub(crate) mod recovery;
 pub(crate) mod recovery_plot;
 pub(crate) mod seeds;
@@ -224,7 +225,7 @@ fn reproduce_seed(args: &ReproduceArgs, seed: u64, out: &Path) -> Result<SeedOut
         .collect::<Result<Vec<_>>>()?;
     if args.from_recordings {
         for (e, d) in experiments.iter().zip(&data) {
-            check_recorded_as_asked(e, d)?;
+            recorded::check_as_asked(e, d)?;
         }
     }
     let (report, figures, findings) = match args.paper {
@@ -302,44 +303,13 @@ fn experiments(args: &ReproduceArgs, seed: u64) -> Result<Vec<experiment::Experi
     Ok(experiments)
 }
 
-/// A recording analysed again must be of the run asked for: its tables are titled with the
-/// seed and length given (`--seed`, `--quick`), and written into that seed's place in a
-/// results document.
-fn check_recorded_as_asked(e: &experiment::Experiment, d: &series::RunData) -> Result<()> {
-    let (seed, duration_s) = e.seed_and_duration();
-    if let (Some(asked), Some(recorded)) = (seed, d.seed)
-        && asked != recorded
-    {
-        bail!(
-            "{}: recorded with seed {recorded}, not the seed {asked} asked for (--seed {recorded} \
-             analyses it)",
-            d.path
-        );
-    }
-    if let (Some(asked), Some(recorded)) = (duration_s, d.duration_s)
-        && (asked - recorded).abs() > 1e-6
-    {
-        bail!(
-            "{}: a {recorded} s run, not the {asked} s asked for (--quick must be given as it was \
-             for the run)",
-            d.path
-        );
-    }
-    Ok(())
-}
-
 /// The `--set` changes the recordings' graphs were run with, read from their recorded source
 /// (`reproduction <run> with --set a=1 --set b=2`), each once.
 fn recorded_changes(data: &[series::RunData]) -> Vec<String> {
     let mut changes: Vec<String> = Vec::new();
-    for source in data.iter().filter_map(|d| d.graph_source.as_deref()) {
-        let Some((_, set)) = source.split_once(" with --set ") else {
-            continue;
-        };
-        for change in set.split(" --set ").map(|c| format!("--set {c}")) {
-            if !changes.contains(&change) {
-                changes.push(change);
-            }
+    for change in data.iter().flat_map(recorded::changes) {
+        if !changes.contains(&change) {
+            changes.push(change);
         }
     }
     changes
@@ -461,6 +431,8 @@ mod tests {
             graph_source: source.map(str::to_string),
             seed: None,
             duration_s: None,
+            graph_text: None,
+            ended_early: false,
             truth: Vec::new(),
             estimates: Vec::new(),
             terrain: Vec::new(),

@@ -18,6 +18,11 @@ pub struct RunData {
     /// The seed and the length (s) the run had (its `kennel.run` metadata).
     pub seed: Option<u64>,
     pub duration_s: Option<f64>,
+    /// The graph file as it ran (the recording's attachment).
+    pub graph_text: Option<String>,
+    /// The run stopped before its planned length (`kennel.recording`'s `ended_early`), or the
+    /// recorder did not finish the file.
+    pub ended_early: bool,
     pub truth: Vec<GroundTruth>,
     pub estimates: Vec<Estimate>,
     pub terrain: Vec<TerrainAssessment>,
@@ -52,6 +57,8 @@ impl RunData {
             graph_source: playback.graph_source.clone(),
             seed: playback.run.get("seed").and_then(|s| s.parse().ok()),
             duration_s: playback.run.get("duration_s").and_then(|s| s.parse().ok()),
+            graph_text: playback.graph_text.clone(),
+            ended_early: playback.recording.get("ended_early").map(String::as_str) != Some("false"),
             path: name,
         };
         if data.truth.is_empty() || data.diagnostics.is_empty() {

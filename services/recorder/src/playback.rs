@@ -18,6 +18,9 @@ pub struct Playback {
     pub graph_text: Option<String>,
     /// Metadata record `kennel.run` (run id, clock, seed, tick rate, ticks, ...).
     pub run: BTreeMap<String, String>,
+    /// Metadata record `kennel.recording` (counts, `ended_early`, `complete`), written when
+    /// the recorder finished the file; empty when it did not.
+    pub recording: BTreeMap<String, String>,
     /// Where the run's graph came from (`kennel.graph`'s `source`: a file, or a changed one,
     /// `<file> with --set ...`).
     pub graph_source: Option<String>,
@@ -79,6 +82,9 @@ impl Playback {
                     out.graph_text = Some(String::from_utf8_lossy(&data).into_owned());
                 }
                 Record::Metadata(m) if m.name == "kennel.run" => out.run = m.metadata,
+                Record::Metadata(m) if m.name == "kennel.recording" => {
+                    out.recording = m.metadata;
+                }
                 Record::Metadata(m) if m.name == "kennel.graph" => {
                     out.graph_source = m.metadata.get("source").cloned();
                 }
