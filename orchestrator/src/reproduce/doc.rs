@@ -21,8 +21,11 @@ pub struct SeedReport {
     pub plots: Vec<PathBuf>,
 }
 
+/// How every block's start marker begins.
+const START_PREFIX: &str = "<!-- kennel reproduce ";
+
 fn marker(paper: &str, block: &str) -> String {
-    format!("<!-- kennel reproduce {paper} {block} -->")
+    format!("{START_PREFIX}{paper} {block} -->")
 }
 
 /// Replaces what stands between `start` and the next [`END`] with `body`; `None` if `start`
@@ -32,8 +35,16 @@ fn splice(doc: &str, start: &str, body: &str) -> Result<Option<String>, String> 
         return Ok(None);
     };
     let from = at + start.len();
-    let Some(len) = doc[from..].find(END) else {
-        return Err(format!("`{start}` has no `{END}` after it"));
+    // The block ends at the first end marker; another block's start before it means this one
+    // was never closed, and replacing up to that block's end would eat the prose between.
+    let next_start = doc[from..].find(START_PREFIX);
+    let Some(len) = doc[from..]
+        .find(END)
+        .filter(|len| next_start.is_none_or(|next| next > *len))
+    else {
+        return Err(format!(
+            "`{start}` has no `{END}` before the next block or the end"
+        ));
     };
     Ok(Some(format!(
         "{}\n\n{}\n\n{}",
@@ -167,6 +178,21 @@ mod tests {
         let open = format!("{}\nno end", marker("paper-a", "summary"));
         let err = splice(&open, &marker("paper-a", "summary"), "x").expect_err("unclosed");
         assert!(err.contains("paper-a summary"), "{err}");
+        // Unclosed before another block: refused, not spliced up to that block's end.
+        let unclosed_first = format!(
+            "{}
+old
+Prose.
+{}
+kept
+{END}
+",
+            marker("paper-b", "seed 2"),
+            marker("paper-a", "seed 2")
+        );
+        let err = splice(&unclosed_first, &marker("paper-b", "seed 2"), "x")
+            .expect_err("unclosed before the next block");
+        assert!(err.contains("paper-b seed 2"), "{err}");
     }
 
     #[test]
