@@ -87,9 +87,26 @@ fn paper_a_quick_reproduction_bears_out_its_findings() {
     // titled with the seed and length given, and land in that seed's place in a document.
     let out_dir = scratch.0.join("results");
     let out_arg = out_dir.to_str().expect("utf-8");
+    let again = kennel(&[
+        "reproduce",
+        "paper-a",
+        "--from-recordings",
+        "--quick",
+        "--out",
+        out_arg,
+    ]);
+    assert!(again.status.success(), "{}", text(&again));
+    // Another run's recording in terrain-vmc's place is refused, naming where the graphs
+    // differ, instead of being analysed as terrain-vmc.
+    std::fs::copy(out_dir.join("vmc.mcap"), out_dir.join("terrain-vmc.mcap")).expect("copy");
     for (args, says) in [
         (vec!["--quick", "--seed", "7"], "not the seed 7 asked for"),
         (vec![], "--quick must be given as it was"),
+        (
+            vec!["--quick"],
+            "terrain-vmc.mcap: not a recording of this build's `terrain-vmc` run: its graph \
+             differs at `",
+        ),
     ] {
         let mut all = vec![
             "reproduce",
@@ -266,13 +283,13 @@ fn paper_b_quick_reproduction_over_two_seeds_bears_out_its_findings() {
 
 /// Paper B's claims not asserted (docs/results.md, seeds 1-24). On the estimate, on rugged
 /// ground, the fixed high stiffness (hp) holds the trunk best in roll and pitch on every seed
-/// and in yaw on 23 of 24. sawbc's roll deviation is below sp's on 21 of 24 seeds and its yaw
-/// deviation on 22 of 24: too thin to assert on two. sawbc recovers from the push faster than
-/// hp on 14 of 24 seeds (each seed pushes at its own phase of the gait cycle), 8 % on the mean;
-/// on the test's seeds 2 and 3 it is level with hp (1.11 s against 1.12 s) and 4 % behind it.
-/// Asserted: sawbc has a lower pitch deviation than sp (24 of 24), and recovers faster than sp
-/// on the test's seeds 2 and 3 (by 33.5 % and 34.6 %; it does on 19 of 24 seeds, and sp is
-/// first at five phases near the start of the gait cycle).
+/// and in yaw on 23 of 24. sawbc's roll deviation is below sp's on 20 of 24 seeds and its yaw
+/// deviation on 21 of 24: too thin to assert on two. sawbc recovers from the push faster than
+/// hp on 12 of 24 seeds (each seed pushes at its own phase of the gait cycle), 6 % on the mean;
+/// on seeds 2 and 3 of the full runs it is 0.5 % and 8 % behind it. Asserted: sawbc has a
+/// lower pitch deviation than sp (24 of 24), and recovers faster than sp on the test's seeds 2
+/// and 3 (by 32.3 % and 32.1 % in the full runs; it does on 19 of 24 seeds, and sp is first
+/// at five phases near the start of the gait cycle).
 const PAPER_B_NOT_REPRODUCED: [&str; 6] = [
     "sawbc's roll deviation is below hp's",
     "sawbc's pitch deviation is below hp's",
