@@ -6,6 +6,9 @@
 //!   are integer nanoseconds (`*_ns`) so that lockstep runs stay bit-identical.
 //! - World frame: right-handed, z up against gravity, x forward along a terrain course.
 //! - Base (trunk) frame: x forward, y left, z up, origin at the trunk link origin.
+//! - Heading frame: the world frame turned about z by the controller's commanded yaw: x the
+//!   walk's forward, y its left, z up. Velocity commands and paper A's per-axis terrain
+//!   coefficients are in it.
 //! - Quaternions are `[w, x, y, z]` and rotate base-frame vectors into the world frame.
 //! - Roll, pitch, yaw are Z-Y-X Euler angles of base to world: R = Rz(yaw) Ry(pitch) Rx(roll).
 //! - Base linear velocity is expressed in the world frame, base angular velocity in the base

@@ -138,11 +138,11 @@ crate::wire_sample! {
 crate::wire_sample! {
     /// The terrain evaluator's assessment, from proprioception only.
     pub struct TerrainAssessment {
-        /// Paper A's terrain complexity C_m per axis (x, y, z), in [0, 1].
+        /// Paper A's terrain complexity C_m per axis of the heading frame, in [0, 1].
         pub complexity: [f64; 3],
-        /// Paper A's normalized foothold-error spread D_sigma per axis.
+        /// Paper A's normalized foothold-error spread D_sigma per heading-frame axis.
         pub foothold_sigma: [f64; 3],
-        /// Paper A's normalized momentum-error spread d_sigma per axis.
+        /// Paper A's normalized momentum-error spread d_sigma per heading-frame axis.
         pub momentum_sigma: [f64; 3],
         /// Support-plane normal from the stance feet, world frame (unit).
         pub support_normal: [f64; 3],

@@ -1,5 +1,6 @@
 //! Paper A's terrain-complexity adaptation of the VMC (variant `terrain-vmc`): from the terrain
-//! evaluator's C_m, D_sigma and d_sigma per axis it derives
+//! evaluator's C_m, D_sigma and d_sigma per axis of the walk's heading frame (forward, left,
+//! up; shared_types' `TerrainAssessment`) it derives
 //! - the disturbance compensation F_c = d_sigma (f_pre - M a_avg),
 //! - the stance-force scaling (1 + D_sigma),
 //! - the reduced desired velocity v_c = (1 - C_m) v_d,
@@ -7,7 +8,7 @@
 //!
 //! Readings of the paper where it is vague are in docs/papers.md ("terrain-vmc").
 
-use nalgebra::Vector3;
+use nalgebra::{Rotation3, Vector3};
 use serde::Deserialize;
 use shared_types::TerrainAssessment;
 
@@ -77,13 +78,30 @@ pub struct Adaptation {
     pub velocity_scale: [f64; 2],
     /// Gait period to use, s.
     pub period: f64,
-    /// (1 + D_sigma) per world axis on the virtual-model force.
+    /// (1 + D_sigma) per heading-frame axis on the virtual-model force.
     pub force_scale: Vector3<f64>,
-    /// The same scaling on the virtual-model moment, per world axis: a moment about one axis
-    /// comes from the foot forces along the other two, so it takes the mean of their factors.
+    /// The same scaling on the virtual-model moment, per heading-frame axis: a moment about one
+    /// axis comes from the foot forces along the other two, so it takes the mean of their
+    /// factors.
     pub moment_scale: Vector3<f64>,
-    /// Disturbance compensation F_c, world frame, N.
+    /// Disturbance compensation F_c, world frame, N (d_sigma taken along the heading's axes).
     pub compensation: Vector3<f64>,
+    /// The walk's heading the scales are along.
+    pub heading: Rotation3<f64>,
+}
+
+impl Adaptation {
+    /// The virtual wrench (world frame) with paper A's terrain terms: each heading axis of
+    /// the force and moment scaled, and F_c added.
+    pub fn apply(&self, force: &Vector3<f64>, torque: &Vector3<f64>) -> [Vector3<f64>; 2] {
+        let along = |v: &Vector3<f64>, scale: &Vector3<f64>| {
+            self.heading * (self.heading.inverse() * v).component_mul(scale)
+        };
+        [
+            along(force, &self.force_scale) + self.compensation,
+            along(torque, &self.moment_scale),
+        ]
+    }
 }
 
 /// The adaptation's state: the averaged disturbance and the newest assessment's coefficients.
@@ -150,23 +168,34 @@ impl TerrainAdapt {
         self.previous_velocity = Some(*velocity);
     }
 
-    /// The adaptation for a configured gait period `period` (s) and robot mass (kg).
-    pub fn adaptation(&self, period: f64, mass: f64) -> Adaptation {
+    /// T_fc = (1 - mean C_m) T_f for a configured gait period `period` (s), at least
+    /// `min_period_ratio` of it.
+    pub fn period(&self, period: f64) -> f64 {
         let c = self.complexity;
         let mean_c = (c[0] + c[1] + c[2]) / 3.0;
+        period * (1.0 - mean_c).max(self.params.min_period_ratio)
+    }
+
+    /// The adaptation for a configured gait period `period` (s), robot mass (kg) and the
+    /// walk's heading (the commanded yaw), whose axes the assessment's coefficients are along.
+    pub fn adaptation(&self, period: f64, mass: f64, heading: &Rotation3<f64>) -> Adaptation {
+        let c = self.complexity;
         let limit = self.params.max_compensation * mass * GRAVITY_Z;
-        let compensation = Vector3::from_fn(|i, _| {
-            (self.momentum_sigma[i] * self.disturbance[i]).clamp(-limit, limit)
-        });
+        let disturbance = heading.inverse() * self.disturbance;
+        let compensation = *heading
+            * Vector3::from_fn(|i, _| {
+                (self.momentum_sigma[i] * disturbance[i]).clamp(-limit, limit)
+            });
         let force_scale = Vector3::from_fn(|i, _| 1.0 + self.foothold_sigma[i]);
         let moment_scale =
             Vector3::from_fn(|i, _| 0.5 * (force_scale[(i + 1) % 3] + force_scale[(i + 2) % 3]));
         Adaptation {
             velocity_scale: [1.0 - c[0], 1.0 - c[1]],
-            period: period * (1.0 - mean_c).max(self.params.min_period_ratio),
+            period: self.period(period),
             force_scale,
             moment_scale,
             compensation,
+            heading: *heading,
         }
     }
 }
@@ -188,7 +217,7 @@ mod tests {
     fn flat_terrain_changes_nothing() {
         let mut t = TerrainAdapt::new(TerrainAdaptParams::default()).expect("valid");
         t.set_assessment(&assessment([0.0; 3], [0.0; 3], [0.0; 3]));
-        let a = t.adaptation(0.45, 12.0);
+        let a = t.adaptation(0.45, 12.0, &Rotation3::identity());
         assert_eq!(a.velocity_scale, [1.0, 1.0]);
         assert_eq!(a.period, 0.45);
         assert_eq!(a.force_scale, Vector3::new(1.0, 1.0, 1.0));
@@ -200,7 +229,7 @@ mod tests {
     fn complexity_slows_and_shortens_within_bounds() {
         let mut t = TerrainAdapt::new(TerrainAdaptParams::default()).expect("valid");
         t.set_assessment(&assessment([0.2, 0.1, 0.3], [0.4, 0.0, 0.2], [0.0; 3]));
-        let a = t.adaptation(0.5, 12.0);
+        let a = t.adaptation(0.5, 12.0, &Rotation3::identity());
         assert!((a.velocity_scale[0] - 0.8).abs() < 1e-12);
         assert!((a.velocity_scale[1] - 0.9).abs() < 1e-12);
         assert!(
@@ -212,7 +241,7 @@ mod tests {
         assert!((a.moment_scale - Vector3::new(1.1, 1.3, 1.2)).norm() < 1e-12);
         // Saturated: C_m clamped at 0.5, period at 70 %.
         t.set_assessment(&assessment([0.9, f64::NAN, 0.9], [5.0; 3], [0.0; 3]));
-        let a = t.adaptation(0.5, 12.0);
+        let a = t.adaptation(0.5, 12.0, &Rotation3::identity());
         assert_eq!(a.velocity_scale, [0.5, 1.0]);
         assert!((a.period - 0.35).abs() < 1e-12);
         assert_eq!(a.force_scale, Vector3::new(2.0, 2.0, 2.0));
@@ -230,7 +259,7 @@ mod tests {
         for _ in 0..1000 {
             t.observe(dt, &Vector3::new(0.3, 0.0, 0.0), &force, m);
         }
-        let a = t.adaptation(0.45, m);
+        let a = t.adaptation(0.45, m, &Rotation3::identity());
         assert!((a.compensation.x - 10.0).abs() < 1e-6, "{}", a.compensation);
         assert!(a.compensation.y.abs() < 1e-9 && a.compensation.z.abs() < 1e-9);
         // Bounded by max_compensation of the weight.
@@ -239,7 +268,12 @@ mod tests {
             t2.observe(dt, &Vector3::new(0.3, 0.0, 0.0), &(force * 10.0), m);
         }
         let limit = 0.3 * m * GRAVITY_Z;
-        assert!(t2.adaptation(0.45, m).compensation.x <= limit + 1e-9);
+        assert!(
+            t2.adaptation(0.45, m, &Rotation3::identity())
+                .compensation
+                .x
+                <= limit + 1e-9
+        );
     }
 
     #[test]
@@ -258,7 +292,12 @@ mod tests {
             let force = applied + Vector3::new(0.0, 0.0, m * GRAVITY_Z);
             t.observe(dt, &velocity(k), &force, m);
             if k > 500 {
-                largest = largest.max(t.adaptation(0.45, m).compensation.y.abs());
+                largest = largest.max(
+                    t.adaptation(0.45, m, &Rotation3::identity())
+                        .compensation
+                        .y
+                        .abs(),
+                );
             }
         }
         let sway_force = m * amplitude * omega;
@@ -266,6 +305,33 @@ mod tests {
             largest < 1e-9 * sway_force,
             "F_c {largest} N against the sway's {sway_force} N"
         );
+    }
+
+    #[test]
+    fn the_scales_act_along_the_heading() {
+        // Facing world +y: the assessment's forward axis is world y, its left axis world -x.
+        let mut t = TerrainAdapt::new(TerrainAdaptParams::default()).expect("valid");
+        t.set_assessment(&assessment([0.0; 3], [0.5, 0.0, 0.0], [1.0, 0.0, 0.0]));
+        let (m, dt) = (12.0, 0.002);
+        // A steady push along world -y (against the walk): the feet push +20 N along y.
+        let force = Vector3::new(0.0, 20.0, m * GRAVITY_Z);
+        for _ in 0..1000 {
+            t.observe(dt, &Vector3::new(0.0, 0.3, 0.0), &force, m);
+        }
+        let facing_y = Rotation3::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2);
+        let a = t.adaptation(0.45, m, &facing_y);
+        assert!(
+            (a.compensation - Vector3::new(0.0, 20.0, 0.0)).norm() < 1e-6,
+            "{}",
+            a.compensation
+        );
+        // Facing world x, the same push is lateral, where d_sigma is 0.
+        let a_x = t.adaptation(0.45, m, &Rotation3::identity());
+        assert!(a_x.compensation.norm() < 1e-9, "{}", a_x.compensation);
+        // D_sigma forward scales the world-y force, not world x.
+        let [f, _] = a.apply(&Vector3::new(10.0, 10.0, 0.0), &Vector3::zeros());
+        let expected = Vector3::new(10.0, 15.0, 0.0) + a.compensation;
+        assert!((f - expected).norm() < 1e-9, "{f}");
     }
 
     #[test]

@@ -149,7 +149,7 @@ impl Vmc {
         }
         self.assessed_cycle = Some(a.gait_cycle);
         adapt.set_assessment(a);
-        let period = adapt.adaptation(self.params.gait_period, self.mass).period;
+        let period = adapt.period(self.params.gait_period);
         // Only fails on an invalid period, which the clamps in TerrainAdapt rule out.
         let _ = self.gait.set_timing(period, self.params.duty_factor);
     }
@@ -179,10 +179,6 @@ impl Vmc {
         self.anchor = Some(anchor);
 
         self.take_assessment(terrain);
-        let adaptation = self.adapt.as_mut().map(|a| {
-            a.observe(dt, &input.velocity, &self.previous_foot_force, self.mass);
-            a.adaptation(p.gait_period, self.mass)
-        });
         if !self.gait.running() && anchor.stood(t, p.stand_time) {
             self.gait.start();
         }
@@ -191,14 +187,18 @@ impl Vmc {
 
         // Command ramp and the desired trajectory of the base.
         let yaw_rate = if running { p.yaw_rate } else { 0.0 };
+        self.yaw_des += yaw_rate * dt;
+        let r_heading = Rotation3::from_axis_angle(&Vector3::z_axis(), self.yaw_des);
+        let adaptation = self.adapt.as_mut().map(|a| {
+            a.observe(dt, &input.velocity, &self.previous_foot_force, self.mass);
+            a.adaptation(p.gait_period, self.mass, &r_heading)
+        });
         let velocity_scale = adaptation.map_or([1.0; 2], |a| a.velocity_scale);
         for ((v_cmd, v), scale) in self.v_cmd.iter_mut().zip(p.velocity).zip(velocity_scale) {
             let target = if running { scale * v } else { 0.0 };
             let step = p.max_accel * dt;
             *v_cmd += (target - *v_cmd).clamp(-step, step);
         }
-        self.yaw_des += yaw_rate * dt;
-        let r_heading = Rotation3::from_axis_angle(&Vector3::z_axis(), self.yaw_des);
         let v_des = r_heading * Vector3::new(self.v_cmd[0], self.v_cmd[1], 0.0);
         let w_des = Vector3::new(0.0, 0.0, yaw_rate);
         self.p_des += v_des * dt;
@@ -252,8 +252,7 @@ impl Vmc {
         let mut force_des = self.mass * acc_des;
         let mut torque_des = inertia_w * ang_acc_des;
         if let Some(a) = adaptation {
-            force_des = force_des.component_mul(&a.force_scale) + a.compensation;
-            torque_des = torque_des.component_mul(&a.moment_scale);
+            [force_des, torque_des] = a.apply(&force_des, &torque_des);
         }
         let force_des = force_des + self.mass * Vector3::new(0.0, 0.0, GRAVITY_Z);
         let b = Vector6::new(
@@ -339,7 +338,7 @@ impl WholeBody for Vmc {
         self.params.gait_period = period;
         self.params.duty_factor = duty;
         if let Some(adapt) = &self.adapt {
-            let period = adapt.adaptation(period, self.mass).period;
+            let period = adapt.period(period);
             self.gait.set_timing(period, duty)?;
         }
         Ok(())

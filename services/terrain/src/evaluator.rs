@@ -38,6 +38,12 @@ pub struct EvaluatorStats {
     pub walk_restarts: u64,
 }
 
+/// World x, y, z -> the heading frame of yaw `yaw` (forward, left, up).
+fn heading_frame(yaw: f64) -> impl Fn([f64; 3]) -> [f64; 3] {
+    let (sin, cos) = yaw.sin_cos();
+    move |[x, y, z]| [cos * x + sin * y, cos * y - sin * x, z]
+}
+
 /// A phase drop larger than this is a wrap-around (1 -> 0), not jitter.
 const WRAP_DROP: f64 = 0.5;
 
@@ -131,14 +137,19 @@ impl Evaluator {
         ];
         let yaw = (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z));
 
+        // Paper A's x and y are the walk's forward and lateral axes, which the controller's
+        // velocity scale (1 - C_m) acts along: its commanded heading, not world x and y. In
+        // world axes a turning walk rotates each leg's steady offset and the trot's sway from
+        // x into y, which the sliding normalization reads as terrain.
+        let to_heading = heading_frame(diagnostics.desired_orientation[2]);
         let contact = foot_contact.map(|c| c != 0);
         for leg in 0..4 {
             let i = 3 * leg;
-            let desired = [
+            let desired = to_heading([
                 diagnostics.desired_foothold[i],
                 diagnostics.desired_foothold[i + 1],
                 diagnostics.desired_foothold[i + 2],
-            ];
+            ]);
             // Paper A's desired foot position is the swing's: hold it through the stance,
             // where the measured touch-down usually comes a few ticks after the schedule's.
             let swinging = diagnostics.stance[leg] == 0;
@@ -170,11 +181,11 @@ impl Evaluator {
                     let i = 3 * leg;
                     let counted = self.complexity.touchdown(
                         leg,
-                        [
+                        to_heading([
                             estimate.foot_position[i],
                             estimate.foot_position[i + 1],
                             estimate.foot_position[i + 2],
-                        ],
+                        ]),
                         self.swing_target[leg].unwrap_or_default(),
                     );
                     if !counted {
@@ -186,16 +197,16 @@ impl Evaluator {
         self.prev_contact = Some(contact);
         let m = &diagnostics;
         self.complexity.push_momentum(
-            [
+            to_heading([
                 m.desired_momentum[0],
                 m.desired_momentum[1],
                 m.desired_momentum[2],
-            ],
-            [
+            ]),
+            to_heading([
                 m.actual_momentum[0],
                 m.actual_momentum[1],
                 m.actual_momentum[2],
-            ],
+            ]),
         );
 
         let phase = diagnostics.gait_phase[0];
@@ -251,6 +262,10 @@ impl Evaluator {
         )?;
         check(&diagnostics.actual_momentum, "diagnostics.actual_momentum")?;
         check(&diagnostics.gait_phase, "diagnostics.gait_phase")?;
+        check(
+            &diagnostics.desired_orientation,
+            "diagnostics.desired_orientation",
+        )?;
         let q = estimate.orientation;
         let norm = q.iter().map(|v| v * v).sum::<f64>().sqrt();
         if norm < 1e-9 {

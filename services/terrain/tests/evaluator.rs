@@ -337,3 +337,53 @@ fn a_hop_in_stance_is_not_a_landing() {
     assert_eq!(ignored, ignored_clean + 1);
     assert_eq!(clean, hopped);
 }
+
+/// Paper A's axes are the walk's forward and lateral ones (the controller's commanded yaw):
+/// the same walk facing world y scores as facing world x. In world axes a heading of 90°
+/// swaps x and y, and a turning walk rotates each leg's offset and the trot's sway between
+/// them, which the sliding normalization reads as terrain.
+#[test]
+fn the_axes_turn_with_the_walk_s_heading() {
+    let yaw = std::f64::consts::FRAC_PI_2 + 0.3;
+    let (sin, cos) = yaw.sin_cos();
+    let turn = |v: &mut [f64], at: usize| {
+        let (x, y) = (v[at], v[at + 1]);
+        v[at] = cos * x - sin * y;
+        v[at + 1] = sin * x + cos * y;
+    };
+    let mut facing_x = Evaluator::new(TerrainConfig::default()).expect("config");
+    let mut turned = Evaluator::new(TerrainConfig::default()).expect("config");
+    let mut trot = Trot::new(ROUGH, 11);
+    let mut compared = 0;
+    for k in 0..30 * CYCLE {
+        trot.tick(k);
+        let a = *facing_x
+            .step(&trot.estimate, &trot.contact, &trot.diagnostics)
+            .expect("finite input");
+        let (mut estimate, mut diagnostics) = (trot.estimate, trot.diagnostics);
+        for leg in 0..4 {
+            turn(&mut estimate.foot_position, 3 * leg);
+            turn(&mut diagnostics.desired_foothold, 3 * leg);
+        }
+        turn(&mut diagnostics.desired_momentum, 0);
+        turn(&mut diagnostics.actual_momentum, 0);
+        estimate.orientation = [(0.5 * yaw).cos(), 0.0, 0.0, (0.5 * yaw).sin()];
+        diagnostics.desired_orientation[2] = yaw;
+        let b = *turned
+            .step(&estimate, &trot.contact, &diagnostics)
+            .expect("finite input");
+        assert_eq!(a.gait_cycle, b.gait_cycle);
+        for (x, y) in [
+            (a.complexity, b.complexity),
+            (a.foothold_sigma, b.foothold_sigma),
+            (a.momentum_sigma, b.momentum_sigma),
+        ] {
+            for axis in 0..3 {
+                assert!((x[axis] - y[axis]).abs() < 1e-9, "tick {k}: {x:?} vs {y:?}");
+            }
+        }
+        compared += usize::from(a.complexity.iter().any(|c| *c > 0.0));
+    }
+    // Rough ground was scored, not only the start-up zeros.
+    assert!(compared > 1000, "{compared}");
+}
