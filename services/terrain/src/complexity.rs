@@ -64,6 +64,11 @@ pub struct ComplexityEstimator {
     /// D_m of the last cycles, per axis `None` where the cycle had no evidence.
     foothold_history: Ring<[Option<f64>; 3]>,
     momentum_history: Ring<[Option<f64>; 3]>,
+    /// Cycles scored on walking evidence since the walk (re)started (saturating).
+    walking_cycles: usize,
+    /// The last score before a restart, given until the new walk's window holds two walking
+    /// cycles: a window of one scores 0 by itself, and the ground has not changed.
+    held: Option<CycleComplexity>,
     last: CycleComplexity,
 }
 
@@ -132,6 +137,8 @@ impl ComplexityEstimator {
             z_valid: [false; 4],
             last_touchdown_z: [None; 4],
             next_cycle: [None; 4],
+            walking_cycles: 0,
+            held: None,
             last: CycleComplexity::default(),
         })
     }
@@ -273,6 +280,18 @@ impl ComplexityEstimator {
             complexity: c,
             touchdowns: self.xy_valid.iter().filter(|v| **v).count(),
         };
+        if walking && xy_evidence {
+            self.walking_cycles = self.walking_cycles.saturating_add(1);
+        }
+        if let Some(held) = self.held {
+            if self.walking_cycles < 2 {
+                self.last.foothold_sigma = held.foothold_sigma;
+                self.last.momentum_sigma = held.momentum_sigma;
+                self.last.complexity = held.complexity;
+            } else {
+                self.held = None;
+            }
+        }
         self.xy_valid = [false; 4];
         self.xy_known = [false; 4];
         self.z_valid = [false; 4];
@@ -288,11 +307,17 @@ impl ComplexityEstimator {
     /// and landings have a new steady level, which the old cycles must not be the range of.
     /// The windows start again with a start-up of `startup_cycles`; each leg's previous
     /// touch-down stays, so the next cycle is evidence again.
+    /// Until the new window holds two walking cycles the last score stands (the walk changed,
+    /// not the ground), where there was one; at a run's start there is none and it is 0.
     pub fn restart_walk(&mut self) {
         self.foothold_history.clear();
         self.momentum_history.clear();
         self.evidence_cycles = 0;
         self.stepping_ticks = None;
+        if self.walking_cycles > 0 || self.held.is_some() {
+            self.held = Some(self.held.unwrap_or(self.last));
+        }
+        self.walking_cycles = 0;
     }
 
     /// The last completed cycle (all zero before the first).

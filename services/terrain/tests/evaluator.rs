@@ -217,35 +217,79 @@ fn non_finite_input_is_refused_and_keeps_the_assessment() {
     assert_eq!(ev.assessment(), before);
 }
 
+/// A swap in the middle of a cycle starts paper A's normalization again: the two start-up
+/// cycles (the first is the one the swap fell in, whose landings are evidence) and the first
+/// walking cycle (a window of one, which scores 0 by itself) give the last score from before
+/// the swap, since the ground has not changed; then the new walk's window of two scores rough
+/// ground again.
 #[test]
 fn another_controller_instance_starts_the_normalization_again() {
     let mut ev = Evaluator::new(TerrainConfig::default()).expect("config");
     let mut trot = Trot::new(ROUGH, 5);
-    let swap_cycle = 30;
+    let swap_at = 30 * CYCLE + CYCLE / 2;
     let mut after_swap = Vec::new();
+    let mut before_swap = None;
     let mut last_cycle = 0;
-    for k in 0..(swap_cycle + 6) * CYCLE {
+    for k in 0..swap_at + 6 * CYCLE {
         trot.tick(k);
-        trot.diagnostics.controller_instance = if k < swap_cycle * CYCLE { 1 } else { 2 };
+        trot.diagnostics.controller_instance = if k < swap_at { 1 } else { 2 };
         let a = *ev
             .step(&trot.estimate, &trot.contact, &trot.diagnostics)
             .expect("finite input");
         if a.gait_cycle != last_cycle {
             last_cycle = a.gait_cycle;
-            if k >= swap_cycle * CYCLE {
-                after_swap.push(a.complexity);
+            if k >= swap_at {
+                after_swap.push(a);
+            } else {
+                before_swap = Some(a);
             }
         }
     }
     assert_eq!(ev.stats().walk_restarts, 1);
-    // The cycle the swap fell in and the two start-up cycles after it score nothing; then
-    // rough ground is scored again.
-    assert!(after_swap.len() >= 5, "{after_swap:?}");
-    assert_eq!(&after_swap[..3], &[[0.0; 3]; 3], "{after_swap:?}");
+    let held = before_swap.expect("cycles before the swap");
+    assert!(held.complexity.iter().any(|c| *c > 0.0), "{held:?}");
+    assert!(after_swap.len() >= 6, "{after_swap:?}");
+    for a in &after_swap[..3] {
+        assert_eq!(
+            (a.complexity, a.foothold_sigma, a.momentum_sigma),
+            (held.complexity, held.foothold_sigma, held.momentum_sigma),
+            "{after_swap:?}"
+        );
+    }
+    // Then the new walk's own scores: not the held one, and rough ground again.
+    assert_ne!(after_swap[3].complexity, held.complexity, "{after_swap:?}");
     assert!(
-        after_swap[3..].iter().any(|c| c.iter().any(|v| *v > 0.0)),
+        after_swap[3..]
+            .iter()
+            .any(|a| a.complexity.iter().any(|v| *v > 0.0)),
         "{after_swap:?}"
     );
+}
+
+/// At a run's start there is no score to hold: a walk restarted before any walking cycle
+/// scores 0 until its window holds two.
+#[test]
+fn a_restart_before_any_walking_holds_nothing() {
+    let mut ev = Evaluator::new(TerrainConfig::default()).expect("config");
+    let mut trot = Trot::new(ROUGH, 5);
+    let mut first = Vec::new();
+    let mut last_cycle = 0;
+    for k in 0..8 * CYCLE {
+        trot.tick(k);
+        if k == CYCLE / 2 {
+            ev.restart_walk();
+        }
+        let a = *ev
+            .step(&trot.estimate, &trot.contact, &trot.diagnostics)
+            .expect("finite input");
+        if a.gait_cycle != last_cycle {
+            last_cycle = a.gait_cycle;
+            first.push(a.complexity);
+        }
+    }
+    assert!(first.len() >= 6, "{first:?}");
+    // The stand-out cycle, the two start-up cycles and the window of one.
+    assert!(first[..4].iter().all(|c| *c == [0.0; 3]), "{first:?}");
 }
 
 /// Legs 0 and 3 start their stance with the cycle, and on the robot their contact rises a few
