@@ -3,14 +3,16 @@
 //! and the ground truth, and follows each plant tick through the headers:
 //!
 //! - `plant->estimator`: estimate published − its origin sensor sample published;
-//! - `estimator->controller`: command published − the estimate of the same tick published
-//!   (`plant->controller` when the graph has no estimator);
+//! - `estimator->controller`: command published − the estimate it was computed from published
+//!   (the command carries the estimate's origin; `plant->controller` when the graph has no
+//!   estimator);
 //! - `controller->plant`: the plant took the command from shared memory − command published;
 //! - `end-to-end`: the plant took the command − the plant published the sensor sample it was
 //!   computed from.
 //!
 //! All times are the processes' own `CLOCK_MONOTONIC` stamps, so the observer adds nothing
-//! but its subscriptions. `lost` counts commands the plant never applied (superseded or late).
+//! but its subscriptions. `lost` counts commands the plant never applied (superseded or late);
+//! `unmatched` the samples whose partner the observer did not see or that came out of order.
 
 use super::{CaseResult, Measured};
 use crate::graph;
@@ -19,7 +21,7 @@ use crate::supervisor;
 use anyhow::{Result, bail};
 use kennel_runtime::{ClockMode, TopicService, WaitMode};
 use serde::Serialize;
-use shared_types::{Estimate, JointCommand, topics};
+use shared_types::{Estimate, Header, JointCommand, topics};
 use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -119,9 +121,11 @@ fn report(hops: Hops, summary: &RunSummary, wait: WaitMode) -> Report {
     };
     let mut results = Vec::new();
     let mut push = |name: &'static str, m: Measured, bytes: usize| {
-        if !m.histogram.is_empty() {
+        if !m.histogram.is_empty() || m.unmatched > 0 {
+            let unmatched = m.unmatched;
             let mut r = m.into_result("iceoryx2", wait, bytes);
             r.hop = Some(name);
+            r.unmatched = Some(unmatched);
             results.push(r);
         }
     };
@@ -187,9 +191,132 @@ impl Ring {
     }
 }
 
+/// Records `later - earlier`; a pair out of order, or without its earlier stamp, is counted
+/// as unmatched instead (it was dropped silently before, so a hop showed `lost 0` while some
+/// of its samples were missing).
 fn record(m: &mut Measured, later: u64, earlier: u64) {
     if later >= earlier && earlier > 0 {
         m.histogram.saturating_record((later - earlier).max(1));
+    } else {
+        m.unmatched += 1;
+    }
+}
+
+/// Follows the plant ticks through the headers the observer receives and fills the hops.
+/// Each stream must be fed before the ones that refer to it (an estimate before the commands
+/// computed from it, a command before the plant tick that applied it).
+struct Matcher {
+    has_estimator: bool,
+    /// First and last publish time of the estimates of each origin tick: an estimator step
+    /// without a fresh sensor sample publishes again with the same origin.
+    estimates: Ring,
+    /// The lowest origin of an estimate seen: commands before it were computed without one.
+    first_estimate_origin: Option<u64>,
+    newest_estimate_origin: Option<u64>,
+    /// Each command's publish time and origin wall time, by its seq.
+    commands: Ring,
+    last_applied: Option<u64>,
+    hops: Hops,
+}
+
+impl Matcher {
+    fn new(has_estimator: bool) -> Self {
+        Self {
+            has_estimator,
+            estimates: Ring::new(),
+            first_estimate_origin: None,
+            newest_estimate_origin: None,
+            commands: Ring::new(),
+            last_applied: None,
+            hops: Hops {
+                plant_estimator: Measured::new(),
+                estimator_controller: Measured::new(),
+                plant_controller: Measured::new(),
+                controller_plant: Measured::new(),
+                end_to_end: Measured::new(),
+            },
+        }
+    }
+
+    fn on_estimate(&mut self, h: &Header) {
+        if let Some((first, _)) = self.estimates.get(h.origin_seq) {
+            // The same sensor sample again: its plant->estimator hop is counted once.
+            self.estimates.put(h.origin_seq, first, h.publish_wall_ns);
+            return;
+        }
+        if self
+            .newest_estimate_origin
+            .is_some_and(|n| h.origin_seq < n)
+        {
+            self.hops.plant_estimator.unmatched += 1;
+            return;
+        }
+        self.newest_estimate_origin = Some(h.origin_seq);
+        self.first_estimate_origin.get_or_insert(h.origin_seq);
+        self.estimates
+            .put(h.origin_seq, h.publish_wall_ns, h.publish_wall_ns);
+        record(
+            &mut self.hops.plant_estimator,
+            h.publish_wall_ns,
+            h.origin_wall_ns,
+        );
+    }
+
+    fn on_command(&mut self, h: &Header) {
+        self.commands
+            .put(h.seq, h.publish_wall_ns, h.origin_wall_ns);
+        if !self.has_estimator {
+            record(
+                &mut self.hops.plant_controller,
+                h.publish_wall_ns,
+                h.origin_wall_ns,
+            );
+            return;
+        }
+        match self.estimates.get(h.origin_seq) {
+            // The controller took the newest estimate of that origin published before it.
+            Some((first, last)) => {
+                let used = if last <= h.publish_wall_ns {
+                    last
+                } else {
+                    first
+                };
+                record(&mut self.hops.estimator_controller, h.publish_wall_ns, used);
+            }
+            // The controller's first ticks, before any estimate: not an estimator->controller
+            // pair at all.
+            None if self
+                .first_estimate_origin
+                .is_none_or(|first| h.origin_seq < first) => {}
+            None => self.hops.estimator_controller.unmatched += 1,
+        }
+    }
+
+    /// A plant tick that applied command `seq`, taken from shared memory at `received_wall_ns`.
+    fn on_applied(&mut self, seq: u64, received_wall_ns: u64) {
+        if seq == u64::MAX || self.last_applied == Some(seq) {
+            return;
+        }
+        let hops = &mut self.hops;
+        if let Some(last) = self.last_applied {
+            if seq > last + 1 {
+                hops.controller_plant.lost += seq - last - 1;
+            } else if seq < last {
+                // Another controller instance (a swap) numbers from its own start.
+                hops.controller_plant.unmatched += 1;
+            }
+        }
+        self.last_applied = Some(seq);
+        match self.commands.get(seq) {
+            Some((published, origin_wall)) => {
+                record(&mut hops.controller_plant, received_wall_ns, published);
+                record(&mut hops.end_to_end, received_wall_ns, origin_wall);
+            }
+            None => {
+                hops.controller_plant.unmatched += 1;
+                hops.end_to_end.unmatched += 1;
+            }
+        }
     }
 }
 
@@ -219,17 +346,7 @@ fn observe(
             bail!("observer setup failed");
         }
     };
-    let mut hops = Hops {
-        plant_estimator: Measured::new(),
-        estimator_controller: Measured::new(),
-        plant_controller: Measured::new(),
-        controller_plant: Measured::new(),
-        end_to_end: Measured::new(),
-    };
-    // estimate publish time by origin tick; command (publish, origin wall) by its seq.
-    let mut estimates = Ring::new();
-    let mut commands = Ring::new();
-    let mut last_applied: Option<u64> = None;
+    let mut matcher = Matcher::new(has_estimator);
     let mut received_commands = Vec::with_capacity(RING);
     let mut received_applied = Vec::with_capacity(RING);
     let mut stopped = false;
@@ -251,67 +368,122 @@ fn observe(
             received_commands.push(c.header);
         }
         while let Some(e) = estimate_rx.try_receive()? {
-            let h = e.header;
-            estimates.put(h.origin_seq, h.publish_wall_ns, 0);
-            record(
-                &mut hops.plant_estimator,
-                h.publish_wall_ns,
-                h.origin_wall_ns,
-            );
+            matcher.on_estimate(&e.header);
         }
         for h in received_commands.drain(..) {
-            commands.put(h.seq, h.publish_wall_ns, h.origin_wall_ns);
-            match estimates.get(h.origin_seq) {
-                Some((estimate_published, _)) => record(
-                    &mut hops.estimator_controller,
-                    h.publish_wall_ns,
-                    estimate_published,
-                ),
-                // With an estimator, a command whose estimate was not seen (the controller's
-                // first ticks) is not a plant->controller hop.
-                None if !has_estimator => record(
-                    &mut hops.plant_controller,
-                    h.publish_wall_ns,
-                    h.origin_wall_ns,
-                ),
-                None => {}
-            }
+            matcher.on_command(&h);
         }
         for (seq, received_wall_ns) in received_applied.drain(..) {
-            observe_applied(
-                seq,
-                received_wall_ns,
-                &commands,
-                &mut last_applied,
-                &mut hops,
-            );
+            matcher.on_applied(seq, received_wall_ns);
         }
         if stopped {
             break;
         }
     }
-    Ok(hops)
+    Ok(matcher.hops)
 }
 
-/// A plant tick that applied command `seq`, taken from shared memory at `received_wall_ns`.
-fn observe_applied(
-    seq: u64,
-    received_wall_ns: u64,
-    commands: &Ring,
-    last_applied: &mut Option<u64>,
-    hops: &mut Hops,
-) {
-    if seq == u64::MAX || *last_applied == Some(seq) {
-        return;
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn header(seq: u64, origin_seq: u64, origin_wall_ns: u64, publish_wall_ns: u64) -> Header {
+        Header {
+            seq,
+            origin_seq,
+            origin_wall_ns,
+            publish_wall_ns,
+            ..Header::default()
+        }
     }
-    if let Some(last) = *last_applied
-        && seq > last + 1
-    {
-        hops.controller_plant.lost += seq - last - 1;
+
+    fn values(m: &Measured) -> Vec<u64> {
+        // Exact below 2048 ns at the histogram's 3 significant digits.
+        m.histogram
+            .iter_recorded()
+            .flat_map(|v| std::iter::repeat_n(v.value_iterated_to(), v.count_at_value() as usize))
+            .collect()
     }
-    *last_applied = Some(seq);
-    if let Some((published, origin_wall)) = commands.get(seq) {
-        record(&mut hops.controller_plant, received_wall_ns, published);
-        record(&mut hops.end_to_end, received_wall_ns, origin_wall);
+
+    #[test]
+    fn the_ring_keeps_the_newest_seq_of_each_slot() {
+        let mut ring = Ring::new();
+        assert_eq!(ring.get(3), None);
+        ring.put(3, 30, 31);
+        assert_eq!(ring.get(3), Some((30, 31)));
+        ring.put(3 + RING as u64, 40, 41);
+        assert_eq!(ring.get(3), None, "overwritten by the seq a ring later");
+        assert_eq!(ring.get(3 + RING as u64), Some((40, 41)));
+    }
+
+    #[test]
+    fn a_pair_out_of_order_or_without_its_earlier_stamp_is_counted_not_dropped() {
+        let mut m = Measured::new();
+        record(&mut m, 1_500, 1_000);
+        record(&mut m, 900, 1_000);
+        record(&mut m, 900, 0);
+        assert_eq!(values(&m), vec![500]);
+        assert_eq!(m.unmatched, 2);
+    }
+
+    /// A command names the estimate it was computed from; one naming an estimate that never
+    /// came (the controller's origin was the newer sensor sample) is unmatched, not silently
+    /// left out, while the controller's commands before any estimate are no pair at all.
+    #[test]
+    fn commands_are_matched_to_their_estimate_and_the_rest_counted() {
+        let mut m = Matcher::new(true);
+        m.on_command(&header(0, 9, 9_000, 9_100));
+        m.on_estimate(&header(0, 10, 10_000, 10_250));
+        m.on_command(&header(1, 10, 10_000, 10_530));
+        m.on_command(&header(2, 11, 11_000, 11_400));
+        // Published before the estimate it names: out of order.
+        m.on_estimate(&header(1, 12, 12_000, 12_300));
+        m.on_command(&header(3, 12, 12_000, 12_200));
+        let hop = &m.hops.estimator_controller;
+        assert_eq!(values(hop), vec![280]);
+        assert_eq!(hop.unmatched, 2);
+        assert_eq!(values(&m.hops.plant_estimator), vec![250, 300]);
+        assert!(m.hops.plant_controller.histogram.is_empty());
+    }
+
+    /// An estimator step without a fresh sensor sample publishes again with the same origin:
+    /// its plant->estimator hop is counted once, and a command is matched to the newest of the
+    /// estimates it could have read.
+    #[test]
+    fn a_republished_origin_is_counted_once() {
+        let mut m = Matcher::new(true);
+        m.on_estimate(&header(0, 5, 5_000, 5_200));
+        m.on_estimate(&header(1, 5, 5_000, 6_200));
+        m.on_estimate(&header(2, 5, 5_000, 7_200));
+        assert_eq!(values(&m.hops.plant_estimator), vec![200]);
+        assert_eq!(m.hops.plant_estimator.unmatched, 0);
+        m.on_command(&header(0, 5, 5_000, 7_500));
+        assert_eq!(values(&m.hops.estimator_controller), vec![300]);
+        // An estimate of an older origin after a newer one is out of order.
+        m.on_estimate(&header(3, 6, 6_000, 6_800));
+        m.on_estimate(&header(4, 4, 4_000, 8_300));
+        assert_eq!(values(&m.hops.plant_estimator), vec![200, 800]);
+        assert_eq!(m.hops.plant_estimator.unmatched, 1);
+    }
+
+    #[test]
+    fn a_command_never_applied_is_lost_and_one_never_seen_unmatched() {
+        let mut m = Matcher::new(false);
+        for seq in 0..4 {
+            m.on_command(&header(seq, 2 * seq, 1_000 * seq + 1, 1_000 * seq + 100));
+        }
+        m.on_applied(u64::MAX, 0);
+        m.on_applied(0, 400);
+        m.on_applied(0, 400);
+        m.on_applied(3, 3_600);
+        // Never seen by the observer.
+        m.on_applied(9, 9_900);
+        let hops = &m.hops;
+        assert_eq!(values(&hops.plant_controller), vec![99, 99, 99, 99]);
+        assert_eq!(values(&hops.controller_plant), vec![300, 500]);
+        assert_eq!(hops.controller_plant.lost, 2 + 5);
+        assert_eq!(hops.controller_plant.unmatched, 1);
+        assert_eq!(values(&hops.end_to_end), vec![399, 599]);
+        assert_eq!(hops.end_to_end.unmatched, 1);
     }
 }

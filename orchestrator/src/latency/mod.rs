@@ -92,6 +92,10 @@ pub struct CaseResult {
     pub payload_bytes: usize,
     pub samples: u64,
     pub lost: u64,
+    /// Closed-loop test only: pairs whose partner was not seen or came out of order (a
+    /// sample whose origin names no sample the observer saw), left out of the percentiles.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unmatched: Option<u64>,
     pub p50_ns: u64,
     pub p90_ns: u64,
     pub p99_ns: u64,
@@ -108,13 +112,18 @@ struct Report {
 pub(crate) struct Measured {
     pub(crate) histogram: Histogram<u64>,
     pub(crate) lost: u64,
+    pub(crate) unmatched: u64,
 }
 
 impl Measured {
     pub(crate) fn new() -> Self {
         let histogram = Histogram::new_with_bounds(1, 10_000_000_000, 3)
             .unwrap_or_else(|_| unreachable!("static bounds are valid"));
-        Self { histogram, lost: 0 }
+        Self {
+            histogram,
+            lost: 0,
+            unmatched: 0,
+        }
     }
 
     fn into_result(self, transport: &'static str, wait: Wait, payload_bytes: usize) -> CaseResult {
@@ -126,6 +135,7 @@ impl Measured {
             payload_bytes,
             samples: h.len(),
             lost: self.lost,
+            unmatched: None,
             p50_ns: h.value_at_quantile(0.5),
             p90_ns: h.value_at_quantile(0.9),
             p99_ns: h.value_at_quantile(0.99),
@@ -209,13 +219,14 @@ fn answered(measured: Measured, transport: &str, wait: Wait, size: usize) -> Res
 
 fn print_table(results: &[CaseResult]) {
     println!(
-        "{:<22} {:<9} {:<6} {:>9} {:>8} {:>5} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "{:<22} {:<9} {:<6} {:>9} {:>8} {:>5} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
         "hop",
         "transport",
         "wait",
         "bytes",
         "samples",
         "lost",
+        "unmatched",
         "p50 us",
         "p90 us",
         "p99 us",
@@ -224,14 +235,16 @@ fn print_table(results: &[CaseResult]) {
     );
     for r in results {
         let us = |ns: u64| ns as f64 / 1e3;
+        let count = |n: Option<u64>| n.map_or_else(|| "-".to_string(), |n| n.to_string());
         println!(
-            "{:<22} {:<9} {:<6} {:>9} {:>8} {:>5} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.1}",
+            "{:<22} {:<9} {:<6} {:>9} {:>8} {:>5} {:>9} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.1}",
             r.hop.unwrap_or("-"),
             r.transport,
             r.wait,
             r.payload_bytes,
             r.samples,
             r.lost,
+            count(r.unmatched),
             us(r.p50_ns),
             us(r.p90_ns),
             us(r.p99_ns),

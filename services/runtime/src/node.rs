@@ -24,6 +24,8 @@ pub struct Node {
     status: OutputPort<NodeStatus>,
     control: InputPort<Control>,
     termination: Termination,
+    /// The input whose origin the node's samples carry ([`Node::origin_from`]).
+    origin_input: Option<usize>,
 }
 
 /// Why a wait ended without its input.
@@ -54,6 +56,7 @@ impl Node {
             status,
             control,
             termination,
+            origin_input: None,
         })
     }
 
@@ -133,6 +136,16 @@ impl Node {
         port.select(instance_of, instance, follows_activation);
         self.inputs.push(Box::new(port));
         Ok(InputHandle::new(self.inputs.len() - 1))
+    }
+
+    /// The node's samples carry the origin of `handle`'s sample in use: the input its
+    /// outputs are computed from along the data path (a controller's estimate, not the sensor
+    /// sample it also reads). Without it a node stamps the newest origin of its same-tick
+    /// inputs, which in realtime names a sensor sample newer than the estimate a controller
+    /// used when the estimate is late, so its latency was understated by a tick. The step's
+    /// own tick and simulated time ([`StepContext::tick`]) stay the newest.
+    pub fn origin_from<T>(&mut self, handle: &InputHandle<T>) {
+        self.origin_input = Some(handle.index);
     }
 
     /// Publishes on `topic`.
@@ -243,16 +256,22 @@ impl Node {
                 allocations_before_loop = alloc_count::LoopAllocations::now();
             }
             let work_start = monotonic_ns();
-            let stamp = self.stamp(tick, work_start, &config);
-            runner.last_tick = stamp.origin_seq;
+            let step = self.stamp(tick, work_start, &config, None);
+            let stamp = match self.origin_input {
+                Some(index) => self.stamp(tick, work_start, &config, Some(index)),
+                None => step,
+            };
+            runner.last_tick = step.origin_seq;
             let mut ctx = StepContext {
                 inputs: &self.inputs,
                 outputs: &mut self.outputs,
                 stamp,
+                tick: step.origin_seq,
+                sim_time_ns: step.sim_time_ns,
                 step_index,
             };
             task.step(&mut ctx).map_err(|source| RuntimeError::Task {
-                tick: stamp.origin_seq,
+                tick: step.origin_seq,
                 source,
             })?;
             let work_end = monotonic_ns();
@@ -300,14 +319,19 @@ impl Node {
         }
     }
 
-    /// Header stamp of this step: the plant tick and wall time it descends from.
-    fn stamp(&self, tick: u64, now: u64, config: &NodeConfig) -> Stamp {
-        let primary = self
-            .inputs
-            .iter()
-            .filter(|input| input.lag() == Lag::SameTick)
-            .filter_map(|input| input.origin())
-            .max_by_key(|(seq, _)| *seq);
+    /// Header stamp of this step: the plant tick and wall time it descends from, that of input
+    /// `from` (when it has a sample) or the newest of the same-tick inputs.
+    fn stamp(&self, tick: u64, now: u64, config: &NodeConfig, from: Option<usize>) -> Stamp {
+        let newest = || {
+            self.inputs
+                .iter()
+                .filter(|input| input.lag() == Lag::SameTick)
+                .filter_map(|input| input.origin())
+                .max_by_key(|(seq, _)| *seq)
+        };
+        let primary = from
+            .and_then(|index| self.inputs[index].origin())
+            .or_else(newest);
         let (origin_seq, origin_wall_ns) = match (config.clock, primary) {
             (ClockMode::Lockstep, Some((seq, wall))) if seq == tick => (tick, wall),
             (ClockMode::Lockstep, _) => (tick, now),

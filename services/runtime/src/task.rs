@@ -30,24 +30,28 @@ pub trait Task {
 pub struct StepContext<'a> {
     pub(crate) inputs: &'a [Box<dyn ErasedInput>],
     pub(crate) outputs: &'a mut [Box<dyn ErasedOutput>],
+    /// What the step's outputs are stamped with (their origin, [`crate::Node::origin_from`]).
     pub(crate) stamp: Stamp,
+    /// The step's own tick and simulated time: the newest of its same-tick inputs.
+    pub(crate) tick: u64,
+    pub(crate) sim_time_ns: u64,
     pub(crate) step_index: u64,
 }
 
 impl StepContext<'_> {
     /// Plant tick this step acts on.
     pub fn tick(&self) -> u64 {
-        self.stamp.origin_seq
+        self.tick
     }
 
     /// Simulated time of the tick, s.
     pub fn sim_time(&self) -> f64 {
-        self.stamp.sim_time_ns as f64 * 1e-9
+        self.sim_time_ns as f64 * 1e-9
     }
 
     /// Simulated time of the tick, ns.
     pub fn sim_time_ns(&self) -> u64 {
-        self.stamp.sim_time_ns
+        self.sim_time_ns
     }
 
     /// The step's index among this node's steps, from 0.

@@ -217,6 +217,9 @@ fn run_whole_body<C: WholeBody>(mut node: Node, controller: C, setup: Setup) -> 
     let node_index = node.config().node_index;
     let estimate = node.input(topics::ESTIMATE, Lag::SameTick)?;
     let sensor = node.input(topics::SENSOR, Lag::SameTick)?;
+    // A command is computed from the estimate, so it carries the estimate's origin (a late
+    // estimate's, not the newer sensor sample's).
+    node.origin_from(&estimate);
     // The terrain evaluator reads this controller's diagnostics of the same tick, so its
     // assessment can only be the previous tick's (a same-tick input would deadlock).
     let terrain = if controller.uses_terrain() {
