@@ -14,7 +14,9 @@ crate::wire_struct! {
         pub seq: u64,
         /// The plant tick this sample belongs to (the plant's `seq` it descends from).
         pub origin_seq: u64,
-        /// Wall time (`CLOCK_MONOTONIC`, ns) at which the plant published `origin_seq`.
+        /// Wall time (`CLOCK_MONOTONIC`, ns) at which the plant published `origin_seq` (its
+        /// sensor sample: the instant the measurement exists, after the tick's physics). A
+        /// node with no same-tick input stamps its own first publish of the step likewise.
         pub origin_wall_ns: u64,
         /// How many plant ticks this sample stands for: the publisher's rate divisor. A
         /// consumer in lockstep knows this sample covers ticks `origin_seq .. origin_seq + tick_period`.

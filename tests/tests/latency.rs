@@ -98,3 +98,44 @@ fn closed_loop_latency_json_has_every_hop() {
             .all(|n| n["deadline_misses"].as_u64().is_some())
     );
 }
+
+/// A plant sample's origin wall time is when the plant published its sensor sample (the
+/// measurement exists then), not its step's start: the plant's physics is not charged to
+/// plant->estimator. Its ground truth of the tick names the same instant.
+#[test]
+fn the_plants_origin_wall_time_is_its_sensor_samples_publish_time() {
+    use kennel_recorder::playback::Playback;
+    use shared_types::topics;
+    let scratch = kennel_tests::Scratch::new("origin-wall");
+    let graph = scratch.write(
+        "g.toml",
+        "clock = \"realtime\"\nduration_s = 0.3\n\
+         [[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 1000.0\n\
+         [[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 500.0\n[node.params]\nvariant = \"stand\"\n",
+    );
+    let recording = scratch.0.join("run.mcap");
+    kennel_tests::run_recorded(&graph, &recording);
+    let playback = Playback::read(recording.to_str().expect("utf-8")).expect("recording");
+    let sensors = playback.decode(topics::SENSOR).expect("sensor samples");
+    let truth = playback.decode(topics::GROUND_TRUTH).expect("ground truth");
+    assert!(sensors.len() > 100, "{} sensor samples", sensors.len());
+    let published: std::collections::HashMap<u64, u64> = sensors
+        .iter()
+        .map(|s| (s.header.origin_seq, s.header.publish_wall_ns))
+        .collect();
+    for s in &sensors {
+        assert_eq!(
+            s.header.origin_wall_ns, s.header.publish_wall_ns,
+            "sensor sample {}",
+            s.header.seq
+        );
+    }
+    for t in &truth {
+        assert_eq!(
+            Some(&t.header.origin_wall_ns),
+            published.get(&t.header.origin_seq),
+            "ground truth {}",
+            t.header.seq
+        );
+    }
+}

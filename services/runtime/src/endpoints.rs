@@ -123,10 +123,25 @@ impl<T: WireSample + ZeroCopySend> TopicPublisher<T> {
 
     /// Sends `sample` with its header's `seq` and `publish_wall_ns` stamped; the other header
     /// fields are the caller's. Returns the number of subscribers reached.
-    pub fn publish(&mut self, mut sample: T) -> Result<usize, TaskError> {
+    pub fn publish(&mut self, sample: T) -> Result<usize, TaskError> {
+        self.publish_stamped(sample, false)
+            .map(|(reached, _)| reached)
+    }
+
+    /// As [`TopicPublisher::publish`]; with `originates` the header's `origin_wall_ns` is the
+    /// publish time too. Returns the subscribers reached and the publish time.
+    pub(crate) fn publish_stamped(
+        &mut self,
+        mut sample: T,
+        originates: bool,
+    ) -> Result<(usize, u64), TaskError> {
         let header = sample.header_mut();
         header.seq = self.seq;
-        header.publish_wall_ns = monotonic_ns();
+        let published = monotonic_ns();
+        header.publish_wall_ns = published;
+        if originates {
+            header.origin_wall_ns = published;
+        }
         let topic = self.topic;
         let publish_err = |e: &dyn std::fmt::Debug| TaskError::Publish {
             topic,
@@ -144,6 +159,6 @@ impl<T: WireSample + ZeroCopySend> TopicPublisher<T> {
             Ok(reached)
         })?;
         self.seq += 1;
-        Ok(reached)
+        Ok((reached, published))
     }
 }

@@ -344,6 +344,9 @@ impl Node {
             tick_period: config.divisor(),
             // Saturating: in realtime `origin_seq` comes from another process's header.
             sim_time_ns: origin_seq.saturating_mul(config.tick_ns()),
+            // A node without a same-tick input originates its samples. Its step's start would
+            // charge its own work (the plant's physics, p50 14 us, p99 60 us) to the next hop.
+            origin_at_publish: primary.is_none(),
         }
     }
 
@@ -542,6 +545,7 @@ impl Runner {
             origin_wall_ns: now,
             tick_period: self.tick_period,
             sim_time_ns: tick.saturating_mul(self.tick_ns),
+            origin_at_publish: false,
         };
         // A lost heartbeat is not fatal; the orchestrator notices missing ones.
         let _ = port.send(status, stamp);

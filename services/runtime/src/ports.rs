@@ -294,14 +294,17 @@ impl<T: WireSample + ZeroCopySend> OutputPort<T> {
         })
     }
 
-    /// Stamps the header from the step, sends, and wakes the subscribers.
-    pub(crate) fn send(&mut self, mut sample: T, stamp: Stamp) -> Result<(), TaskError> {
+    /// Stamps the header from the step, sends, and wakes the subscribers. Returns the publish
+    /// time.
+    pub(crate) fn send(&mut self, mut sample: T, stamp: Stamp) -> Result<u64, TaskError> {
         let header = sample.header_mut();
         header.origin_seq = stamp.origin_seq;
         header.origin_wall_ns = stamp.origin_wall_ns;
         header.tick_period = stamp.tick_period;
         header.sim_time_ns = stamp.sim_time_ns;
-        self.endpoint.publish(sample).map(|_| ())
+        self.endpoint
+            .publish_stamped(sample, stamp.origin_at_publish)
+            .map(|(_, published)| published)
     }
 }
 
@@ -312,6 +315,9 @@ pub(crate) struct Stamp {
     pub(crate) origin_wall_ns: u64,
     pub(crate) tick_period: u64,
     pub(crate) sim_time_ns: u64,
+    /// The step has no origin of its inputs' (the plant): its origin wall time is when it
+    /// publishes its first sample of the step, the instant the measurement exists.
+    pub(crate) origin_at_publish: bool,
 }
 
 pub(crate) trait ErasedOutput {

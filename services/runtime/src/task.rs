@@ -100,7 +100,15 @@ impl StepContext<'_> {
             .as_any_mut()
             .downcast_mut::<OutputPort<T>>()
         {
-            Some(port) => port.send(sample, stamp),
+            Some(port) => {
+                let published = port.send(sample, stamp)?;
+                if stamp.origin_at_publish {
+                    // The step's later samples (the plant's ground truth) name the same instant.
+                    self.stamp.origin_wall_ns = published;
+                    self.stamp.origin_at_publish = false;
+                }
+                Ok(())
+            }
             None => Err(TaskError::Other(
                 "output handle does not match its port type".into(),
             )),
