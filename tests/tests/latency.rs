@@ -139,3 +139,56 @@ fn the_plants_origin_wall_time_is_its_sensor_samples_publish_time() {
         );
     }
 }
+
+/// Ctrl-C during the transport test stops it: the peer is killed and reaped, the run's
+/// iceoryx2 files and its socket directory are removed, and the interruption is reported with
+/// a non-zero exit.
+#[test]
+fn ctrl_c_stops_the_transport_test_and_leaves_no_peer_and_no_files() {
+    let mut child = kennel_tests::spawn_kennel(&["latency", "--duration", "20", "--sizes", "64"]);
+    let pid = child.id();
+    let marker = format!("lat-{pid:x}-");
+    let runs = std::env::temp_dir().join("kennel-runs");
+    // The measurement is under way once its peer runs; its run directory names the run.
+    let mut run_id = None;
+    for _ in 0..1000 {
+        if !kennel_tests::processes_with(&marker).is_empty() {
+            run_id = std::fs::read_dir(&runs).ok().and_then(|entries| {
+                entries
+                    .flatten()
+                    .filter_map(|e| e.file_name().into_string().ok())
+                    .find(|name| name.starts_with(&marker))
+            });
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let run_id = run_id.expect("the latency peer and its run directory appear");
+    kennel_tests::send_signal(pid, libc::SIGINT).expect("kennel is running");
+    // A hang guard, not a timing assertion: the case would have gone on for 20 s.
+    let mut status = None;
+    for _ in 0..1500 {
+        status = child.try_wait().expect("wait");
+        if status.is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    if status.is_none() {
+        let _ = child.kill();
+    }
+    let out = child.wait_with_output().expect("output");
+    assert!(
+        status.is_some(),
+        "kennel latency ignored SIGINT: {}",
+        text(&out)
+    );
+    assert!(!out.status.success(), "{}", text(&out));
+    assert!(text(&out).contains("interrupted"), "{}", text(&out));
+    assert_eq!(kennel_tests::processes_with(&marker), Vec::<u32>::new());
+    assert_eq!(
+        kennel_tests::leftover_ipc_files(&run_id),
+        Vec::<std::path::PathBuf>::new()
+    );
+    assert!(!runs.join(&run_id).exists(), "{run_id}'s directory is left");
+}

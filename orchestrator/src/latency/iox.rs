@@ -2,8 +2,8 @@
 //! event wait mode. Busy mode polls the subscriber; event mode blocks on the listener.
 
 use super::{
-    Measured, PONG_BYTES, PONG_TIMEOUT, STOP_SEQ, WARMUP, Wait, pong_for, read_pong, spawn_peer,
-    stamp_ping,
+    Measured, PONG_BYTES, PONG_TIMEOUT, Peer, STOP_SEQ, WARMUP, Wait, pong_for, read_pong,
+    spawn_peer, stamp_ping,
 };
 use anyhow::{Result, anyhow, bail};
 use iceoryx2::port::listener::Listener;
@@ -11,6 +11,7 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 type Node = iceoryx2::node::Node<ipc::Service>;
@@ -122,42 +123,69 @@ impl Ends {
     }
 }
 
-pub(super) fn measure(size: usize, wait: Wait, duration: Duration) -> Result<Measured> {
-    let run_id = format!(
-        "lat{:x}{:x}",
-        std::process::id(),
-        kennel_runtime::monotonic_ns() & 0xffff
-    );
-    let node = open_node(&run_id)?;
-    let ends = open_ends(&node, "latency/ping", "latency/pong", size)?;
-    let mut child = spawn_peer("iceoryx2", wait, size, &run_id)?;
-    let result = drive(&ends, size, wait, duration);
+pub(super) fn measure(
+    run_id: &str,
+    case: usize,
+    size: usize,
+    wait: Wait,
+    duration: Duration,
+    stop: &AtomicBool,
+) -> Result<Measured> {
+    let node = open_node(run_id)?;
+    let (ping, pong) = service_names(case);
+    let ends = open_ends(&node, &ping, &pong, size)?;
+    // Dropped before the ends and the node: the peer is reaped on every path.
+    let mut peer = spawn_peer("iceoryx2", wait, size, run_id, case)?;
+    let result = drive(&ends, &mut peer, size, wait, duration, stop);
     let _ = ends.send(&stop_ping(size), wait);
-    let _ = child.wait();
-    drop(ends);
-    drop(node);
-    kennel_runtime::remove_run_resources(&run_id);
-    kennel_runtime::remove_persistent_segment(&run_id);
+    drop(peer);
+    // The peer's iceoryx2 node, if a signal or the kill ended it, is dead: remove its files.
+    kennel_runtime::remove_run_resources(run_id);
     result
 }
 
-fn drive(ends: &Ends, size: usize, wait: Wait, duration: Duration) -> Result<Measured> {
+/// The case's ping and pong service names: each case has its own within the run.
+fn service_names(case: usize) -> (String, String) {
+    (
+        format!("latency/{case}/ping"),
+        format!("latency/{case}/pong"),
+    )
+}
+
+fn drive(
+    ends: &Ends,
+    peer: &mut Peer,
+    size: usize,
+    wait: Wait,
+    duration: Duration,
+    stop: &AtomicBool,
+) -> Result<Measured> {
     // The peer is connected once its pong publisher and ping subscriber exist.
     let connect_deadline = Instant::now() + Duration::from_secs(10);
     let mut ping = vec![0xa5_u8; size];
     let mut measured = Measured::new();
     let mut seq = 0_u64;
     while seq == 0 {
+        if stop.load(Ordering::Relaxed) {
+            measured.interrupted = true;
+            return Ok(measured);
+        }
         stamp_ping(&mut ping, 0);
         ends.send(&ping, wait)?;
         if ends.receive(wait, Duration::from_millis(20), |_| {})? {
             seq = 1;
         } else if Instant::now() > connect_deadline {
             bail!("the latency peer did not answer within 10 s");
+        } else {
+            peer.check_alive()?;
         }
     }
     let mut until = None;
     loop {
+        if stop.load(Ordering::Relaxed) {
+            measured.interrupted = true;
+            return Ok(measured);
+        }
         if seq == WARMUP {
             until = Some(Instant::now() + duration);
         }
@@ -209,10 +237,10 @@ fn open_node(run_id: &str) -> Result<Node> {
     kennel_runtime::open_iceoryx_node(run_id, "latency").map_err(Into::into)
 }
 
-pub(super) fn peer(run_id: &str, size: usize, wait: Wait) -> Result<()> {
+pub(super) fn peer(run_id: &str, case: usize, wait: Wait) -> Result<()> {
     let node = open_node(run_id)?;
-    let ends = open_ends(&node, "latency/pong", "latency/ping", PONG_BYTES)?;
-    let _ = size;
+    let (ping, pong) = service_names(case);
+    let ends = open_ends(&node, &pong, &ping, PONG_BYTES)?;
     let idle_limit = Duration::from_secs(5);
     loop {
         let mut stop = false;

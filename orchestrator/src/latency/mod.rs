@@ -11,9 +11,12 @@ mod closed_loop;
 mod iox;
 mod uds;
 
-use anyhow::{Result, bail};
+use crate::run_dir::{self, RunDir};
+use anyhow::{Context, Result, bail};
 use hdrhistogram::Histogram;
 use serde::Serialize;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 /// A pong that does not come within this is counted as lost.
@@ -57,6 +60,9 @@ pub struct PeerArgs {
     /// iceoryx2 run id, or the Unix socket path.
     #[arg(long)]
     endpoint: String,
+    /// iceoryx2: the case's index, which names its services within the run.
+    #[arg(long, default_value_t = 0)]
+    case: usize,
 }
 
 /// Wait strategy on both sides of a case.
@@ -106,6 +112,8 @@ pub struct CaseResult {
 #[derive(Debug, Serialize)]
 struct Report {
     results: Vec<CaseResult>,
+    /// A signal stopped the measurement: `results` holds the cases finished before it.
+    interrupted: bool,
 }
 
 /// Latencies of one case.
@@ -113,6 +121,8 @@ pub(crate) struct Measured {
     pub(crate) histogram: Histogram<u64>,
     pub(crate) lost: u64,
     pub(crate) unmatched: u64,
+    /// A signal ended the case before its duration.
+    pub(crate) interrupted: bool,
 }
 
 impl Measured {
@@ -123,6 +133,7 @@ impl Measured {
             histogram,
             lost: 0,
             unmatched: 0,
+            interrupted: false,
         }
     }
 
@@ -186,30 +197,83 @@ pub fn run(args: LatencyArgs) -> Result<()> {
         bail!("--sizes: {bad} bytes is outside 16 B .. 64 MiB");
     }
     let duration = Duration::from_secs_f64(per_case);
-    let mut results = Vec::new();
+    // Ctrl-C / SIGTERM end the case under way; its peer and files are removed below.
+    let interrupted = Arc::new(AtomicBool::new(false));
+    for signal in [
+        signal_hook::consts::SIGINT,
+        signal_hook::consts::SIGTERM,
+        signal_hook::consts::SIGHUP,
+    ] {
+        signal_hook::flag::register(signal, Arc::clone(&interrupted))
+            .context("installing the signal handlers")?;
+    }
+    // The measurement is a run of its own: a kennel killed hard leaves its iceoryx2 files and
+    // its socket in its run directory, which the next kennel's clean_stale_runs removes.
+    for id in run_dir::clean_stale_runs() {
+        eprintln!("kennel: cleaned resources left by crashed run {id}");
+    }
+    let run = RunDir::create(Some(&format!(
+        "lat-{:x}-{:04x}",
+        std::process::id(),
+        (kennel_runtime::monotonic_ns() >> 10) & 0xffff
+    )))?;
+    let _files = RunFiles(run.id.clone());
+    let mut cases = Vec::new();
     for &size in &sizes {
         for wait in [Wait::Busy, Wait::Event] {
-            let measured = answered(iox::measure(size, wait, duration)?, "iceoryx2", wait, size)?;
-            results.push(measured.into_result("iceoryx2", wait, size));
+            cases.push(("iceoryx2", wait, size));
         }
-        let measured = answered(uds::measure(size, duration)?, "uds", Wait::Event, size)?;
-        results.push(measured.into_result("uds", Wait::Event, size));
+        cases.push(("uds", Wait::Event, size));
     }
+    let mut results = Vec::new();
+    let mut stopped_in = None;
+    for (index, &(transport, wait, size)) in cases.iter().enumerate() {
+        let name = format!("{transport} ({} wait, {size} B)", wait.name());
+        let measured = match transport {
+            "iceoryx2" => iox::measure(&run.id, index, size, wait, duration, &interrupted),
+            _ => uds::measure(&run.path, size, duration, &interrupted),
+        }
+        .with_context(|| format!("latency case {name}"))?;
+        if measured.interrupted || interrupted.load(Ordering::Relaxed) {
+            stopped_in = Some(name);
+            break;
+        }
+        results.push(answered(measured, &name)?.into_result(transport, wait, size));
+    }
+    let done = results.len();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&Report { results })?);
+        let report = Report {
+            results,
+            interrupted: stopped_in.is_some(),
+        };
+        println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         print_table(&results);
+    }
+    if let Some(case) = stopped_in {
+        bail!(
+            "interrupted by a signal during {case}: {done} of {} cases measured (shown)",
+            cases.len()
+        );
     }
     Ok(())
 }
 
+/// Removes a run's iceoryx2 files when dropped: every case's peer is reaped by then.
+struct RunFiles(String);
+
+impl Drop for RunFiles {
+    fn drop(&mut self) {
+        kennel_runtime::remove_run_resources(&self.0);
+        kennel_runtime::remove_persistent_segment(&self.0);
+    }
+}
+
 /// A case in which no ping was answered has no latency to report: an error, not a row of zeros.
-fn answered(measured: Measured, transport: &str, wait: Wait, size: usize) -> Result<Measured> {
+fn answered(measured: Measured, case: &str) -> Result<Measured> {
     if measured.histogram.is_empty() {
         bail!(
-            "{transport} ({} wait, {size} B): none of the measured pings was answered within \
-             {} ms ({} lost)",
-            wait.name(),
+            "{case}: none of the measured pings was answered within {} ms ({} lost)",
             PONG_TIMEOUT.as_millis(),
             measured.lost
         );
@@ -256,9 +320,36 @@ fn print_table(results: &[CaseResult]) {
 
 pub fn peer(args: PeerArgs) -> Result<()> {
     match args.transport.as_str() {
-        "iceoryx2" => iox::peer(&args.endpoint, args.size, Wait::parse(&args.wait)?),
+        "iceoryx2" => iox::peer(&args.endpoint, args.case, Wait::parse(&args.wait)?),
         "uds" => uds::peer(&args.endpoint, args.size),
         other => bail!("unknown transport '{other}'"),
+    }
+}
+
+/// The peer process of a case: reaped when dropped, on every path. It is given a moment to
+/// exit on the stop ping, then killed (an error or a signal may have left it waiting).
+pub(crate) struct Peer(std::process::Child);
+
+impl Peer {
+    /// `Err` when the peer has exited: it will answer nothing.
+    pub(crate) fn check_alive(&mut self) -> Result<()> {
+        match self.0.try_wait().context("checking on the latency peer")? {
+            Some(status) => bail!("the latency peer exited ({status}) before it connected"),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for Peer {
+    fn drop(&mut self) {
+        for _ in 0..50 {
+            if matches!(self.0.try_wait(), Ok(Some(_)) | Err(_)) {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        let _ = self.0.kill();
+        let _ = self.0.wait();
     }
 }
 
@@ -268,9 +359,10 @@ pub(crate) fn spawn_peer(
     wait: Wait,
     size: usize,
     endpoint: &str,
-) -> Result<std::process::Child> {
-    let exe = std::env::current_exe()?;
-    Ok(std::process::Command::new(exe)
+    case: usize,
+) -> Result<Peer> {
+    let exe = std::env::current_exe().context("finding this kennel's executable")?;
+    let child = std::process::Command::new(&exe)
         .args([
             "latency-peer",
             "--transport",
@@ -279,6 +371,9 @@ pub(crate) fn spawn_peer(
             wait.name(),
         ])
         .args(["--size", &size.to_string(), "--endpoint", endpoint])
+        .args(["--case", &case.to_string()])
         .stdin(std::process::Stdio::null())
-        .spawn()?)
+        .spawn()
+        .with_context(|| format!("starting the latency peer {} latency-peer", exe.display()))?;
+    Ok(Peer(child))
 }

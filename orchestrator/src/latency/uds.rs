@@ -1,57 +1,113 @@
 //! The Unix-domain-socket baseline: blocking stream reads on both sides.
 
 use super::{
-    Measured, PONG_BYTES, PONG_TIMEOUT, STOP_SEQ, WARMUP, Wait, pong_for, read_pong, spawn_peer,
-    stamp_ping,
+    Measured, PONG_BYTES, PONG_TIMEOUT, Peer, STOP_SEQ, WARMUP, Wait, pong_for, read_pong,
+    spawn_peer, stamp_ping,
 };
 use anyhow::{Context, Result, bail};
 use std::io::{ErrorKind, Read, Write};
 use std::os::unix::net::{UnixListener, UnixStream};
-use std::path::PathBuf;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-pub(super) fn measure(size: usize, duration: Duration) -> Result<Measured> {
-    let dir = PrivateDir::create(
-        std::env::temp_dir().join(format!("kennel-latency-{}", std::process::id())),
-    )?;
-    let path = dir.0.join("uds.sock");
+/// One case in `dir`, the run's directory: only its owner may enter it (0700), so only this
+/// user can connect to the socket (a filesystem socket, not an abstract one, which any local
+/// user could reach), and a kennel killed hard leaves it for the next one's stale-run cleanup.
+pub(super) fn measure(
+    dir: &Path,
+    size: usize,
+    duration: Duration,
+    stop: &AtomicBool,
+) -> Result<Measured> {
+    let path = dir.join("uds.sock");
     let _ = std::fs::remove_file(&path);
     let listener =
         UnixListener::bind(&path).with_context(|| format!("binding {}", path.display()))?;
-    let mut child = spawn_peer("uds", Wait::Event, size, &path.to_string_lossy())?;
-    let result = (|| -> Result<Measured> {
-        let (mut stream, _) = listener.accept()?;
-        stream.set_read_timeout(Some(PONG_TIMEOUT))?;
-        let mut ping = vec![0xa5_u8; size];
-        let mut pongs = PongReader::default();
+    let _socket = RemoveOnDrop(&path);
+    let mut peer = spawn_peer("uds", Wait::Event, size, &path.to_string_lossy(), 0)?;
+    let Some(mut stream) = accept(&listener, &mut peer, stop)? else {
         let mut measured = Measured::new();
-        let mut seq = 0_u64;
-        let mut until = None;
-        loop {
-            if seq == WARMUP {
-                until = Some(Instant::now() + duration);
-            }
-            if until.is_some_and(|u| Instant::now() >= u) {
-                break;
-            }
-            stamp_ping(&mut ping, seq);
-            stream.write_all(&ping)?;
-            match pongs.await_pong(&mut stream, seq)? {
-                Some(latency) if seq >= WARMUP => {
-                    measured.histogram.saturating_record(latency.max(1));
-                }
-                None if seq >= WARMUP => measured.lost += 1,
-                Some(_) => {}
-                None => bail!("the peer did not answer warm-up ping {seq} within {PONG_TIMEOUT:?}"),
-            }
-            seq += 1;
+        measured.interrupted = true;
+        return Ok(measured);
+    };
+    stream.set_read_timeout(Some(PONG_TIMEOUT))?;
+    let mut ping = vec![0xa5_u8; size];
+    let mut pongs = PongReader::default();
+    let mut measured = Measured::new();
+    let mut seq = 0_u64;
+    let mut until = None;
+    loop {
+        if stop.load(Ordering::Relaxed) {
+            measured.interrupted = true;
+            break;
         }
-        ping[..8].copy_from_slice(&STOP_SEQ.to_le_bytes());
-        let _ = stream.write_all(&ping);
-        Ok(measured)
-    })();
-    let _ = child.wait();
-    result
+        if seq == WARMUP {
+            until = Some(Instant::now() + duration);
+        }
+        if until.is_some_and(|u| Instant::now() >= u) {
+            break;
+        }
+        stamp_ping(&mut ping, seq);
+        stream.write_all(&ping).context("writing a ping")?;
+        match pongs
+            .await_pong(&mut stream, seq)
+            .context("reading a pong")?
+        {
+            Some(latency) if seq >= WARMUP => {
+                measured.histogram.saturating_record(latency.max(1));
+            }
+            None if seq >= WARMUP => measured.lost += 1,
+            Some(_) => {}
+            None => bail!("the peer did not answer warm-up ping {seq} within {PONG_TIMEOUT:?}"),
+        }
+        seq += 1;
+    }
+    ping[..8].copy_from_slice(&STOP_SEQ.to_le_bytes());
+    let _ = stream.write_all(&ping);
+    Ok(measured)
+}
+
+/// The peer's connection; `None` when a signal came first. Polled, so a peer that died
+/// before connecting is an error, not a hang.
+fn accept(
+    listener: &UnixListener,
+    peer: &mut Peer,
+    stop: &AtomicBool,
+) -> Result<Option<UnixStream>> {
+    listener
+        .set_nonblocking(true)
+        .context("making the socket's accept non-blocking")?;
+    let deadline = Instant::now() + Duration::from_secs(10);
+    loop {
+        match listener.accept() {
+            Ok((stream, _)) => {
+                stream
+                    .set_nonblocking(false)
+                    .context("making the stream blocking")?;
+                return Ok(Some(stream));
+            }
+            Err(e) if e.kind() == ErrorKind::WouldBlock => {}
+            Err(e) if e.kind() == ErrorKind::Interrupted => {}
+            Err(e) => return Err(e).context("accepting the latency peer"),
+        }
+        if stop.load(Ordering::Relaxed) {
+            return Ok(None);
+        }
+        peer.check_alive()?;
+        if Instant::now() > deadline {
+            bail!("the latency peer did not connect within 10 s");
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
+struct RemoveOnDrop<'a>(&'a Path);
+
+impl Drop for RemoveOnDrop<'_> {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(self.0);
+    }
 }
 
 /// Reads the stream's fixed-size pongs. A pong cut off by the read timeout keeps its bytes
@@ -85,42 +141,6 @@ impl PongReader {
                 }
             }
         }
-    }
-}
-
-/// The socket's directory: only its owner may enter it, so only this user can connect to the
-/// socket (a filesystem socket, not an abstract one, which any local user could reach).
-/// Removed with the socket when dropped.
-struct PrivateDir(PathBuf);
-
-impl PrivateDir {
-    fn create(path: PathBuf) -> Result<Self> {
-        use std::os::unix::fs::{DirBuilderExt, MetadataExt, PermissionsExt};
-        match std::fs::DirBuilder::new().mode(0o700).create(&path) {
-            Ok(()) => {}
-            // Left by an earlier process with our pid: reused only if it is this user's own.
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                let meta = std::fs::symlink_metadata(&path)
-                    .with_context(|| format!("inspecting {}", path.display()))?;
-                // SAFETY: geteuid(2) cannot fail.
-                if !meta.is_dir() || meta.uid() != unsafe { libc::geteuid() } {
-                    bail!(
-                        "{} exists and is not a directory of this user's",
-                        path.display()
-                    );
-                }
-                std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o700))
-                    .with_context(|| format!("restricting {}", path.display()))?;
-            }
-            Err(e) => return Err(e).with_context(|| format!("creating {}", path.display())),
-        }
-        Ok(Self(path))
-    }
-}
-
-impl Drop for PrivateDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
     }
 }
 
