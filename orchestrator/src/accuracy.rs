@@ -70,7 +70,7 @@ pub fn run(args: AccuracyArgs<'_>) -> Result<()> {
     let from_tick = ((args.from_s * 1e9) as u64).div_ceil(tick_ns.max(1));
     let stop = Arc::new(AtomicBool::new(false));
     let observer_stop = Arc::clone(&stop);
-    let attach = move |run_id: &str, _started| {
+    let attach = move |run_id: &str, _started, _stopping| {
         let (ready_tx, ready_rx) = std::sync::mpsc::channel();
         let run_id = run_id.to_string();
         let handle =

@@ -139,7 +139,7 @@ pub fn run(recording: &Path, node_name: &str) -> Result<()> {
     let feeder_outputs = outputs.clone();
     let stop = Arc::new(AtomicBool::new(false));
     let worker_stop = Arc::clone(&stop);
-    let attach = move |run_id: &str, started: Arc<AtomicBool>| {
+    let attach = move |run_id: &str, started: Arc<AtomicBool>, _stopping| {
         let run_id = run_id.to_string();
         let (ready_tx, ready_rx) = std::sync::mpsc::channel();
         let handle = std::thread::spawn(move || {

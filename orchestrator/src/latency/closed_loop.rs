@@ -24,7 +24,7 @@ use serde::Serialize;
 use shared_types::{Estimate, Header, JointCommand, topics};
 use std::path::Path;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Duration;
 
 /// Samples remembered per topic for matching across hops (seconds at kHz rates).
@@ -43,6 +43,8 @@ struct NodeMisses {
 struct Report {
     results: Vec<CaseResult>,
     nodes: Vec<NodeMisses>,
+    /// A signal ended the run early: the hops cover it until the stop began.
+    interrupted: bool,
 }
 
 pub fn run(path: &Path, set: &[graph::Override], duration: Option<f64>, json: bool) -> Result<()> {
@@ -59,6 +61,7 @@ pub fn run(path: &Path, set: &[graph::Override], duration: Option<f64>, json: bo
         );
     }
     let wait = g.wait;
+    let run_s = g.duration_s;
     resolved = graph::revalidate(&resolved.source, &resolved.text, g)?;
     let stop = Arc::new(AtomicBool::new(false));
     let observer_stop = Arc::clone(&stop);
@@ -66,11 +69,18 @@ pub fn run(path: &Path, set: &[graph::Override], duration: Option<f64>, json: bo
         .nodes
         .iter()
         .any(|n| n.spec.kind.as_deref() == Some(graph::ESTIMATOR_KIND));
-    let attach = move |run_id: &str, _started| {
+    let attach = move |run_id: &str, _started, stopping_at: Arc<AtomicU64>| {
         let (ready_tx, ready_rx) = std::sync::mpsc::channel();
         let run_id = run_id.to_string();
-        let handle =
-            std::thread::spawn(move || observe(&run_id, has_estimator, &observer_stop, &ready_tx));
+        let handle = std::thread::spawn(move || {
+            observe(
+                &run_id,
+                has_estimator,
+                &observer_stop,
+                &stopping_at,
+                &ready_tx,
+            )
+        });
         // Nothing is launched before the observer's subscriptions exist.
         match ready_rx.recv() {
             Ok(Ok(())) => Ok(handle),
@@ -102,6 +112,14 @@ pub fn run(path: &Path, set: &[graph::Override], duration: Option<f64>, json: bo
                 n.loop_p99_ns as f64 / 1e3
             );
         }
+    }
+    if report.interrupted {
+        bail!(
+            "interrupted by a signal after {:.1} s of {:.1} s: the hops above cover the run \
+             until the stop began",
+            summary.wall_s,
+            run_s
+        );
     }
     Ok(())
 }
@@ -161,7 +179,11 @@ fn report(hops: Hops, summary: &RunSummary, wait: WaitMode) -> Report {
             loop_p99_ns: n.loop_p99_ns,
         })
         .collect();
-    Report { results, nodes }
+    Report {
+        results,
+        nodes,
+        interrupted: summary.interrupted,
+    }
 }
 
 /// Wall times keyed by a sequence number, in a ring.
@@ -216,6 +238,10 @@ struct Matcher {
     /// Each command's publish time and origin wall time, by its seq.
     commands: Ring,
     last_applied: Option<u64>,
+    /// Samples published after this (the run's stop began) are not the run's: while the nodes
+    /// stop in turn, the estimator republished the stopped plant's last origin and
+    /// plant->estimator's p99.9 showed 23 ms.
+    until_ns: u64,
     hops: Hops,
 }
 
@@ -228,6 +254,7 @@ impl Matcher {
             newest_estimate_origin: None,
             commands: Ring::new(),
             last_applied: None,
+            until_ns: u64::MAX,
             hops: Hops {
                 plant_estimator: Measured::new(),
                 estimator_controller: Measured::new(),
@@ -238,7 +265,15 @@ impl Matcher {
         }
     }
 
+    /// The run's stop began at `at_ns`.
+    fn stopping_at(&mut self, at_ns: u64) {
+        self.until_ns = self.until_ns.min(at_ns);
+    }
+
     fn on_estimate(&mut self, h: &Header) {
+        if h.publish_wall_ns > self.until_ns {
+            return;
+        }
         if let Some((first, _)) = self.estimates.get(h.origin_seq) {
             // The same sensor sample again: its plant->estimator hop is counted once.
             self.estimates.put(h.origin_seq, first, h.publish_wall_ns);
@@ -263,6 +298,9 @@ impl Matcher {
     }
 
     fn on_command(&mut self, h: &Header) {
+        if h.publish_wall_ns > self.until_ns {
+            return;
+        }
         self.commands
             .put(h.seq, h.publish_wall_ns, h.origin_wall_ns);
         if !self.has_estimator {
@@ -294,7 +332,7 @@ impl Matcher {
 
     /// A plant tick that applied command `seq`, taken from shared memory at `received_wall_ns`.
     fn on_applied(&mut self, seq: u64, received_wall_ns: u64) {
-        if seq == u64::MAX || self.last_applied == Some(seq) {
+        if seq == u64::MAX || self.last_applied == Some(seq) || received_wall_ns > self.until_ns {
             return;
         }
         let hops = &mut self.hops;
@@ -324,6 +362,7 @@ fn observe(
     run_id: &str,
     has_estimator: bool,
     stop: &AtomicBool,
+    stopping_at: &AtomicU64,
     ready: &std::sync::mpsc::Sender<Result<()>>,
 ) -> Result<Hops> {
     let setup = || -> Result<_> {
@@ -353,6 +392,10 @@ fn observe(
     loop {
         // A last pass after the stop: what the nodes published last is still in the buffers.
         stopped |= stop.load(Ordering::Relaxed);
+        match stopping_at.load(Ordering::Relaxed) {
+            0 => {}
+            at => matcher.stopping_at(at),
+        }
         if !stopped {
             truth_rx.wait(Duration::from_millis(5))?;
         }
@@ -464,6 +507,25 @@ mod tests {
         m.on_estimate(&header(4, 4, 4_000, 8_300));
         assert_eq!(values(&m.hops.plant_estimator), vec![200, 800]);
         assert_eq!(m.hops.plant_estimator.unmatched, 1);
+    }
+
+    /// What the nodes publish once the run's stop began (the estimator republishing the
+    /// stopped plant's last origin) is not measured.
+    #[test]
+    fn nothing_published_after_the_stop_began_is_measured() {
+        let mut m = Matcher::new(true);
+        m.on_estimate(&header(0, 5, 5_000, 5_200));
+        m.on_command(&header(0, 5, 5_000, 5_500));
+        m.stopping_at(6_000);
+        m.on_estimate(&header(1, 6, 6_000, 6_300));
+        m.on_command(&header(1, 6, 6_000, 6_600));
+        m.on_applied(0, 5_900);
+        m.on_applied(1, 6_900);
+        assert_eq!(values(&m.hops.plant_estimator), vec![200]);
+        assert_eq!(values(&m.hops.estimator_controller), vec![300]);
+        assert_eq!(values(&m.hops.controller_plant), vec![400]);
+        assert_eq!(m.hops.controller_plant.lost, 0);
+        assert_eq!(m.hops.estimator_controller.unmatched, 0);
     }
 
     #[test]

@@ -14,7 +14,7 @@ use shared_types::{
 };
 use std::collections::HashMap;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 mod operator;
@@ -69,6 +69,9 @@ pub struct Supervisor {
     interrupted: Arc<AtomicBool>,
     /// Set once every node was told to start (observers that publish wait for it).
     started: Arc<AtomicBool>,
+    /// When the run's end began (CLOCK_MONOTONIC ns; 0 before): what the nodes publish while
+    /// they are stopped one after the other is no part of the run an observer measures.
+    stopping_at_ns: Arc<AtomicU64>,
     // Dropped last: the orchestrator's own iceoryx2 node.
     _iceoryx: iceoryx2::node::Node<iceoryx2::prelude::ipc::Service>,
 }
@@ -144,6 +147,7 @@ impl Supervisor {
             run_deadline: None,
             interrupted,
             started: Arc::new(AtomicBool::new(false)),
+            stopping_at_ns: Arc::new(AtomicU64::new(0)),
             _iceoryx: iceoryx,
         })
     }
@@ -156,6 +160,8 @@ impl Supervisor {
     pub fn run(&mut self) -> Result<RunSummary> {
         let started = Instant::now();
         let outcome = self.launch_and_watch();
+        self.stopping_at_ns
+            .store(kennel_runtime::monotonic_ns(), Ordering::Relaxed);
         let stop = self.stop_all();
         let summary = self.summary(started.elapsed().as_secs_f64());
         outcome?;
@@ -595,17 +601,22 @@ pub fn run_to_end(graph: ResolvedGraph, run_id: Option<&str>) -> Result<RunSumma
 
 /// Runs a graph to its end and cleans up after it. `attach` runs once the run exists (its id
 /// known, nothing launched yet), e.g. to subscribe an observer to the run's topics; it gets a
-/// flag set once the nodes' ports are connected and they were told to start; `detach`
+/// flag set once the nodes' ports are connected and they were told to start, and the time
+/// the run's end began (0 before: see `Supervisor::stopping_at_ns`); `detach`
 /// gets what it returned after the nodes stopped and before the run's files are checked, so
 /// the observer's own iceoryx2 resources are gone by then.
 pub fn run_graph<T, R>(
     graph: ResolvedGraph,
-    attach: impl FnOnce(&str, Arc<AtomicBool>) -> Result<T>,
+    attach: impl FnOnce(&str, Arc<AtomicBool>, Arc<AtomicU64>) -> Result<T>,
     detach: impl FnOnce(T) -> R,
 ) -> Result<(RunSummary, R)> {
     let mut supervisor = Supervisor::new(graph)?;
     let run_id = supervisor.run_id().to_string();
-    let result = match attach(&run_id, Arc::clone(&supervisor.started)) {
+    let result = match attach(
+        &run_id,
+        Arc::clone(&supervisor.started),
+        Arc::clone(&supervisor.stopping_at_ns),
+    ) {
         Ok(attached) => {
             let summary = supervisor.run();
             let detached = detach(attached);
