@@ -194,37 +194,31 @@ fn drive(
         }
         stamp_ping(&mut ping, seq);
         ends.send(&ping, wait)?;
-        match await_pong(ends, wait, seq)? {
-            Some(latency) if seq >= WARMUP => {
-                measured.histogram.saturating_record(latency.max(1));
-            }
-            None if seq >= WARMUP => measured.lost += 1,
-            _ => {}
-        }
+        await_pong(ends, wait, seq, &mut measured)?;
         seq += 1;
     }
 }
 
-/// The one-way latency of ping `seq`, or `None` if its pong does not come within
-/// `PONG_TIMEOUT`. Pongs of earlier pings (the repeated connect pings, or a pong that came
-/// after its timeout) are skipped: taking one as the answer would leave every later ping
-/// reading its predecessor's pong, and the whole case would count as lost.
-fn await_pong(ends: &Ends, wait: Wait, seq: u64) -> Result<Option<u64>> {
+/// Waits for ping `seq`'s pong until `PONG_TIMEOUT` after it was sent (a deadline, as for
+/// the socket), recording it or its timeout in `measured`. Pongs of earlier pings that come
+/// meanwhile are recorded as late ([`Measured::pong`]); the connect pings are not measured.
+fn await_pong(ends: &Ends, wait: Wait, seq: u64, measured: &mut Measured) -> Result<()> {
     let deadline = Instant::now() + PONG_TIMEOUT;
-    let mut latency = None;
-    while latency.is_none() {
+    loop {
         let left = deadline.saturating_duration_since(Instant::now());
+        let mut answered = false;
         let got = ends.receive(wait, left, |pong| {
             let (pong_seq, one_way) = read_pong(pong);
-            if pong_seq == seq {
-                latency = Some(one_way);
-            }
+            answered = measured.pong(seq, pong_seq, one_way);
         })?;
+        if answered {
+            return Ok(());
+        }
         if !got {
-            break;
+            measured.timed_out(seq);
+            return Ok(());
         }
     }
-    Ok(latency)
 }
 
 fn stop_ping(size: usize) -> Vec<u8> {

@@ -19,7 +19,8 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-/// A pong that does not come within this is counted as lost.
+/// A pong that does not come within this is counted as lost, and the next ping is sent; one
+/// that comes later still is counted as late instead, its latency recorded.
 pub(crate) const PONG_TIMEOUT: Duration = Duration::from_millis(200);
 /// Round trips before measuring, to fault in pages and settle caches.
 pub(crate) const WARMUP: u64 = 200;
@@ -98,6 +99,10 @@ pub struct CaseResult {
     pub payload_bytes: usize,
     pub samples: u64,
     pub lost: u64,
+    /// Transport test only: pongs that came after `PONG_TIMEOUT` (in `samples` and the
+    /// percentiles, not in `lost`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub late: Option<u64>,
     /// Closed-loop test only: pairs whose partner was not seen or came out of order (a
     /// sample whose origin names no sample the observer saw), left out of the percentiles.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -120,6 +125,7 @@ struct Report {
 pub(crate) struct Measured {
     pub(crate) histogram: Histogram<u64>,
     pub(crate) lost: u64,
+    pub(crate) late: u64,
     pub(crate) unmatched: u64,
     /// A signal ended the case before its duration.
     pub(crate) interrupted: bool,
@@ -132,8 +138,36 @@ impl Measured {
         Self {
             histogram,
             lost: 0,
+            late: 0,
             unmatched: 0,
             interrupted: false,
+        }
+    }
+
+    /// A pong for ping `pong_seq` came while ping `awaited` is awaited; `true` when it is
+    /// the answer. A pong of an earlier ping came after its timeout: it was counted as lost
+    /// then, but carries both stamps, so its latency is recorded and it is counted as late.
+    /// Before, such pongs were skipped and max / p99.9 silently stopped at the timeout.
+    pub(crate) fn pong(&mut self, awaited: u64, pong_seq: u64, latency_ns: u64) -> bool {
+        let measured = pong_seq >= WARMUP;
+        if pong_seq == awaited {
+            if measured {
+                self.histogram.saturating_record(latency_ns.max(1));
+            }
+            return true;
+        }
+        if pong_seq < awaited && measured {
+            self.histogram.saturating_record(latency_ns.max(1));
+            self.late += 1;
+            self.lost = self.lost.saturating_sub(1);
+        }
+        false
+    }
+
+    /// Ping `seq` was not answered within `PONG_TIMEOUT` (a warm-up ping is not measured).
+    pub(crate) fn timed_out(&mut self, seq: u64) {
+        if seq >= WARMUP {
+            self.lost += 1;
         }
     }
 
@@ -146,6 +180,7 @@ impl Measured {
             payload_bytes,
             samples: h.len(),
             lost: self.lost,
+            late: Some(self.late),
             unmatched: None,
             p50_ns: h.value_at_quantile(0.5),
             p90_ns: h.value_at_quantile(0.9),
@@ -283,13 +318,14 @@ fn answered(measured: Measured, case: &str) -> Result<Measured> {
 
 fn print_table(results: &[CaseResult]) {
     println!(
-        "{:<22} {:<9} {:<6} {:>9} {:>8} {:>5} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "{:<22} {:<9} {:<6} {:>9} {:>8} {:>5} {:>5} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
         "hop",
         "transport",
         "wait",
         "bytes",
         "samples",
         "lost",
+        "late",
         "unmatched",
         "p50 us",
         "p90 us",
@@ -301,13 +337,14 @@ fn print_table(results: &[CaseResult]) {
         let us = |ns: u64| ns as f64 / 1e3;
         let count = |n: Option<u64>| n.map_or_else(|| "-".to_string(), |n| n.to_string());
         println!(
-            "{:<22} {:<9} {:<6} {:>9} {:>8} {:>5} {:>9} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.1}",
+            "{:<22} {:<9} {:<6} {:>9} {:>8} {:>5} {:>5} {:>9} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.1}",
             r.hop.unwrap_or("-"),
             r.transport,
             r.wait,
             r.payload_bytes,
             r.samples,
             r.lost,
+            count(r.late),
             count(r.unmatched),
             us(r.p50_ns),
             us(r.p90_ns),
@@ -376,4 +413,26 @@ pub(crate) fn spawn_peer(
         .spawn()
         .with_context(|| format!("starting the latency peer {} latency-peer", exe.display()))?;
     Ok(Peer(child))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A pong after its timeout was counted lost; when it comes it is late, with its latency.
+    #[test]
+    fn a_late_pong_is_recorded_and_counted_late_not_lost() {
+        let mut m = Measured::new();
+        let (a, b) = (WARMUP, WARMUP + 1);
+        m.timed_out(a);
+        assert_eq!((m.lost, m.late), (1, 0));
+        assert!(!m.pong(b, a, 300_000_000), "not the awaited pong");
+        assert!(m.pong(b, b, 1_000));
+        assert_eq!((m.lost, m.late, m.histogram.len()), (0, 1, 2));
+        assert!(m.histogram.max() >= 299_000_000, "{}", m.histogram.max());
+        // Warm-up pings are not measured, answered late or not at all.
+        m.timed_out(WARMUP - 1);
+        assert!(!m.pong(b + 1, WARMUP - 2, 5));
+        assert_eq!((m.lost, m.late, m.histogram.len()), (0, 1, 2));
+    }
 }

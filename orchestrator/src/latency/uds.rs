@@ -31,7 +31,6 @@ pub(super) fn measure(
         measured.interrupted = true;
         return Ok(measured);
     };
-    stream.set_read_timeout(Some(PONG_TIMEOUT))?;
     let mut ping = vec![0xa5_u8; size];
     let mut pongs = PongReader::default();
     let mut measured = Measured::new();
@@ -50,17 +49,9 @@ pub(super) fn measure(
         }
         stamp_ping(&mut ping, seq);
         stream.write_all(&ping).context("writing a ping")?;
-        match pongs
-            .await_pong(&mut stream, seq)
-            .context("reading a pong")?
-        {
-            Some(latency) if seq >= WARMUP => {
-                measured.histogram.saturating_record(latency.max(1));
-            }
-            None if seq >= WARMUP => measured.lost += 1,
-            Some(_) => {}
-            None => bail!("the peer did not answer warm-up ping {seq} within {PONG_TIMEOUT:?}"),
-        }
+        pongs
+            .await_pong(&mut stream, seq, &mut measured)
+            .context("reading a pong")?;
         seq += 1;
     }
     ping[..8].copy_from_slice(&STOP_SEQ.to_le_bytes());
@@ -110,9 +101,9 @@ impl Drop for RemoveOnDrop<'_> {
     }
 }
 
-/// Reads the stream's fixed-size pongs. A pong cut off by the read timeout keeps its bytes
-/// here, so the next read goes on where it stopped and the stream stays framed; reading
-/// whole pongs afresh after a timeout would take the late one's tail as the next pong's head.
+/// Reads the stream's fixed-size pongs. A pong cut off by the timeout keeps its bytes here,
+/// so the next read goes on where it stopped and the stream stays framed; reading whole
+/// pongs afresh after a timeout would take the late one's tail as the next pong's head.
 #[derive(Default)]
 struct PongReader {
     frame: [u8; PONG_BYTES],
@@ -120,15 +111,30 @@ struct PongReader {
 }
 
 impl PongReader {
-    /// The one-way latency of ping `seq`, or `None` if no byte came for the stream's read
-    /// timeout. Pongs of earlier pings (answers that came after their timeout) are skipped.
-    fn await_pong(&mut self, stream: &mut impl Read, seq: u64) -> std::io::Result<Option<u64>> {
+    /// Waits for ping `seq`'s pong until `PONG_TIMEOUT` after it was sent, recording it or its
+    /// timeout in `measured`; earlier pings' pongs that come meanwhile are late
+    /// ([`Measured::pong`]). A deadline, as for iceoryx2: a timeout per read() let a trickle
+    /// of bytes or late pongs stretch the wait.
+    fn await_pong(
+        &mut self,
+        stream: &mut UnixStream,
+        seq: u64,
+        measured: &mut Measured,
+    ) -> std::io::Result<()> {
+        let deadline = Instant::now() + PONG_TIMEOUT;
         loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                measured.timed_out(seq);
+                return Ok(());
+            }
+            stream.set_read_timeout(Some(left))?;
             match stream.read(&mut self.frame[self.filled..]) {
                 Ok(0) => return Err(ErrorKind::UnexpectedEof.into()),
                 Ok(n) => self.filled += n,
                 Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => {
-                    return Ok(None);
+                    measured.timed_out(seq);
+                    return Ok(());
                 }
                 Err(e) if e.kind() == ErrorKind::Interrupted => {}
                 Err(e) => return Err(e),
@@ -136,8 +142,8 @@ impl PongReader {
             if self.filled == PONG_BYTES {
                 self.filled = 0;
                 let (pong_seq, latency) = read_pong(&self.frame);
-                if pong_seq == seq {
-                    return Ok(Some(latency));
+                if measured.pong(seq, pong_seq, latency) {
+                    return Ok(());
                 }
             }
         }
@@ -169,29 +175,39 @@ mod tests {
         pong_for(&ping, received_ns)
     }
 
+    /// A pong cut off by the timeout keeps the stream framed; when it comes whole it is
+    /// late, its latency recorded, and the next ping's pong is read whole after it.
     #[test]
-    fn a_pong_cut_by_the_timeout_is_skipped_and_the_next_one_is_read_whole() {
+    fn a_pong_cut_by_the_timeout_is_late_and_the_next_one_is_read_whole() {
         let (mut peer, mut measurer) = UnixStream::pair().expect("socket pair");
-        measurer
-            .set_read_timeout(Some(Duration::from_millis(20)))
-            .expect("read timeout");
         let mut pongs = PongReader::default();
+        let mut m = Measured::new();
+        let (a, b) = (WARMUP + 3, WARMUP + 4);
 
-        let late = pong(3, 1_000, 1_500);
+        let late = pong(a, 1_000, 1_500);
         peer.write_all(&late[..10]).expect("write");
-        assert_eq!(pongs.await_pong(&mut measurer, 3).expect("read"), None);
+        pongs.await_pong(&mut measurer, a, &mut m).expect("read");
+        assert_eq!((m.lost, m.late, m.histogram.len()), (1, 0, 0));
 
         peer.write_all(&late[10..]).expect("write");
-        peer.write_all(&pong(4, 2_000, 2_700)).expect("write");
-        assert_eq!(pongs.await_pong(&mut measurer, 4).expect("read"), Some(700));
-        assert_eq!(pongs.await_pong(&mut measurer, 5).expect("read"), None);
+        peer.write_all(&pong(b, 2_000, 2_700)).expect("write");
+        pongs.await_pong(&mut measurer, b, &mut m).expect("read");
+        assert_eq!((m.lost, m.late, m.histogram.len()), (0, 1, 2));
+        assert_eq!((m.histogram.min(), m.histogram.max()), (500, 700));
+        pongs
+            .await_pong(&mut measurer, b + 1, &mut m)
+            .expect("read");
+        assert_eq!((m.lost, m.late), (1, 1));
     }
 
     #[test]
     fn a_closed_peer_is_an_error_not_a_lost_pong() {
         let (peer, mut measurer) = UnixStream::pair().expect("socket pair");
         drop(peer);
-        let err = PongReader::default().await_pong(&mut measurer, 0);
-        assert_eq!(err.map_err(|e| e.kind()), Err(ErrorKind::UnexpectedEof));
+        let err = PongReader::default().await_pong(&mut measurer, 0, &mut Measured::new());
+        assert_eq!(
+            err.map_err(|e| e.kind()).err(),
+            Some(ErrorKind::UnexpectedEof)
+        );
     }
 }
