@@ -125,7 +125,7 @@ fn paper_a_quick_reproduction_bears_out_its_findings() {
 
 /// Paper A's claims not asserted (docs/results.md, seeds 1-24). On flat ground (region 1)
 /// terrain-vmc holds the roll better than our `zmp` baseline on 12 of 24 seeds (0.0029 rad
-/// both on the mean), and in region 4 on 22 of 24 (0.0035 against 0.0040). Asserted:
+/// both on the mean), and in region 4 on 22 of 24 (0.0039 against 0.0045). Asserted:
 /// terrain-vmc below vmc in every region (region 1: 23 of 24, the others 24 of 24) and below
 /// zmp in regions 2 and 3, the y-momentum findings and C_m's order on every axis (24 of 24).
 const PAPER_A_NOT_REPRODUCED: [&str; 2] = [
