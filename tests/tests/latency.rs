@@ -80,7 +80,33 @@ fn closed_loop_latency_json_has_every_hop() {
             "{r}"
         );
         assert_eq!(r["transport"], "iceoryx2");
+        // Realtime nodes sleep to their schedule; the graph's lockstep wait mode is not theirs.
+        assert_eq!(r["wait"], "paced", "{r}");
     }
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        log.contains("is a lockstep graph; the latency test runs it in realtime"),
+        "{log}"
+    );
+    // 0.5 s at 500 Hz: too few commands for a p99.9, and the run says so.
+    assert!(
+        log.contains("end-to-end (paced wait")
+            && log.contains("so its p99.9 is its largest sample"),
+        "{log}"
+    );
+    let sizes = kennel(&[
+        "latency",
+        "--graph",
+        graph.to_str().expect("utf-8"),
+        "--sizes",
+        "64",
+    ]);
+    assert!(
+        !sizes.status.success(),
+        "--sizes with --graph ran: {}",
+        text(&sizes)
+    );
+    assert!(text(&sizes).contains("--sizes"), "{}", text(&sizes));
     // The end of the loop cannot come before its parts.
     let p50 = |hop: &str| {
         results

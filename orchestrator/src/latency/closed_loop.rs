@@ -19,7 +19,7 @@ use crate::graph;
 use crate::summary::RunSummary;
 use crate::supervisor;
 use anyhow::{Result, bail};
-use kennel_runtime::{ClockMode, TopicService, WaitMode};
+use kennel_runtime::{ClockMode, TopicService};
 use serde::Serialize;
 use shared_types::{Estimate, Header, JointCommand, topics};
 use std::path::Path;
@@ -50,6 +50,12 @@ struct Report {
 pub fn run(path: &Path, set: &[graph::Override], duration: Option<f64>, json: bool) -> Result<()> {
     let mut resolved = graph::load(Some(path), set)?;
     let mut g = resolved.graph.clone();
+    if g.clock == ClockMode::Lockstep {
+        eprintln!(
+            "kennel: {} is a lockstep graph; the latency test runs it in realtime",
+            resolved.source
+        );
+    }
     g.clock = ClockMode::Realtime;
     if let Some(d) = duration {
         g.duration_s = d;
@@ -60,7 +66,6 @@ pub fn run(path: &Path, set: &[graph::Override], duration: Option<f64>, json: bo
             resolved.source
         );
     }
-    let wait = g.wait;
     let run_s = g.duration_s;
     resolved = graph::revalidate(&resolved.source, &resolved.text, g)?;
     let stop = Arc::new(AtomicBool::new(false));
@@ -97,7 +102,8 @@ pub fn run(path: &Path, set: &[graph::Override], duration: Option<f64>, json: bo
         Ok(hops) => hops?,
         Err(_) => bail!("the latency observer panicked"),
     };
-    let report = report(hops, &summary, wait);
+    let report = report(hops, &summary);
+    super::warn_thin_tails(&report.results);
     if json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
@@ -132,16 +138,15 @@ struct Hops {
     end_to_end: Measured,
 }
 
-fn report(hops: Hops, summary: &RunSummary, wait: WaitMode) -> Report {
-    let wait = match wait {
-        WaitMode::Busy => super::Wait::Busy,
-        _ => super::Wait::Event,
-    };
+fn report(hops: Hops, summary: &RunSummary) -> Report {
     let mut results = Vec::new();
     let mut push = |name: &'static str, m: Measured, bytes: usize| {
         if !m.histogram.is_empty() || m.unmatched > 0 {
             let unmatched = m.unmatched;
-            let mut r = m.into_result("iceoryx2", wait, bytes);
+            let mut r = m.into_result("iceoryx2", super::Wait::Event, bytes);
+            // Realtime nodes sleep to their schedule and take the newest sample; they wait
+            // on no input, so the graph's lockstep wait mode does not apply.
+            r.wait = "paced";
             r.hop = Some(name);
             r.unmatched = Some(unmatched);
             results.push(r);

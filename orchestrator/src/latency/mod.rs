@@ -38,8 +38,9 @@ pub struct LatencyArgs {
     /// Measure the closed loop of this graph in realtime instead of the transport.
     #[arg(long)]
     graph: Option<std::path::PathBuf>,
-    /// Payload sizes in bytes (default: 64, the sensor sample, 4 KiB, 64 KiB, 1 MiB).
-    #[arg(long, value_delimiter = ',')]
+    /// Payload sizes in bytes (default: 64, the sensor sample, 4 KiB, 64 KiB, 1 MiB). Not
+    /// with --graph, whose samples have their own sizes.
+    #[arg(long, value_delimiter = ',', conflicts_with = "graph")]
     sizes: Option<Vec<usize>>,
     /// Print one JSON document instead of a table.
     #[arg(long)]
@@ -276,6 +277,7 @@ pub fn run(args: LatencyArgs) -> Result<()> {
         results.push(answered(measured, &name)?.into_result(transport, wait, size));
     }
     let done = results.len();
+    warn_thin_tails(&results);
     if args.json {
         let report = Report {
             results,
@@ -287,8 +289,9 @@ pub fn run(args: LatencyArgs) -> Result<()> {
     }
     if let Some(case) = stopped_in {
         bail!(
-            "interrupted by a signal during {case}: {done} of {} cases measured (shown)",
-            cases.len()
+            "interrupted by a signal during {case}: {done} of {} cases measured{}",
+            cases.len(),
+            if done > 0 { " (shown)" } else { "" }
         );
     }
     Ok(())
@@ -314,6 +317,22 @@ fn answered(measured: Measured, case: &str) -> Result<Measured> {
         );
     }
     Ok(measured)
+}
+
+/// Below this many samples a case's p99.9 has no sample beyond it: it is the largest one.
+const SAMPLES_FOR_P999: u64 = 1000;
+
+/// Says on stderr which cases' tails rest on too few samples to be measured values.
+pub(crate) fn warn_thin_tails(results: &[CaseResult]) {
+    for r in results.iter().filter(|r| r.samples < SAMPLES_FOR_P999) {
+        eprintln!(
+            "kennel: {} ({} wait, {} B): {} samples, so its p99.9 is its largest sample, not a              percentile (a longer --duration gives {SAMPLES_FOR_P999} or more)",
+            r.hop.unwrap_or(r.transport),
+            r.wait,
+            r.payload_bytes,
+            r.samples
+        );
+    }
 }
 
 fn print_table(results: &[CaseResult]) {

@@ -28,6 +28,25 @@ pub struct Node {
     origin_input: Option<usize>,
 }
 
+/// Whether a step missed its deadline. Realtime: it must be done when the next step is due
+/// (`due + period`), however the lateness split between waking and working; the first step
+/// too. (Until 2026-12-25 a step counted only when its work alone exceeded the period or it
+/// started a whole period late, so one that woke 0.9 of a period late and worked 0.3 went
+/// uncounted, and so did a late first step.) Lockstep has no schedule: the step's work
+/// against the period is its budget.
+fn missed_deadline(
+    clock: ClockMode,
+    due: u64,
+    period: u64,
+    work_start: u64,
+    work_end: u64,
+) -> bool {
+    match clock {
+        ClockMode::Realtime => work_end > due.saturating_add(period),
+        ClockMode::Lockstep => work_end.saturating_sub(work_start) > period,
+    }
+}
+
 /// Why a wait ended without its input.
 enum Interrupted {
     Stop,
@@ -276,9 +295,13 @@ impl Node {
             })?;
             let work_end = monotonic_ns();
             runner.stats.record(work_end - work_start);
-            if work_end - work_start > period_ns
-                || (config.clock == ClockMode::Realtime && runner.late_start(work_start, period_ns))
-            {
+            if missed_deadline(
+                config.clock,
+                runner.scheduled_ns,
+                period_ns,
+                work_start,
+                work_end,
+            ) {
                 runner.stats.deadline_misses += 1;
             }
             step_index += 1;
@@ -493,10 +516,6 @@ impl Runner {
         }
     }
 
-    fn late_start(&self, work_start: u64, period_ns: u64) -> bool {
-        self.steps > 0 && work_start > self.scheduled_ns + period_ns
-    }
-
     fn heartbeat_if_due<T: Task>(
         &mut self,
         port: &mut OutputPort<NodeStatus>,
@@ -549,5 +568,34 @@ impl Runner {
         };
         // A lost heartbeat is not fatal; the orchestrator notices missing ones.
         let _ = port.send(status, stamp);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PERIOD: u64 = 1_000_000;
+
+    #[test]
+    fn a_realtime_step_misses_when_it_ends_after_the_next_one_is_due() {
+        let due = 10 * PERIOD;
+        let miss =
+            |start: u64, end: u64| missed_deadline(ClockMode::Realtime, due, PERIOD, start, end);
+        // On time, and late but done before the next step is due.
+        assert!(!miss(due, due + PERIOD / 2));
+        assert!(!miss(due + PERIOD / 2, due + PERIOD));
+        // Woke 0.9 of a period late and worked 0.3: neither alone exceeds a period.
+        assert!(miss(due + 9 * PERIOD / 10, due + 12 * PERIOD / 10));
+        // Work longer than a period from an on-time start.
+        assert!(miss(due, due + PERIOD + 1));
+    }
+
+    #[test]
+    fn a_lockstep_step_misses_when_its_work_exceeds_the_period() {
+        let miss =
+            |start: u64, end: u64| missed_deadline(ClockMode::Lockstep, 0, PERIOD, start, end);
+        assert!(!miss(5 * PERIOD, 6 * PERIOD));
+        assert!(miss(5 * PERIOD, 6 * PERIOD + 1));
     }
 }
