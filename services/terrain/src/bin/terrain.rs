@@ -78,6 +78,9 @@ fn run() -> Result<()> {
     let evaluator = Evaluator::new(params).context("params")?;
     let estimate = node.input(topics::ESTIMATE, Lag::SameTick)?;
     let sensor = node.input(topics::SENSOR, Lag::SameTick)?;
+    // The assessment is computed from the estimate (as a controller's command is), so it
+    // carries the estimate's origin, not a newer sensor sample's.
+    node.origin_from(&estimate);
     // During a controller swap two instances publish diagnostics: only the active one's count
     // (the first controller is instance 1; the orchestrator's Activate moves it on).
     let diagnostics = node.input_of_instance(
