@@ -47,15 +47,27 @@ fn transport_latency_json_has_every_case() {
     }
 }
 
+/// A plant and a standing controller, written to the scratch folder as `g.toml`.
+fn stand_graph(
+    scratch: &kennel_tests::Scratch,
+    clock: &str,
+    duration_s: f64,
+) -> std::path::PathBuf {
+    scratch.write(
+        "g.toml",
+        &format!(
+            "clock = \"{clock}\"\nduration_s = {duration_s:?}\n\
+             [[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 1000.0\n\
+             [[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 500.0\n\
+             [node.params]\nvariant = \"stand\"\n"
+        ),
+    )
+}
+
 #[test]
 fn closed_loop_latency_json_has_every_hop() {
     let scratch = kennel_tests::Scratch::new("closed-loop");
-    let graph = scratch.write(
-        "g.toml",
-        "clock = \"lockstep\"\nduration_s = 5.0\n\
-         [[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 1000.0\n\
-         [[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 500.0\n[node.params]\nvariant = \"stand\"\n",
-    );
+    let graph = stand_graph(&scratch, "lockstep", 5.0);
     // The graph says lockstep: the test runs it in realtime regardless.
     let out = kennel(&[
         "latency",
@@ -133,12 +145,7 @@ fn the_plants_origin_wall_time_is_its_sensor_samples_publish_time() {
     use kennel_recorder::playback::Playback;
     use shared_types::topics;
     let scratch = kennel_tests::Scratch::new("origin-wall");
-    let graph = scratch.write(
-        "g.toml",
-        "clock = \"realtime\"\nduration_s = 0.3\n\
-         [[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 1000.0\n\
-         [[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 500.0\n[node.params]\nvariant = \"stand\"\n",
-    );
+    let graph = stand_graph(&scratch, "realtime", 0.3);
     let recording = scratch.0.join("run.mcap");
     kennel_tests::run_recorded(&graph, &recording);
     let playback = Playback::read(recording.to_str().expect("utf-8")).expect("recording");
