@@ -61,8 +61,8 @@ pub struct Evaluator {
     swinging: [bool; 4],
     /// The leg's swing has started and has not touched down yet: a swing ends in one landing.
     landing_due: [bool; 4],
-    /// Each leg's desired foothold at its last tick of scheduled swing (the controller reports
-    /// the foot itself as desired once the leg is scheduled in stance).
+    /// Each leg's desired foothold at its last tick of scheduled swing, world frame (the
+    /// controller reports the foot itself as desired once the leg is scheduled in stance).
     swing_target: [Option<[f64; 3]>; 4],
     normal: [f64; 3],
     /// The controller instance whose diagnostics the last tick read.
@@ -141,15 +141,18 @@ impl Evaluator {
         // velocity scale (1 - C_m) acts along: its commanded heading, not world x and y. In
         // world axes a turning walk rotates each leg's steady offset and the trot's sway from
         // x into y, which the sliding normalization reads as terrain.
+        // The swing target is held in the world and turned with the touch-down's own heading:
+        // positions turned at two headings would differ by the turn times their distance from
+        // the world origin.
         let to_heading = heading_frame(diagnostics.desired_orientation[2]);
         let contact = foot_contact.map(|c| c != 0);
         for leg in 0..4 {
             let i = 3 * leg;
-            let desired = to_heading([
+            let desired = [
                 diagnostics.desired_foothold[i],
                 diagnostics.desired_foothold[i + 1],
                 diagnostics.desired_foothold[i + 2],
-            ]);
+            ];
             // Paper A's desired foot position is the swing's: hold it through the stance,
             // where the measured touch-down usually comes a few ticks after the schedule's.
             let swinging = diagnostics.stance[leg] == 0;
@@ -186,7 +189,7 @@ impl Evaluator {
                             estimate.foot_position[i + 1],
                             estimate.foot_position[i + 2],
                         ]),
-                        self.swing_target[leg].unwrap_or_default(),
+                        to_heading(self.swing_target[leg].unwrap_or_default()),
                     );
                     if !counted {
                         self.stats.ignored_touchdowns += 1;

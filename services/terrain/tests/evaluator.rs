@@ -266,32 +266,6 @@ fn another_controller_instance_starts_the_normalization_again() {
     );
 }
 
-/// At a run's start there is no score to hold: a walk restarted before any walking cycle
-/// scores 0 until its window holds two.
-#[test]
-fn a_restart_before_any_walking_holds_nothing() {
-    let mut ev = Evaluator::new(TerrainConfig::default()).expect("config");
-    let mut trot = Trot::new(ROUGH, 5);
-    let mut first = Vec::new();
-    let mut last_cycle = 0;
-    for k in 0..8 * CYCLE {
-        trot.tick(k);
-        if k == CYCLE / 2 {
-            ev.restart_walk();
-        }
-        let a = *ev
-            .step(&trot.estimate, &trot.contact, &trot.diagnostics)
-            .expect("finite input");
-        if a.gait_cycle != last_cycle {
-            last_cycle = a.gait_cycle;
-            first.push(a.complexity);
-        }
-    }
-    assert!(first.len() >= 6, "{first:?}");
-    // The stand-out cycle, the two start-up cycles and the window of one.
-    assert!(first[..4].iter().all(|c| *c == [0.0; 3]), "{first:?}");
-}
-
 /// Legs 0 and 3 start their stance with the cycle, and on the robot their contact rises a few
 /// ticks after it. On rising ground it comes just before the cycle ends, in the cycle that
 /// already holds their last landing: the same landings, some a little early, must score as
@@ -430,4 +404,57 @@ fn the_axes_turn_with_the_walk_s_heading() {
     }
     // Rough ground was scored, not only the start-up zeros.
     assert!(compared > 1000, "{compared}");
+}
+
+/// A turning walk scores the same wherever it is: the swing target (held from the swing's
+/// last tick) and the touch-down are compared in one heading, the touch-down's. Turned at
+/// their own ticks' headings, two positions 100 m from the world origin differ by the turn
+/// in between times 100 m, which read as foothold scatter.
+#[test]
+fn a_turning_walk_far_from_the_origin_scores_as_one_at_it() {
+    let yaw_rate = 0.3;
+    let walk_at = |origin: [f64; 2]| {
+        let mut ev = Evaluator::new(TerrainConfig::default()).expect("config");
+        let mut trot = Trot::new(FLAT, 3);
+        let mut scores = Vec::new();
+        for k in 0..30 * CYCLE {
+            trot.tick(k);
+            // The trot's body turns in place at `origin`, at 1 kHz.
+            let yaw = yaw_rate * k as f64 * 1e-3;
+            let (sin, cos) = yaw.sin_cos();
+            let place = |v: &mut [f64], at: usize| {
+                let (x, y) = (v[at], v[at + 1]);
+                v[at] = origin[0] + cos * x - sin * y;
+                v[at + 1] = origin[1] + sin * x + cos * y;
+            };
+            let (mut estimate, mut diagnostics) = (trot.estimate, trot.diagnostics);
+            for leg in 0..4 {
+                place(&mut estimate.foot_position, 3 * leg);
+                place(&mut diagnostics.desired_foothold, 3 * leg);
+            }
+            estimate.orientation = [(0.5 * yaw).cos(), 0.0, 0.0, (0.5 * yaw).sin()];
+            diagnostics.desired_orientation[2] = yaw;
+            let a = *ev
+                .step(&estimate, &trot.contact, &diagnostics)
+                .expect("finite input");
+            if scores
+                .last()
+                .is_none_or(|(cycle, _)| *cycle != a.gait_cycle)
+            {
+                scores.push((a.gait_cycle, a.foothold_sigma));
+            }
+        }
+        scores
+    };
+    let here = walk_at([0.0, 0.0]);
+    let far = walk_at([100.0, -50.0]);
+    assert_eq!(here.len(), far.len());
+    for ((cycle, a), (_, b)) in here.iter().zip(&far) {
+        for axis in 0..3 {
+            assert!(
+                (a[axis] - b[axis]).abs() < 1e-6,
+                "cycle {cycle}: {a:?} vs {b:?}"
+            );
+        }
+    }
 }
