@@ -1,7 +1,7 @@
 //! Stamps the recorder with the git commit the workspace was built from, so a recording names
 //! the code that made it (`kennel.run`'s `kennel_commit`). `-dirty` follows the hash when a
-//! tracked source file differed from that commit; `unknown` when the build had no git (a
-//! source tarball, say).
+//! tracked source file differed from that commit; `unknown` when the workspace is not a git
+//! checkout's top (a source tarball, also one unpacked inside another repository).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -53,7 +53,15 @@ fn main() {
 }
 
 fn commit(workspace: &Path) -> String {
-    let Some(hash) = git(workspace, &["rev-parse", "HEAD"]) else {
+    // Sources unpacked inside another repository (a tarball in a checkout) are not its
+    // commit: git would walk up to it and, with untracked files hidden, call it clean.
+    let top = git(workspace, &["rev-parse", "--show-toplevel"]).map(PathBuf::from);
+    let ours = match (top.map(|t| t.canonicalize()), workspace.canonicalize()) {
+        (Some(Ok(top)), Ok(workspace)) => top == workspace,
+        _ => false,
+    };
+    let hash = git(workspace, &["rev-parse", "HEAD"]);
+    let Some(hash) = hash.filter(|_| ours) else {
         return "unknown".into();
     };
     // Without optional locks git status does not refresh the index, whose change would run

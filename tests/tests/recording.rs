@@ -173,19 +173,29 @@ fn a_lockstep_recording_decodes_and_its_counts_match_the_rates_exactly() {
     assert_eq!(meta["kennel.run"]["seed"], "1");
     assert_eq!(meta["kennel.run"]["ticks"], "1000");
     assert!(meta["kennel.run"]["kennel_version"].is_string());
-    // The tests run in the checkout the recorder was built from, so it names its commit.
-    let head = Command::new("git")
-        .args(["rev-parse", "HEAD"])
-        .output()
-        .expect("git rev-parse HEAD");
-    let head = String::from_utf8(head.stdout).expect("utf-8");
+    // The tests run in the checkout the recorder was built from (scripts/test.sh builds
+    // first), so it names its commit; a clean tree's exactly (as in CI's fresh clone).
+    let git = |args: &[&str]| {
+        let out = Command::new("git").args(args).output().expect("git");
+        assert!(out.status.success(), "git {args:?}");
+        String::from_utf8(out.stdout)
+            .expect("utf-8")
+            .trim()
+            .to_string()
+    };
+    let head = git(&["rev-parse", "HEAD"]);
+    let clean = git(&["status", "--porcelain", "--untracked-files=no"]).is_empty();
     let commit = meta["kennel.run"]["kennel_commit"]
         .as_str()
         .expect("kennel_commit");
-    assert!(
-        commit == head.trim() || commit == format!("{}-dirty", head.trim()),
-        "kennel_commit {commit} is not HEAD {head}"
-    );
+    if clean {
+        assert_eq!(commit, head, "a clean checkout's build");
+    } else {
+        assert!(
+            commit == head || commit == format!("{head}-dirty"),
+            "kennel_commit {commit} is not HEAD {head}"
+        );
+    }
     assert!(meta["kennel.graph"]["node.plant"].is_string(), "{meta}");
     assert_eq!(meta["kennel.seeds"]["run"], "1");
     assert_eq!(meta["kennel.recording"]["complete"], "true", "{meta}");
