@@ -147,6 +147,8 @@ fn report(hops: Hops, summary: &RunSummary) -> Report {
             // Realtime nodes sleep to their schedule and take the newest sample; they wait
             // on no input, so the graph's lockstep wait mode does not apply.
             r.wait = "paced";
+            // Late pongs are the transport test's; a hop has none.
+            r.late = None;
             r.hop = Some(name);
             r.unmatched = Some(unmatched);
             results.push(r);

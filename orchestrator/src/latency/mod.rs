@@ -326,7 +326,8 @@ const SAMPLES_FOR_P999: u64 = 1000;
 pub(crate) fn warn_thin_tails(results: &[CaseResult]) {
     for r in results.iter().filter(|r| r.samples < SAMPLES_FOR_P999) {
         eprintln!(
-            "kennel: {} ({} wait, {} B): {} samples, so its p99.9 is its largest sample, not a              percentile (a longer --duration gives {SAMPLES_FOR_P999} or more)",
+            "kennel: {} ({} wait, {} B): {} samples, so its p99.9 is its largest sample, not a \
+             percentile (a longer --duration gives {SAMPLES_FOR_P999} or more)",
             r.hop.unwrap_or(r.transport),
             r.wait,
             r.payload_bytes,

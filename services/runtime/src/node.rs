@@ -312,7 +312,7 @@ impl Node {
                 runner.allocations = loop_allocations.own;
             }
             runner.lost_inputs = self.inputs.iter().map(|input| input.lost()).sum();
-            runner.heartbeat_if_due(&mut self.status, NodeState::Running, task, stamp.origin_seq);
+            runner.heartbeat_if_due(&mut self.status, NodeState::Running, task, step.origin_seq);
             if matches!(self.poll_control()?, Some(ControlCommand::Stop))
                 || self.termination.requested()
             {
