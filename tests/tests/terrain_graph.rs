@@ -129,8 +129,13 @@ fn a_commanded_speed_up_on_flat_ground_is_not_scored_as_terrain() {
         .expect("the command never took effect");
     let assessments = playback.decode(topics::TERRAIN).expect("assessments");
     let after = mean_complexity(&assessments, (commanded_at, commanded_at + 9.0));
+    // On the mean over the axes: a realtime walk's own scatter puts one axis's 9 s mean up to
+    // 0.067 now and then (14 runs on 2026-12-25, old and new binaries alike: axis means
+    // 0.009-0.067, their mean over the axes 0.018-0.049), while scored against the slow
+    // walk the speed-up read (0.12, 0.10, 0.09), 0.10 over the axes.
+    let over_axes = after.iter().sum::<f64>() / 3.0;
     assert!(
-        after.iter().all(|c| *c < 0.05),
+        over_axes < 0.07,
         "C_m {after:?} in the 9 s after the command at {commanded_at:.2} s"
     );
 }
