@@ -137,6 +137,72 @@ fn closed_loop_latency_json_has_every_hop() {
     );
 }
 
+/// Ctrl-C during a graph's latency run stops the graph in order: the report of the run until
+/// the stop is still printed, says it was interrupted, and the command exits non-zero with no
+/// node process and no shared memory left.
+#[test]
+fn ctrl_c_stops_a_graph_latency_run_and_reports_it_interrupted() {
+    let scratch = kennel_tests::Scratch::new("closed-loop-ctrl-c");
+    let graph = stand_graph(&scratch, "realtime", 30.0);
+    let child = std::process::Command::new(kennel_tests::binary("kennel"))
+        .args([
+            "latency",
+            "--graph",
+            graph.to_str().expect("utf-8"),
+            "--json",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("kennel latency starts");
+    let pid = child.id();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    let run_id = loop {
+        if let Some(run) = kennel_tests::run_of(pid)
+            && kennel_tests::node_pid(&run, "controller").is_some()
+        {
+            break run;
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the graph did not start"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    // Time for the nodes to report ready and step; not a measurement.
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    kennel_tests::send_signal(pid, libc::SIGINT).expect("kennel is running");
+    let out = child.wait_with_output().expect("kennel latency ends");
+    assert!(!out.status.success(), "{}", text(&out));
+    assert!(
+        text(&out).contains("interrupted by a signal"),
+        "{}",
+        text(&out)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON document");
+    assert_eq!(report["interrupted"], true, "{report}");
+    let results = report["results"].as_array().expect("results");
+    let end_to_end = results
+        .iter()
+        .find(|r| r["hop"] == "end-to-end")
+        .unwrap_or_else(|| panic!("no end-to-end in {report}"));
+    assert!(
+        end_to_end["samples"].as_u64().expect("samples") > 0,
+        "{end_to_end}"
+    );
+    for node in ["plant", "controller"] {
+        assert_eq!(
+            kennel_tests::node_pid(&run_id, node),
+            None,
+            "{node} is left"
+        );
+    }
+    assert_eq!(
+        kennel_tests::leftover_ipc_files(&run_id),
+        Vec::<std::path::PathBuf>::new()
+    );
+}
+
 /// A plant sample's origin wall time is when the plant published its sensor sample (the
 /// measurement exists then), not its step's start: the plant's physics is not charged to
 /// plant->estimator. Its ground truth of the tick names the same instant.
