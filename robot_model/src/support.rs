@@ -11,7 +11,7 @@
 //!
 //! Both are frame-agnostic: the points and the result share one frame.
 
-use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+use nalgebra::{Matrix2, Matrix3, SymmetricEigen, Vector2, Vector3};
 use thiserror::Error;
 
 /// Why no support normal could be computed (the caller keeps the previous one).
@@ -34,27 +34,41 @@ pub enum SupportError {
 /// Squared distance (m^2) below which a spread is treated as zero.
 const TINY: f64 = 1e-10;
 
-/// Relative determinant below which the height plane's normal equations count as singular.
+/// Relative determinant below which the height plane's (centred) scatter counts as singular.
 const SINGULAR: f64 = 1e-12;
 
 /// The least-squares plane `z = c + s_x x + s_y y` through `points`, as `[c, s_x, s_y]`;
 /// `None` if the points do not fix a plane (fewer than three, or all on one line) or are
 /// not finite.
+///
+/// The fit is made about the points' centroid, so it is the same wherever the feet stand:
+/// in raw world coordinates the normal equations' scale grows with the distance from the
+/// origin while their determinant does not, and 30 m out every stance read as collinear.
 pub fn height_plane(points: &[Vector3<f64>]) -> Option<Vector3<f64>> {
-    // Normal equations of the fit in (c, s_x, s_y).
-    let mut ata = Matrix3::zeros();
-    let mut atz = Vector3::zeros();
-    for p in points {
-        let row = Vector3::new(1.0, p.x, p.y);
-        ata += row * row.transpose();
-        atz += row * p.z;
-    }
-    // Collinear points make the normal equations singular, but rounding can leave a tiny
-    // determinant that an exact-zero test would accept: compare it with the matrix's scale.
-    if ata.determinant().abs() <= SINGULAR * ata.trace().powi(3) {
+    if points.len() < 3 {
         return None;
     }
-    let beta = ata.try_inverse()? * atz;
+    let centroid = points.iter().sum::<Vector3<f64>>() / points.len() as f64;
+    // Normal equations of the slopes about the centroid, where the offset decouples.
+    let mut scatter = Matrix2::zeros();
+    let mut rhs = Vector2::zeros();
+    for p in points {
+        let d = p - centroid;
+        let xy = Vector2::new(d.x, d.y);
+        scatter += xy * xy.transpose();
+        rhs += xy * d.z;
+    }
+    // Collinear points make the scatter singular, but rounding can leave a tiny determinant
+    // that an exact-zero test would accept: compare it with the scatter's own scale.
+    if scatter.determinant().abs() <= SINGULAR * scatter.trace().powi(2) {
+        return None;
+    }
+    let slope = scatter.try_inverse()? * rhs;
+    let beta = Vector3::new(
+        centroid.z - slope.x * centroid.x - slope.y * centroid.y,
+        slope.x,
+        slope.y,
+    );
     beta.iter().all(|v| v.is_finite()).then_some(beta)
 }
 
@@ -178,6 +192,35 @@ mod tests {
         let mut nan = points.clone();
         nan[1].z = f64::NAN;
         assert!(height_plane(&nan).is_none());
+    }
+
+    /// The same stance gives the same slopes wherever it stands: the fit used to read every
+    /// stance more than about 30 m from the origin as collinear.
+    #[test]
+    fn a_plane_far_from_the_origin_is_fitted_as_near_it() {
+        let feet = [(0.2, 0.15), (0.23, -0.14), (-0.18, 0.13), (-0.2, -0.16)];
+        for (x0, y0) in [
+            (0.0, 0.0),
+            (30.0, 0.0),
+            (48.0, 0.0),
+            (25.0, 25.0),
+            (-700.0, 300.0),
+        ] {
+            let points: Vec<Vector3<f64>> = feet
+                .iter()
+                .map(|(x, y)| {
+                    let (x, y) = (x0 + x, y0 + y);
+                    Vector3::new(x, y, 0.3 + 0.2 * x - 0.05 * y)
+                })
+                .collect();
+            let beta = height_plane(&points).unwrap_or_else(|| panic!("a plane at {x0}, {y0}"));
+            assert!((beta.y - 0.2).abs() < 1e-9, "{x0}, {y0}: {beta}");
+            assert!((beta.z + 0.05).abs() < 1e-9, "{x0}, {y0}: {beta}");
+            assert!((beta.x - 0.3).abs() < 1e-6, "{x0}, {y0}: {beta}");
+            // Collinear stays collinear out there too.
+            let line = [0.0, 0.1, 0.2, 0.3].map(|d| Vector3::new(x0 + d, y0 + 2.0 * d, 0.1));
+            assert!(height_plane(&line).is_none(), "{x0}, {y0}");
+        }
     }
 
     #[test]
