@@ -12,7 +12,7 @@ use crate::gait::Gait;
 use crate::ground::GroundPlane;
 use crate::input::ControlInput;
 use crate::leg_command::{swing_joint_targets, write_leg};
-use crate::swing::{SwingProfile, foothold};
+use crate::swing::{SwingProfile, foothold, lift_off_estimate};
 
 /// The legs' gains that every walking variant's params carry.
 #[derive(Debug, Clone, Copy)]
@@ -64,6 +64,10 @@ pub struct Stepping {
     profile: SwingProfile,
     swing_start: [Vector3<f64>; LEGS],
     foothold: [Vector3<f64>; LEGS],
+    /// Legs not yet seen in stance since the reset: if the first tick finds one swinging (a
+    /// take-over or restart mid-walk), its lift-off is not known and its spline is started
+    /// through where the foot is.
+    unseen_lift_off: [bool; LEGS],
 }
 
 impl Default for Stepping {
@@ -72,6 +76,7 @@ impl Default for Stepping {
             profile: SwingProfile::new(),
             swing_start: [Vector3::zeros(); LEGS],
             foothold: [Vector3::zeros(); LEGS],
+            unseen_lift_off: [false; LEGS],
         }
     }
 }
@@ -81,6 +86,7 @@ impl Stepping {
     pub fn reset(&mut self, feet: &[Vector3<f64>; LEGS]) {
         self.swing_start = *feet;
         self.foothold = *feet;
+        self.unseen_lift_off = [true; LEGS];
     }
 
     /// Writes every leg's joint command and its diagnostics. A swing foot is pulled along its
@@ -116,6 +122,7 @@ impl Stepping {
                 (q_des, qd_des, kp, kd) = (q_leg, qd_walk, 0.0, g.stance_joint_kd);
                 self.swing_start[i] = foot_w;
                 self.foothold[i] = foot_w;
+                self.unseen_lift_off[i] = false;
             } else {
                 let s = tick.gait.swing_progress(i);
                 let remaining = (1.0 - s) * t_sw;
@@ -141,6 +148,21 @@ impl Stepping {
                 // Land on the fitted ground, not at the lift-off height (ramps, steps).
                 target.z = tick.ground.height(target.x, target.y);
                 self.foothold[i] = target;
+                if self.unseen_lift_off[i] {
+                    self.unseen_lift_off[i] = false;
+                    let since = s * t_sw;
+                    let mut lift_off = lift_off_estimate(
+                        &input.position,
+                        tick.v_des,
+                        input.orientation.euler_angles().2 - tick.w_world.z * since,
+                        &nominal,
+                        since,
+                        t_st,
+                    );
+                    lift_off.z = tick.ground.height(lift_off.x, lift_off.y);
+                    let start = self.profile.take_over_start(&foot_w, &target, &lift_off, s);
+                    self.swing_start[i] = start;
+                }
                 let (p_t, v_t) =
                     self.profile
                         .point(&self.swing_start[i], &target, g.swing_height, s, t_sw);

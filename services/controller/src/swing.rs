@@ -80,6 +80,25 @@ impl SwingProfile {
         v.z += height * dlift;
         (p, v / duration.max(1e-3))
     }
+
+    /// The horizontal start of a swing to `end` taken over at progress `s` by a controller
+    /// that never saw its lift-off: early in the swing the foot's own position less the
+    /// spline's blend so far (the foot lags its target little then), late the steady-trot
+    /// estimate `lift_off` (`lift_off_estimate`), whose error the blend then hardly passes
+    /// on; weighted by the blend. Equal to `lift_off` when the foot is on the spline from it.
+    pub fn take_over_start(
+        &self,
+        foot: &Vector3<f64>,
+        end: &Vector3<f64>,
+        lift_off: &Vector3<f64>,
+        s: f64,
+    ) -> Vector3<f64> {
+        let (blend, _) = hermite(s.clamp(0.0, 1.0), 0.0, 1.0, 0.0, 0.0);
+        // (1 - b) (foot - (end - foot) b / (1 - b)) + b lift_off, without the division.
+        let mut start = foot + (lift_off - end) * blend;
+        start.z = lift_off.z;
+        start
+    }
 }
 
 /// Cubic Hermite on t in [0, 1] with end values y0, y1 and end slopes m0, m1 (per unit t).
@@ -94,6 +113,28 @@ fn hermite(t: f64, y0: f64, y1: f64, m0: f64, m1: f64) -> (f64, f64) {
         + (-6.0 * t2 + 6.0 * t) * y1
         + (3.0 * t2 - 2.0 * t) * m1;
     (v, dv)
+}
+
+/// Where a swing at progress `s` lifted off, for a controller that takes over a walk
+/// mid-swing and never saw it: the mirror of the foothold, the nominal foot point under the
+/// hip as it was at lift-off, `s` swing times ago, less half a stance's travel (in a steady
+/// trot a foot planted at x_h + v T_st / 2 is left at x_h - v T_st / 2). Its height is the
+/// caller's (the ground's). Starting the spline at the foot instead put the target a blend
+/// and a lift ahead of it, up to 5 cm.
+pub fn lift_off_estimate(
+    position: &Vector3<f64>,
+    velocity: &Vector3<f64>,
+    yaw_at_lift_off: f64,
+    nominal_foot: &Vector3<f64>,
+    since_lift_off: f64,
+    stance_time: f64,
+) -> Vector3<f64> {
+    let yaw = Rotation3::from_axis_angle(&Vector3::z_axis(), yaw_at_lift_off);
+    let hip = position - velocity * since_lift_off
+        + yaw * Vector3::new(nominal_foot.x, nominal_foot.y, 0.0);
+    let mut p = hip - velocity * (stance_time / 2.0);
+    p.z = 0.0;
+    p
 }
 
 /// Paper A's foothold, world frame: x_f = x_h + v T_st / 2 + K (v - v_d), where
@@ -149,6 +190,46 @@ mod tests {
         let (pa, v) = profile.point(&a, &b, 0.08, s, 0.2);
         let (pb, _) = profile.point(&a, &b, 0.08, s + ds, 0.2);
         assert!(((pb - pa) / (ds * 0.2) - v).norm() < 1e-4);
+    }
+
+    #[test]
+    fn a_swing_taken_over_on_its_spline_keeps_its_start() {
+        let profile = SwingProfile::new();
+        let (lift_off, end) = (
+            Vector3::new(0.0, 0.02, 0.01),
+            Vector3::new(0.12, 0.03, 0.02),
+        );
+        for s in [0.0, 0.2, 0.5, 0.8, 1.0] {
+            let (foot, _) = profile.point(&lift_off, &end, 0.08, s, 0.2);
+            let start = profile.take_over_start(&foot, &end, &lift_off, s);
+            assert!((start - lift_off).norm() < 1e-12, "s {s}: {start}");
+        }
+    }
+
+    #[test]
+    fn a_steady_trot_s_lift_off_mirrors_its_foothold() {
+        // Hip point at touch-down x_h: the foot lands at x_h + v T_st / 2, the hip moves on by
+        // v T_st in stance, and the foot is left v T_st / 2 behind the hip's point then.
+        let (v, t_st, t_sw) = (Vector3::new(0.4, 0.1, 0.0), 0.225, 0.225);
+        let nominal = Vector3::new(0.18, -0.13, -0.3);
+        let landed = foothold(
+            &nominal,
+            &v,
+            &v,
+            t_st,
+            &[0.1, 0.1],
+            &Rotation3::identity(),
+            0.0,
+        );
+        // Lift-off at the end of that stance; 0.3 of the next swing later the base is at:
+        let since = 0.3 * t_sw;
+        let position = v * (t_st + since);
+        let p = lift_off_estimate(&position, &v, 0.0, &nominal, since, t_st);
+        assert!(
+            (p.x - landed.x).abs() < 1e-12 && (p.y - landed.y).abs() < 1e-12,
+            "{p}"
+        );
+        assert_eq!(p.z, 0.0);
     }
 
     #[test]
