@@ -198,7 +198,7 @@ fn node_with_bad_parameters_names_the_parameter() {
 #[test]
 fn kennel_check_refuses_bad_node_parameters_naming_node_and_field() {
     let plant = "[[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 100.0\n";
-    let cases: [(&str, String, &[&str]); 6] = [
+    let cases: [(&str, String, &[&str]); 9] = [
         (
             "plant-dt",
             format!("{plant}[node.params.physics]\ndt = 0.003\n"),
@@ -231,6 +231,33 @@ fn kennel_check_refuses_bad_node_parameters_naming_node_and_field() {
                  [node.params]\nvariant = \"zmp\"\n[node.params.zmp]\nmu = -0.5\n"
             ),
             &["node[1] (name = \"ctl\")", "params.zmp", "mu"],
+        ),
+        // A limit used as clamp(-x, x) panicked the controller at its first walking tick.
+        (
+            "vmc-negative-limit",
+            format!(
+                "{plant}[[node]]\nname = \"ctl\"\nkind = \"controller\"\nrate_hz = 100.0\n\
+                 [node.params]\nvariant = \"vmc\"\n[node.params.vmc]\n\
+                 acc_limit = [-1.0, -1.0, -1.0]\n"
+            ),
+            &["params.vmc", "parameter `acc_limit`", "must be >= 0"],
+        ),
+        (
+            "zmp-negative-limit",
+            format!(
+                "{plant}[[node]]\nname = \"ctl\"\nkind = \"controller\"\nrate_hz = 100.0\n\
+                 [node.params]\nvariant = \"zmp\"\n[node.params.zmp]\npos_error_limit = -0.1\n"
+            ),
+            &["params.zmp", "parameter `pos_error_limit`", "must be >= 0"],
+        ),
+        // The graph's walk is held to what `kennel command` accepts.
+        (
+            "vmc-too-fast",
+            format!(
+                "{plant}[[node]]\nname = \"ctl\"\nkind = \"controller\"\nrate_hz = 100.0\n\
+                 [node.params]\nvariant = \"vmc\"\n[node.params.vmc]\nyaw_rate = 50.0\n"
+            ),
+            &["params.vmc", "parameter `yaw_rate`", "within ±2 rad/s"],
         ),
         (
             "swap-target",

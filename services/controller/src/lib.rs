@@ -17,6 +17,7 @@ pub mod input;
 pub mod leg_command;
 pub mod motion;
 pub mod node_params;
+pub mod param_check;
 pub mod qp;
 pub mod resume;
 pub mod sawbc;

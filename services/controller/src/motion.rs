@@ -25,21 +25,7 @@ pub fn check(command: &MotionCommand) -> Result<(), ControllerError> {
         });
     }
     if command.fields & MOTION_VELOCITY != 0 {
-        let [vx, vy] = command.velocity;
-        let speed = vx.hypot(vy);
-        if !(speed.is_finite() && speed <= MAX_SPEED) {
-            return Err(ControllerError::Param {
-                field: "velocity",
-                reason: format!("[{vx}, {vy}] m/s: the speed must be at most {MAX_SPEED} m/s"),
-            });
-        }
-        let w = command.yaw_rate;
-        if !(w.is_finite() && w.abs() <= MAX_YAW_RATE) {
-            return Err(ControllerError::Param {
-                field: "yaw_rate",
-                reason: format!("{w} rad/s must be within ±{MAX_YAW_RATE} rad/s"),
-            });
-        }
+        crate::param_check::walk(command.velocity, command.yaw_rate)?;
     }
     if command.fields & MOTION_GAIT_PERIOD != 0 {
         Gait::check_period(command.gait_period)?;

@@ -4,6 +4,7 @@
 use serde::Deserialize;
 
 use crate::error::ControllerError;
+use crate::param_check;
 use crate::qp::QpParams;
 use crate::stepping::StepGains;
 use crate::terrain_adapt::TerrainAdaptParams;
@@ -117,48 +118,39 @@ impl VmcParams {
     pub fn validate(&self) -> Result<(), ControllerError> {
         self.qp.validate()?;
         self.terrain.validate()?;
-        let all = [
-            self.velocity.as_slice(),
-            &self.kp_pos,
-            &self.kd_pos,
-            &self.kp_ori,
-            &self.kd_ori,
-            &self.acc_limit,
-            &self.ang_acc_limit,
-            &self.swing_kp,
-            &self.swing_kd,
-            &self.foothold_gain,
-            &self.phase_offset,
-            &[
-                self.yaw_rate,
-                self.max_accel,
-                self.stand_time,
-                self.pos_error_limit,
-                self.swing_height,
-                self.swing_joint_kp,
-                self.swing_joint_kd,
-                self.stance_joint_kd,
-                self.ground_time_constant,
-            ],
-            &self.stand_pose,
-            &self.slope_follow,
-        ];
-        if all.iter().any(|s| s.iter().any(|v| !v.is_finite())) {
-            return Err(ControllerError::Param {
-                field: "vmc",
-                reason: "every value must be finite".into(),
-            });
-        }
+        param_check::finite(&[
+            ("velocity", &self.velocity),
+            ("yaw_rate", &[self.yaw_rate]),
+            ("kp_pos", &self.kp_pos),
+            ("kd_pos", &self.kd_pos),
+            ("kp_ori", &self.kp_ori),
+            ("kd_ori", &self.kd_ori),
+            ("swing_kp", &self.swing_kp),
+            ("swing_kd", &self.swing_kd),
+            ("foothold_gain", &self.foothold_gain),
+            ("phase_offset", &self.phase_offset),
+            ("stand_time", &[self.stand_time]),
+            ("swing_height", &[self.swing_height]),
+            ("stand_pose", &self.stand_pose),
+            ("slope_follow", &self.slope_follow),
+        ])?;
+        param_check::walk(self.velocity, self.yaw_rate)?;
+        // Magnitudes: the limits are used as clamp(-x, x), the gains as springs and dampers.
+        param_check::non_negative(&[
+            ("acc_limit", &self.acc_limit),
+            ("ang_acc_limit", &self.ang_acc_limit),
+            ("max_accel", &[self.max_accel]),
+            ("pos_error_limit", &[self.pos_error_limit]),
+            ("swing_joint_kp", &[self.swing_joint_kp]),
+            ("swing_joint_kd", &[self.swing_joint_kd]),
+            ("stance_joint_kd", &[self.stance_joint_kd]),
+            ("stand_time", &[self.stand_time]),
+        ])?;
+        param_check::positive(&[("ground_time_constant", &[self.ground_time_constant])])?;
         if self.slope_follow.iter().any(|f| !(0.0..=1.0).contains(f)) {
             return Err(ControllerError::Param {
                 field: "slope_follow",
                 reason: format!("{:?} must be in [0, 1]", self.slope_follow),
-            });
-        }
-        if self.ground_time_constant <= 0.0 {
-            return Err(ControllerError::Param {
-                field: "ground_time_constant",
-                reason: format!("{} must be > 0", self.ground_time_constant),
             });
         }
         if let Some(m) = self.mass

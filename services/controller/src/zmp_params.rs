@@ -5,6 +5,7 @@
 use serde::Deserialize;
 
 use crate::error::ControllerError;
+use crate::param_check;
 use crate::stepping::StepGains;
 
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
@@ -127,43 +128,39 @@ impl ZmpParams {
 
     pub fn validate(&self) -> Result<(), ControllerError> {
         let bad = |field, reason: String| Err(ControllerError::Param { field, reason });
-        let all = [
-            self.velocity.as_slice(),
-            &self.phase_offset,
-            &self.acc_limit,
-            &self.kp_ori,
-            &self.kd_ori,
-            &self.ang_acc_limit,
-            &self.attitude_follows_plane,
-            &self.swing_kp,
-            &self.swing_kd,
-            &self.foothold_gain,
-            &self.stand_pose,
-            &[
-                self.yaw_rate,
-                self.max_accel,
-                self.stand_time,
-                self.dcm_gain,
-                self.kp_height,
-                self.kd_height,
-                self.pos_error_limit,
-                self.zmp_margin,
-                self.ground_time_constant,
-                self.swing_height,
-                self.swing_joint_kp,
-                self.swing_joint_kd,
-                self.stance_joint_kd,
-                self.early_contact_after,
-            ],
-        ];
-        if all.iter().any(|s| s.iter().any(|v| !v.is_finite())) {
-            return bad("zmp", "every value must be finite".into());
-        }
+        param_check::finite(&[
+            ("velocity", &self.velocity),
+            ("yaw_rate", &[self.yaw_rate]),
+            ("phase_offset", &self.phase_offset),
+            ("kp_ori", &self.kp_ori),
+            ("kd_ori", &self.kd_ori),
+            ("swing_kp", &self.swing_kp),
+            ("swing_kd", &self.swing_kd),
+            ("foothold_gain", &self.foothold_gain),
+            ("stand_pose", &self.stand_pose),
+            ("attitude_follows_plane", &self.attitude_follows_plane),
+            ("dcm_gain", &[self.dcm_gain]),
+            ("kp_height", &[self.kp_height]),
+            ("kd_height", &[self.kd_height]),
+            ("zmp_margin", &[self.zmp_margin]),
+            ("ground_time_constant", &[self.ground_time_constant]),
+            ("swing_height", &[self.swing_height]),
+            ("early_contact_after", &[self.early_contact_after]),
+        ])?;
+        param_check::walk(self.velocity, self.yaw_rate)?;
+        // Magnitudes: the limits are used as clamp(-x, x), the gains as springs and dampers.
+        param_check::non_negative(&[
+            ("acc_limit", &self.acc_limit),
+            ("ang_acc_limit", &self.ang_acc_limit),
+            ("max_accel", &[self.max_accel]),
+            ("pos_error_limit", &[self.pos_error_limit]),
+            ("stand_time", &[self.stand_time]),
+            ("swing_joint_kp", &[self.swing_joint_kp]),
+            ("swing_joint_kd", &[self.swing_joint_kd]),
+            ("stance_joint_kd", &[self.stance_joint_kd]),
+        ])?;
         if self.dcm_gain <= 0.0 {
             return bad("dcm_gain", format!("{} must be > 0", self.dcm_gain));
-        }
-        if self.acc_limit.iter().any(|&a| a < 0.0) || self.ang_acc_limit.iter().any(|&a| a < 0.0) {
-            return bad("acc_limit / ang_acc_limit", "must be >= 0".into());
         }
         if !(self.mu > 0.0 && self.mu.is_finite()) {
             return bad("mu", format!("{} must be > 0", self.mu));

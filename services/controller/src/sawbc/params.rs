@@ -5,6 +5,7 @@
 use serde::Deserialize;
 
 use crate::error::ControllerError;
+use crate::param_check;
 use crate::sawbc::wbc_qp::WbcQpParams;
 use crate::stepping::StepGains;
 
@@ -188,47 +189,44 @@ impl SawbcParams {
 
     pub fn validate(&self) -> Result<(), ControllerError> {
         self.qp.validate()?;
-        let all = [
-            self.phase_offset.as_slice(),
-            &self.velocity,
-            &self.k_soft,
-            &self.k_high,
-            &self.d_com,
-            &self.kv_min,
-            &self.kv_max(),
-            &self.gamma1,
-            &self.b_ext,
-            &self.wrench_limit,
-            &self.k_sw_soft,
-            &self.k_sw_high,
-            &self.d_sw,
-            &self.ksw_v_min,
-            &self.ksw_v_max,
-            &self.foothold_gain,
-            &self.stand_pose,
-            &[
-                self.gait_period,
-                self.duty_factor,
-                self.yaw_rate,
-                self.max_accel,
-                self.stand_time,
-                self.pos_error_limit,
-                self.kv_leak,
-                self.observer_gain,
-                self.observer_bias_time,
-                self.swing_height,
-                self.gamma2,
-                self.ksw_leak,
-                self.swing_joint_kp,
-                self.swing_joint_kd,
-                self.stance_joint_kd,
-                self.ground_time_constant,
-                self.early_contact_after,
-            ],
-        ];
-        if all.iter().any(|s| s.iter().any(|v| !v.is_finite())) {
-            return bad("sawbc", "every value must be finite");
-        }
+        let kv_max = self.kv_max();
+        param_check::finite(&[
+            ("phase_offset", &self.phase_offset),
+            ("velocity", &self.velocity),
+            ("k_soft", &self.k_soft),
+            ("k_high", &self.k_high),
+            ("d_com", &self.d_com),
+            ("kv_min", &self.kv_min),
+            ("kv_max", &kv_max),
+            ("gamma1", &self.gamma1),
+            ("b_ext", &self.b_ext),
+            ("wrench_limit", &self.wrench_limit),
+            ("k_sw_soft", &self.k_sw_soft),
+            ("k_sw_high", &self.k_sw_high),
+            ("d_sw", &self.d_sw),
+            ("ksw_v_min", &self.ksw_v_min),
+            ("ksw_v_max", &self.ksw_v_max),
+            ("foothold_gain", &self.foothold_gain),
+            ("stand_pose", &self.stand_pose),
+            ("gait_period", &[self.gait_period]),
+            ("duty_factor", &[self.duty_factor]),
+            ("yaw_rate", &[self.yaw_rate]),
+            ("stand_time", &[self.stand_time]),
+            ("kv_leak", &[self.kv_leak]),
+            ("observer_gain", &[self.observer_gain]),
+            ("observer_bias_time", &[self.observer_bias_time]),
+            ("gamma2", &[self.gamma2]),
+            ("ksw_leak", &[self.ksw_leak]),
+            ("ground_time_constant", &[self.ground_time_constant]),
+            ("early_contact_after", &[self.early_contact_after]),
+        ])?;
+        param_check::walk(self.velocity, self.yaw_rate)?;
+        param_check::non_negative(&[
+            ("stand_time", &[self.stand_time]),
+            ("swing_joint_kp", &[self.swing_joint_kp]),
+            ("swing_joint_kd", &[self.swing_joint_kd]),
+            ("stance_joint_kd", &[self.stance_joint_kd]),
+        ])?;
         if let Some(h) = self.body_height
             && !(h.is_finite() && h > 0.0)
         {

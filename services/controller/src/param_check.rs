@@ -1,0 +1,85 @@
+//! The range checks every variant's parameters share, each naming its field: a graph the
+//! check accepts must be one the controller runs with (a negative limit used as
+//! `clamp(-x, x)` panicked on the first walking tick).
+
+use crate::error::ControllerError;
+use crate::motion::{MAX_SPEED, MAX_YAW_RATE};
+
+fn param(field: &'static str, reason: String) -> ControllerError {
+    ControllerError::Param { field, reason }
+}
+
+/// Every value of every field is finite.
+pub fn finite(fields: &[(&'static str, &[f64])]) -> Result<(), ControllerError> {
+    for (field, values) in fields {
+        if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+            return Err(param(field, format!("{v} must be finite")));
+        }
+    }
+    Ok(())
+}
+
+/// Every value of every field is >= 0 (limits and gains used as magnitudes).
+pub fn non_negative(fields: &[(&'static str, &[f64])]) -> Result<(), ControllerError> {
+    for (field, values) in fields {
+        if let Some(v) = values.iter().find(|v| !(**v >= 0.0)) {
+            return Err(param(field, format!("{v} must be >= 0")));
+        }
+    }
+    Ok(())
+}
+
+/// Every value of every field is > 0.
+pub fn positive(fields: &[(&'static str, &[f64])]) -> Result<(), ControllerError> {
+    for (field, values) in fields {
+        if let Some(v) = values.iter().find(|v| !(**v > 0.0)) {
+            return Err(param(field, format!("{v} must be > 0")));
+        }
+    }
+    Ok(())
+}
+
+/// A walk's velocity (heading frame, m/s) and yaw rate (rad/s) within what `kennel command`
+/// accepts, so a graph cannot start a walk no command could ask for.
+pub fn walk(velocity: [f64; 2], yaw_rate: f64) -> Result<(), ControllerError> {
+    let [vx, vy] = velocity;
+    let speed = vx.hypot(vy);
+    if !(speed.is_finite() && speed <= MAX_SPEED) {
+        return Err(param(
+            "velocity",
+            format!("[{vx}, {vy}] m/s: the speed must be at most {MAX_SPEED} m/s"),
+        ));
+    }
+    if !(yaw_rate.is_finite() && yaw_rate.abs() <= MAX_YAW_RATE) {
+        return Err(param(
+            "yaw_rate",
+            format!("{yaw_rate} rad/s must be within ±{MAX_YAW_RATE} rad/s"),
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn field_of(r: Result<(), ControllerError>) -> &'static str {
+        match r {
+            Err(ControllerError::Param { field, .. }) => field,
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn each_check_names_the_field_that_fails() {
+        let ok: &[f64] = &[0.0, 1.0];
+        assert!(finite(&[("a", ok)]).is_ok());
+        assert_eq!(field_of(finite(&[("a", ok), ("b", &[f64::NAN])])), "b");
+        assert_eq!(field_of(non_negative(&[("a", ok), ("c", &[-0.1])])), "c");
+        assert_eq!(field_of(non_negative(&[("n", &[f64::NAN])])), "n");
+        assert_eq!(field_of(positive(&[("a", &[0.0])])), "a");
+        assert!(walk([1.0, 0.5], -1.9).is_ok());
+        assert_eq!(field_of(walk([1e6, 0.0], 0.0)), "velocity");
+        assert_eq!(field_of(walk([0.4, 0.0], 50.0)), "yaw_rate");
+    }
+}
