@@ -224,10 +224,14 @@ impl CourseFollower {
         }
         let p = [position.x, position.y];
         let last = self.arc.len() - 2;
-        // The nearest segment from the current one on: progress never goes back, so a path
-        // that crosses itself is walked in order.
+        // The nearest segment from the current one on, among those that start within reach
+        // of where the robot is along the path: progress never goes back, and a later part of
+        // a path that crosses itself is not taken for the part being walked (searching every
+        // later segment jumped to it on a centimetre of tracking error at the crossing).
+        let (_, here, _) = self.project(self.segment, p);
+        let reach = here + 2.0 * self.params.lookahead;
         let (mut best, mut best_dist) = (self.segment, f64::INFINITY);
-        for i in self.segment..=last {
+        for i in (self.segment..=last).take_while(|&i| i == self.segment || self.arc[i] <= reach) {
             let (dist, _, _) = self.project(i, p);
             if dist < best_dist - 1e-9 {
                 best = i;
@@ -348,6 +352,36 @@ mod tests {
             .map(|p| p[1].abs().min((p[0] - 3.0).abs()))
             .fold(0.0, f64::max);
         assert!(worst < 0.5, "{worst}");
+    }
+
+    #[test]
+    fn a_course_that_crosses_itself_is_walked_in_order() {
+        // Out along x, up, back, then down across the first leg at x = 2.
+        let waypoints = [[0.0, 0.0], [4.0, 0.0], [4.0, 2.0], [2.0, 2.0], [2.0, -2.0]];
+        let mut f = course(&waypoints);
+        // A centimetre off the first leg, through the crossing: still walking along it.
+        let mut x = 0.0;
+        while x < 3.0 {
+            let c = f.command(&Vector3::new(x, 0.01, 0.0), 0.0);
+            assert!(
+                c.velocity[0] > 0.3 && c.yaw_rate.abs() < 0.1,
+                "at x {x}: {c:?}"
+            );
+            x += 0.004;
+        }
+        // And the kinematic robot walks the whole loop to the last waypoint.
+        let mut f = course(&waypoints);
+        let path = walk(&mut f, [0.0, 0.0, 0.0], 60.0);
+        assert!(f.done());
+        let end = path[path.len() - 1];
+        assert!(
+            (end[0] - 2.0).abs() < 0.1 && (end[1] + 2.0).abs() < 0.1,
+            "{end:?}"
+        );
+        assert!(
+            path.iter().any(|p| p[0] > 3.8 && p[1] > 1.8),
+            "skipped the loop"
+        );
     }
 
     #[test]
