@@ -34,6 +34,7 @@ pub fn check(
         waits_for: waits_for.to_vec(),
         swaps: Vec::new(),
     };
+    refuse_kennel_set(kind, params)?;
     match kind {
         PLANT_KIND => {
             let plant = parse::<sim_plant::node_params::PlantParams>(params)?;
@@ -89,6 +90,37 @@ pub fn check(
         }
         _ => Ok(NodeTopics::default()),
     }
+}
+
+/// The params kennel itself gives a process it starts for a swap or a restart: who it is and
+/// what it takes over. In a graph they made a controller stamp another instance's commands,
+/// which the plant ignores (the run stalled, its error blaming a missing producer).
+const KENNEL_SET: [(&str, &[&str]); 4] = [
+    (CONTROLLER_KIND, &["instance"]),
+    (CONTROLLER_KIND, &["takeover_from"]),
+    (CONTROLLER_KIND, &["resume"]),
+    (ESTIMATOR_KIND, &estimator::RESUME_PARAM_PATH),
+];
+
+fn refuse_kennel_set(kind: &str, params: &toml::Table) -> Result<(), String> {
+    for (k, path) in KENNEL_SET {
+        let Some((last, parents)) = path.split_last() else {
+            continue;
+        };
+        let mut table = Some(params);
+        for key in parents {
+            table = table
+                .and_then(|t| t.get(*key))
+                .and_then(toml::Value::as_table);
+        }
+        if k == kind && table.is_some_and(|t| t.contains_key(*last)) {
+            return Err(format!(
+                "params.{}: set by kennel itself for a swap or a restart, not by a graph",
+                path.join(".")
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// A controller node's params, as `kennel swap` also checks its target variant.

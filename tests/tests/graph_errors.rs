@@ -198,7 +198,7 @@ fn node_with_bad_parameters_names_the_parameter() {
 #[test]
 fn kennel_check_refuses_bad_node_parameters_naming_node_and_field() {
     let plant = "[[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 100.0\n";
-    let cases: [(&str, String, &[&str]); 9] = [
+    let cases: [(&str, String, &[&str]); 10] = [
         (
             "plant-dt",
             format!("{plant}[node.params.physics]\ndt = 0.003\n"),
@@ -258,6 +258,15 @@ fn kennel_check_refuses_bad_node_parameters_naming_node_and_field() {
                  [node.params]\nvariant = \"vmc\"\n[node.params.vmc]\nyaw_rate = 50.0\n"
             ),
             &["params.vmc", "parameter `yaw_rate`", "within ±2 rad/s"],
+        ),
+        // Kennel's own: a graph-set instance stamped commands the plant ignored (a stall).
+        (
+            "controller-instance",
+            format!(
+                "{plant}[[node]]\nname = \"ctl\"\nkind = \"controller\"\nrate_hz = 100.0\n\
+                 [node.params]\nvariant = \"vmc\"\ninstance = 3\n"
+            ),
+            &["params.instance", "set by kennel itself"],
         ),
         (
             "swap-target",
