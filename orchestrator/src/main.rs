@@ -89,7 +89,7 @@ enum Commands {
         /// Body velocity forward,left in the heading frame, m/s (e.g. 0.3,0).
         #[arg(long, value_name = "VX,VY", value_parser = parse_pair, allow_hyphen_values = true)]
         velocity: Option<[f64; 2]>,
-        /// Yaw rate, rad/s (0 when only --velocity is given).
+        /// Yaw rate, rad/s.
         #[arg(long, allow_hyphen_values = true)]
         yaw_rate: Option<f64>,
         /// Gait period, s.

@@ -5,7 +5,9 @@
 use crate::request;
 use anyhow::{Result, bail};
 use serde::{Deserialize, Serialize};
-use shared_types::{MOTION_DUTY_FACTOR, MOTION_GAIT_PERIOD, MOTION_VELOCITY, MotionCommand};
+use shared_types::{
+    MOTION_DUTY_FACTOR, MOTION_GAIT_PERIOD, MOTION_VELOCITY, MOTION_YAW_RATE, MotionCommand,
+};
 use std::time::Duration;
 
 /// What the operator asked for; parts left out keep the controller's current values.
@@ -23,11 +25,13 @@ impl Request {
     /// The wire command (without its target), or why there is none.
     pub fn command(&self) -> Result<MotionCommand> {
         let mut command = MotionCommand::default();
-        if self.velocity.is_some() || self.yaw_rate.is_some() {
-            // Velocity and yaw rate travel together: a yaw rate alone turns on the spot.
-            command.velocity = self.velocity.unwrap_or([0.0, 0.0]);
-            command.yaw_rate = self.yaw_rate.unwrap_or(0.0);
+        if let Some(velocity) = self.velocity {
+            command.velocity = velocity;
             command.fields |= MOTION_VELOCITY;
+        }
+        if let Some(yaw_rate) = self.yaw_rate {
+            command.yaw_rate = yaw_rate;
+            command.fields |= MOTION_YAW_RATE;
         }
         if let Some(period) = self.gait_period {
             command.gait_period = period;
@@ -58,6 +62,8 @@ pub fn merge(earlier: Option<&MotionCommand>, command: &MotionCommand) -> Motion
     let mut merged = earlier.copied().unwrap_or_default();
     if command.fields & MOTION_VELOCITY != 0 {
         merged.velocity = command.velocity;
+    }
+    if command.fields & MOTION_YAW_RATE != 0 {
         merged.yaw_rate = command.yaw_rate;
     }
     if command.fields & MOTION_GAIT_PERIOD != 0 {
@@ -75,9 +81,12 @@ pub fn describe(c: &MotionCommand) -> String {
     let mut parts = Vec::new();
     if c.fields & MOTION_VELOCITY != 0 {
         parts.push(format!(
-            "velocity [{}, {}] m/s, yaw rate {} rad/s",
-            c.velocity[0], c.velocity[1], c.yaw_rate
+            "velocity [{}, {}] m/s",
+            c.velocity[0], c.velocity[1]
         ));
+    }
+    if c.fields & MOTION_YAW_RATE != 0 {
+        parts.push(format!("yaw rate {} rad/s", c.yaw_rate));
     }
     if c.fields & MOTION_GAIT_PERIOD != 0 {
         parts.push(format!("gait period {} s", c.gait_period));
@@ -117,10 +126,20 @@ mod tests {
         }
         .command()
         .expect("valid");
-        assert_eq!(
-            (c.fields, c.velocity, c.yaw_rate),
-            (MOTION_VELOCITY, [0.0; 2], 0.3)
+        // A yaw rate alone keeps the velocity: it used to be sent with a velocity of 0.
+        assert_eq!((c.fields, c.yaw_rate), (MOTION_YAW_RATE, 0.3));
+        let merged = merge(
+            Some(
+                &Request {
+                    velocity: Some([0.4, 0.0]),
+                    ..req()
+                }
+                .command()
+                .expect("valid"),
+            ),
+            &c,
         );
+        assert_eq!((merged.velocity, merged.yaw_rate), ([0.4, 0.0], 0.3));
     }
 
     #[test]

@@ -339,12 +339,14 @@ crate::wire_sample! {
     }
 }
 
-/// [`MotionCommand::fields`] bit: `velocity` and `yaw_rate` apply.
+/// [`MotionCommand::fields`] bit: `velocity` applies.
 pub const MOTION_VELOCITY: u32 = 1;
 /// [`MotionCommand::fields`] bit: `gait_period` applies.
 pub const MOTION_GAIT_PERIOD: u32 = 2;
 /// [`MotionCommand::fields`] bit: `duty_factor` applies.
 pub const MOTION_DUTY_FACTOR: u32 = 4;
+/// [`MotionCommand::fields`] bit: `yaw_rate` applies.
+pub const MOTION_YAW_RATE: u32 = 8;
 
 crate::wire_sample! {
     /// An operator's command to a walking controller (`kennel command`): what to walk and how.
@@ -358,7 +360,8 @@ crate::wire_sample! {
         pub gait_period: f64,
         /// Stance fraction of the gait period.
         pub duty_factor: f64,
-        /// Bits [`MOTION_VELOCITY`], [`MOTION_GAIT_PERIOD`], [`MOTION_DUTY_FACTOR`].
+        /// Bits [`MOTION_VELOCITY`], [`MOTION_YAW_RATE`], [`MOTION_GAIT_PERIOD`],
+        /// [`MOTION_DUTY_FACTOR`]: the fields that apply; the others keep their values.
         pub fields: u32,
         /// Node index addressed (the controller's), or [`ALL_NODES`].
         pub target: u32,

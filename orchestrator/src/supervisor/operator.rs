@@ -3,7 +3,7 @@
 
 use anyhow::Result;
 use kennel_runtime::ClockMode;
-use shared_types::{MOTION_VELOCITY, MotionCommand};
+use shared_types::{MOTION_VELOCITY, MOTION_YAW_RATE, MotionCommand};
 
 use super::Supervisor;
 use crate::motion_request::{self, Request as MotionRequest};
@@ -40,7 +40,9 @@ impl Supervisor {
         if spec.kind.as_deref() != Some("controller") {
             return Err(format!("node '{}' is not a controller", request.node));
         }
-        if command.fields & MOTION_VELOCITY != 0 && spec.params.contains_key("course") {
+        if command.fields & (MOTION_VELOCITY | MOTION_YAW_RATE) != 0
+            && spec.params.contains_key("course")
+        {
             return Err(format!(
                 "node '{}' follows its params.course, which sets the velocity; only \
                  --gait-period and --duty-factor apply",

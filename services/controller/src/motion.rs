@@ -1,7 +1,9 @@
 //! An operator's [`MotionCommand`] (`kennel command`) applied to a walking variant: one rule
 //! for what is accepted, shared by the controller node and the orchestrator that sends it.
 
-use shared_types::{MOTION_DUTY_FACTOR, MOTION_GAIT_PERIOD, MOTION_VELOCITY, MotionCommand};
+use shared_types::{
+    MOTION_DUTY_FACTOR, MOTION_GAIT_PERIOD, MOTION_VELOCITY, MOTION_YAW_RATE, MotionCommand,
+};
 
 use crate::error::ControllerError;
 use crate::gait::Gait;
@@ -11,7 +13,7 @@ use crate::whole_body::WholeBody;
 pub const MAX_SPEED: f64 = 1.5;
 pub const MAX_YAW_RATE: f64 = 2.0;
 
-const KNOWN: u32 = MOTION_VELOCITY | MOTION_GAIT_PERIOD | MOTION_DUTY_FACTOR;
+const KNOWN: u32 = MOTION_VELOCITY | MOTION_YAW_RATE | MOTION_GAIT_PERIOD | MOTION_DUTY_FACTOR;
 
 /// Whether a command can be applied as it is; the error names the field.
 pub fn check(command: &MotionCommand) -> Result<(), ControllerError> {
@@ -25,7 +27,10 @@ pub fn check(command: &MotionCommand) -> Result<(), ControllerError> {
         });
     }
     if command.fields & MOTION_VELOCITY != 0 {
-        crate::param_check::walk(command.velocity, command.yaw_rate)?;
+        crate::param_check::walk_velocity(command.velocity)?;
+    }
+    if command.fields & MOTION_YAW_RATE != 0 {
+        crate::param_check::walk_yaw_rate(command.yaw_rate)?;
     }
     if command.fields & MOTION_GAIT_PERIOD != 0 {
         Gait::check_period(command.gait_period)?;
@@ -53,8 +58,15 @@ pub fn apply(
         }
         controller.set_gait_timing(period, duty)?;
     }
-    if command.fields & MOTION_VELOCITY != 0 {
-        controller.set_command(command.velocity, command.yaw_rate);
+    if command.fields & (MOTION_VELOCITY | MOTION_YAW_RATE) != 0 {
+        let (mut velocity, mut yaw_rate) = controller.walk_command();
+        if command.fields & MOTION_VELOCITY != 0 {
+            velocity = command.velocity;
+        }
+        if command.fields & MOTION_YAW_RATE != 0 {
+            yaw_rate = command.yaw_rate;
+        }
+        controller.set_command(velocity, yaw_rate);
     }
     Ok(())
 }
@@ -85,13 +97,31 @@ mod tests {
     fn refuses_with_the_field_named() {
         let err = |c: MotionCommand| check(&c).expect_err("refused").to_string();
         assert!(err(command(0, [0.0; 2], 0.4, 0.5)).contains("fields"));
-        assert!(err(command(8, [0.0; 2], 0.4, 0.5)).contains("fields"));
+        assert!(err(command(16, [0.0; 2], 0.4, 0.5)).contains("fields"));
         assert!(err(command(MOTION_VELOCITY, [f64::NAN, 0.0], 0.0, 0.0)).contains("velocity"));
         assert!(err(command(MOTION_VELOCITY, [2.0, 0.0], 0.0, 0.0)).contains("velocity"));
         assert!(err(command(MOTION_GAIT_PERIOD, [0.0; 2], 0.01, 0.5)).contains("gait_period"));
         assert!(err(command(MOTION_DUTY_FACTOR, [0.0; 2], 0.4, 1.0)).contains("duty_factor"));
-        let mut spin = command(MOTION_VELOCITY, [0.0; 2], 0.0, 0.0);
+        let mut spin = command(MOTION_YAW_RATE, [0.0; 2], 0.0, 0.0);
         spin.yaw_rate = 5.0;
         assert!(err(spin).contains("yaw_rate"));
+    }
+
+    /// What a command leaves out keeps its value: a yaw rate alone turns the walk, it does not
+    /// stop it, and a velocity alone keeps the turn.
+    #[test]
+    fn a_yaw_rate_alone_keeps_the_velocity_and_a_velocity_alone_the_yaw_rate() {
+        let params = crate::VmcParams {
+            velocity: [0.4, 0.0],
+            ..crate::VmcParams::default()
+        };
+        let mut vmc =
+            crate::Vmc::new(robot_model::load_robot_param("a1").expect("a1"), params).expect("vmc");
+        let mut turn = command(MOTION_YAW_RATE, [f64::NAN; 2], 0.0, 0.0);
+        turn.yaw_rate = 0.3;
+        apply(&mut vmc, &turn).expect("a yaw rate");
+        assert_eq!(vmc.walk_command(), ([0.4, 0.0], 0.3));
+        apply(&mut vmc, &command(MOTION_VELOCITY, [0.2, 0.1], 0.0, 0.0)).expect("a velocity");
+        assert_eq!(vmc.walk_command(), ([0.2, 0.1], 0.3));
     }
 }

@@ -22,7 +22,7 @@ pub fn finite(fields: &[(&'static str, &[f64])]) -> Result<(), ControllerError> 
 /// Every value of every field is >= 0 (limits and gains used as magnitudes).
 pub fn non_negative(fields: &[(&'static str, &[f64])]) -> Result<(), ControllerError> {
     for (field, values) in fields {
-        if let Some(v) = values.iter().find(|v| !(**v >= 0.0)) {
+        if let Some(v) = values.iter().find(|v| v.is_nan() || **v < 0.0) {
             return Err(param(field, format!("{v} must be >= 0")));
         }
     }
@@ -32,7 +32,7 @@ pub fn non_negative(fields: &[(&'static str, &[f64])]) -> Result<(), ControllerE
 /// Every value of every field is > 0.
 pub fn positive(fields: &[(&'static str, &[f64])]) -> Result<(), ControllerError> {
     for (field, values) in fields {
-        if let Some(v) = values.iter().find(|v| !(**v > 0.0)) {
+        if let Some(v) = values.iter().find(|v| v.is_nan() || **v <= 0.0) {
             return Err(param(field, format!("{v} must be > 0")));
         }
     }
@@ -42,6 +42,12 @@ pub fn positive(fields: &[(&'static str, &[f64])]) -> Result<(), ControllerError
 /// A walk's velocity (heading frame, m/s) and yaw rate (rad/s) within what `kennel command`
 /// accepts, so a graph cannot start a walk no command could ask for.
 pub fn walk(velocity: [f64; 2], yaw_rate: f64) -> Result<(), ControllerError> {
+    walk_velocity(velocity)?;
+    walk_yaw_rate(yaw_rate)
+}
+
+/// A walk's velocity: a speed of at most [`MAX_SPEED`].
+pub fn walk_velocity(velocity: [f64; 2]) -> Result<(), ControllerError> {
     let [vx, vy] = velocity;
     let speed = vx.hypot(vy);
     if !(speed.is_finite() && speed <= MAX_SPEED) {
@@ -50,6 +56,11 @@ pub fn walk(velocity: [f64; 2], yaw_rate: f64) -> Result<(), ControllerError> {
             format!("[{vx}, {vy}] m/s: the speed must be at most {MAX_SPEED} m/s"),
         ));
     }
+    Ok(())
+}
+
+/// A walk's yaw rate: within ±[`MAX_YAW_RATE`].
+pub fn walk_yaw_rate(yaw_rate: f64) -> Result<(), ControllerError> {
     if !(yaw_rate.is_finite() && yaw_rate.abs() <= MAX_YAW_RATE) {
         return Err(param(
             "yaw_rate",

@@ -332,6 +332,10 @@ impl WholeBody for Vmc {
         }
     }
 
+    fn walk_command(&self) -> ([f64; 2], f64) {
+        (self.params.velocity, self.params.yaw_rate)
+    }
+
     /// Under `terrain-vmc`, `period` is T_f, the period before the terrain shortens it.
     fn set_gait_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError> {
         self.gait.set_timing(period, duty)?;

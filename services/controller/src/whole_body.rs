@@ -64,6 +64,9 @@ pub trait WholeBody {
     /// are ignored.
     fn set_command(&mut self, velocity: [f64; 2], yaw_rate: f64);
 
+    /// The velocity and yaw rate [`WholeBody::set_command`] last set (or the parameters').
+    fn walk_command(&self) -> ([f64; 2], f64);
+
     /// Run-time gait timing: period (s) and stance fraction. The cycle phase is kept, so the
     /// legs do not jump. A terrain-adapting variant takes `period` as the period before the
     /// terrain shortens it.

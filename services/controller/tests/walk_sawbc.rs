@@ -84,6 +84,10 @@ impl WholeBody for Recorder {
         self.inner.set_command(velocity, yaw_rate);
     }
 
+    fn walk_command(&self) -> ([f64; 2], f64) {
+        self.inner.walk_command()
+    }
+
     fn set_gait_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError> {
         self.inner.set_gait_timing(period, duty)
     }

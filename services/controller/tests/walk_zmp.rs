@@ -134,6 +134,10 @@ impl<W: WholeBody> WholeBody for Recorder<W> {
         self.inner.set_command(velocity, yaw_rate);
     }
 
+    fn walk_command(&self) -> ([f64; 2], f64) {
+        self.inner.walk_command()
+    }
+
     fn set_gait_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError> {
         self.inner.set_gait_timing(period, duty)
     }

@@ -186,7 +186,7 @@ impl<C: WholeBody> WholeBodyTask<C> {
         self.motion_seq = Some(command.header.seq);
         let mut command = command;
         if self.course.is_some() {
-            command.fields &= !shared_types::MOTION_VELOCITY;
+            command.fields &= !(shared_types::MOTION_VELOCITY | shared_types::MOTION_YAW_RATE);
         }
         if command.fields == 0 || controller::motion::apply(&mut self.controller, &command).is_err()
         {

@@ -488,6 +488,10 @@ impl WholeBody for Sawbc {
         }
     }
 
+    fn walk_command(&self) -> ([f64; 2], f64) {
+        (self.params.velocity, self.params.yaw_rate)
+    }
+
     fn set_gait_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError> {
         self.gait.set_timing(period, duty)?;
         self.params.gait_period = period;
