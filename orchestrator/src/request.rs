@@ -90,7 +90,8 @@ pub fn file_and_wait(
     // Renamed into place, so the supervisor never reads a half-written request.
     std::fs::rename(&tmp, &file).with_context(|| format!("filing {}", file.display()))?;
     let result = dir.join(format!("{name}.toml{RESULT_SUFFIX}"));
-    let deadline = Instant::now() + timeout;
+    // No deadline for a timeout past what `Instant` holds, rather than a panic.
+    let deadline = Instant::now().checked_add(timeout);
     loop {
         if let Ok(outcome) = std::fs::read_to_string(&result) {
             let _ = std::fs::remove_file(&result);
@@ -102,7 +103,7 @@ pub fn file_and_wait(
                 }
             };
         }
-        if Instant::now() > deadline {
+        if deadline.is_some_and(|d| Instant::now() > d) {
             let _ = std::fs::remove_file(&file);
             bail!(
                 "run '{run_id}' did not answer the {} request within {timeout:?}",

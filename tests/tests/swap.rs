@@ -488,3 +488,94 @@ fn a_swap_shadow_neither_outlasts_the_run_nor_holds_off_a_ctrl_c() {
     assert!(out.status.success(), "{log}");
     assert!(log.contains(" ticks, interrupted, "), "{log}");
 }
+
+/// A shadow no swap could have is refused, not a panic: `kennel swap` refuses it before it
+/// files anything, and a request file with one (written by something else) is answered with
+/// the reason while the run walks on and takes a good swap after it. Before, both the
+/// command and (in a run without a deadline) the running kennel panicked on `--shadow-s 1e300`,
+/// the run died and left its shared memory behind.
+#[test]
+fn an_unreasonable_shadow_is_refused_and_the_run_walks_on() {
+    let _cpu = exclusive_cpu();
+    let scratch = Scratch::new("swap-huge-shadow");
+    let run_id = format!("swaphuge-{}", std::process::id());
+    let path = scratch.write("g.toml", &built_in_nodes_only(8));
+    // No deadline: the supervisor's refusal of a shadow that outlasts the run does not apply.
+    let mut run = Interrupted(Some(spawn_kennel(&[
+        "run",
+        path.to_str().expect("utf-8"),
+        "--duration",
+        "0",
+        "--run-id",
+        &run_id,
+    ])));
+    std::thread::sleep(Duration::from_secs(2));
+    let swap = |shadow_s: &str| {
+        kennel(&[
+            "swap",
+            "controller",
+            "--to",
+            "zmp",
+            "--shadow-s",
+            shadow_s,
+            "--run-id",
+            &run_id,
+        ])
+    };
+    let refused = swap("1e300");
+    assert!(!refused.status.success(), "{}", text(&refused));
+    assert!(
+        text(&refused).contains("--shadow-s 1e300: must be >= 0 and at most 600 s"),
+        "{}",
+        text(&refused)
+    );
+    assert!(!text(&refused).contains("panicked"), "{}", text(&refused));
+    // The same request filed by hand reaches the supervisor.
+    let dir = std::env::temp_dir().join("kennel-runs").join(&run_id);
+    let request = dir.join("swap-request-0-test.toml");
+    std::fs::write(
+        dir.join("swap-request-0-test.tmp"),
+        "node = \"controller\"\nto = \"zmp\"\nshadow_s = 1e300\n",
+    )
+    .expect("writing a request");
+    std::fs::rename(dir.join("swap-request-0-test.tmp"), &request).expect("filing it");
+    let result = dir.join("swap-request-0-test.toml.result");
+    let deadline = std::time::Instant::now() + Duration::from_secs(10);
+    let answer = loop {
+        if let Ok(answer) = std::fs::read_to_string(&result) {
+            break answer;
+        }
+        assert!(std::time::Instant::now() < deadline, "no answer");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(
+        answer.starts_with("error: ") && answer.contains("at most 600 s"),
+        "{answer}"
+    );
+    let good = swap("0.3");
+    assert!(good.status.success(), "{}", text(&good));
+    let out = run.end();
+    let log = text(&out);
+    assert!(out.status.success(), "{log}");
+    assert!(!log.contains("panicked"), "{log}");
+    assert!(kennel_tests::leftover_ipc_files(&run_id).is_empty());
+}
+
+/// An unbounded run that is interrupted when the test is done with it, also when it fails.
+struct Interrupted(Option<std::process::Child>);
+
+impl Interrupted {
+    fn end(&mut self) -> std::process::Output {
+        let run = self.0.take().expect("a run");
+        send_signal(run.id(), libc::SIGINT).expect("SIGINT to the kennel this test started");
+        run.wait_with_output().expect("kennel run ends")
+    }
+}
+
+impl Drop for Interrupted {
+    fn drop(&mut self) {
+        if self.0.is_some() {
+            let _ = self.end();
+        }
+    }
+}

@@ -76,6 +76,15 @@ impl Supervisor {
     /// shadow, and the swap was abandoned with the old controller still in charge.
     pub(super) fn swap(&mut self, swap: &crate::graph::Swap) -> Result<Option<String>> {
         let began = kennel_runtime::monotonic_ns();
+        // Requests and graphs bound the shadow; should one slip through, the swap is refused
+        // before anything is launched rather than ending the run on a panic.
+        let shadow = Duration::try_from_secs_f64(swap.shadow_s).map_err(|_| {
+            anyhow!(
+                "swap of '{}': a shadow of {} s is not one a swap can have",
+                swap.node,
+                swap.shadow_s
+            )
+        })?;
         // The running process of that node: its newest (a node may have been swapped before).
         let Some(old) = self.running_process_of(&swap.node) else {
             bail!("swap of '{}': the node is not running", swap.node);
@@ -109,8 +118,9 @@ impl Supervisor {
             return Err(e.context(format!("swap of '{}' to {}", swap.node, swap.to)));
         }
         let started = kennel_runtime::monotonic_ns();
-        let shadow_end = Instant::now() + Duration::from_secs_f64(swap.shadow_s);
-        while Instant::now() < shadow_end {
+        // Elapsed time against the shadow, not a sum that a long shadow could overflow.
+        let shadow_start = Instant::now();
+        while shadow_start.elapsed() < shadow {
             self.drain_statuses()?;
             // The new process failing in shadow fails the swap, not the run: the old controller
             // still drives the robot. (Another node failing is the run's failure, as always.)
