@@ -221,16 +221,24 @@ fn real_main() -> Result<()> {
             run_id,
             set,
         } => {
-            let outputs = [
-                ("--record", record.as_deref()),
-                ("--summary-json", summary_json.as_deref()),
-            ];
-            outputs::refuse_overwriting(graph.as_deref(), &outputs)?;
+            let flags: Vec<_> = [
+                outputs::flag("--record", record.as_deref()),
+                outputs::flag("--summary-json", summary_json.as_deref()),
+            ]
+            .into_iter()
+            .flatten()
+            .collect();
+            // Before the graph is read too: a flag onto the graph file is the first thing
+            // to say, whatever else is wrong with the graph.
+            outputs::refuse_overwriting(graph.as_deref(), &flags)?;
             // Applied to the graph's text after the `--set`s, so the recorded graph (its
             // attachment, `kennel.graph`) runs the same again and its source names them.
             let mut set = set;
             set.extend(run_options(duration, seed)?);
             let mut resolved = graph::load(graph.as_deref(), &set)?;
+            let mut outputs = outputs::recorder_nodes(&resolved);
+            outputs.extend(flags);
+            outputs::refuse_overwriting(graph.as_deref(), &outputs)?;
             if let Some(path) = record {
                 resolved = record::append_recorder(resolved, &path)?;
             }
@@ -275,6 +283,7 @@ fn real_main() -> Result<()> {
         }
         Commands::Check { graph, set } => {
             let resolved = graph::load(graph.as_deref(), &set)?;
+            outputs::refuse_overwriting(graph.as_deref(), &outputs::recorder_nodes(&resolved))?;
             println!(
                 "{}: ok ({} nodes, {} Hz ticks, {} ticks)",
                 resolved.source,

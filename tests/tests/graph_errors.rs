@@ -511,3 +511,55 @@ fn an_output_onto_the_graph_file_is_refused_and_the_graph_kept() {
         assert_eq!(std::fs::read_to_string(path).expect("the graph"), graph);
     }
 }
+
+/// A graph's recorder node writes a file as `--record` does, so its `params.path` is held to
+/// the same rules: not the graph file (`kennel check` and `kennel run` refuse it, naming the
+/// node and the field), and not the file `--summary-json` writes. Before, `kennel check`
+/// said ok, a run replaced the graph with the recording, and `--summary-json` onto the
+/// recorder's file replaced the recording with the summary, both exiting 0.
+#[test]
+fn a_recorder_nodes_path_is_kept_from_the_graph_file_and_the_summary() {
+    let scratch = Scratch::new("recorder-node-path");
+    let graph_path = scratch.0.join("graph.toml");
+    let recording = scratch.0.join("run.mcap");
+    let body = |path: &std::path::Path| {
+        format!(
+            "{HEADER}[[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 100.0\n\
+             [node.params]\nexpect_command = false\n\
+             [[node]]\nname = \"rec\"\nkind = \"recorder\"\nrate_hz = 100.0\n\
+             [node.params]\npath = \"{}\"\n",
+            path.display()
+        )
+    };
+    let onto_itself = body(&graph_path);
+    std::fs::write(&graph_path, &onto_itself).expect("graph");
+    let g = graph_path.to_str().expect("utf-8 path");
+    for command in [vec!["check", g], vec!["run", g]] {
+        let out = kennel(&command);
+        let log = text(&out);
+        assert!(!out.status.success(), "{command:?}: {log}");
+        assert!(
+            log.contains("node[1] (name = \"rec\"): field params.path")
+                && log.contains("that is the graph file being run"),
+            "{command:?}: {log}"
+        );
+        assert_eq!(std::fs::read_to_string(&graph_path).expect("graph"), onto_itself);
+    }
+    std::fs::write(&graph_path, body(&recording)).expect("graph");
+    let out = kennel(&["run", g, "--record", recording.to_str().expect("utf-8")]);
+    assert!(!out.status.success(), "{}", text(&out));
+    assert!(
+        text(&out).contains("--record") && text(&out).contains("node[1] (name = \"rec\")"),
+        "{}",
+        text(&out)
+    );
+    let out = kennel(&["run", g, "--summary-json", recording.to_str().expect("utf-8")]);
+    let log = text(&out);
+    assert!(!out.status.success(), "{log}");
+    assert!(
+        log.contains("--summary-json")
+            && log.contains("node[1] (name = \"rec\"): field params.path writes that file"),
+        "{log}"
+    );
+    assert!(!recording.exists(), "nothing ran");
+}
