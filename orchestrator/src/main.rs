@@ -222,8 +222,12 @@ fn real_main() -> Result<()> {
             set,
         } => {
             let flags: Vec<_> = [
-                outputs::flag("--record", record.as_deref()),
-                outputs::flag("--summary-json", summary_json.as_deref()),
+                outputs::flag("--record", record.as_deref(), outputs::Holds::Recording),
+                outputs::flag(
+                    "--summary-json",
+                    summary_json.as_deref(),
+                    outputs::Holds::Json,
+                ),
             ]
             .into_iter()
             .flatten()

@@ -1,11 +1,24 @@
 //! The files `kennel run` writes: its recordings (`--record` and the graph's recorder nodes)
-//! and `--summary-json`. Never the graph it runs, and never one file for two outputs.
+//! and `--summary-json`. Never the graph it runs, never one file for two outputs, and never
+//! an existing file of another kind: a rerun overwrites an earlier recording or summary, not
+//! a graph or a recording named by mistake.
 
 use crate::graph::{RECORDER_KIND, ResolvedGraph};
 use anyhow::{Result, bail};
+use kennel_recorder::MCAP_MAGIC;
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
-/// One file a run writes, and who names it (a flag, or a recorder node's field).
+/// What an output file holds, so an existing file of another kind is not overwritten.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Holds {
+    /// An MCAP recording: an existing file must be one (or empty).
+    Recording,
+    /// JSON: an existing file must be JSON (or empty).
+    Json,
+}
+
+/// One file a run writes: who names it (a flag, or a recorder node's field) and what it holds.
 pub struct Output {
     /// `--record`, or `node[2] (name = "rec"): field params.path`.
     pub named_by: String,
@@ -13,6 +26,7 @@ pub struct Output {
     /// with its file and value.
     pub described: String,
     pub path: PathBuf,
+    pub holds: Holds,
 }
 
 /// The files the graph's recorder nodes write, each named by its node and field.
@@ -30,23 +44,25 @@ pub fn recorder_nodes(resolved: &ResolvedGraph) -> Vec<Output> {
                 described: format!("{}: {named_by} = \"{path}\"", resolved.source),
                 named_by,
                 path: PathBuf::from(path),
+                holds: Holds::Recording,
             })
         })
         .collect()
 }
 
 /// An output named by a command-line flag, if given.
-pub fn flag(flag: &str, path: Option<&Path>) -> Option<Output> {
+pub fn flag(flag: &str, path: Option<&Path>, holds: Holds) -> Option<Output> {
     let path = path?;
     Some(Output {
         named_by: flag.to_string(),
         described: format!("{flag} {}", path.display()),
         path: path.to_path_buf(),
+        holds,
     })
 }
 
-/// Refuses outputs that would overwrite the graph file or each other. An existing file of the
-/// user's otherwise is overwritten, as a rerun expects.
+/// Refuses outputs that would overwrite the graph file, each other, or an existing file that
+/// does not hold what they write (an empty file holds nothing to lose).
 pub fn refuse_overwriting(graph: Option<&Path>, outputs: &[Output]) -> Result<()> {
     for (i, output) in outputs.iter().enumerate() {
         let (what, path) = (&output.described, &output.path);
@@ -58,8 +74,49 @@ pub fn refuse_overwriting(graph: Option<&Path>, outputs: &[Output]) -> Result<()
         if let Some(other) = outputs[..i].iter().find(|o| same_file(path, &o.path)) {
             bail!("{what}: {} writes that file already", other.named_by);
         }
+        if let Some(found) = foreign_content(path, output.holds) {
+            bail!(
+                "{what}: the file exists and {found}; kennel overwrites only {} (remove it or \
+                 choose another path)",
+                match output.holds {
+                    Holds::Recording => "an earlier MCAP recording",
+                    Holds::Json => "an earlier JSON file",
+                }
+            );
+        }
     }
     Ok(())
+}
+
+/// What an existing, non-empty file at `path` holds instead of `holds`, if it does.
+fn foreign_content(path: &Path, holds: Holds) -> Option<&'static str> {
+    let mut file = std::fs::File::open(path).ok()?;
+    if !file.metadata().ok()?.is_file() {
+        return None; // not a file to lose: writing it fails with its own error
+    }
+    let mut head = [0u8; 8];
+    let mut read = 0;
+    while read < head.len() {
+        match file.read(&mut head[read..]) {
+            Ok(0) | Err(_) => break,
+            Ok(n) => read += n,
+        }
+    }
+    let head = &head[..read];
+    if head.is_empty() {
+        return None;
+    }
+    let is_mcap = head == MCAP_MAGIC;
+    match holds {
+        Holds::Recording => (!is_mcap).then_some("is not an MCAP recording"),
+        Holds::Json if is_mcap => Some("is an MCAP recording"),
+        Holds::Json => {
+            let text = std::fs::read(path).ok()?;
+            serde_json::from_slice::<serde::de::IgnoredAny>(&text)
+                .is_err()
+                .then_some("is not JSON")
+        }
+    }
 }
 
 /// Whether two paths name one file: the same canonical path if both exist, else the same
@@ -75,8 +132,8 @@ fn same_file(a: &Path, b: &Path) -> bool {
 mod tests {
     use super::*;
 
-    fn out(flag: &str, path: &Path) -> Output {
-        super::flag(flag, Some(path)).expect("an output")
+    fn out(flag: &str, path: &Path, holds: Holds) -> Output {
+        super::flag(flag, Some(path), holds).expect("an output")
     }
 
     #[test]
@@ -87,16 +144,61 @@ mod tests {
         std::fs::write(&graph, "clock = \"lockstep\"\n").expect("graph");
         let same = dir.join(".").join("g.toml");
         let run = dir.join("run.mcap");
-        let record = |p: &Path| out("--record", p);
+        let record = |p: &Path| out("--record", p, Holds::Recording);
         let e = refuse_overwriting(Some(&graph), &[record(&same)]).expect_err("the graph");
         assert!(e.to_string().starts_with("--record"), "{e}");
-        let e = refuse_overwriting(Some(&graph), &[record(&run), out("--summary-json", &run)])
-            .expect_err("one file twice");
+        let e = refuse_overwriting(
+            Some(&graph),
+            &[record(&run), out("--summary-json", &run, Holds::Json)],
+        )
+        .expect_err("one file twice");
         assert!(
             e.to_string().contains("--summary-json") && e.to_string().contains("--record"),
             "{e}"
         );
         assert!(refuse_overwriting(Some(&graph), &[record(&run)]).is_ok());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// An existing recording or summary is overwritten (a rerun), an empty file too; a file
+    /// of another kind (a graph, a recording named as the summary) is refused with its path.
+    #[test]
+    fn an_existing_file_of_another_kind_is_refused() {
+        let dir = std::env::temp_dir().join(format!("kennel-outputs-kind-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("scratch dir");
+        let write = |name: &str, bytes: &[u8]| {
+            let path = dir.join(name);
+            std::fs::write(&path, bytes).expect("scratch file");
+            path
+        };
+        let toml = write("stand.toml", b"clock = \"lockstep\"\n");
+        let mcap = write("old.mcap", b"\x89MCAP0\r\n and the rest");
+        let json = write("old.json", b"{\"nodes\": []}");
+        let empty = write("empty", b"");
+        let check = |flag: &str, path: &Path, holds| {
+            refuse_overwriting(None, &[out(flag, path, holds)]).map_err(|e| e.to_string())
+        };
+        let e = check("--record", &toml, Holds::Recording).expect_err("a graph");
+        assert!(
+            e.contains("--record") && e.contains("stand.toml") && e.contains("not an MCAP"),
+            "{e}"
+        );
+        let e = check("--summary-json", &mcap, Holds::Json).expect_err("a recording");
+        assert!(
+            e.contains("old.mcap") && e.contains("is an MCAP recording"),
+            "{e}"
+        );
+        let e = check("--summary-json", &toml, Holds::Json).expect_err("a graph");
+        assert!(e.contains("stand.toml") && e.contains("not JSON"), "{e}");
+        for (path, holds) in [
+            (&mcap, Holds::Recording),
+            (&json, Holds::Json),
+            (&empty, Holds::Recording),
+            (&empty, Holds::Json),
+            (&dir.join("new.mcap"), Holds::Recording),
+        ] {
+            assert!(check("--x", path, holds).is_ok(), "{}", path.display());
+        }
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -543,7 +543,10 @@ fn a_recorder_nodes_path_is_kept_from_the_graph_file_and_the_summary() {
                 && log.contains("that is the graph file being run"),
             "{command:?}: {log}"
         );
-        assert_eq!(std::fs::read_to_string(&graph_path).expect("graph"), onto_itself);
+        assert_eq!(
+            std::fs::read_to_string(&graph_path).expect("graph"),
+            onto_itself
+        );
     }
     std::fs::write(&graph_path, body(&recording)).expect("graph");
     let out = kennel(&["run", g, "--record", recording.to_str().expect("utf-8")]);
@@ -553,7 +556,12 @@ fn a_recorder_nodes_path_is_kept_from_the_graph_file_and_the_summary() {
         "{}",
         text(&out)
     );
-    let out = kennel(&["run", g, "--summary-json", recording.to_str().expect("utf-8")]);
+    let out = kennel(&[
+        "run",
+        g,
+        "--summary-json",
+        recording.to_str().expect("utf-8"),
+    ]);
     let log = text(&out);
     assert!(!out.status.success(), "{log}");
     assert!(
@@ -562,4 +570,61 @@ fn a_recorder_nodes_path_is_kept_from_the_graph_file_and_the_summary() {
         "{log}"
     );
     assert!(!recording.exists(), "nothing ran");
+}
+
+/// `--record` over an existing file that is not a recording (a graph, a typo away) is
+/// refused naming the path, and the file is kept; an earlier recording is overwritten, as a
+/// rerun expects. `--summary-json` over a recording or a graph is refused likewise. Before,
+/// `kennel run --record graphs/stand.toml` replaced the repo's graph with a recording.
+#[test]
+fn an_output_over_a_file_of_another_kind_is_refused_and_the_file_kept() {
+    let scratch = Scratch::new("output-over-other");
+    let body = "[[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 100.0\n\
+                [node.params]\nexpect_command = false\n";
+    let path = scratch.write("graph.toml", &format!("{HEADER}{body}"));
+    let g = path.to_str().expect("utf-8 path");
+    let other = "clock = \"lockstep\"\n# someone's graph\n";
+    let other_graph = scratch.write("stand.toml", other);
+    let og = other_graph.to_str().expect("utf-8 path");
+    let out = kennel(&["run", g, "--record", og]);
+    let log = text(&out);
+    assert!(!out.status.success(), "{log}");
+    assert!(
+        log.contains(&format!(
+            "--record {og}: the file exists and is not an MCAP recording"
+        )),
+        "{log}"
+    );
+    assert_eq!(std::fs::read_to_string(&other_graph).expect("kept"), other);
+    let out = kennel(&["run", g, "--summary-json", og]);
+    assert!(!out.status.success(), "{}", text(&out));
+    assert!(text(&out).contains("is not JSON"), "{}", text(&out));
+    assert_eq!(std::fs::read_to_string(&other_graph).expect("kept"), other);
+    // A rerun overwrites its own earlier outputs.
+    let recording = scratch.0.join("run.mcap");
+    let summary = scratch.0.join("summary.json");
+    let args = [
+        "run",
+        g,
+        "--record",
+        recording.to_str().expect("utf-8"),
+        "--summary-json",
+        summary.to_str().expect("utf-8"),
+    ];
+    for _ in 0..2 {
+        let out = kennel(&args);
+        assert!(out.status.success(), "{}", text(&out));
+    }
+    let out = kennel(&[
+        "run",
+        g,
+        "--summary-json",
+        recording.to_str().expect("utf-8"),
+    ]);
+    assert!(!out.status.success(), "{}", text(&out));
+    assert!(
+        text(&out).contains("is an MCAP recording"),
+        "{}",
+        text(&out)
+    );
 }

@@ -27,6 +27,8 @@ mod tf_tree;
 
 pub use error::RecorderError;
 pub use loss::LossCounter;
+/// The bytes an MCAP file starts with (and ends with once finished).
+pub use mcap::MAGIC as MCAP_MAGIC;
 pub use raw::channel_topic;
 pub use recording::{LOSSY_TOPICS, Recording, RecordingOptions, TopicCounts};
 pub use sample::Sample;
