@@ -43,8 +43,17 @@ const FEEDABLE: [&str; 5] = [
 ];
 
 pub fn run(recording: &Path, node_name: &str) -> Result<()> {
-    let path = recording.display().to_string();
-    let playback = Playback::read(&path)?;
+    replay(Playback::read(&recording.display().to_string())?, node_name)
+}
+
+fn replay(playback: Playback, node_name: &str) -> Result<()> {
+    let path = playback.path.clone();
+    // The raw bytes below are fed and compared as this build's samples: a recording that lays
+    // one out otherwise (an older kennel's, even at the same size) would be misread, and a
+    // replay of the misread bytes could still come out "bit-identical".
+    for topic in FEEDABLE {
+        playback.check_layout(topic)?;
+    }
     let text = playback
         .graph_text
         .clone()
@@ -454,6 +463,43 @@ fn differing_fields<T: WireSample>(want: &[u8], got: &[u8]) -> Result<Vec<&'stat
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A recording whose schema lays a topic out otherwise than this build is refused naming
+    /// the topic, before a node is started or a byte fed. Before, its raw bytes were fed and
+    /// compared as this build's samples.
+    #[test]
+    fn a_recording_with_another_layout_is_refused_naming_the_topic() {
+        use kennel_recorder::run_info::RunInfo;
+        use kennel_recorder::{Recording, RecordingOptions, Sample};
+        let dir = std::env::temp_dir().join(format!("kennel-replay-layout-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let path = dir.join("run.mcap").display().to_string();
+        let (mut recording, _) =
+            Recording::create(&path, &RecordingOptions::default(), &RunInfo::default())
+                .expect("create");
+        for seq in 0..3u64 {
+            let mut d = ControllerDiagnostics::default();
+            d.header.origin_seq = seq;
+            recording.write(&Sample::Diagnostics(d)).expect("write");
+        }
+        recording.finish(&[0; 9], &[0; 9], 0).expect("finish");
+        let mut playback = Playback::read(&path).expect("read");
+        let name = topics::CONTROLLER_DIAGNOSTICS.name;
+        let schema = playback.schemas.get_mut(name).expect("its schema");
+        // Another layout of the same size: two fields in another order.
+        let (a, b) = (
+            "float64[3] disturbance_force\n",
+            "float64[3] desired_orientation\n",
+        );
+        assert!(schema.contains(a) && schema.contains(b), "{schema}");
+        *schema = schema.replace(a, "@").replace(b, a).replace('@', b);
+        let e = format!("{:#}", replay(playback, "controller").expect_err("refused"));
+        assert!(
+            e.contains("run.mcap") && e.contains(name) && e.contains("another layout"),
+            "{e}"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn a_differing_field_is_named_and_wall_times_are_ignored() {

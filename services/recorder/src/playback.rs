@@ -96,24 +96,34 @@ impl Playback {
 }
 
 impl Playback {
+    /// Refuses a recorded kennel topic (by name) whose samples the recording describes with
+    /// another layout than this build's (a recording of an older kennel), or that this build
+    /// does not know: its raw bytes would be misread. A topic without samples passes.
+    pub fn check_layout(&self, topic: &str) -> Result<(), RecorderError> {
+        if !self.samples.contains_key(topic) {
+            return Ok(());
+        }
+        let current = shared_types::topics::ALL
+            .iter()
+            .position(|t| *t == topic)
+            .map(|i| kennel_schema(KENNEL_SAMPLES[i].1));
+        if current.is_none() || self.schemas.get(topic) != current.as_ref() {
+            return Err(RecorderError::LayoutMismatch {
+                path: self.path.clone(),
+                topic: topic.to_string(),
+            });
+        }
+        Ok(())
+    }
+
     /// Every recorded sample of `topic`, decoded, in recorded order. Refused when the recording
     /// describes the topic's sample with another layout than this build's (a recording of an
     /// older kennel), so bytes are never misread.
     pub fn decode<T: WireSample>(&self, topic: Topic<T>) -> Result<Vec<T>, RecorderError> {
-        let current = shared_types::topics::ALL
-            .iter()
-            .position(|t| *t == topic.name)
-            .map(|i| kennel_schema(KENNEL_SAMPLES[i].1));
-        let mismatch = || RecorderError::LayoutMismatch {
-            path: self.path.clone(),
-            topic: topic.name.to_string(),
-        };
+        self.check_layout(topic.name)?;
         let Some(raw) = self.samples.get(topic.name) else {
             return Ok(Vec::new());
         };
-        if current.is_none() || self.schemas.get(topic.name) != current.as_ref() {
-            return Err(mismatch());
-        }
         let want = size_of::<T>();
         raw.iter()
             .enumerate()
