@@ -247,14 +247,32 @@ fn real_main() -> Result<()> {
                 resolved = record::append_recorder(resolved, &path)?;
             }
             record::inject_graph(&mut resolved);
-            let summary = supervisor::run_to_end(resolved, run_id.as_deref())?;
-            summary::print_table(&summary);
-            if let Some(path) = summary_json {
-                let json = serde_json::to_string_pretty(&summary)?;
-                std::fs::write(&path, json)
-                    .with_context(|| format!("writing {}", path.display()))?;
+            // A failed run's summary is printed and written too: it is most useful then.
+            let (summary, failure) = match supervisor::run_to_end(resolved, run_id.as_deref()) {
+                Ok(summary) => (Some(summary), None),
+                Err(failed) => (failed.summary.map(|s| *s), Some(failed.error)),
+            };
+            let mut written = Ok(());
+            if let Some(summary) = &summary {
+                summary::print_table(summary);
+                if let Some(path) = summary_json {
+                    written = serde_json::to_string_pretty(summary)
+                        .map_err(anyhow::Error::from)
+                        .and_then(|json| {
+                            std::fs::write(&path, json)
+                                .with_context(|| format!("writing {}", path.display()))
+                        });
+                }
             }
-            Ok(())
+            match failure {
+                Some(error) => {
+                    if let Err(e) = written {
+                        eprintln!("kennel: error: {e:#}");
+                    }
+                    Err(error)
+                }
+                None => written,
+            }
         }
         Commands::Swap {
             node,

@@ -40,6 +40,10 @@ pub struct RunSummary {
     pub ticks_run: Option<u64>,
     /// Whether a signal (Ctrl-C, SIGTERM, SIGHUP) ended the run.
     pub interrupted: bool,
+    /// Whether the run failed (a node died or failed, a node did not start, ...); `error`
+    /// says why, and each node's `final_state` how it ended.
+    pub failed: bool,
+    pub error: Option<String>,
     pub wall_s: f64,
     pub nodes: Vec<NodeSummary>,
 }
@@ -48,18 +52,18 @@ pub struct RunSummary {
 /// until interrupted".
 fn ticks_text(summary: &RunSummary) -> String {
     let asked = summary.ticks;
+    let how = if summary.failed {
+        ", failed"
+    } else if summary.interrupted {
+        ", interrupted"
+    } else {
+        ""
+    };
     match summary.ticks_run {
+        Some(run) if asked == 0 && summary.failed => format!("{run} ticks, until it failed"),
         Some(run) if asked == 0 => format!("{run} ticks, until interrupted"),
-        Some(run) if run < asked || summary.interrupted => {
-            let how = if summary.interrupted {
-                ", interrupted"
-            } else {
-                ""
-            };
-            format!("{run} of {asked} ticks{how}")
-        }
-        _ if summary.interrupted => format!("{asked} ticks, interrupted"),
-        _ => format!("{asked} ticks"),
+        Some(run) if run < asked || !how.is_empty() => format!("{run} of {asked} ticks{how}"),
+        _ => format!("{asked} ticks{how}"),
     }
 }
 

@@ -540,3 +540,66 @@ fn a_node_that_stops_sending_heartbeats_is_killed_and_restarted() {
         "the stopped controller {pid} is still there"
     );
 }
+
+/// A run that fails still prints its per-node summary and writes `--summary-json`, with the
+/// failure in it (`failed`, `error`) and how each node ended (the killed one `killed`), then
+/// exits non-zero with the error; the recording is finished. Before, a failed run dropped its
+/// summary: no table and no JSON, exactly when they are most useful.
+#[test]
+fn a_failed_run_still_prints_and_writes_its_summary() {
+    let _cpu = exclusive_cpu();
+    let scratch = Scratch::new("failed-summary");
+    let graph = scratch.write(
+        "g.toml",
+        "clock = \"realtime\"\nduration_s = 20.0\n\
+         [[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 500.0\n\
+         [[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 250.0\n\
+         [node.params]\nvariant = \"stand\"\n",
+    );
+    let summary = scratch.0.join("f.json");
+    let recording = scratch.0.join("f.mcap");
+    let child = spawn_kennel(&[
+        "run",
+        graph.to_str().expect("utf-8"),
+        "--summary-json",
+        summary.to_str().expect("utf-8"),
+        "--record",
+        recording.to_str().expect("utf-8"),
+    ]);
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let pid = loop {
+        if let Some(pid) = run_of(child.id()).and_then(|run| node_pid(&run, "controller")) {
+            break pid;
+        }
+        assert!(Instant::now() < deadline, "controller never started");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    std::thread::sleep(Duration::from_millis(1000));
+    send_signal(pid, libc::SIGKILL).expect("SIGKILL to a process of this test's run");
+    let out = child.wait_with_output().expect("kennel finishes");
+    let log = text(&out);
+    assert!(!out.status.success(), "{log}");
+    assert!(log.contains("kennel: error:"), "{log}");
+    assert!(
+        log.contains(" ticks, failed, "),
+        "the table's first line: {log}"
+    );
+    assert!(log.contains("\ncontroller "), "the table's rows: {log}");
+    let s = read_summary(&summary);
+    assert_eq!(s["failed"], true, "{s}");
+    assert!(
+        s["error"]
+            .as_str()
+            .is_some_and(|e| e.contains("controller")),
+        "{s}"
+    );
+    let controller = &s["nodes"][1];
+    assert_eq!(controller["name"], "controller");
+    assert_eq!(controller["final_state"], "killed", "{controller}");
+    assert_eq!(s["nodes"][0]["final_state"], "stopped", "{s}");
+    let recorded = Playback::read(recording.to_str().expect("utf-8")).expect("a finished file");
+    assert!(
+        !recorded.recording.is_empty(),
+        "the recorder finished the file"
+    );
+}

@@ -157,16 +157,17 @@ impl Supervisor {
     }
 
     /// Runs the graph to its end. Whatever happens, every node is stopped and reaped.
-    pub fn run(&mut self) -> Result<RunSummary> {
+    pub fn run(&mut self) -> Result<RunSummary, FailedRun> {
         let started = Instant::now();
         let outcome = self.launch_and_watch();
         self.stopping_at_ns
             .store(kennel_runtime::monotonic_ns(), Ordering::Relaxed);
         let stop = self.stop_all();
         let summary = self.summary(started.elapsed().as_secs_f64());
-        outcome?;
-        stop?;
-        Ok(summary)
+        match outcome.and(stop) {
+            Ok(()) => Ok(summary),
+            Err(error) => Err(FailedRun::new(error, Some(summary))),
+        }
     }
 
     fn launch_and_watch(&mut self) -> Result<()> {
@@ -521,7 +522,7 @@ impl Supervisor {
                     lost_inputs: status.map_or(0, |s| s.lost_inputs),
                     fault_events: status.map_or(0, |s| s.fault_events),
                     restarts: self.restarts[i],
-                    final_state: state_name(status),
+                    final_state: final_state(status, self.processes.get(i).and_then(|p| p.exit)),
                     exit_code: self
                         .processes
                         .get(i)
@@ -546,9 +547,49 @@ impl Supervisor {
                 .position(|n| n.is_plant)
                 .map(|i| nodes[i].steps),
             interrupted: self.interrupted.load(Ordering::Relaxed),
+            failed: false,
+            error: None,
             wall_s,
             nodes,
         }
+    }
+}
+
+/// A node's last reported state, unless its process ended without reporting its end (killed,
+/// or crashed): then how it ended, not the "running" it last said.
+fn final_state(status: Option<&NodeStatus>, exit: Option<std::process::ExitStatus>) -> String {
+    use std::os::unix::process::ExitStatusExt;
+    let reported = status.and_then(|s| NodeState::from_wire(s.state));
+    match (reported, exit) {
+        (Some(NodeState::Stopped | NodeState::Failed), _) | (_, None) => state_name(status),
+        (_, Some(exit)) if exit.signal().is_some() => "killed".into(),
+        (_, Some(_)) => "exited".into(),
+    }
+}
+
+/// A run that failed, and its summary when the run had begun (every node's final state, and
+/// the failure in its `error`): the summary is most useful exactly when a run fails.
+#[derive(Debug)]
+pub struct FailedRun {
+    pub error: anyhow::Error,
+    /// Boxed: a `Result` carries it by value.
+    pub summary: Option<Box<RunSummary>>,
+}
+
+impl FailedRun {
+    fn new(error: anyhow::Error, summary: Option<RunSummary>) -> Self {
+        let summary = summary.map(|mut summary| {
+            summary.failed = true;
+            summary.error = Some(kennel_runtime::error_chain(error.as_ref()));
+            Box::new(summary)
+        });
+        Self { error, summary }
+    }
+}
+
+impl From<FailedRun> for anyhow::Error {
+    fn from(failed: FailedRun) -> Self {
+        failed.error
     }
 }
 
@@ -587,16 +628,20 @@ pub fn check_clean(run_id: &str) -> Result<()> {
 
 /// Runs a graph to its end on run id `run_id` (a new one without it) and cleans up after it:
 /// the run's shared memory is removed and checked gone.
-pub fn run_to_end(graph: ResolvedGraph, run_id: Option<&str>) -> Result<RunSummary> {
-    let mut supervisor = Supervisor::with_run_id(graph, run_id)?;
+/// A failed run's error carries its summary.
+pub fn run_to_end(graph: ResolvedGraph, run_id: Option<&str>) -> Result<RunSummary, FailedRun> {
+    let mut supervisor =
+        Supervisor::with_run_id(graph, run_id).map_err(|e| FailedRun::new(e, None))?;
     let run_id = supervisor.run_id().to_string();
     let result = supervisor.run();
     drop(supervisor);
     kennel_runtime::remove_persistent_segment(&run_id);
     let clean = check_clean(&run_id);
     let summary = result?;
-    clean?;
-    Ok(summary)
+    match clean {
+        Ok(()) => Ok(summary),
+        Err(e) => Err(FailedRun::new(e, Some(summary))),
+    }
 }
 
 /// Runs a graph to its end and cleans up after it. `attach` runs once the run exists (its id
@@ -620,7 +665,9 @@ pub fn run_graph<T, R>(
         Ok(attached) => {
             let summary = supervisor.run();
             let detached = detach(attached);
-            summary.map(|summary| (summary, detached))
+            summary
+                .map(|summary| (summary, detached))
+                .map_err(anyhow::Error::from)
         }
         Err(e) => Err(e),
     };
