@@ -84,7 +84,7 @@ pub fn print_table(summary: &RunSummary) {
         summary.wall_s
     );
     println!(
-        "{:<16} {:>8} {:>10} {:>10} {:>10} {:>10} {:>10} {:>8} {:>7} {:>7} {:>9} {:>9}",
+        "{:<16} {:>8} {:>10} {:>10} {:>10} {:>10} {:>10} {:>8} {:>7} {:>7} {:>9} {:>8} {:>9}",
         "node",
         "steps",
         "rate Hz",
@@ -96,6 +96,7 @@ pub fn print_table(summary: &RunSummary) {
         "lost",
         "allocs",
         "ipc alloc",
+        "restarts",
         "state"
     );
     let swapped = summary
@@ -109,7 +110,7 @@ pub fn print_table(summary: &RunSummary) {
             _ => n.name.clone(),
         };
         println!(
-            "{:<16} {:>8} {:>10.1} {:>10.1} {:>10.1} {:>10.1} {:>10.1} {:>8} {:>7} {:>7} {:>9} {:>9}",
+            "{:<16} {:>8} {:>10.1} {:>10.1} {:>10.1} {:>10.1} {:>10.1} {:>8} {:>7} {:>7} {:>9} {:>8} {:>9}",
             name,
             n.steps,
             n.rate_hz,
@@ -121,6 +122,7 @@ pub fn print_table(summary: &RunSummary) {
             n.lost_inputs,
             n.step_allocations,
             n.ipc_allocations,
+            n.restarts,
             n.final_state
         );
     }

@@ -76,6 +76,15 @@ fn a_killed_controller_is_detected_restarted_and_the_run_completes() {
     let controller = &s["nodes"][1];
     assert_eq!(controller["restarts"], 1, "{controller}");
     assert_eq!(controller["final_state"], "stopped", "{controller}");
+    // The printed table says so too, in its restarts column (the second to last).
+    assert!(log.contains(" restarts "), "{log}");
+    let row: Vec<&str> = log
+        .lines()
+        .find(|l| l.starts_with("controller "))
+        .unwrap_or_else(|| panic!("no controller row: {log}"))
+        .split_whitespace()
+        .collect();
+    assert_eq!(row[row.len() - 2], "1", "{row:?}");
     let plant = &s["nodes"][0];
     assert!(
         plant["fault_events"].as_u64().expect("faults") >= 1,
