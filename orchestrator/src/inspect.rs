@@ -89,6 +89,11 @@ fn length_line(rec: &Inspection) -> Option<String> {
         (_, Some(early)) if early == "true" => {
             format!("ticks: {recorded} recorded of {planned} planned: the run ended early")
         }
+        // Ran to its end with fewer ticks: a realtime plant drops owed steps after a stall.
+        _ if recorded != planned => format!(
+            "ticks: {recorded} recorded of {planned} planned: the run ran to its end, with \
+             fewer plant steps than its time held (a realtime plant drops late steps)"
+        ),
         _ => format!("ticks: {recorded} recorded of {planned} planned"),
     })
 }

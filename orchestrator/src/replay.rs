@@ -482,7 +482,9 @@ mod tests {
             d.header.origin_seq = seq;
             recording.write(&Sample::Diagnostics(d)).expect("write");
         }
-        recording.finish(&[0; 9], &[0; 9], 0).expect("finish");
+        recording
+            .finish(&[0; 9], &[0; 9], kennel_recorder::RunEnd::default())
+            .expect("finish");
         let mut playback = Playback::read(&path).expect("read");
         let name = topics::CONTROLLER_DIAGNOSTICS.name;
         let schema = playback.schemas.get_mut(name).expect("its schema");

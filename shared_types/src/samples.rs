@@ -298,7 +298,9 @@ crate::wire_sample! {
 pub enum ControlCommand {
     /// Begin stepping (every node).
     Start = 1,
-    /// Stop the target node and exit.
+    /// Stop the target node and exit. `argument`: [`STOP_AT_RUN_END`] when the run reached
+    /// its planned end (its duration, or every tick in lockstep), 0 when it is stopped early (a
+    /// signal, a failure) or the node alone is (a swap's old controller).
     Stop = 2,
     /// Connect every port to its peers (all ports of the run exist by now), then report
     /// [`NodeState::Connected`]. iceoryx2 delivers a sample only over a connection both sides
@@ -338,6 +340,10 @@ crate::wire_sample! {
         pub target: u32,
     }
 }
+
+/// [`ControlCommand::Stop`]'s argument for a run that reached its planned end. A realtime
+/// plant that dropped owed steps after a stall reaches it with fewer ticks than planned.
+pub const STOP_AT_RUN_END: u64 = 1;
 
 /// [`MotionCommand::fields`] bit: `velocity` applies.
 pub const MOTION_VELOCITY: u32 = 1;

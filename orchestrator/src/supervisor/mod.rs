@@ -10,7 +10,7 @@ use estimator::ResumeState;
 use kennel_runtime::{ClockMode, TopicPublisher, TopicService, TopicSubscriber};
 use shared_types::{
     ALL_NODES, Control, ControlCommand, ControllerDiagnostics, Estimate, MotionCommand, NodeState,
-    NodeStatus, topics,
+    NodeStatus, STOP_AT_RUN_END, topics,
 };
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -66,6 +66,9 @@ pub struct Supervisor {
     heard: HashMap<u32, Instant>,
     /// Realtime with a duration: when the run ends (set when it starts).
     run_deadline: Option<Instant>,
+    /// The run reached its planned end: the nodes' Stop says so (a recorder marks a file of a
+    /// run stopped before it as ended early, whatever its tick count).
+    reached_end: bool,
     interrupted: Arc<AtomicBool>,
     /// Set once every node was told to start (observers that publish wait for it).
     started: Arc<AtomicBool>,
@@ -145,6 +148,7 @@ impl Supervisor {
             active_instance: 1,
             heard: HashMap::new(),
             run_deadline: None,
+            reached_end: false,
             interrupted,
             started: Arc::new(AtomicBool::new(false)),
             stopping_at_ns: Arc::new(AtomicU64::new(0)),
@@ -235,8 +239,9 @@ impl Supervisor {
                 self.serve_command_requests()?;
             }
             if let Some(end) = self.tend()? {
-                if end == RunEnd::Interrupted {
-                    eprintln!("kennel: interrupted; stopping the nodes");
+                match end {
+                    RunEnd::Interrupted => eprintln!("kennel: interrupted; stopping the nodes"),
+                    RunEnd::Finished => self.reached_end = true,
                 }
                 return Ok(());
             }
@@ -454,7 +459,8 @@ impl Supervisor {
                 continue;
             }
             let index = self.processes[i].node.index;
-            let _ = self.send(ControlCommand::Stop, index);
+            let at_end = if self.reached_end { STOP_AT_RUN_END } else { 0 };
+            let _ = self.send_argument(ControlCommand::Stop, index, at_end);
             if !self.wait_exit(i, STOP_GRACE) {
                 // SAFETY: plain kill(2) on our own child's pid.
                 unsafe { libc::kill(self.processes[i].child.id() as i32, libc::SIGTERM) };

@@ -30,5 +30,5 @@ pub use loss::LossCounter;
 /// The bytes an MCAP file starts with (and ends with once finished).
 pub use mcap::MAGIC as MCAP_MAGIC;
 pub use raw::channel_topic;
-pub use recording::{LOSSY_TOPICS, Recording, RecordingOptions, TopicCounts};
+pub use recording::{LOSSY_TOPICS, Recording, RecordingOptions, RunEnd, TopicCounts};
 pub use sample::Sample;

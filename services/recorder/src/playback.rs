@@ -163,8 +163,54 @@ mod tests {
             d.desired_orientation = [0.1 * seq as f64, 0.2, 0.3];
             recording.write(&Sample::Diagnostics(d)).expect("write");
         }
-        recording.finish(&[0; 9], &[0; 9], 0).expect("finish");
+        recording
+            .finish(&[0; 9], &[0; 9], crate::RunEnd::default())
+            .expect("finish");
         path
+    }
+
+    /// A run stopped at its planned end did not end early, whatever its tick count (a realtime
+    /// plant drops owed steps after a stall); one stopped before it did.
+    #[test]
+    fn ended_early_is_the_orchestrator_s_word_not_the_tick_count() {
+        let dir = std::env::temp_dir().join(format!("kennel-ended-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let info = RunInfo {
+            ticks: 4000,
+            ..RunInfo::default()
+        };
+        let ended = |name: &str, end: crate::RunEnd| {
+            let path = dir.join(name).display().to_string();
+            let (recording, _) =
+                Recording::create(&path, &RecordingOptions::default(), &info).expect("create");
+            recording.finish(&[0; 9], &[0; 9], end).expect("finish");
+            let playback = Playback::read(&path).expect("read");
+            let get = |k: &str| playback.recording.get(k).cloned().unwrap_or_default();
+            (get("ended_early"), get("complete"))
+        };
+        let at_end = crate::RunEnd {
+            plant_ticks: 3971,
+            reached_planned_end: true,
+        };
+        assert_eq!(
+            ended("at-end.mcap", at_end),
+            ("false".into(), "true".into())
+        );
+        let stopped = crate::RunEnd {
+            reached_planned_end: false,
+            ..at_end
+        };
+        assert_eq!(
+            ended("stopped.mcap", stopped),
+            ("true".into(), "false".into())
+        );
+        // Every planned tick and no word (a recorder whose orchestrator died at the end).
+        let all = crate::RunEnd {
+            plant_ticks: 4000,
+            reached_planned_end: false,
+        };
+        assert_eq!(ended("all.mcap", all), ("false".into(), "true".into()));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

@@ -50,6 +50,17 @@ pub struct Recording {
     planned_ticks: u64,
 }
 
+/// How the run ended, as the recorder saw it.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RunEnd {
+    /// How far the plant got: the newest sensor sample's tick + 1 (0 without one), recorded
+    /// or not.
+    pub plant_ticks: u64,
+    /// The orchestrator's Stop said the run reached its planned end
+    /// (`shared_types::STOP_AT_RUN_END`).
+    pub reached_planned_end: bool,
+}
+
 impl Recording {
     /// Creates the file and writes the run's metadata and attachments ahead of any message.
     pub fn create(
@@ -187,13 +198,12 @@ impl Recording {
     }
 
     /// Writes the closing `kennel.recording` metadata (counts, losses, how much of the run the
-    /// file holds) and the summary. `plant_ticks` is how far the plant got as the recorder saw
-    /// it: the newest sensor sample's tick + 1 (0 without one), recorded or not.
+    /// file holds, whether it ended early) and the summary.
     pub fn finish(
         mut self,
         missed: &TopicCounts,
         dropped: &TopicCounts,
-        plant_ticks: u64,
+        end: RunEnd,
     ) -> Result<(), RecorderError> {
         let mut metadata = BTreeMap::new();
         for (i, topic) in topics::ALL.iter().enumerate() {
@@ -212,7 +222,11 @@ impl Recording {
         let sensor = topics::ALL.iter().position(|t| *t == topics::SENSOR.name);
         let ticks_recorded = sensor.map_or(0, |i| self.received[i]);
         metadata.insert("ticks_recorded".into(), ticks_recorded.to_string());
-        let ended_early = self.planned_ticks > 0 && plant_ticks < self.planned_ticks;
+        // A run the orchestrator stopped at its planned end did not end early, though a
+        // realtime plant that dropped owed steps after a stall has fewer ticks than planned.
+        let ended_early = self.planned_ticks > 0
+            && !end.reached_planned_end
+            && end.plant_ticks < self.planned_ticks;
         metadata.insert("ended_early".into(), ended_early.to_string());
         // Complete: the whole run, nothing lost.
         let complete = lossless_ok && !ended_early;

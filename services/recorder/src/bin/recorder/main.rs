@@ -10,10 +10,12 @@ use anyhow::{Context, Result, bail};
 use inputs::Inputs;
 use kennel_recorder::node_params::RecorderParams;
 use kennel_recorder::run_info::RunInfo;
-use kennel_recorder::{LOSSY_TOPICS, LossCounter, Recording, Sample, TopicCounts};
+use kennel_recorder::{LOSSY_TOPICS, LossCounter, Recording, RunEnd, Sample, TopicCounts};
 use kennel_runtime::alloc_count::LoopAllocations;
 use kennel_runtime::{ClockMode, NodeConfig, TopicService, monotonic_ns};
-use shared_types::{ALL_NODES, Control, ControlCommand, MotionCommand, NodeState, topics};
+use shared_types::{
+    ALL_NODES, Control, ControlCommand, MotionCommand, NodeState, STOP_AT_RUN_END, topics,
+};
 use status::{Heartbeat, Peers, Progress};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -38,6 +40,8 @@ struct Loop {
     dropped: TopicCounts,
     peers: Peers,
     command: Option<ControlCommand>,
+    /// The orchestrator's Stop said the run reached its planned end.
+    stopped_at_run_end: bool,
     node_index: u32,
     sensor_samples: u64,
     last_tick: u64,
@@ -78,7 +82,11 @@ impl Loop {
             }
             Sample::Status(s) => self.peers.observe(s),
             Sample::Control(c) if c.target == self.node_index || c.target == ALL_NODES => {
-                self.command = ControlCommand::from_wire(c.command).or(self.command);
+                let command = ControlCommand::from_wire(c.command);
+                if command == Some(ControlCommand::Stop) {
+                    self.stopped_at_run_end = c.argument == STOP_AT_RUN_END;
+                }
+                self.command = command.or(self.command);
             }
             _ => {}
         }
@@ -133,6 +141,7 @@ fn run() -> Result<()> {
         dropped: [0; topics::ALL.len()],
         peers: Peers::new(node_count, config.node_index),
         command: None,
+        stopped_at_run_end: false,
         node_index: config.node_index,
         sensor_samples: 0,
         last_tick: 0,
@@ -262,7 +271,11 @@ fn run() -> Result<()> {
     } else {
         0
     };
-    if let Err(e) = recording.finish(&missed, &state.dropped, plant_ticks) {
+    let end = RunEnd {
+        plant_ticks,
+        reached_planned_end: state.stopped_at_run_end,
+    };
+    if let Err(e) = recording.finish(&missed, &state.dropped, end) {
         heartbeat.publish(NodeState::Failed, &final_progress);
         bail!("finishing {path}: {e}");
     }
