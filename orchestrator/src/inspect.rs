@@ -97,3 +97,49 @@ fn length_line(rec: &Inspection) -> Option<String> {
         _ => format!("ticks: {recorded} recorded of {planned} planned"),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::BTreeMap;
+
+    fn inspection(planned: &str, recorded: &str, early: &str) -> Inspection {
+        let record = |pairs: &[(&str, &str)]| -> BTreeMap<String, String> {
+            pairs
+                .iter()
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+                .collect()
+        };
+        Inspection {
+            channels: BTreeMap::new(),
+            metadata: vec![
+                ("kennel.run".into(), record(&[("ticks", planned)])),
+                (
+                    "kennel.recording".into(),
+                    record(&[("ticks_recorded", recorded), ("ended_early", early)]),
+                ),
+            ],
+            attachments: Vec::new(),
+            first_log_time: None,
+            last_log_time: None,
+            truncated: None,
+            chunks: 0,
+        }
+    }
+
+    #[test]
+    fn the_length_line_tells_a_run_stopped_early_from_one_short_of_steps() {
+        let line = |p, r, e| length_line(&inspection(p, r, e)).expect("a line");
+        assert_eq!(
+            line("500", "500", "false"),
+            "ticks: 500 recorded of 500 planned"
+        );
+        assert!(line("4000", "1200", "true").ends_with("the run ended early"));
+        let short = line("4000", "3971", "false");
+        assert!(
+            short.contains("ran to its end") && !short.contains("ended early"),
+            "{short}"
+        );
+        assert!(line("0", "1200", "false").contains("planned: until stopped"));
+    }
+}
