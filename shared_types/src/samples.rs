@@ -198,7 +198,8 @@ crate::wire_sample! {
         pub foot_force: [f64; 3 * LEGS],
         /// Gait phase per leg in [0, 1).
         pub gait_phase: [f64; LEGS],
-        /// Current step (gait) period, s.
+        /// Current step (gait) period, s; 0 while the controller stands (its gait has not
+        /// started), so a successor does not take a stand for a walk.
         pub step_period: f64,
         /// Stiffness of the trunk's Cartesian impedance this tick (sawbc: K_com,0 + K_com,v;
         /// hp, sp: fixed), heading frame: x, y, z in N/m, then roll, pitch, yaw in N m/rad; 0

@@ -486,7 +486,11 @@ pub fn plot(out: &Path, data: &[RunData]) -> Result<Vec<std::path::PathBuf>> {
     let period_lines = [0, OURS]
         .iter()
         .map(|&v| {
-            let points = rows[v].iter().map(|r| (r.x(), r.diagnostics.step_period));
+            // A standing controller reports no period (0).
+            let points = rows[v]
+                .iter()
+                .filter(|r| r.diagnostics.step_period > 0.0)
+                .map(|r| (r.x(), r.diagnostics.step_period));
             Line::new(VARIANTS[v], plots::thin(points, thin))
         })
         .collect();

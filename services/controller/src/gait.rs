@@ -92,6 +92,12 @@ impl Gait {
         self.running
     }
 
+    /// The period while the gait runs, 0 while it stands: what the diagnostics report, so a
+    /// controller taking over or restarting from them does not trot off from a stand.
+    pub fn walking_period(&self) -> f64 {
+        if self.running { self.period() } else { 0.0 }
+    }
+
     /// Advances the cycle by `dt` seconds (no-op while standing).
     pub fn advance(&mut self, dt: f64) {
         if self.running {

@@ -37,7 +37,11 @@ impl Start {
         mass: f64,
     ) -> Self {
         let (_, _, yaw) = input.orientation.euler_angles();
-        let handover = take_over.map(|d| Handover::new(&d, model, stand_pose, mass, yaw));
+        // A predecessor that stands (no step period) hands over no gait: this one stands up
+        // itself. Taking its phase had the successor trot off from a stand.
+        let handover = take_over
+            .filter(|d| d.step_period.is_finite() && d.step_period > 0.05)
+            .map(|d| Handover::new(&d, model, stand_pose, mass, yaw));
         let feet_b = Leg::ALL.map(|leg| model.foot_position_base(&input.q, leg));
         let (nominal_foot, on_ground) = match &handover {
             Some(h) => (h.nominal_foot, h.on_ground),

@@ -78,3 +78,40 @@ fn a_controller_restarted_mid_swing_keeps_each_swing_target_at_the_foot_s() {
     );
     println!("{restarts} restarts, {mid_swing} mid-swing legs, worst jump {worst:.4} m");
 }
+
+/// A predecessor still in its stand phase hands over no gait: its diagnostics give no step
+/// period, a restart does not resume from them, and a successor taking over stands up itself
+/// instead of trotting off at once (it took the standing gait's phase and stepped on its
+/// first tick).
+#[test]
+fn a_controller_taking_over_from_a_stand_stands_up_itself() {
+    let mut plant = common::plant(Scenario::Flat);
+    let mut standing = Vmc::new(common::a1(), params()).expect("vmc");
+    let mut last: Option<ControlOutput> = None;
+    for tick in 0..200u64 {
+        if tick % 2 == 0 {
+            let state = *plant.state();
+            let input = common::input_of(&plant, &state);
+            last = Some(standing.tick(plant.time(), &input, None, 1));
+        }
+        let actuation = last
+            .as_ref()
+            .map(|o| sim_plant::wire::actuation(&o.command));
+        plant.advance(actuation.as_ref());
+    }
+    let d = last.expect("ticked").diagnostics;
+    assert_eq!(d.stance, [1; 4], "0.2 s in, vmc still stands");
+    assert_eq!(d.step_period, 0.0);
+    assert!(ControllerResume::from_diagnostics(&d, 200_000_000).is_none());
+    let state = *plant.state();
+    let input = common::input_of(&plant, &state);
+    let mut successor = Vmc::new(common::a1(), params()).expect("vmc");
+    assert!(successor.take_over(&d));
+    for k in 0..100 {
+        let out = successor.tick(plant.time() + 0.002 * k as f64, &input, None, 2);
+        assert_eq!(
+            out.diagnostics.stance, [1; 4],
+            "tick {k}: stepped from a stand"
+        );
+    }
+}

@@ -456,7 +456,7 @@ impl Sawbc {
             angular_momentum: (&(inertia_w * w_des), &(inertia_w * w_world)),
             orientation: &r_des,
             disturbance: &te_lin,
-            step_period: self.gait.period(),
+            step_period: self.gait.walking_period(),
         };
         diagnostics::write_trunk(&mut diagnostics, &trunk);
         diagnostics.qp_solve_wall_ns = qp.solve_time_ns;

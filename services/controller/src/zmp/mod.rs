@@ -295,7 +295,7 @@ impl Zmp {
             angular_momentum: (&(inertia_w * w_des), &(inertia_w * w_world)),
             orientation: &r_des,
             disturbance: &Vector3::zeros(),
-            step_period: self.gait.period(),
+            step_period: self.gait.walking_period(),
         };
         diagnostics::write_trunk(&mut diagnostics, &trunk);
         // No QP: status "solved", no iterations, no failures.
