@@ -55,8 +55,18 @@ impl Gait {
         Self::check_duty(duty)
     }
 
+    /// A period a gait can have (the rule [`Self::check_period`] explains).
+    pub fn period_ok(period: f64) -> bool {
+        period.is_finite() && period > 0.05
+    }
+
+    /// A duty factor a gait can have (the rule [`Self::check_duty`] explains).
+    pub fn duty_ok(duty: f64) -> bool {
+        duty > 0.05 && duty < 1.0
+    }
+
     pub fn check_period(period: f64) -> Result<(), ControllerError> {
-        if !(period.is_finite() && period > 0.05) {
+        if !Self::period_ok(period) {
             return Err(ControllerError::Param {
                 field: "gait_period",
                 reason: format!("{period} s must be > 0.05"),
@@ -66,7 +76,7 @@ impl Gait {
     }
 
     pub fn check_duty(duty: f64) -> Result<(), ControllerError> {
-        if !(duty > 0.05 && duty < 1.0) {
+        if !Self::duty_ok(duty) {
             return Err(ControllerError::Param {
                 field: "duty_factor",
                 reason: format!("{duty} must be in (0.05, 1)"),

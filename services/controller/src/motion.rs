@@ -41,13 +41,29 @@ pub fn check(command: &MotionCommand) -> Result<(), ControllerError> {
     Ok(())
 }
 
-/// Applies `command` to `controller` if [`check`] accepts it; nothing changes otherwise. A
-/// gait field left out keeps the controller's current value.
+/// [`check`]'s rule without its message: what a controller's tick asks of a command it
+/// receives, without the heap a message takes (a sample from outside the process must not
+/// make the tick allocate).
+pub fn acceptable(command: &MotionCommand) -> bool {
+    let has = |bit: u32| command.fields & bit != 0;
+    command.fields & !KNOWN == 0
+        && command.fields != 0
+        && (!has(MOTION_VELOCITY) || crate::param_check::velocity_ok(command.velocity))
+        && (!has(MOTION_YAW_RATE) || crate::param_check::yaw_rate_ok(command.yaw_rate))
+        && (!has(MOTION_GAIT_PERIOD) || Gait::period_ok(command.gait_period))
+        && (!has(MOTION_DUTY_FACTOR) || Gait::duty_ok(command.duty_factor))
+}
+
+/// Applies `command` to `controller` if it is [`acceptable`]; nothing changes otherwise. A
+/// field left out keeps the controller's current value. Allocates nothing, refused or not;
+/// [`check`] says why a command is refused.
 pub fn apply(
     controller: &mut impl WholeBody,
     command: &MotionCommand,
 ) -> Result<(), ControllerError> {
-    check(command)?;
+    if !acceptable(command) {
+        return Err(ControllerError::CommandRefused);
+    }
     if command.fields & (MOTION_GAIT_PERIOD | MOTION_DUTY_FACTOR) != 0 {
         let (mut period, mut duty) = controller.gait_timing();
         if command.fields & MOTION_GAIT_PERIOD != 0 {
@@ -91,6 +107,29 @@ mod tests {
         check(&command(MOTION_GAIT_PERIOD, [f64::NAN; 2], 0.4, f64::NAN)).expect("period");
         check(&command(MOTION_DUTY_FACTOR, [f64::NAN; 2], 0.0, 0.6)).expect("duty");
         check(&command(KNOWN, [0.0; 2], 0.5, 0.5)).expect("all");
+    }
+
+    /// The tick's rule and the message's are one rule.
+    #[test]
+    fn acceptable_is_check_without_the_message() {
+        let mut spin = command(MOTION_YAW_RATE, [0.0; 2], 0.0, 0.0);
+        spin.yaw_rate = 5.0;
+        let cases = [
+            command(MOTION_VELOCITY, [0.3, -0.1], 0.0, 0.0),
+            command(MOTION_VELOCITY, [2.0, 0.0], 0.0, 0.0),
+            command(MOTION_VELOCITY, [f64::NAN, 0.0], 0.0, 0.0),
+            command(MOTION_GAIT_PERIOD, [f64::NAN; 2], 0.4, f64::NAN),
+            command(MOTION_GAIT_PERIOD, [0.0; 2], 0.01, 0.5),
+            command(MOTION_DUTY_FACTOR, [0.0; 2], 0.4, 1.0),
+            command(MOTION_DUTY_FACTOR, [0.0; 2], 0.4, 0.6),
+            command(KNOWN, [0.0; 2], 0.5, 0.5),
+            command(0, [0.0; 2], 0.4, 0.5),
+            command(16, [0.0; 2], 0.4, 0.5),
+            spin,
+        ];
+        for c in cases {
+            assert_eq!(acceptable(&c), check(&c).is_ok(), "{c:?}");
+        }
     }
 
     #[test]

@@ -46,11 +46,21 @@ pub fn walk(velocity: [f64; 2], yaw_rate: f64) -> Result<(), ControllerError> {
     walk_yaw_rate(yaw_rate)
 }
 
+/// A speed of at most [`MAX_SPEED`] (the rule [`walk_velocity`] explains).
+pub fn velocity_ok(velocity: [f64; 2]) -> bool {
+    let speed = velocity[0].hypot(velocity[1]);
+    speed.is_finite() && speed <= MAX_SPEED
+}
+
+/// A yaw rate within ±[`MAX_YAW_RATE`] (the rule [`walk_yaw_rate`] explains).
+pub fn yaw_rate_ok(yaw_rate: f64) -> bool {
+    yaw_rate.is_finite() && yaw_rate.abs() <= MAX_YAW_RATE
+}
+
 /// A walk's velocity: a speed of at most [`MAX_SPEED`].
 pub fn walk_velocity(velocity: [f64; 2]) -> Result<(), ControllerError> {
     let [vx, vy] = velocity;
-    let speed = vx.hypot(vy);
-    if !(speed.is_finite() && speed <= MAX_SPEED) {
+    if !velocity_ok(velocity) {
         return Err(param(
             "velocity",
             format!("[{vx}, {vy}] m/s: the speed must be at most {MAX_SPEED} m/s"),
@@ -61,7 +71,7 @@ pub fn walk_velocity(velocity: [f64; 2]) -> Result<(), ControllerError> {
 
 /// A walk's yaw rate: within ±[`MAX_YAW_RATE`].
 pub fn walk_yaw_rate(yaw_rate: f64) -> Result<(), ControllerError> {
-    if !(yaw_rate.is_finite() && yaw_rate.abs() <= MAX_YAW_RATE) {
+    if !yaw_rate_ok(yaw_rate) {
         return Err(param(
             "yaw_rate",
             format!("{yaw_rate} rad/s must be within ±{MAX_YAW_RATE} rad/s"),

@@ -65,4 +65,24 @@ fn tick_allocates_only_inside_clarabel_solve() {
     assert!(ticks > 1900);
     // Everything but clarabel's one per solve (one solve per tick): zero.
     assert_eq!(in_tick, ticks, "allocations in {ticks} trot ticks");
+
+    // An operator's command arrives in the tick: applied or refused, no heap (a refusal's
+    // message was formatted there).
+    let command = |fields, yaw_rate, gait_period| shared_types::MotionCommand {
+        fields,
+        yaw_rate,
+        gait_period,
+        ..shared_types::MotionCommand::default()
+    };
+    for (c, applies) in [
+        (command(shared_types::MOTION_YAW_RATE, 0.2, 0.0), true),
+        (command(shared_types::MOTION_GAIT_PERIOD, 0.0, 0.4), true),
+        (command(shared_types::MOTION_YAW_RATE, 50.0, 0.0), false),
+        (command(shared_types::MOTION_GAIT_PERIOD, 0.0, 0.01), false),
+        (command(0, 0.0, 0.0), false),
+    ] {
+        let (n, applied) = count(|| controller::motion::apply(&mut vmc, &c));
+        assert_eq!(applied.is_ok(), applies, "{c:?}");
+        assert_eq!(n, 0, "allocations applying {c:?}");
+    }
 }
