@@ -43,11 +43,15 @@ pub fn updatable_solver(
     settings: &DefaultSettings<f64>,
 ) -> Result<DefaultSolver<f64>, ControllerError> {
     let setup = |reason: String| ControllerError::QpSetup { mask, reason };
-    let solver = DefaultSolver::new(p, q, a, b, cones, settings.clone())
+    let mut solver = DefaultSolver::new(p, q, a, b, cones, settings.clone())
         .map_err(|e| setup(e.to_string()))?;
     if !solver.is_data_update_allowed() {
         return Err(setup("settings do not allow data updates".into()));
     }
+    // clarabel builds its timer tree on a solver's first solve (a few allocations; later
+    // solves make one): solved once here, at setup, a pattern's first tick allocates no more
+    // than any other. Each solve starts afresh, so this one leaves no trace in the next.
+    solver.solve();
     Ok(solver)
 }
 

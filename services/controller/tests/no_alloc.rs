@@ -49,20 +49,19 @@ fn tick_allocates_only_inside_clarabel_solve() {
     let mut vmc = Vmc::new(common::a1(), VmcParams::default()).expect("builds");
     let mut in_tick = 0;
     let mut ticks = 0;
-    for tick in 0..3000 {
+    for _ in 0..3000 {
         let state = *plant.state();
         let input = common::input_of(&plant, &state);
         let (n, out) = count(|| vmc.tick(plant.time(), &input, None, 1));
-        // The first ticks warm clarabel's solvers of each pattern up.
-        if tick > 1000 {
-            in_tick += n;
-            ticks += 1;
-        }
+        // Every tick from the first: each pattern's solver was solved once at setup, so the
+        // first tick of a pattern allocates no more than the others (it made two).
+        in_tick += n;
+        ticks += 1;
         let act = sim_plant::wire::actuation(&out.command);
         plant.advance(Some(&act));
         plant.advance(Some(&act));
     }
-    assert!(ticks > 1900);
+    assert_eq!(ticks, 3000);
     // Everything but clarabel's one per solve (one solve per tick): zero.
     assert_eq!(in_tick, ticks, "allocations in {ticks} trot ticks");
 

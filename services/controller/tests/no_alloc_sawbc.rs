@@ -36,20 +36,18 @@ fn sawbc_tick_allocates_only_inside_clarabel_solve() {
         ..TerrainAssessment::default()
     };
     let (mut in_tick, mut ticks) = (0, 0);
-    for tick in 0..3000 {
+    for _ in 0..3000 {
         let state = *plant.state();
         let input = common::input_of(&plant, &state);
         let (n, out) = count(|| ctrl.tick(plant.time(), &input, Some(&terrain), 1));
-        // The first ticks warm clarabel's solvers of each stance pattern up.
-        if tick > 1000 {
-            in_tick += n;
-            ticks += 1;
-        }
+        // Every tick from the first: each pattern's solver was solved once at setup.
+        in_tick += n;
+        ticks += 1;
         let act = sim_plant::wire::actuation(&out.command);
         plant.advance(Some(&act));
         plant.advance(Some(&act));
     }
-    assert!(ticks > 1900);
+    assert_eq!(ticks, 3000);
     assert_eq!(ctrl.qp_failures(), 0);
     assert!(plant.state().base_pos.x > 1.0, "really walking");
     assert_eq!(in_tick, ticks, "allocations in {ticks} trot ticks");
