@@ -575,16 +575,12 @@ fn a_failed_run_still_prints_and_writes_its_summary() {
         "--record",
         recording.to_str().expect("utf-8"),
     ]);
-    let deadline = Instant::now() + Duration::from_secs(10);
-    let pid = loop {
-        if let Some(pid) = run_of(child.id()).and_then(|run| node_pid(&run, "controller")) {
-            break pid;
-        }
-        assert!(Instant::now() < deadline, "controller never started");
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    std::thread::sleep(Duration::from_millis(1000));
-    send_signal(pid, libc::SIGKILL).expect("SIGKILL to a process of this test's run");
+    signal_node(
+        child.id(),
+        "controller",
+        Duration::from_millis(1000),
+        libc::SIGKILL,
+    );
     let out = child.wait_with_output().expect("kennel finishes");
     let log = text(&out);
     assert!(!out.status.success(), "{log}");
