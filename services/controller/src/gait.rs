@@ -1,5 +1,7 @@
 //! Periodic gait scheduler: one cycle phase, per-leg offsets, stance while the leg phase is
-//! below the duty factor. Period and duty can change at run time without a phase jump.
+//! below the duty factor. Period and duty can change at run time without a phase jump; a new
+//! duty factor reaches each leg at its next touch-down, so no foot in the air is put into
+//! stance and no swing's progress jumps.
 
 use crate::error::ControllerError;
 use shared_types::LEGS;
@@ -8,7 +10,10 @@ use shared_types::LEGS;
 #[derive(Debug, Clone, Copy)]
 pub struct Gait {
     period: f64,
+    /// The duty factor asked for: every leg's from its next touch-down.
     duty: f64,
+    /// The duty factor each leg's current cycle runs on.
+    leg_duty: [f64; LEGS],
     offsets: [f64; LEGS],
     /// Cycle phase in [0, 1).
     phase: f64,
@@ -22,6 +27,7 @@ impl Gait {
         let mut gait = Self {
             period: 1.0,
             duty: 0.5,
+            leg_duty: [0.5; LEGS],
             offsets,
             phase: 0.0,
             running: false,
@@ -35,17 +41,24 @@ impl Gait {
         Self {
             period: 0.45,
             duty: 0.5,
+            leg_duty: [0.5; LEGS],
             offsets: [0.0, 0.5, 0.5, 0.0],
             phase: 0.0,
             running: false,
         }
     }
 
-    /// Changes period and duty; the cycle phase is kept, so legs do not jump.
+    /// Changes period and duty; the cycle phase is kept, so legs do not jump. The period holds
+    /// at once. While walking, the duty factor holds for each leg from its next touch-down:
+    /// at once, a longer stance would put a leg early in its swing back into stance with its
+    /// foot in the air, and any change would move every swing's progress (and so its target).
     pub fn set_timing(&mut self, period: f64, duty: f64) -> Result<(), ControllerError> {
         Self::check_timing(period, duty)?;
         self.period = period;
         self.duty = duty;
+        if !self.running {
+            self.leg_duty = [duty; LEGS];
+        }
         Ok(())
     }
 
@@ -95,6 +108,8 @@ impl Gait {
         if leg0_phase.is_finite() {
             self.phase = (leg0_phase - self.offsets[0]).rem_euclid(1.0);
             self.running = true;
+            // The whole gait is taken at once: no leg is mid-cycle of an older timing.
+            self.leg_duty = [self.duty; LEGS];
         }
     }
 
@@ -111,21 +126,36 @@ impl Gait {
     /// Advances the cycle by `dt` seconds (no-op while standing).
     pub fn advance(&mut self, dt: f64) {
         if self.running {
+            let before: [f64; LEGS] = std::array::from_fn(|leg| self.leg_phase(leg));
             self.phase = (self.phase + dt / self.period).rem_euclid(1.0);
+            for (leg, duty) in self.leg_duty.iter_mut().enumerate() {
+                // A leg phase that wrapped is a touch-down: the leg's new cycle starts.
+                if (self.phase + self.offsets[leg]).rem_euclid(1.0) < before[leg] {
+                    *duty = self.duty;
+                }
+            }
         }
     }
 
     pub fn period(&self) -> f64 {
         self.period
     }
+    /// The duty factor asked for (a leg mid-cycle may still run on the one before).
     pub fn duty(&self) -> f64 {
         self.duty
     }
-    pub fn stance_time(&self) -> f64 {
+    /// Length of `leg`'s stance in its current cycle (for a swinging leg: the one it lifted
+    /// off from), s.
+    pub fn stance_time(&self, leg: usize) -> f64 {
+        self.leg_duty[leg] * self.period
+    }
+    /// Length of a stance that starts from now (a swinging leg's next), s.
+    pub fn next_stance_time(&self) -> f64 {
         self.duty * self.period
     }
-    pub fn swing_time(&self) -> f64 {
-        (1.0 - self.duty) * self.period
+    /// Length of `leg`'s swing in its current cycle, s.
+    pub fn swing_time(&self, leg: usize) -> f64 {
+        (1.0 - self.leg_duty[leg]) * self.period
     }
 
     /// Phase of `leg` in its own cycle, [0, 1): stance first, then swing.
@@ -134,7 +164,7 @@ impl Gait {
     }
 
     pub fn is_stance(&self, leg: usize) -> bool {
-        !self.running || self.leg_phase(leg) < self.duty
+        !self.running || self.leg_phase(leg) < self.leg_duty[leg]
     }
 
     /// Progress through the current swing in [0, 1] (0 while in stance).
@@ -142,7 +172,8 @@ impl Gait {
         if self.is_stance(leg) {
             0.0
         } else {
-            ((self.leg_phase(leg) - self.duty) / (1.0 - self.duty)).clamp(0.0, 1.0)
+            let duty = self.leg_duty[leg];
+            ((self.leg_phase(leg) - duty) / (1.0 - duty)).clamp(0.0, 1.0)
         }
     }
 
@@ -233,6 +264,51 @@ mod tests {
         assert!(new.running());
         assert_eq!(new.stance(), old.stance());
         assert!((new.leg_phase(3) - old.leg_phase(3)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_duty_change_reaches_each_leg_at_its_touch_down() {
+        for (from, to) in [(0.5, 0.7), (0.5, 0.3), (0.6, 0.4), (0.4, 0.65)] {
+            for k in 0..90 {
+                let mut gait = Gait::new(0.45, from, [0.0, 0.5, 0.5, 0.0]).expect("gait");
+                gait.start();
+                gait.advance(k as f64 * 0.005);
+                let (stance, progress) = (gait.stance(), gait.swing_progress(1));
+                gait.set_timing(0.45, to).expect("timing");
+                // Nothing moves at the change: no foot in the air is put into stance, and no
+                // swing's progress (its spline target) jumps.
+                assert_eq!(gait.stance(), stance, "{from} -> {to} at step {k}");
+                assert_eq!(
+                    gait.swing_progress(1),
+                    progress,
+                    "{from} -> {to} at step {k}"
+                );
+                // A swing under way keeps going forward, and ends in a touch-down.
+                for _ in 0..200 {
+                    let before: Vec<f64> = (0..LEGS).map(|i| gait.swing_progress(i)).collect();
+                    let was_stance = gait.stance();
+                    gait.advance(0.0005);
+                    for i in 0..LEGS {
+                        if !was_stance[i] && !gait.is_stance(i) {
+                            assert!(gait.swing_progress(i) >= before[i], "leg {i}, step {k}");
+                        }
+                    }
+                }
+                // After a cycle every leg runs on the new duty factor.
+                (0..900).for_each(|_| gait.advance(0.0005));
+                let stance_steps = (0..900)
+                    .filter(|_| {
+                        gait.advance(0.0005);
+                        gait.is_stance(2)
+                    })
+                    .count();
+                assert!(
+                    (stance_steps as f64 / 900.0 - to).abs() < 0.01,
+                    "{from} -> {to}: {stance_steps} of 900 in stance"
+                );
+                assert!((gait.stance_time(2) - to * 0.45).abs() < 1e-12);
+            }
+        }
     }
 
     #[test]

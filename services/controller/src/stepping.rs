@@ -103,9 +103,11 @@ impl Stepping {
         let g = tick.gains;
         let r_wb = tick.r_wb;
         let r_bw = r_wb.transpose();
-        let (t_sw, t_st) = (tick.gait.swing_time(), tick.gait.stance_time());
         for leg in Leg::ALL {
             let i = leg.index();
+            // This swing's length, and the stance it lands into (a new duty factor holds
+            // from the touch-down).
+            let (t_sw, t_st) = (tick.gait.swing_time(i), tick.gait.next_stance_time());
             let j0 = leg.first_joint();
             let jac = tick.model.leg_jacobian(&input.q, leg);
             let q_leg = Vector3::new(input.q[j0], input.q[j0 + 1], input.q[j0 + 2]);
@@ -157,7 +159,7 @@ impl Stepping {
                         input.orientation.euler_angles().2 - tick.w_world.z * since,
                         &nominal,
                         since,
-                        t_st,
+                        tick.gait.stance_time(i),
                     );
                     lift_off.z = tick.ground.height(lift_off.x, lift_off.y);
                     let start = self.profile.take_over_start(&foot_w, &target, &lift_off, s);
