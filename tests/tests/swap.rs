@@ -9,8 +9,8 @@
 //! torque steps at the switch-overs no larger than the gait's own.
 
 use kennel_tests::{
-    Scratch, TERRAIN_NODE, example, exclusive_cpu, kennel, mcap_python, read_summary, run_recorded,
-    script_report, send_signal, spawn_kennel, text, workspace_root,
+    Scratch, TERRAIN_NODE, example, exclusive_cpu, kennel, leftover_ipc_files, mcap_python,
+    read_summary, run_recorded, script_report, send_signal, spawn_kennel, text, workspace_root,
 };
 use std::process::Command;
 use std::time::Duration;
@@ -487,6 +487,34 @@ fn a_swap_shadow_neither_outlasts_the_run_nor_holds_off_a_ctrl_c() {
     assert!(!log.contains("swap 'controller' -> zmp"), "{log}");
     assert!(out.status.success(), "{log}");
     assert!(log.contains(" ticks, interrupted, "), "{log}");
+}
+
+/// A swap the graph schedules is one the user asked for: a run that reaches its end before
+/// the new controller has started and run its shadow did not do what its graph says, and
+/// fails, naming the swap, with its summary printed and nothing left behind. Before, the swap
+/// was abandoned with a line on stderr and the run exited 0. The shadow ends 1 ms before the
+/// run does, so `kennel check` accepts it; no process starts in 1 ms.
+#[test]
+fn a_scheduled_swap_the_run_ends_before_fails_the_run() {
+    let _cpu = exclusive_cpu();
+    let scratch = Scratch::new("swap-at-the-end");
+    let run_id = format!("swaplate-{}", std::process::id());
+    let graph = built_in_nodes_only(3)
+        + "[[swap]]\nnode = \"controller\"\nto = \"zmp\"\nat_s = 2.7\nshadow_s = 0.299\n";
+    let path = scratch.write("g.toml", &graph);
+    let checked = kennel(&["check", path.to_str().expect("utf-8")]);
+    assert!(checked.status.success(), "{}", text(&checked));
+    let out = kennel(&["run", path.to_str().expect("utf-8"), "--run-id", &run_id]);
+    let log = text(&out);
+    assert_eq!(out.status.code(), Some(1), "{log}");
+    assert!(
+        log.contains("swap[0] of 'controller' to zmp at 2.7 s was abandoned")
+            && log.contains("before the new controller had started and run its shadow"),
+        "{log}"
+    );
+    assert!(log.contains("failed"), "the summary is printed: {log}");
+    assert!(!log.contains("swap 'controller' -> zmp"), "{log}");
+    assert!(leftover_ipc_files(&run_id).is_empty(), "{log}");
 }
 
 /// A shadow no swap could have is refused, not a panic: `kennel swap` refuses it before it

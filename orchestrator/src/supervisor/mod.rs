@@ -231,7 +231,23 @@ impl Supervisor {
                 && run_start.elapsed().as_secs_f64() >= swap.at_s
             {
                 self.swaps_done += 1;
-                self.swap(&swap)?;
+                // The graph asked for this swap: a run that ends before its shadow is over
+                // did not do what its graph says, and says so (a Ctrl-C is the user's own).
+                if self.swap(&swap)?.is_none() && !self.interrupted.load(Ordering::Relaxed) {
+                    bail!(
+                        "swap[{}] of '{}' to {} at {} s was abandoned: the run reached its end \
+                         (duration_s = {} s) {:.3} s after at_s, before the new controller had \
+                         started and run its shadow of {} s; the old controller drove to the \
+                         end. Schedule the swap earlier or run longer",
+                        self.swaps_done - 1,
+                        swap.node,
+                        swap.to,
+                        swap.at_s,
+                        self.graph.graph.duration_s,
+                        run_start.elapsed().as_secs_f64() - swap.at_s,
+                        swap.shadow_s,
+                    );
+                }
             }
             if Instant::now() >= next_request_poll {
                 next_request_poll = Instant::now() + REQUEST_POLL;
