@@ -1,7 +1,7 @@
 //! `kennel inspect RUN.mcap`: what a recording holds — topics, message counts, rates,
 //! duration, attachments and the run's metadata.
 
-use anyhow::Result;
+use anyhow::{Result, bail};
 use kennel_recorder::inspect::Inspection;
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -24,6 +24,12 @@ pub fn run(path: &Path) -> Result<()> {
     )?;
     if let Some(line) = length_line(&rec) {
         writeln!(out, "{line}")?;
+    }
+    if let Some(why) = &rec.damaged {
+        writeln!(
+            out,
+            "damaged file: {why}; it is not as it was written, and counts cover what came before"
+        )?;
     }
     if let Some(why) = &rec.truncated {
         writeln!(
@@ -61,8 +67,13 @@ pub fn run(path: &Path) -> Result<()> {
     }
     // Written at once; a closed pipe (`kennel inspect f | head`) is not an error.
     match std::io::stdout().lock().write_all(out.as_bytes()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
-        _ => Ok(()),
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => return Err(e.into()),
+        _ => {}
+    }
+    // A file cut short by a killed recorder is what it is (exit 0); a damaged one is not.
+    match &rec.damaged {
+        Some(why) => bail!("{name}: damaged: {why}"),
+        None => Ok(()),
     }
 }
 
@@ -78,6 +89,12 @@ fn length_line(rec: &Inspection) -> Option<String> {
     };
     let planned = record("kennel.run")?.get("ticks")?;
     let Some(finished) = record("kennel.recording") else {
+        if rec.damaged.is_some() {
+            return Some(format!(
+                "ticks: {planned} planned (0: until stopped); how many are recorded is unknown, \
+                 the damage comes before the recorder's closing record"
+            ));
+        }
         return Some(format!(
             "ticks: {planned} planned (0: until stopped); how many are recorded is unknown, \
              the recorder did not finish the file"
@@ -123,6 +140,7 @@ mod tests {
             first_log_time: None,
             last_log_time: None,
             truncated: None,
+            damaged: None,
             chunks: 0,
         }
     }

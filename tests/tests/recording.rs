@@ -5,7 +5,7 @@
 
 use kennel_tests::{
     Scratch, binary, kennel, mcap_python, node_pid_with_config, read_mcap, read_summary,
-    run_recorded, send_signal, text, workspace_root,
+    run_recorded, script_report, send_signal, text, workspace_root,
 };
 use serde_json::Value;
 use std::path::Path;
@@ -419,6 +419,31 @@ fn kennel_inspect_shows_topics_counts_rates_duration_and_metadata() {
     assert_eq!(attached["seed"], 42, "{attached}");
     assert_eq!(attached["duration_s"], 0.5, "{attached}");
     assert_eq!(attached["name"], "recording-test", "the rest kept");
+
+    // The same file with one chunk not as written (its CRC changed) is damaged: said, and
+    // exit 1; a file cut short by a killed recorder is not (exit 0, the test below).
+    let script = r#"
+import json, sys
+from mcap.reader import make_reader
+with open(sys.argv[1], "rb") as f:
+    print(json.dumps({"chunk": make_reader(f).get_summary().chunk_indexes[0].chunk_start_offset}))
+"#;
+    let chunk = script_report(script, &mcap)["chunk"]
+        .as_u64()
+        .expect("offset") as usize;
+    let mut bytes = std::fs::read(&mcap).expect("the recording");
+    // After the chunk's opcode, length and three u64 fields: its records' CRC.
+    bytes[chunk + 1 + 8 + 24] ^= 0x01;
+    let damaged = scratch.0.join("damaged.mcap");
+    std::fs::write(&damaged, &bytes).expect("write");
+    let out = kennel(&["inspect", damaged.to_str().expect("utf-8")]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let report = text(&out);
+    assert!(
+        report.contains("damaged file: Chunk CRC failed")
+            && report.contains("damaged.mcap: damaged"),
+        "{report}"
+    );
 }
 
 /// The graph file attached to a recording, parsed (as JSON).

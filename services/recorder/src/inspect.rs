@@ -1,9 +1,9 @@
 //! Reading a recording back for `kennel inspect`: channels, message counts, rates, duration
 //! and metadata. Works on a file a killed recorder left (no summary, cut mid-chunk): it reads
-//! records in order and stops at the first incomplete one.
+//! records in order and stops at the first incomplete one. Every chunk's CRC is checked, so a
+//! file damaged after it was written is told from one cut short.
 
 use crate::RecorderError;
-use mcap::read::ChunkFlattener;
 use mcap::records::Record;
 use std::collections::BTreeMap;
 
@@ -39,6 +39,9 @@ pub struct Inspection {
     pub last_log_time: Option<u64>,
     /// Why reading stopped before the end, for a file whose writer did not finish it.
     pub truncated: Option<String>,
+    /// Why reading stopped in a file that is not as written: a chunk whose CRC does not
+    /// match, or a bad record in a file the recorder finished. Counts cover what came before.
+    pub damaged: Option<String>,
     pub chunks: u64,
 }
 
@@ -79,12 +82,18 @@ impl Inspection {
             }
         }
         let mut schemas = BTreeMap::new();
-        let reader = ChunkFlattener::new_with_options(bytes, options).map_err(&in_file)?;
-        for record in reader {
+        for record in crate::records::records(bytes, finished) {
             let record = match record {
                 Ok(r) => r,
                 Err(e) => {
-                    out.truncated = Some(e.to_string());
+                    let crc = matches!(e, mcap::McapError::BadChunkCrc { .. });
+                    let read: u64 = out.channels.values().map(|c| c.messages).sum();
+                    let why = format!("{e}, after {read} messages");
+                    if crc || finished {
+                        out.damaged = Some(why);
+                    } else {
+                        out.truncated = Some(e.to_string());
+                    }
                     break;
                 }
             };

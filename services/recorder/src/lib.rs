@@ -19,6 +19,7 @@ pub mod playback;
 mod push_arrow;
 mod raw;
 mod recording;
+mod records;
 pub mod run_info;
 mod sample;
 pub mod schemas;

@@ -4,7 +4,6 @@
 use crate::RecorderError;
 use crate::cdr::ENCAPSULATION_LE;
 use crate::schemas::{KENNEL_SAMPLES, kennel_schema};
-use mcap::read::ChunkFlattener;
 use mcap::records::Record;
 use shared_types::{WireSample, topics::Topic};
 use std::collections::BTreeMap;
@@ -49,7 +48,8 @@ impl Playback {
         let mut channels: BTreeMap<u16, String> = BTreeMap::new();
         let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
         let in_file = RecorderError::in_file(path);
-        for record in ChunkFlattener::new(&bytes).map_err(&in_file)? {
+        // A chunk damaged after it was written fails here instead of decoding as samples.
+        for record in crate::records::records(&bytes, true) {
             match record.map_err(&in_file)? {
                 Record::Schema { header, data } => {
                     schemas.insert(header.id, String::from_utf8_lossy(&data).into_owned());
@@ -210,6 +210,52 @@ mod tests {
             reached_planned_end: false,
         };
         assert_eq!(ended("all.mcap", all), ("false".into(), "true".into()));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// A recording damaged after it was written is refused, and `kennel inspect` calls it
+    /// damaged, not cut short. Before, no chunk's CRC was checked: a changed chunk read as
+    /// other samples, and inspect found nothing wrong.
+    #[test]
+    fn a_chunk_that_is_not_as_written_is_refused() {
+        let dir = std::env::temp_dir().join(format!("kennel-damaged-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let path = recorded(&dir);
+        let written = std::fs::read(&path).expect("read");
+        let summary = mcap::Summary::read(&written)
+            .expect("summary")
+            .expect("indexed");
+        let chunk = summary.chunk_indexes.first().expect("a chunk").clone();
+        let damaged = dir.join("damaged.mcap").display().to_string();
+        let damage = |at: usize| {
+            let mut bytes = written.clone();
+            bytes[at] ^= 0x01;
+            std::fs::write(&damaged, &bytes).expect("write");
+        };
+        // The chunk's CRC of its records (after opcode, length and three u64 fields): the
+        // records decompress as written, and only the CRC says they are not what it vouches for.
+        damage(chunk.chunk_start_offset as usize + 1 + 8 + 24);
+        match Playback::read(&damaged) {
+            Ok(_) => panic!("a chunk failing its CRC was read as samples"),
+            Err(e) => assert!(e.to_string().contains("CRC"), "{e}"),
+        }
+        let inspection = crate::inspect::Inspection::read(&damaged).expect("inspect reads on");
+        assert!(inspection.damaged.is_some(), "{inspection:?}");
+        assert!(inspection.truncated.is_none(), "{inspection:?}");
+        // Any flipped bit of the compressed records is refused, or decompresses to what was
+        // written; none makes the reader allocate what a garbage length asks (an abort).
+        let samples = |p: &Playback| p.samples.clone();
+        let intact = Playback::read(&path).expect("the recording reads");
+        let end = (chunk.chunk_start_offset + chunk.chunk_length) as usize;
+        for at in (end - chunk.compressed_size as usize..end).step_by(7) {
+            damage(at);
+            if let Ok(read) = Playback::read(&damaged) {
+                assert_eq!(samples(&read), samples(&intact), "byte {at}");
+            }
+            let _ = crate::inspect::Inspection::read(&damaged).expect("inspect reads on");
+        }
+        let inspection = crate::inspect::Inspection::read(&path).expect("inspect");
+        assert!(inspection.damaged.is_none() && inspection.truncated.is_none());
         let _ = std::fs::remove_dir_all(&dir);
     }
 
