@@ -20,7 +20,7 @@ mod summary;
 mod supervisor;
 mod swap_request;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
@@ -247,6 +247,10 @@ fn real_main() -> Result<()> {
                 resolved = record::append_recorder(resolved, &path)?;
             }
             record::inject_graph(&mut resolved);
+            let summary_file = summary_json
+                .as_deref()
+                .map(outputs::SummaryFile::open)
+                .transpose()?;
             // A failed run's summary is printed and written too: it is most useful then.
             let (summary, failure) = match supervisor::run_to_end(resolved, run_id.as_deref()) {
                 Ok(summary) => (Some(summary), None),
@@ -255,14 +259,15 @@ fn real_main() -> Result<()> {
             let mut written = Ok(());
             if let Some(summary) = &summary {
                 summary::print_table(summary);
-                if let Some(path) = summary_json {
+            }
+            match (&summary, summary_file) {
+                (Some(summary), Some(file)) => {
                     written = serde_json::to_string_pretty(summary)
                         .map_err(anyhow::Error::from)
-                        .and_then(|json| {
-                            std::fs::write(&path, json)
-                                .with_context(|| format!("writing {}", path.display()))
-                        });
+                        .and_then(|json| file.write(&json));
                 }
+                (None, Some(file)) => file.discard(),
+                _ => {}
             }
             match failure {
                 Some(error) => {

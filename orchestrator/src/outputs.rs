@@ -4,9 +4,9 @@
 //! a graph or a recording named by mistake.
 
 use crate::graph::{RECORDER_KIND, ResolvedGraph};
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use kennel_recorder::MCAP_MAGIC;
-use std::io::Read;
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 /// What an output file holds, so an existing file of another kind is not overwritten.
@@ -86,6 +86,46 @@ pub fn refuse_overwriting(graph: Option<&Path>, outputs: &[Output]) -> Result<()
         }
     }
     Ok(())
+}
+
+/// `--summary-json`, opened before the run starts: a path that cannot be written (no such
+/// directory, no permission) fails the command at once, not after a long run whose summary it
+/// would then lose. A file it created is removed again if no summary comes.
+pub struct SummaryFile {
+    file: std::fs::File,
+    path: PathBuf,
+    created: bool,
+}
+
+impl SummaryFile {
+    pub fn open(path: &Path) -> Result<Self> {
+        let created = !path.exists();
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(path)
+            .with_context(|| format!("--summary-json {}: cannot write it", path.display()))?;
+        Ok(Self {
+            file,
+            path: path.to_path_buf(),
+            created,
+        })
+    }
+
+    /// Replaces the file's content with `json`.
+    pub fn write(mut self, json: &str) -> Result<()> {
+        let writing = || format!("writing {}", self.path.display());
+        self.file.set_len(0).with_context(writing)?;
+        self.file.write_all(json.as_bytes()).with_context(writing)
+    }
+
+    /// No summary to write: the file is left as it was (removed, if it was new).
+    pub fn discard(self) {
+        if self.created {
+            let _ = std::fs::remove_file(&self.path);
+        }
+    }
 }
 
 /// What an existing, non-empty file at `path` holds instead of `holds`, if it does.
@@ -199,6 +239,39 @@ mod tests {
         ] {
             assert!(check("--x", path, holds).is_ok(), "{}", path.display());
         }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// A summary path that cannot be written fails before the run, naming the flag and path;
+    /// one opened early and given no summary is left as it was.
+    #[test]
+    fn a_summary_path_is_opened_before_the_run() {
+        let dir = std::env::temp_dir().join(format!("kennel-summary-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("scratch dir");
+        let missing = dir.join("no-such-dir").join("s.json");
+        let e = SummaryFile::open(&missing)
+            .err()
+            .expect("no such directory");
+        assert!(
+            format!("{e:#}").contains("--summary-json") && format!("{e:#}").contains("no-such-dir"),
+            "{e:#}"
+        );
+        let new = dir.join("new.json");
+        SummaryFile::open(&new).expect("open").discard();
+        assert!(!new.exists(), "a file created for no summary is removed");
+        let old = dir.join("old.json");
+        std::fs::write(&old, "{\"an\": \"earlier summary, longer than the next\"}").expect("old");
+        SummaryFile::open(&old).expect("open").discard();
+        assert!(
+            std::fs::read_to_string(&old)
+                .expect("kept")
+                .contains("earlier")
+        );
+        SummaryFile::open(&old)
+            .expect("open")
+            .write("{}")
+            .expect("write");
+        assert_eq!(std::fs::read_to_string(&old).expect("written"), "{}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
