@@ -232,10 +232,37 @@ pub fn load(path: Option<&Path>, overrides: &[Override]) -> Result<ResolvedGraph
         file: source.clone(),
         message,
     })?;
+    if toml::from_str::<Graph>(&changed).is_err() {
+        return Err(type_error(&source, &text, overrides));
+    }
     parse(
         &format!("{source} {}", overrides::describe(overrides)),
         &changed,
     )
+}
+
+/// Why a graph changed by `--set`s does not read as a graph, told against what the user
+/// wrote: the file's own error with its own lines, or else the first `--set` that breaks it
+/// (the changed text is regenerated, so its line numbers are no one's).
+fn type_error(source: &str, text: &str, overrides: &[Override]) -> GraphError {
+    if let Err(e) = parse(source, text) {
+        return e;
+    }
+    let breaking = overrides.iter().find_map(|o| {
+        let changed = overrides::apply_all(text, std::slice::from_ref(o)).ok()?;
+        let e = toml::from_str::<Graph>(&changed).err()?;
+        Some(format!("{o}: {}", e.message()))
+    });
+    match breaking {
+        Some(message) => GraphError {
+            file: source.to_string(),
+            message,
+        },
+        None => GraphError {
+            file: format!("{source} {}", overrides::describe(overrides)),
+            message: "the changes together do not make a graph".into(),
+        },
+    }
 }
 
 /// Parses and validates graph text; `source` names it in errors.
@@ -816,6 +843,34 @@ mod tests {
         assert!(phase(CONTROLLER_KIND) > phase(TERRAIN_KIND));
         assert!(phase(RECORDER_KIND) > phase(CONTROLLER_KIND) && phase(RECORDER_KIND) < 1.0);
         assert_eq!(default_phase(None), 0.0);
+    }
+
+    /// A `--set` of the wrong type is named, not a line of the regenerated text (whose
+    /// numbers were off from the user's file); an error of the file itself keeps its line.
+    #[test]
+    fn a_set_of_the_wrong_type_is_named_not_a_line() {
+        let dir = std::env::temp_dir().join(format!("kennel-set-type-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("scratch dir");
+        let graph = dir.join("g.toml");
+        let text = "# a comment the regenerated text drops\n\nclock = \"lockstep\"\n\
+                    duration_s = 1.0\ntick_rate_hz = 100.0\n\
+                    [[node]]\nname = \"a\"\ncommand = [\"/bin/true\"]\nrate_hz = 100.0\n";
+        std::fs::write(&graph, text).expect("graph");
+        let set = |spec: &str| spec.parse::<Override>().expect("a --set");
+        let e = load(Some(&graph), &[set("seed=2"), set("duration_s=abc")])
+            .expect_err("a string duration")
+            .to_string();
+        assert!(
+            e.contains("--set duration_s=abc: invalid type: string \"abc\", expected f64")
+                && !e.contains("line"),
+            "{e}"
+        );
+        std::fs::write(&graph, text.replace("1.0", "\"one\"")).expect("graph");
+        let e = load(Some(&graph), &[set("seed=2")])
+            .expect_err("the file's own error")
+            .to_string();
+        assert!(e.contains("line 4") && !e.contains("--set"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
