@@ -76,7 +76,7 @@ impl Heartbeat {
         status.header.origin_seq = progress.last_tick;
         status.header.origin_wall_ns = now;
         status.header.tick_period = self.tick_period;
-        status.header.sim_time_ns = progress.last_tick * progress.tick_ns;
+        status.header.sim_time_ns = progress.last_tick.saturating_mul(progress.tick_ns);
         // A lost heartbeat is not fatal; the orchestrator notices missing ones.
         let _ = self.publisher.publish(status);
     }
