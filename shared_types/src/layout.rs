@@ -1,6 +1,7 @@
 //! Compile-time layout descriptions: every wire sample is padding-free (asserted when the crate
-//! compiles) and carries a layout version, a hash of its field names, types and offsets, so two
-//! processes built from different definitions refuse to talk instead of misreading bytes.
+//! compiles) and carries a layout version, a hash of its field names, types and offsets and of
+//! what its coded numbers mean (an enum's values, a bit set's bits), so two processes built
+//! from different definitions refuse to talk instead of misreading bytes.
 
 /// A type whose byte layout is described by a stable hash. Implemented only for plain numbers,
 /// fixed arrays of them and the structs built by [`wire_sample!`], so an all-zero bit pattern is
@@ -20,6 +21,9 @@ pub trait WireSample: WireLayout + core::fmt::Debug + Default {
     fn header_mut(&mut self) -> &mut crate::Header;
     /// Every field: name, byte offset, size (for reports that name the field that differs).
     const FIELDS: &'static [(&'static str, usize, usize)];
+    /// Hash of the fields alone (names, types, offsets): [`WireLayout::LAYOUT_HASH`] before
+    /// the meanings of its coded fields are mixed in. What a schema without them describes.
+    const FIELDS_HASH: u64;
     /// Zeroes every wall-clock field (the header's and any field named `*_wall_ns`): what
     /// remains is identical between two lockstep runs of the same graph and seed.
     fn clear_wall_times(&mut self);
@@ -50,6 +54,56 @@ pub const fn mix(hash: u64, value: u64) -> u64 {
     h
 }
 
+/// Hash of named values that a coded field's numbers mean, from the values themselves:
+/// `meanings_hash!(MOTION_VELOCITY, MOTION_GAIT_PERIOD)`, `meanings_hash!(Self::Ready, ...)`.
+/// A renamed or renumbered value changes it.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! meanings_hash {
+    ($($value:expr),* $(,)?) => {{
+        let mut h = $crate::fnv1a(b"meanings");
+        $(
+            h = $crate::layout::mix(h, $crate::fnv1a(stringify!($value).as_bytes()));
+            h = $crate::layout::mix(h, ($value) as u64);
+        )*
+        h
+    }};
+}
+
+/// Defines a `#[repr(u32)]` enum carried on the wire as a `u32`, with `from_wire` and
+/// `MEANINGS` (its variants' names and values, for the layout hash of the sample that
+/// carries it), both from the one list of variants.
+#[macro_export]
+#[doc(hidden)]
+macro_rules! wire_enum {
+    (
+        $(#[$meta:meta])*
+        pub enum $name:ident {
+            $( $(#[$variant_meta:meta])* $variant:ident = $value:literal ),* $(,)?
+        }
+    ) => {
+        $(#[$meta])*
+        #[repr(u32)]
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub enum $name {
+            $( $(#[$variant_meta])* $variant = $value ),*
+        }
+
+        impl $name {
+            /// The variants' names and values (see [`crate::meanings_hash`]).
+            pub const MEANINGS: u64 = $crate::meanings_hash!($(Self::$variant),*);
+
+            /// Decodes a wire value.
+            pub fn from_wire(value: u32) -> Option<Self> {
+                match value {
+                    $( $value => Some(Self::$variant), )*
+                    _ => None,
+                }
+            }
+        }
+    };
+}
+
 macro_rules! primitive_layout {
     ($($t:ty),*) => { $(
         impl WireLayout for $t {
@@ -72,6 +126,7 @@ macro_rules! wire_struct {
         pub struct $name:ident {
             $( $(#[$field_meta:meta])* pub $field:ident : $ty:ty ),* $(,)?
         }
+        $(meanings = [$($meaning:expr),* $(,)?];)?
     ) => {
         $(#[$meta])*
         #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
@@ -86,8 +141,9 @@ macro_rules! wire_struct {
             concat!(stringify!($name), " has padding; reorder or add explicit reserved fields"),
         );
 
-        impl $crate::WireLayout for $name {
-            const LAYOUT_HASH: u64 = {
+        impl $name {
+            /// Hash of the fields alone (see `WireSample::FIELDS_HASH`).
+            const FIELDS_ONLY_HASH: u64 = {
                 let mut h = $crate::fnv1a(stringify!($name).as_bytes());
                 $(
                     h = $crate::layout::mix(h, $crate::fnv1a(stringify!($field).as_bytes()));
@@ -95,6 +151,15 @@ macro_rules! wire_struct {
                     h = $crate::layout::mix(h, core::mem::offset_of!($name, $field) as u64);
                 )*
                 $crate::layout::mix(h, core::mem::size_of::<$name>() as u64)
+            };
+        }
+
+        impl $crate::WireLayout for $name {
+            const LAYOUT_HASH: u64 = {
+                #[allow(unused_mut)]
+                let mut h = Self::FIELDS_ONLY_HASH;
+                $($( h = $crate::layout::mix(h, $meaning); )*)?
+                h
             };
         }
 
@@ -117,6 +182,7 @@ macro_rules! wire_sample {
         pub struct $name:ident {
             $( $(#[$field_meta:meta])* pub $field:ident : $ty:ty ),* $(,)?
         }
+        $(meanings = [$($meaning:expr),* $(,)?];)?
     ) => {
         $crate::wire_struct! {
             $(#[$meta])*
@@ -125,10 +191,12 @@ macro_rules! wire_sample {
                 pub header: $crate::Header,
                 $( $(#[$field_meta])* pub $field: $ty ),*
             }
+            $(meanings = [$($meaning),*];)?
         }
 
         impl $crate::WireSample for $name {
             const TYPE_NAME: &'static str = concat!("kennel::", stringify!($name));
+            const FIELDS_HASH: u64 = Self::FIELDS_ONLY_HASH;
             const FIELDS: &'static [(&'static str, usize, usize)] = &[
                 ("header", 0, core::mem::size_of::<$crate::Header>()),
                 $((

@@ -175,6 +175,19 @@ crate::wire_sample! {
     }
 }
 
+crate::wire_enum! {
+    /// How a controller's tick obtained its stance forces ([`ControllerDiagnostics::qp_status`]).
+    pub enum QpStatus {
+        /// The QP solved.
+        Solved = 0,
+        /// The solver failed: the previous solution was reused.
+        Previous = 1,
+        /// The solver failed and there was no usable previous solution: the weight shared over
+        /// the stance feet.
+        Safe = 2,
+    }
+}
+
 crate::wire_sample! {
     /// What the controller did and why, for the terrain evaluator, swaps and the recording.
     pub struct ControllerDiagnostics {
@@ -212,7 +225,7 @@ crate::wire_sample! {
         pub qp_solve_wall_ns: u64,
         /// QP iterations of this tick.
         pub qp_iterations: u32,
-        /// QP status: 0 solved, 1 fell back to the previous solution, 2 safe force set.
+        /// [`QpStatus`] as `u32`: how this tick's forces were obtained.
         pub qp_status: u32,
         /// QP failures so far.
         pub qp_failures: u64,
@@ -221,38 +234,24 @@ crate::wire_sample! {
         /// Explicit padding, always 0.
         pub reserved: [u8; 4],
     }
+    meanings = [QpStatus::MEANINGS];
 }
 
-/// Lifecycle state of a node, as reported in [`NodeStatus::state`].
-#[repr(u32)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum NodeState {
-    /// Ports open, waiting for the orchestrator's start.
-    Ready = 1,
-    /// Stepping.
-    Running = 2,
-    /// Completed every tick of the run; waiting to be stopped.
-    Finished = 3,
-    /// Stopped cleanly; the last status a node publishes.
-    Stopped = 4,
-    /// Stopped because of an error.
-    Failed = 5,
-    /// Every port connected to its peers; waiting for the start.
-    Connected = 6,
-}
-
-impl NodeState {
-    /// Decodes a wire value.
-    pub fn from_wire(value: u32) -> Option<Self> {
-        Some(match value {
-            1 => Self::Ready,
-            2 => Self::Running,
-            3 => Self::Finished,
-            4 => Self::Stopped,
-            5 => Self::Failed,
-            6 => Self::Connected,
-            _ => return None,
-        })
+crate::wire_enum! {
+    /// Lifecycle state of a node, as reported in [`NodeStatus::state`].
+    pub enum NodeState {
+        /// Ports open, waiting for the orchestrator's start.
+        Ready = 1,
+        /// Stepping.
+        Running = 2,
+        /// Completed every tick of the run; waiting to be stopped.
+        Finished = 3,
+        /// Stopped cleanly; the last status a node publishes.
+        Stopped = 4,
+        /// Stopped because of an error.
+        Failed = 5,
+        /// Every port connected to its peers; waiting for the start.
+        Connected = 6,
     }
 }
 
@@ -291,39 +290,27 @@ crate::wire_sample! {
         /// Explicit padding, always 0.
         pub reserved: u32,
     }
+    meanings = [NodeState::MEANINGS];
 }
 
-/// Commands the orchestrator sends in [`Control::command`].
-#[repr(u32)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ControlCommand {
-    /// Begin stepping (every node).
-    Start = 1,
-    /// Stop the target node and exit. `argument`: [`STOP_AT_RUN_END`] when the run reached
-    /// its planned end (its duration, or every tick in lockstep), 0 when it is stopped early (a
-    /// signal, a failure) or the node alone is (a swap's old controller).
-    Stop = 2,
-    /// Connect every port to its peers (all ports of the run exist by now), then report
-    /// [`NodeState::Connected`]. iceoryx2 delivers a sample only over a connection both sides
-    /// have set up; without this a fast producer could publish into a slow starter's queue
-    /// before it is connected and those samples would be lost.
-    Connect = 3,
-    /// From the next tick on, inputs selected by controller instance (the plant's commands,
-    /// the terrain evaluator's diagnostics) take only those of instance `argument`: the
-    /// controller swap's switch-over.
-    Activate = 4,
-}
-
-impl ControlCommand {
-    /// Decodes a wire value.
-    pub fn from_wire(value: u32) -> Option<Self> {
-        Some(match value {
-            1 => Self::Start,
-            2 => Self::Stop,
-            3 => Self::Connect,
-            4 => Self::Activate,
-            _ => return None,
-        })
+crate::wire_enum! {
+    /// Commands the orchestrator sends in [`Control::command`].
+    pub enum ControlCommand {
+        /// Begin stepping (every node).
+        Start = 1,
+        /// Stop the target node and exit. `argument`: [`STOP_AT_RUN_END`] when the run reached
+        /// its planned end (its duration, or every tick in lockstep), 0 when it is stopped early (a
+        /// signal, a failure) or the node alone is (a swap's old controller).
+        Stop = 2,
+        /// Connect every port to its peers (all ports of the run exist by now), then report
+        /// [`NodeState::Connected`]. iceoryx2 delivers a sample only over a connection both sides
+        /// have set up; without this a fast producer could publish into a slow starter's queue
+        /// before it is connected and those samples would be lost.
+        Connect = 3,
+        /// From the next tick on, inputs selected by controller instance (the plant's commands,
+        /// the terrain evaluator's diagnostics) take only those of instance `argument`: the
+        /// controller swap's switch-over.
+        Activate = 4,
     }
 }
 
@@ -340,6 +327,7 @@ crate::wire_sample! {
         /// Node index addressed, or [`ALL_NODES`].
         pub target: u32,
     }
+    meanings = [ControlCommand::MEANINGS, crate::meanings_hash!(STOP_AT_RUN_END, ALL_NODES)];
 }
 
 /// [`ControlCommand::Stop`]'s argument for a run that reached its planned end. A realtime
@@ -373,6 +361,13 @@ crate::wire_sample! {
         /// Node index addressed (the controller's), or [`ALL_NODES`].
         pub target: u32,
     }
+    meanings = [crate::meanings_hash!(
+        MOTION_VELOCITY,
+        MOTION_GAIT_PERIOD,
+        MOTION_DUTY_FACTOR,
+        MOTION_YAW_RATE,
+        ALL_NODES,
+    )];
 }
 
 #[cfg(test)]
@@ -398,6 +393,46 @@ mod tests {
             for b in &hashes[i + 1..] {
                 assert_ne!(a, b);
             }
+        }
+    }
+
+    crate::wire_enum! {
+        pub enum Renumbered { A = 1, B = 3 }
+    }
+    crate::wire_enum! {
+        pub enum Numbered { A = 1, B = 2 }
+    }
+    crate::wire_struct! {
+        pub struct WithMeaning { pub code: u32, pub reserved: u32 }
+        meanings = [Numbered::MEANINGS];
+    }
+
+    /// A process built with other values for a coded field (an enum renumbered, a bit moved)
+    /// has another layout hash, so the two refuse to talk instead of misreading the code.
+    #[test]
+    fn what_coded_fields_mean_is_part_of_the_layout_hash() {
+        assert_ne!(Numbered::MEANINGS, Renumbered::MEANINGS);
+        assert_eq!(Numbered::from_wire(2), Some(Numbered::B));
+        assert_eq!(Numbered::from_wire(3), None);
+        assert_eq!(Renumbered::from_wire(3), Some(Renumbered::B));
+        assert_ne!(
+            crate::meanings_hash!(MOTION_VELOCITY, MOTION_GAIT_PERIOD),
+            crate::meanings_hash!(MOTION_GAIT_PERIOD, MOTION_VELOCITY)
+        );
+        assert_ne!(WithMeaning::LAYOUT_HASH, WithMeaning::FIELDS_ONLY_HASH);
+        // The samples with coded fields carry their meanings; the others are their fields.
+        for (layout, fields, coded) in [
+            (NodeStatus::LAYOUT_HASH, NodeStatus::FIELDS_HASH, true),
+            (Control::LAYOUT_HASH, Control::FIELDS_HASH, true),
+            (MotionCommand::LAYOUT_HASH, MotionCommand::FIELDS_HASH, true),
+            (
+                ControllerDiagnostics::LAYOUT_HASH,
+                ControllerDiagnostics::FIELDS_HASH,
+                true,
+            ),
+            (SensorSample::LAYOUT_HASH, SensorSample::FIELDS_HASH, false),
+        ] {
+            assert_eq!(layout != fields, coded);
         }
     }
 

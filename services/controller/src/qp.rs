@@ -86,15 +86,8 @@ impl QpParams {
     }
 }
 
-/// How the forces of a tick were obtained (`ControllerDiagnostics::qp_status`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum QpStatus {
-    Solved = 0,
-    /// Solver failed: the previous solution was reused.
-    Previous = 1,
-    /// Solver failed and no usable previous solution: weight shared over the stance feet.
-    Safe = 2,
-}
+/// How the forces of a tick were obtained: a wire code, so defined with the samples.
+pub use shared_types::QpStatus;
 
 /// One tick's force distribution.
 #[derive(Debug, Clone, Copy)]

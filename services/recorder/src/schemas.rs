@@ -434,16 +434,17 @@ mod tests {
     #[test]
     fn kennel_schemas_match_the_wire_layouts() {
         use shared_types::*;
+        // The schemas describe the fields; what coded fields mean is not in them.
         let expected = [
-            SensorSample::LAYOUT_HASH,
-            GroundTruth::LAYOUT_HASH,
-            Estimate::LAYOUT_HASH,
-            TerrainAssessment::LAYOUT_HASH,
-            JointCommand::LAYOUT_HASH,
-            ControllerDiagnostics::LAYOUT_HASH,
-            NodeStatus::LAYOUT_HASH,
-            Control::LAYOUT_HASH,
-            MotionCommand::LAYOUT_HASH,
+            SensorSample::FIELDS_HASH,
+            GroundTruth::FIELDS_HASH,
+            Estimate::FIELDS_HASH,
+            TerrainAssessment::FIELDS_HASH,
+            JointCommand::FIELDS_HASH,
+            ControllerDiagnostics::FIELDS_HASH,
+            NodeStatus::FIELDS_HASH,
+            Control::FIELDS_HASH,
+            MotionCommand::FIELDS_HASH,
         ];
         assert_eq!(layout_hash("Header", KENNEL_HEADER), Header::LAYOUT_HASH);
         for ((name, fields), hash) in KENNEL_SAMPLES.iter().zip(expected) {
