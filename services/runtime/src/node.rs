@@ -295,6 +295,7 @@ impl Node {
             })?;
             let work_end = monotonic_ns();
             runner.stats.record(work_end - work_start);
+            task.report();
             if missed_deadline(
                 config.clock,
                 runner.scheduled_ns,

@@ -20,6 +20,11 @@ pub trait Task {
         0
     }
 
+    /// Writes what the steps since the last call have to say once (a resume, a start-up
+    /// choice refused), off the step's timed work: the runtime calls it after every step, so a
+    /// step itself does no I/O. Default: nothing to say.
+    fn report(&mut self) {}
+
     /// Called once after the last step, before the node exits (not on the hot path).
     fn finish(&mut self) -> Result<(), TaskError> {
         Ok(())

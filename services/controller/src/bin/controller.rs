@@ -38,6 +38,12 @@ impl Task for StandTask {
     }
 }
 
+/// A restart's resume, as the step found it.
+enum Notice {
+    Resumed { instance: u64, gap_ns: u64 },
+    ResumeIgnored,
+}
+
 /// A walking variant on the estimator's output, the joint encoders / contact switches and,
 /// if it adapts to the terrain, the terrain evaluator's newest assessment.
 struct WholeBodyTask<C: WholeBody> {
@@ -52,6 +58,8 @@ struct WholeBodyTask<C: WholeBody> {
     resume: Option<ControllerResume>,
     /// The resume was taken over this tick: its gait timing ends after the tick.
     resumed: bool,
+    /// What the step has to say once, written by `report` after it.
+    notice: Option<Notice>,
     /// Seq of the last diagnostics sample taken over, and ticks since one arrived.
     taken_over_seq: Option<u64>,
     quiet_ticks: u32,
@@ -108,19 +116,15 @@ impl<C: WholeBody> Task for WholeBodyTask<C> {
         if let Some(r) = self.resume.take() {
             let now = ctx.sim_time_ns();
             let from = r.diagnostics_at(now, &sensor.foot_contact);
-            if self.controller.take_over(&from) {
-                self.resumed = true;
-                eprintln!(
-                    "controller: resumed the gait of instance {} from {:.3} s before (params.resume)",
-                    r.controller_instance,
-                    now.saturating_sub(r.sim_time_ns) as f64 * 1e-9
-                );
+            self.resumed = self.controller.take_over(&from);
+            self.notice = Some(if self.resumed {
+                Notice::Resumed {
+                    instance: r.controller_instance,
+                    gap_ns: now.saturating_sub(r.sim_time_ns),
+                }
             } else {
-                eprintln!(
-                    "controller: this variant cannot take over a walking robot: params.resume \
-                     ignored, it starts from a stand"
-                );
-            }
+                Notice::ResumeIgnored
+            });
         }
         self.apply_motion_command(ctx);
         let terrain = self.terrain.as_ref().and_then(|t| ctx.input(t).copied());
@@ -143,6 +147,21 @@ impl<C: WholeBody> Task for WholeBodyTask<C> {
         }
         ctx.publish(&self.command, out.command)?;
         ctx.publish(&self.diagnostics, out.diagnostics)
+    }
+
+    fn report(&mut self) {
+        match self.notice.take() {
+            Some(Notice::Resumed { instance, gap_ns }) => eprintln!(
+                "controller: resumed the gait of instance {instance} from {:.3} s before \
+                 (params.resume)",
+                gap_ns as f64 * 1e-9
+            ),
+            Some(Notice::ResumeIgnored) => eprintln!(
+                "controller: this variant cannot take over a walking robot: params.resume \
+                 ignored, it starts from a stand"
+            ),
+            None => {}
+        }
     }
 
     fn rejected_inputs(&self) -> u64 {
@@ -244,6 +263,7 @@ fn run_whole_body<C: WholeBody>(mut node: Node, controller: C, setup: Setup) -> 
         takeover,
         resume,
         resumed: false,
+        notice: None,
         taken_over_seq: None,
         quiet_ticks: 0,
         motion,

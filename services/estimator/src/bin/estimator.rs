@@ -27,6 +27,10 @@ struct EstimatorTask {
     last_ns: Option<u64>,
     /// Step length before the first pair of steps exists, s.
     nominal_dt: f64,
+    /// The filter resumed in the last step: `report` says so.
+    resumed: bool,
+    /// Level-ground refusals `report` has told of.
+    level_ground_refusals_told: u64,
 }
 
 impl Task for EstimatorTask {
@@ -43,26 +47,34 @@ impl Task for EstimatorTask {
         // alone (its measurements must not be used twice).
         let readings = ctx.inputs_this_step(&self.sensor);
         if !readings.is_empty() {
-            let refused = self.filter.stats().level_ground_refused;
             if let StepOutcome::Resumed = self.filter.step_readings(readings, dt) {
-                let gap_ns = self.filter.stats().resumed_after_ns.unwrap_or(0);
-                eprintln!(
-                    "estimator: resumed from the estimate of {:.3} s before this sample \
-                     (init.resume), not aligned at rest",
-                    gap_ns as f64 * 1e-9
-                );
-            }
-            if self.filter.stats().level_ground_refused > refused {
-                // Once, at the start window's end: the graph said level ground, the legs not.
-                eprintln!(
-                    "estimator: init.level_ground ignored: the feet's plane and the \
-                     accelerometer disagree by more than init.level_max_mismatch, or the feet \
-                     were not all down for half of init.level_window"
-                );
+                self.resumed = true;
             }
             self.last_ns = Some(now);
         }
         ctx.publish(&self.estimate, self.filter.estimate())
+    }
+
+    /// What a step found to say once, written after it (a step does no I/O).
+    fn report(&mut self) {
+        if std::mem::take(&mut self.resumed) {
+            let gap_ns = self.filter.stats().resumed_after_ns.unwrap_or(0);
+            eprintln!(
+                "estimator: resumed from the estimate of {:.3} s before this sample \
+                 (init.resume), not aligned at rest",
+                gap_ns as f64 * 1e-9
+            );
+        }
+        let refused = self.filter.stats().level_ground_refused;
+        if refused > self.level_ground_refusals_told {
+            self.level_ground_refusals_told = refused;
+            // Once, at the start window's end: the graph said level ground, the legs not.
+            eprintln!(
+                "estimator: init.level_ground ignored: the feet's plane and the \
+                 accelerometer disagree by more than init.level_max_mismatch, or the feet \
+                 were not all down for half of init.level_window"
+            );
+        }
     }
 
     fn rejected_inputs(&self) -> u64 {
@@ -91,6 +103,8 @@ fn run() -> Result<()> {
         estimate,
         last_ns: None,
         nominal_dt: if rate > 0.0 { 1.0 / rate } else { 1e-3 },
+        resumed: false,
+        level_ground_refusals_told: 0,
     })?;
     Ok(())
 }
