@@ -198,7 +198,7 @@ fn node_with_bad_parameters_names_the_parameter() {
 #[test]
 fn kennel_check_refuses_bad_node_parameters_naming_node_and_field() {
     let plant = "[[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 100.0\n";
-    let cases: [(&str, String, &[&str]); 10] = [
+    let cases: [(&str, String, &[&str]); 14] = [
         (
             "plant-dt",
             format!("{plant}[node.params.physics]\ndt = 0.003\n"),
@@ -249,6 +249,40 @@ fn kennel_check_refuses_bad_node_parameters_naming_node_and_field() {
                  [node.params]\nvariant = \"zmp\"\n[node.params.zmp]\npos_error_limit = -0.1\n"
             ),
             &["params.zmp", "parameter `pos_error_limit`", "must be >= 0"],
+        ),
+        // A NaN or negative height, inertia or gain passed the check, and the robot fell.
+        (
+            "vmc-nan-height",
+            format!(
+                "{plant}[[node]]\nname = \"ctl\"\nkind = \"controller\"\nrate_hz = 100.0\n\
+                 [node.params]\nvariant = \"vmc\"\n[node.params.vmc]\nbody_height = nan\n"
+            ),
+            &["params.vmc", "parameter `body_height`", "must be > 0"],
+        ),
+        (
+            "vmc-negative-inertia",
+            format!(
+                "{plant}[[node]]\nname = \"ctl\"\nkind = \"controller\"\nrate_hz = 100.0\n\
+                 [node.params]\nvariant = \"vmc\"\n[node.params.vmc]\n\
+                 inertia = [-1.0, -1.0, -1.0]\n"
+            ),
+            &["params.vmc", "parameter `inertia`", "must be > 0"],
+        ),
+        (
+            "vmc-no-acceleration",
+            format!(
+                "{plant}[[node]]\nname = \"ctl\"\nkind = \"controller\"\nrate_hz = 100.0\n\
+                 [node.params]\nvariant = \"vmc\"\n[node.params.vmc]\nmax_accel = 0.0\n"
+            ),
+            &["params.vmc", "parameter `max_accel`", "must be > 0"],
+        ),
+        (
+            "zmp-negative-gain",
+            format!(
+                "{plant}[[node]]\nname = \"ctl\"\nkind = \"controller\"\nrate_hz = 100.0\n\
+                 [node.params]\nvariant = \"zmp\"\n[node.params.zmp]\nkp_height = -5.0\n"
+            ),
+            &["params.zmp", "parameter `kp_height`", "must be >= 0"],
         ),
         // The graph's walk is held to what `kennel command` accepts.
         (

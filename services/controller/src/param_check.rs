@@ -39,6 +39,21 @@ pub fn positive(fields: &[(&'static str, &[f64])]) -> Result<(), ControllerError
     Ok(())
 }
 
+/// Every value of every field that is given (an `Option` the robot's model fills in when not)
+/// is > 0 and finite: a mass, an inertia, a height.
+pub fn positive_if_given(fields: &[(&'static str, Option<&[f64]>)]) -> Result<(), ControllerError> {
+    for (field, values) in fields {
+        if let Some(v) = values
+            .iter()
+            .flat_map(|v| v.iter())
+            .find(|v| !(**v > 0.0 && v.is_finite()))
+        {
+            return Err(param(field, format!("{v} must be > 0")));
+        }
+    }
+    Ok(())
+}
+
 /// A walk's velocity (heading frame, m/s) and yaw rate (rad/s) within what `kennel command`
 /// accepts, so a graph cannot start a walk no command could ask for.
 pub fn walk(velocity: [f64; 2], yaw_rate: f64) -> Result<(), ControllerError> {

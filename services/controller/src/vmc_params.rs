@@ -145,20 +145,31 @@ impl VmcParams {
             ("swing_joint_kd", &[self.swing_joint_kd]),
             ("stance_joint_kd", &[self.stance_joint_kd]),
             ("stand_time", &[self.stand_time]),
+            ("kp_pos", &self.kp_pos),
+            ("kd_pos", &self.kd_pos),
+            ("kp_ori", &self.kp_ori),
+            ("kd_ori", &self.kd_ori),
+            ("swing_kp", &self.swing_kp),
+            ("swing_kd", &self.swing_kd),
+            ("swing_height", &[self.swing_height]),
         ])?;
-        param_check::positive(&[("ground_time_constant", &[self.ground_time_constant])])?;
+        // A walk that cannot speed up never leaves the stand.
+        param_check::positive(&[
+            ("ground_time_constant", &[self.ground_time_constant]),
+            ("max_accel", &[self.max_accel]),
+        ])?;
+        param_check::positive_if_given(&[
+            (
+                "body_height",
+                self.body_height.as_ref().map(std::slice::from_ref),
+            ),
+            ("mass", self.mass.as_ref().map(std::slice::from_ref)),
+            ("inertia", self.inertia.as_ref().map(|i| &i[..])),
+        ])?;
         if self.slope_follow.iter().any(|f| !(0.0..=1.0).contains(f)) {
             return Err(ControllerError::Param {
                 field: "slope_follow",
                 reason: format!("{:?} must be in [0, 1]", self.slope_follow),
-            });
-        }
-        if let Some(m) = self.mass
-            && !(m > 0.0 && m.is_finite())
-        {
-            return Err(ControllerError::Param {
-                field: "mass",
-                reason: format!("{m} must be > 0"),
             });
         }
         Ok(())

@@ -158,7 +158,16 @@ impl ZmpParams {
             ("swing_joint_kp", &[self.swing_joint_kp]),
             ("swing_joint_kd", &[self.swing_joint_kd]),
             ("stance_joint_kd", &[self.stance_joint_kd]),
+            ("kp_height", &[self.kp_height]),
+            ("kd_height", &[self.kd_height]),
+            ("kp_ori", &self.kp_ori),
+            ("kd_ori", &self.kd_ori),
+            ("swing_kp", &self.swing_kp),
+            ("swing_kd", &self.swing_kd),
+            ("swing_height", &[self.swing_height]),
         ])?;
+        // A walk that cannot speed up never leaves the stand.
+        param_check::positive(&[("max_accel", &[self.max_accel])])?;
         if self.dcm_gain <= 0.0 {
             return bad("dcm_gain", format!("{} must be > 0", self.dcm_gain));
         }
