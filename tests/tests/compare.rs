@@ -103,6 +103,20 @@ fn a_misspelled_variant_is_named_and_nothing_runs() {
     );
 }
 
+/// `stand` holds a pose and publishes no diagnostics to judge: refused before anything runs.
+/// Before, every variant ran and then the comparison failed on stand's recording.
+#[test]
+fn a_variant_that_does_not_walk_is_refused_before_anything_runs() {
+    assert_refused_before_running(
+        "compare-stand",
+        "stand,vmc",
+        &[
+            "--variants: \"stand\" only holds a pose",
+            "compare walking variants",
+        ],
+    );
+}
+
 /// A realtime graph with restart policies and a live swap is compared in lockstep, the
 /// policies and the swap dropped (each run is one variant from start to end).
 #[test]

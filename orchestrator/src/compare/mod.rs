@@ -20,7 +20,7 @@ use anyhow::{Result, bail};
 use controller::node_params::WalkCommand;
 use judge::{VariantResult, judge, recovery_from_push};
 use over_seeds::{VariantSpread, over_seeds};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use speedup::{RecoverySpeedup, recovery_speedups};
 use std::path::{Path, PathBuf};
 
@@ -220,6 +220,15 @@ fn checked_args(args: &CompareArgs, resolved: &ResolvedGraph) -> Result<(Vec<u64
     for (i, v) in args.variants.iter().enumerate() {
         if args.variants[..i].contains(v) {
             bail!("--variants: \"{v}\" is given twice");
+        }
+        // Judged by what its diagnostics say it was asked (momentum, forces): a variant
+        // without them would fail after every run. An unknown name is the graph check's.
+        let variant = controller::variant::Variant::deserialize(toml::Value::String(v.clone()));
+        if variant.is_ok_and(|variant| !variant.walks()) {
+            bail!(
+                "--variants: \"{v}\" only holds a pose and publishes no controller \
+                 diagnostics, which compare judges a walk by; compare walking variants"
+            );
         }
     }
     Ok((seeds, duration_s))

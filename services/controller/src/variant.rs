@@ -25,6 +25,12 @@ pub enum Variant {
 }
 
 impl Variant {
+    /// Whether the variant walks (balances, steps, and publishes `controller_diagnostics`);
+    /// `stand` only holds a pose.
+    pub fn walks(self) -> bool {
+        self != Variant::Stand
+    }
+
     /// The table of `[node.params]` the variant reads its parameters from.
     pub fn params_table(self) -> &'static str {
         match self {
