@@ -117,6 +117,29 @@ fn a_variant_that_does_not_walk_is_refused_before_anything_runs() {
     );
 }
 
+/// A file in the way of a run's recording that is not an earlier recording is not overwritten
+/// (`kennel run --record`'s rule): refused, naming it, before anything runs. Before, compare
+/// wrote its recording over it.
+#[test]
+fn a_file_that_is_not_a_recording_is_not_overwritten() {
+    let scratch = Scratch::new("compare-overwrite");
+    let out = scratch.0.join("runs");
+    std::fs::create_dir_all(&out).expect("the output folder");
+    let notes = scratch.write("runs/zmp.mcap", "my notes, not a recording\n");
+    let run = compare(out.to_str().expect("utf-8"), "vmc,zmp");
+    let log = text(&run);
+    assert!(!run.status.success(), "{log}");
+    assert!(
+        log.contains("zmp.mcap: the file exists and is not an MCAP recording"),
+        "{log}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(&notes).expect("kept"),
+        "my notes, not a recording\n"
+    );
+    assert!(!out.join("vmc.mcap").exists(), "a run ran: {log}");
+}
+
 /// A realtime graph with restart policies and a live swap is compared in lockstep, the
 /// policies and the swap dropped (each run is one variant from start to end).
 #[test]

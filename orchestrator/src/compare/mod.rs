@@ -122,13 +122,19 @@ pub fn run(args: CompareArgs) -> Result<()> {
         experiments.push((seed, graphs));
     }
     let several = seeds.len() > 1;
-    let mut reports = Vec::new();
-    for (seed, graphs) in &experiments {
-        let dir = if several {
+    let dir_of = |seed: u64| {
+        if several {
             args.out.join(format!("seed-{seed}"))
         } else {
             args.out.clone()
-        };
+        }
+    };
+    for (seed, graphs) in &experiments {
+        crate::reproduce::refuse_overwriting(graphs, &dir_of(*seed))?;
+    }
+    let mut reports = Vec::new();
+    for (seed, graphs) in &experiments {
+        let dir = dir_of(*seed);
         let (results, plot, recovery_plot) =
             run_variants(&args, graphs, &dir, mass, &resolved.graph.name)?;
         reports.push(Report {

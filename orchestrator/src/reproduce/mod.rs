@@ -139,6 +139,15 @@ pub fn run(args: ReproduceArgs) -> Result<()> {
     {
         bail!("--results-doc {}: no such file", doc.display());
     }
+    if !args.from_recordings {
+        for &seed in &args.seed {
+            let dir = match args.seed[..] {
+                [_] => out.clone(),
+                _ => out.join(format!("seed-{seed}")),
+            };
+            refuse_overwriting(&experiments(&args, seed)?, &dir)?;
+        }
+    }
     if let [seed] = args.seed[..] {
         // One seed: its tables at the top of the results folder.
         let outcome = reproduce_seed(&args, seed, &out)?;
@@ -374,7 +383,26 @@ fn report(r: &impl Reproduction, plots: Vec<PathBuf>) -> Result<Report> {
 
 /// Runs every experiment in turn, with a progress line; Ctrl-C stops after the current run's
 /// nodes are stopped and its recording is finalized.
+/// Refuses a run whose recording `out/<name>.mcap` would overwrite a file that is not an
+/// earlier recording (`kennel run --record`'s rule), before anything runs.
+pub(crate) fn refuse_overwriting(experiments: &[experiment::Experiment], out: &Path) -> Result<()> {
+    let outputs: Vec<crate::outputs::Output> = experiments
+        .iter()
+        .map(|e| {
+            let path = out.join(format!("{}.mcap", e.name));
+            crate::outputs::Output {
+                named_by: format!("the recording of run {}", e.name),
+                described: format!("--out {}: the recording {}", out.display(), path.display()),
+                path,
+                holds: crate::outputs::Holds::Recording,
+            }
+        })
+        .collect();
+    crate::outputs::refuse_overwriting(None, &outputs)
+}
+
 pub(crate) fn run_all(experiments: &[experiment::Experiment], out: &Path) -> Result<Vec<PathBuf>> {
+    refuse_overwriting(experiments, out)?;
     let interrupted = Arc::new(AtomicBool::new(false));
     for signal in [
         signal_hook::consts::SIGINT,
