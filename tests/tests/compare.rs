@@ -201,6 +201,42 @@ fn compare_pushed(scratch: &Scratch, variants: &str, duration: &str) -> std::pro
     run
 }
 
+/// A robot the push knocks over has no return: its trace ends at the fall, and the table says
+/// `fell`. Before, the wrapped roll error of a trunk rolling through ±π averaged to about 0 over
+/// a gait cycle, and a fallen vmc showed a first return at 0.827 s and a settled +0.0006 rad.
+#[test]
+fn a_robot_the_push_knocks_over_has_no_return() {
+    let scratch = Scratch::new("compare-fall");
+    let path = scratch.write(
+        "push.toml",
+        &push_graph().replace("force = [0.0, 30.0, 0.0]", "force = [0.0, 300.0, 0.0]"),
+    );
+    let out = scratch.0.join("runs");
+    let run = kennel(&[
+        "compare",
+        path.to_str().expect("utf-8"),
+        "--variants",
+        "vmc",
+        "--duration",
+        "7",
+        "--out",
+        out.to_str().expect("utf-8"),
+        "--json",
+    ]);
+    assert!(run.status.success(), "{}", text(&run));
+    let report: serde_json::Value = serde_json::from_slice(&run.stdout).expect("JSON");
+    let vmc = &report["results"][0];
+    let fell = vmc["fell_at_s"].as_f64().expect("the push knocks it over");
+    let push = &vmc["push"];
+    assert!(
+        fell < push["push_at_s"].as_f64().expect("push") + 3.0,
+        "{vmc}"
+    );
+    for figure in ["recovery_s", "first_return_s", "settled_roll_error_rad"] {
+        assert!(push[figure].is_null(), "{figure}: {vmc}");
+    }
+}
+
 /// A graph with a push: each variant's recovery from it is measured (paper B's measure: the
 /// roll error's gait-cycle mean back within 0.02 rad), from the push the recording shows.
 #[test]

@@ -97,7 +97,12 @@ pub fn judge(
 pub fn recovery_from_push(data: &RunData) -> Option<(RecoveryTrace, f64, f64)> {
     let (start, end) = recovery::first_push(data)?;
     let rows = data.rows();
-    Some((RecoveryTrace::of(rows.iter(), start), start, end - start))
+    let fell_at = data.fall_check().fell_at_s;
+    Some((
+        RecoveryTrace::of(rows.iter(), start, fell_at),
+        start,
+        end - start,
+    ))
 }
 
 /// A result with every figure 0 and the given push recovery, for the tables' and the speed-ups'

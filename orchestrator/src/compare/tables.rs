@@ -72,7 +72,11 @@ fn push_table(results: &[VariantResult]) -> String {
         return String::new();
     };
     let time = |t: Option<f64>| t.map_or("none".to_string(), |t| format!("{t:.3}"));
-    let cut = "cut".to_string();
+    // A robot that fell within the window has no return to judge (its trace ends there).
+    let fell = |r: &VariantResult, p: &recovery::PushRecovery| {
+        r.fell_at_s
+            .is_some_and(|t| t < p.push_at_s + recovery::RECOVERY_WINDOW_S)
+    };
     let mut out = format!(
         "the first push, at {:.3} s:\n{:<14} {:>8} {:>8} {:>8} {:>8} {:>8}\n",
         first.push_at_s, "variant", "recov s", "return s", "raw s", "rocking", "settled"
@@ -86,7 +90,8 @@ fn push_table(results: &[VariantResult]) -> String {
                 format!("{:+.4}", p.settled_roll_error_rad),
             )
         } else {
-            (cut.clone(), cut.clone(), cut.clone())
+            let short = if fell(r, &p) { "fell" } else { "cut" }.to_string();
+            (short.clone(), short.clone(), short)
         };
         out.push_str(&format!(
             "{:<14} {:>8} {:>8} {:>8} {:>8.4} {:>8}\n",
@@ -109,7 +114,16 @@ fn push_table(results: &[VariantResult]) -> String {
     ));
     if results
         .iter()
-        .any(|r| r.push.is_some_and(|p| !p.window_observed))
+        .any(|r| r.push.is_some_and(|p| !p.window_observed && fell(r, &p)))
+    {
+        out.push_str(&format!(
+            "fell: the robot fell less than {} s after the push, so it has no return to judge\n",
+            recovery::RECOVERY_WINDOW_S
+        ));
+    }
+    if results
+        .iter()
+        .any(|r| r.push.is_some_and(|p| !p.window_observed && !fell(r, &p)))
     {
         out.push_str(&format!(
             "cut: the run ends less than {} s after the push, so whether the error stays in the \

@@ -201,12 +201,13 @@ fn variant_run(i: usize, data: &RunData) -> Result<VariantRun> {
             s.push(v.to_degrees());
         }
     }
+    let fall = data.fall_check();
     Ok(VariantRun {
         variant: VARIANTS[i].to_string(),
         recording: data.path.clone(),
-        fall: data.fall_check(),
+        push: recovery::measure(judged, push_at, fall.fell_at_s),
+        fall,
         orientation_std_deg: spread.map(|s| s.std()),
-        push: recovery::measure(judged, push_at),
         paper_orientation_std_deg: PAPER_TABLE2[i],
         paper_recovery_s: PAPER_RECOVERY_S[i],
     })
@@ -573,7 +574,12 @@ pub fn plot(out: &Path, recordings: &[RunData]) -> Result<Vec<PathBuf>> {
             let at = recorded_push_start(d)?;
             let rows = d.rows();
             let judged = rows.iter().filter(|r| r.t >= FROM_S);
-            Ok(Recovered::new(v, RecoveryTrace::of(judged, at), at))
+            let fell_at = d.fall_check().fell_at_s;
+            Ok(Recovered::new(
+                v,
+                RecoveryTrace::of(judged, at, fell_at),
+                at,
+            ))
         })
         .collect::<Result<Vec<_>>>()?;
     let path = out.join(recovery_plot::FILE);

@@ -94,13 +94,22 @@ pub struct RecoveryTrace {
 }
 
 impl RecoveryTrace {
-    /// The roll error of `rows` (the controller ticks the caller judges) around the push
-    /// that starts at `push_at_s`.
-    pub fn of<'a>(rows: impl IntoIterator<Item = &'a Row<'a>>, push_at_s: f64) -> Self {
+    /// The roll error of `rows` (the controller ticks the caller judges, in time order)
+    /// around the push that starts at `push_at_s`, up to the robot's fall at `fell_at_s`: a
+    /// fallen trunk's error (rolling through ±π, its wrapped mean near 0) is no return, so a
+    /// run that fell in the window has no recovery and no settled error, as one cut short.
+    pub fn of<'a>(
+        rows: impl IntoIterator<Item = &'a Row<'a>>,
+        push_at_s: f64,
+        fell_at_s: Option<f64>,
+    ) -> Self {
         let mut raw = Vec::new();
         let mut step_period = DEFAULT_STEP_PERIOD_S;
         let mut rocking = 0.0_f64;
         for r in rows {
+            if fell_at_s.is_some_and(|fell| r.t >= fell) {
+                break;
+            }
             let roll = r.orientation_error()[0];
             let after_push = r.t - push_at_s;
             if (-ROCKING_S..0.0).contains(&after_push) {
@@ -161,8 +170,12 @@ impl RecoveryTrace {
 
 /// The recovery from the push that starts at `push_at_s`, over `rows` (the controller ticks
 /// the caller judges).
-pub fn measure<'a>(rows: impl IntoIterator<Item = &'a Row<'a>>, push_at_s: f64) -> PushRecovery {
-    RecoveryTrace::of(rows, push_at_s).recovery(push_at_s)
+pub fn measure<'a>(
+    rows: impl IntoIterator<Item = &'a Row<'a>>,
+    push_at_s: f64,
+    fell_at_s: Option<f64>,
+) -> PushRecovery {
+    RecoveryTrace::of(rows, push_at_s, fell_at_s).recovery(push_at_s)
 }
 
 /// Roll error averaged over one gait cycle: [`centred_mean`] over the step period.
