@@ -198,7 +198,7 @@ fn node_with_bad_parameters_names_the_parameter() {
 #[test]
 fn kennel_check_refuses_bad_node_parameters_naming_node_and_field() {
     let plant = "[[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 100.0\n";
-    let cases: [(&str, String, &[&str]); 14] = [
+    let cases: [(&str, String, &[&str]); 15] = [
         (
             "plant-dt",
             format!("{plant}[node.params.physics]\ndt = 0.003\n"),
@@ -206,6 +206,19 @@ fn kennel_check_refuses_bad_node_parameters_naming_node_and_field() {
                 "node[0] (name = \"plant\")",
                 "params.physics.dt",
                 "whole number of substeps",
+            ],
+        ),
+        // The heading check ran first and printed a prior of -1 rad as its bound.
+        (
+            "estimator-negative-prior",
+            format!(
+                "{plant}[[node]]\nname = \"est\"\nkind = \"estimator\"\nrate_hz = 100.0\n\
+                 [node.params.filter.init]\nyaw_std = -1.0\n"
+            ),
+            &[
+                "node[1] (name = \"est\")",
+                "init.yaw_std",
+                "must be positive and finite",
             ],
         ),
         (

@@ -326,8 +326,8 @@ fn check_robots(graph: &Graph, plant: &GraphNode) -> Result<(), String> {
 
 /// Every estimator must start at the plant's heading, within its own prior: yaw is not
 /// observable at rest, so a filter told 0 rad on a robot started at 0.5 rad tracks a turned
-/// world (GPS takes it back only as the walk's direction shows it). Params that do not parse
-/// are left to the node check, which names the field.
+/// world (GPS takes it back only as the walk's direction shows it). Params that do not parse,
+/// or a prior out of its range, are left to the node check, which names the field.
 fn check_headings(graph: &Graph, plant: &GraphNode) -> Result<(), String> {
     let Ok(plant_params) =
         crate::node_check::parse::<sim_plant::node_params::PlantParams>(&plant.params)
@@ -343,6 +343,9 @@ fn check_headings(graph: &Graph, plant: &GraphNode) -> Result<(), String> {
             continue;
         };
         let init = params.filter.init;
+        if !(init.yaw_std > 0.0 && init.yaw_std.is_finite() && init.yaw.is_finite()) {
+            continue;
+        }
         let apart = (init.yaw - start + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
             - std::f64::consts::PI;
         if init.resume.is_none() && apart.abs() > 3.0 * init.yaw_std {
