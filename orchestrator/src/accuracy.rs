@@ -33,6 +33,13 @@ pub struct AccuracyArgs<'a> {
 
 pub fn run(args: AccuracyArgs<'_>) -> Result<()> {
     let mut resolved = graph::load(args.graph, args.set)?;
+    if resolved.graph.clock != kennel_runtime::ClockMode::Lockstep {
+        eprintln!(
+            "kennel: {} is a realtime graph; accuracy runs it in lockstep, so the same graph \
+             and seed give the same table",
+            resolved.source
+        );
+    }
     let mut g = resolved.graph.clone().into_lockstep();
     if let Some(d) = args.duration {
         g.duration_s = d;
@@ -87,7 +94,13 @@ pub fn run(args: AccuracyArgs<'_>) -> Result<()> {
     };
     let (_summary, observed) = supervisor::run_graph(resolved, attach, detach)?;
     let accumulator = observed.map_err(|_| anyhow!("the accuracy observer panicked"))??;
-    let table = accumulator.table()?;
+    let table = accumulator.table().map_err(|e| {
+        anyhow!(
+            "{e}: no aligned estimate at or after --from {} s (tick {from_tick}) had its tick's \
+             ground truth",
+            args.from_s
+        )
+    })?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&json(&table))?);
     } else {

@@ -297,8 +297,30 @@ fn variant_graphs(
 ) -> Result<Vec<Experiment>> {
     let mut graphs = Vec::new();
     for variant in &args.variants {
-        let mut e = Experiment::from_graph_text(variant, &resolved.text)?
-            .with_source(format!("{} with variant \"{variant}\"", resolved.source));
+        // The recording's graph source says what compare changed, as `run`'s names its flags.
+        let mut changed = vec![
+            format!("variant \"{variant}\""),
+            format!("duration_s = {duration_s}"),
+            format!("seed = {seed}"),
+        ];
+        if resolved.graph.clock != kennel_runtime::ClockMode::Lockstep {
+            changed.push("clock = \"lockstep\"".into());
+        }
+        if let Some(walk) = commanded {
+            let [vx, vy] = walk.velocity;
+            changed.push(format!("walk {vx}, {vy} m/s and {} rad/s", walk.yaw_rate));
+        }
+        if let Some(cycle_s) = args.push_spread {
+            let offset = push_phase_offset_s(seed, cycle_s);
+            changed.push(format!(
+                "pushes {offset:.3} s later (--push-spread {cycle_s})"
+            ));
+        }
+        let mut e = Experiment::from_graph_text(variant, &resolved.text)?.with_source(format!(
+            "{} with {} (kennel compare)",
+            resolved.source,
+            changed.join(", ")
+        ));
         e.make_lockstep();
         e.set("duration_s", duration_s);
         e.set("seed", seed as i64);
