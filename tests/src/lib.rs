@@ -47,6 +47,16 @@ pub fn kennel(args: &[&str]) -> Output {
         .expect("running kennel")
 }
 
+/// Runs `kennel` with `args` from `dir`: for paths relative to another directory than the
+/// workspace root.
+pub fn kennel_in(dir: &Path, args: &[&str]) -> Output {
+    Command::new(binary("kennel"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("running kennel")
+}
+
 /// Held by a test while it runs a realtime graph (or a lockstep one as fast as it can go), so
 /// the tests of one binary, which cargo runs in parallel, do not starve each other's realtime
 /// nodes on a 2-core machine: a swap test counts every tick without a command.

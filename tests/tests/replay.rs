@@ -1,6 +1,9 @@
 //! Replay of the estimator and the controller from a recorded lockstep run is bit-identical.
 
-use kennel_tests::{Scratch, kennel, read_summary, send_signal, spawn_kennel, text};
+use kennel_tests::{
+    Scratch, kennel, kennel_in, read_summary, send_signal, spawn_kennel, stack_graph, text,
+    workspace_root,
+};
 use std::time::Duration;
 
 #[test]
@@ -122,4 +125,44 @@ fn the_stand_controller_is_replayed_on_its_commands() {
         "{log}"
     );
     assert!(!log.contains("controller_diagnostics"), "{log}");
+}
+
+/// A run of a robot given by a relative URDF path is replayed on the recording's copy of that
+/// URDF: from another directory, after the file has gone, and after a changed file has taken
+/// its place. Before, the replay loaded the path again: "cannot read URDF file" elsewhere,
+/// and thousands of differing samples on the changed robot.
+#[test]
+fn a_replay_models_the_recorded_urdf_not_the_file_its_path_names_now() {
+    let scratch = Scratch::new("replay-urdf");
+    let urdf = std::fs::read_to_string(workspace_root().join("robots/a1.urdf")).expect("the A1");
+    scratch.write("myrobot.urdf", &urdf);
+    scratch.write(
+        "g.toml",
+        &stack_graph(2.0, 1, "myrobot.urdf", "", "vmc", ""),
+    );
+    let out = kennel_in(&scratch.0, &["run", "g.toml", "--record", "run.mcap"]);
+    assert!(out.status.success(), "{}", text(&out));
+    let recording = scratch.0.join("run.mcap");
+    let rec = recording.to_str().expect("utf-8");
+    let replayed = |dir: &std::path::Path| {
+        let out = kennel_in(dir, &["replay", rec, "--node", "controller"]);
+        let log = text(&out);
+        assert!(out.status.success(), "{log}");
+        assert!(log.contains("bit-identical to the recording"), "{log}");
+    };
+    // From another directory, the file gone.
+    let moved = scratch.0.join("moved.urdf");
+    std::fs::rename(scratch.0.join("myrobot.urdf"), &moved).expect("moving the URDF");
+    replayed(&workspace_root());
+    // A heavier trunk in its place.
+    let mass = "<mass value=\"4.713\"/>";
+    assert!(urdf.contains(mass), "the A1's trunk mass");
+    scratch.write(
+        "myrobot.urdf",
+        &urdf.replacen(mass, "<mass value=\"5.6556\"/>", 1),
+    );
+    replayed(&scratch.0);
+    // The estimator models it too.
+    let out = kennel_in(&scratch.0, &["replay", rec, "--node", "estimator"]);
+    assert!(out.status.success(), "{}", text(&out));
 }

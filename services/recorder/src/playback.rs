@@ -1,8 +1,9 @@
 //! Reading a recording back for replay: every raw `/kennel/<topic>` sample in file order, the
-//! graph file attached to it, and the run's metadata.
+//! graph file and the robot's URDF attached to it, and the run's metadata.
 
 use crate::RecorderError;
 use crate::cdr::ENCAPSULATION_LE;
+use crate::run_info::{RobotFile, URDF_MEDIA_TYPE};
 use crate::schemas::{KENNEL_SAMPLES, kennel_schema};
 use mcap::records::Record;
 use shared_types::{WireSample, topics::Topic};
@@ -15,6 +16,9 @@ pub struct Playback {
     pub samples: BTreeMap<String, Vec<Vec<u8>>>,
     /// The graph file of the run (attachment `application/toml`).
     pub graph_text: Option<String>,
+    /// The robot's URDF as the run loaded it (attachment `application/xml`), when the recorder
+    /// could read it: a replay models this robot, whatever became of the file since.
+    pub robot: Option<RobotFile>,
     /// Metadata record `kennel.run` (run id, clock, seed, tick rate, ticks, ...).
     pub run: BTreeMap<String, String>,
     /// Metadata record `kennel.recording` (counts, `ended_early`, `complete`), written when
@@ -80,6 +84,12 @@ impl Playback {
                     if header.media_type == "application/toml" =>
                 {
                     out.graph_text = Some(String::from_utf8_lossy(&data).into_owned());
+                }
+                Record::Attachment { header, data, .. } if header.media_type == URDF_MEDIA_TYPE => {
+                    out.robot = Some(RobotFile {
+                        name: header.name,
+                        text: String::from_utf8_lossy(&data).into_owned(),
+                    });
                 }
                 Record::Metadata(m) if m.name == "kennel.run" => out.run = m.metadata,
                 Record::Metadata(m) if m.name == "kennel.recording" => {

@@ -21,7 +21,11 @@ pub struct RunInfo {
     pub graph_text: String,
 }
 
+/// The media type of the robot's URDF attachment.
+pub const URDF_MEDIA_TYPE: &str = "application/xml";
+
 /// The robot's URDF: its file name in the recording and its text.
+#[derive(Debug, Clone)]
 pub struct RobotFile {
     pub name: String,
     pub text: String,
@@ -221,7 +225,7 @@ impl RunInfo {
         if let Some(robot) = robot {
             out.push(AttachmentData {
                 name: robot.name.clone(),
-                media_type: "application/xml".into(),
+                media_type: URDF_MEDIA_TYPE.into(),
                 data: robot.text.clone().into_bytes(),
             });
         }

@@ -3,6 +3,8 @@
 //! with what the recording says it published. Lockstep nodes are deterministic, so any
 //! difference (wall-clock fields aside) is reported with its topic, sequence and field.
 
+mod robot;
+
 use crate::graph;
 use crate::supervisor;
 use anyhow::{Context, Result, anyhow, bail};
@@ -59,6 +61,9 @@ fn replay(playback: Playback, node_name: &str) -> Result<()> {
         .clone()
         .ok_or_else(|| anyhow!("{path}: the recording has no graph attachment"))?;
     let source = format!("{path} (attached graph)");
+    // The run's robot as it ran, not the file its path names now (moved, changed, or relative
+    // to another directory); the copy is kept until the replay's run is over.
+    let (text, _robot) = robot::use_recorded(&playback, &text)?;
     let recorded = graph::parse(&source, &text)?;
     let meta = |key: &str| -> Result<String> {
         playback
