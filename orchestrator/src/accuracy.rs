@@ -32,6 +32,9 @@ pub struct AccuracyArgs<'a> {
 }
 
 pub fn run(args: AccuracyArgs<'_>) -> Result<()> {
+    if let Some(d) = args.duration {
+        graph::check_duration_flag(d)?;
+    }
     let mut resolved = graph::load(args.graph, args.set)?;
     if resolved.graph.clock != kennel_runtime::ClockMode::Lockstep {
         eprintln!(

@@ -186,6 +186,7 @@ fn parse_pair(text: &str) -> Result<[f64; 2], String> {
 fn run_options(duration: Option<f64>, seed: Option<u64>) -> Result<Vec<graph::Override>> {
     let mut out = Vec::new();
     if let Some(d) = duration {
+        graph::check_duration_flag(d)?;
         out.push(graph::Override::option(
             "--duration",
             &d.to_string(),

@@ -675,3 +675,41 @@ fn an_output_over_a_file_of_another_kind_is_refused_and_the_file_kept() {
         text(&out)
     );
 }
+
+/// A negative or non-finite `--duration` is refused naming the flag and its value, by every
+/// command that takes one, before anything runs. Before, accuracy, latency --graph and compare
+/// called a negative one missing ("needs a bounded run"), and NaN blamed duration_s.
+#[test]
+fn a_bad_duration_flag_is_named_as_the_flag_by_every_command() {
+    let scratch = Scratch::new("duration-flag");
+    let out_dir = scratch.0.join("compare");
+    let out_dir = out_dir.to_str().expect("utf-8");
+    let stand = "graphs/stand.toml";
+    for given in ["-1", "NaN", "inf"] {
+        let duration = format!("--duration={given}");
+        let commands: [Vec<&str>; 4] = [
+            vec!["run", stand, &duration],
+            vec!["accuracy", stand, &duration],
+            vec!["latency", "--graph", stand, &duration],
+            vec![
+                "compare",
+                stand,
+                "--variants",
+                "vmc",
+                &duration,
+                "--out",
+                out_dir,
+            ],
+        ];
+        for args in commands {
+            let out = kennel(&args);
+            let message = text(&out);
+            assert!(!out.status.success(), "{args:?}: {message}");
+            assert!(
+                message.contains(&format!("--duration {given}: must be zero or positive")),
+                "{args:?}: {message}"
+            );
+        }
+    }
+    assert!(!scratch.0.join("compare").exists(), "compare wrote nothing");
+}

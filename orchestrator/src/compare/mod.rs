@@ -209,6 +209,9 @@ fn checked_args(args: &CompareArgs, resolved: &ResolvedGraph) -> Result<(Vec<u64
             bail!("--seed: seed {seed} is given twice");
         }
     }
+    if let Some(d) = args.duration {
+        graph::check_duration_flag(d)?;
+    }
     let duration_s = args.duration.unwrap_or(resolved.graph.duration_s);
     if !(duration_s > 0.0 && duration_s.is_finite()) {
         bail!(at(format!(

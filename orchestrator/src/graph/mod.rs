@@ -292,6 +292,22 @@ pub fn revalidate_fed(
     validate(graph, source, text, fed)
 }
 
+/// What is wrong with a run length (`duration_s`, `--duration`), if anything: it is zero
+/// (until stopped) or positive, at most [`MAX_SECONDS`].
+fn duration_problem(duration_s: f64) -> Option<String> {
+    (!(0.0..=MAX_SECONDS).contains(&duration_s))
+        .then(|| format!("must be zero or positive, at most {MAX_SECONDS} s"))
+}
+
+/// A `--duration` is held to the rule of a graph's `duration_s` and named as the flag: the
+/// commands that set the length themselves called a negative one missing, or blamed the file.
+pub fn check_duration_flag(duration_s: f64) -> anyhow::Result<()> {
+    match duration_problem(duration_s) {
+        Some(problem) => anyhow::bail!("--duration {duration_s}: {problem}"),
+        None => Ok(()),
+    }
+}
+
 /// Kinds that model the robot and take its `params.robot` (default "a1").
 const ROBOT_KINDS: [&str; 3] = [PLANT_KIND, ESTIMATOR_KIND, CONTROLLER_KIND];
 
@@ -374,11 +390,8 @@ fn validate(
     if graph.nodes.is_empty() {
         return Err(err("the graph has no [[node]]".into()));
     }
-    if !(graph.duration_s >= 0.0 && graph.duration_s <= MAX_SECONDS) {
-        return Err(err(format!(
-            "duration_s = {}: must be zero or positive, at most {MAX_SECONDS} s",
-            graph.duration_s
-        )));
+    if let Some(problem) = duration_problem(graph.duration_s) {
+        return Err(err(format!("duration_s = {}: {problem}", graph.duration_s)));
     }
     for (field, value) in [
         ("ready_timeout_s", graph.ready_timeout_s),

@@ -48,6 +48,9 @@ struct Report {
 }
 
 pub fn run(path: &Path, set: &[graph::Override], duration: Option<f64>, json: bool) -> Result<()> {
+    if let Some(d) = duration {
+        graph::check_duration_flag(d)?;
+    }
     let mut resolved = graph::load(Some(path), set)?;
     let mut g = resolved.graph.clone();
     if g.clock == ClockMode::Lockstep {
