@@ -220,18 +220,7 @@ pub fn run(args: LatencyArgs) -> Result<()> {
     if !(per_case > 0.0 && per_case <= 60.0) {
         bail!("--duration {per_case}: must be in (0, 60] seconds");
     }
-    let sizes = args.sizes.clone().unwrap_or_else(|| {
-        vec![
-            64,
-            size_of::<shared_types::SensorSample>(),
-            4096,
-            65536,
-            1 << 20,
-        ]
-    });
-    if let Some(bad) = sizes.iter().find(|&&s| !(16..=64 << 20).contains(&s)) {
-        bail!("--sizes: {bad} bytes is outside 16 B .. 64 MiB");
-    }
+    let sizes = checked_sizes(args.sizes.clone())?;
     let duration = Duration::from_secs_f64(per_case);
     // Ctrl-C / SIGTERM end the case under way; its peer and files are removed below.
     let interrupted = Arc::new(AtomicBool::new(false));
@@ -274,7 +263,7 @@ pub fn run(args: LatencyArgs) -> Result<()> {
             stopped_in = Some(name);
             break;
         }
-        results.push(answered(measured, &name)?.into_result(transport, wait, size));
+        results.push(answered(measured, &name, per_case)?.into_result(transport, wait, size));
     }
     let done = results.len();
     warn_thin_tails(&results);
@@ -297,6 +286,28 @@ pub fn run(args: LatencyArgs) -> Result<()> {
     Ok(())
 }
 
+/// The payload sizes to measure: `--sizes` (each once, 16 B .. 64 MiB), or the default ones.
+fn checked_sizes(given: Option<Vec<usize>>) -> Result<Vec<usize>> {
+    let Some(sizes) = given else {
+        return Ok(vec![
+            64,
+            size_of::<shared_types::SensorSample>(),
+            4096,
+            65536,
+            1 << 20,
+        ]);
+    };
+    for (i, size) in sizes.iter().enumerate() {
+        if !(16..=64 << 20).contains(size) {
+            bail!("--sizes: {size} bytes is outside 16 B .. 64 MiB");
+        }
+        if sizes[..i].contains(size) {
+            bail!("--sizes: {size} is given twice");
+        }
+    }
+    Ok(sizes)
+}
+
 /// Removes a run's iceoryx2 files when dropped: every case's peer is reaped by then.
 struct RunFiles(String);
 
@@ -308,7 +319,16 @@ impl Drop for RunFiles {
 }
 
 /// A case in which no ping was answered has no latency to report: an error, not a row of zeros.
-fn answered(measured: Measured, case: &str) -> Result<Measured> {
+/// Every measured ping is answered (in the histogram) or lost, so a case with neither sent
+/// none: pings are not paced but each sent on the previous one's pong, so no `--duration` is
+/// sure to fit one, and a too short one is said after the fact.
+fn answered(measured: Measured, case: &str, duration_s: f64) -> Result<Measured> {
+    if measured.histogram.is_empty() && measured.lost == 0 {
+        bail!(
+            "{case}: no ping was sent in --duration {duration_s} s (it ended before the first \
+             measured ping); give a longer --duration"
+        );
+    }
     if measured.histogram.is_empty() {
         bail!(
             "{case}: none of the measured pings was answered within {} ms ({} lost)",
@@ -454,5 +474,42 @@ mod tests {
         m.timed_out(WARMUP - 1);
         assert!(!m.pong(b + 1, WARMUP - 2, 5));
         assert_eq!((m.lost, m.late, m.histogram.len()), (0, 1, 2));
+    }
+
+    /// A case whose --duration ended before its first measured ping says so; one whose pings
+    /// were all lost says that. Before, both said none was answered ("0 lost").
+    #[test]
+    fn a_case_without_a_ping_sent_is_told_from_one_without_an_answer() {
+        let e = answered(Measured::new(), "uds (event wait, 64 B)", 1e-9)
+            .err()
+            .expect("refused")
+            .to_string();
+        assert!(
+            e.contains("uds (event wait, 64 B): no ping was sent in --duration 0.000000001 s"),
+            "{e}"
+        );
+        let mut lost = Measured::new();
+        lost.timed_out(WARMUP);
+        let e = answered(lost, "uds", 1.0)
+            .err()
+            .expect("refused")
+            .to_string();
+        assert!(e.contains("none of the measured pings was answered"), "{e}");
+        let mut one = Measured::new();
+        assert!(one.pong(WARMUP, WARMUP, 1_000));
+        assert!(answered(one, "uds", 1.0).is_ok());
+    }
+
+    #[test]
+    fn a_size_is_measured_once() {
+        assert_eq!(
+            checked_sizes(Some(vec![64, 4096])).expect("valid"),
+            [64, 4096]
+        );
+        let twice = checked_sizes(Some(vec![64, 4096, 64])).expect_err("refused");
+        assert_eq!(twice.to_string(), "--sizes: 64 is given twice");
+        let small = checked_sizes(Some(vec![8])).expect_err("refused");
+        assert!(small.to_string().contains("outside 16 B"), "{small}");
+        assert_eq!(checked_sizes(None).expect("the defaults").len(), 5);
     }
 }
