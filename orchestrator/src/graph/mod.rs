@@ -31,6 +31,10 @@ pub const RECORDER_KIND: &str = "recorder";
 /// Longest time any field may give, s (115 days): far beyond a run, and far below what a
 /// `Duration` or a deadline on the monotonic clock can hold.
 const MAX_SECONDS: f64 = 1e7;
+/// Longest node name: what its process can name its iceoryx2 node.
+const MAX_NODE_NAME_LEN: usize = kennel_runtime::MAX_NODE_NAME_LEN;
+// The node's config file is `<name>.toml` in the run's directory: it must fit a file name.
+const _: () = assert!(MAX_NODE_NAME_LEN + ".toml".len() <= 255);
 /// The kind whose node is the run's clock.
 pub const PLANT_KIND: &str = "sim_plant";
 /// The kind that publishes the estimate; restarted, it resumes from its predecessor's last.
@@ -415,6 +419,14 @@ fn validate(
         {
             return Err(err(format!(
                 "{at}: field name must be non-empty letters, digits, '-' or '_'"
+            )));
+        }
+        // The node's process opens its iceoryx2 node under this name, and its config file is
+        // `<name>.toml`: a longer name passed the check and failed the run.
+        if node.name.len() > MAX_NODE_NAME_LEN {
+            return Err(err(format!(
+                "node[{i}]: field name is {} characters long, at most {MAX_NODE_NAME_LEN}",
+                node.name.len()
             )));
         }
         if !names.insert(node.name.as_str()) {
@@ -887,6 +899,31 @@ mod tests {
             .to_string();
         assert!(e.contains("line 4") && !e.contains("--set"), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// Every name the check passes is one a node runs with: iceoryx2 refused a 200-letter one
+    /// at `kennel run`, and a 300-letter one could not name its config file.
+    #[test]
+    fn a_node_name_is_at_most_what_its_process_can_open() {
+        let named = |len: usize| {
+            let node = format!(
+                "[[node]]\nname = \"{}\"\ncommand = [\"/bin/true\"]\nrate_hz = 10.0\n",
+                "e".repeat(len)
+            );
+            parse("g.toml", &graph_with(&node))
+        };
+        assert!(named(MAX_NODE_NAME_LEN).is_ok());
+        let e = named(MAX_NODE_NAME_LEN + 1).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            format!(
+                "g.toml: node[0]: field name is {} characters long, at most {MAX_NODE_NAME_LEN}",
+                MAX_NODE_NAME_LEN + 1
+            )
+        );
+        // iceoryx2 takes the longest such name and no longer one.
+        let iceoryx = |len: usize| iceoryx2::prelude::NodeName::new(&"e".repeat(len)).is_ok();
+        assert!(iceoryx(MAX_NODE_NAME_LEN) && !iceoryx(MAX_NODE_NAME_LEN + 1));
     }
 
     #[test]

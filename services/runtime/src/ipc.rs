@@ -18,6 +18,9 @@ const MAX_PUBLISHERS: usize = 32;
 pub const SUBSCRIBER_BUFFER: usize = 32;
 /// Nodes that may open one service.
 const MAX_NODES: usize = 40;
+/// Longest node name a process can open its iceoryx2 node with ([`open_iceoryx_node`] names it
+/// after the graph's node): iceoryx2's own limit.
+pub const MAX_NODE_NAME_LEN: usize = iceoryx2::constants::MAX_NODE_NAME_LENGTH;
 /// Topics whose samples may be dropped even in lockstep.
 const MONITORING: [&str; 2] = [topics::NODE_STATUS.name, topics::CONTROL.name];
 

@@ -34,7 +34,9 @@ pub use clock::monotonic_ns;
 pub use config::{CONFIG_ENV, ClockMode, NodeConfig, WaitMode};
 pub use endpoints::{TopicPublisher, TopicSubscriber};
 pub use error::{RuntimeError, TaskError};
-pub use ipc::{SUBSCRIBER_BUFFER, TopicService, open_iceoryx_node, run_config, service_name};
+pub use ipc::{
+    MAX_NODE_NAME_LEN, SUBSCRIBER_BUFFER, TopicService, open_iceoryx_node, run_config, service_name,
+};
 pub use node::Node;
 pub use permissions::{NOT_OWNER_BITS, restrict_new_files, restrict_run_files};
 pub use ports::{InputHandle, Lag, OutputHandle};
