@@ -241,7 +241,14 @@ fn set_in_value(
                 set_in_value(slot, &path[1..], value, &format!("{at}.{i}"))
             }
         }
-        Some(Step::Key(_)) => {
+        Some(Step::Key(key)) => {
+            // A key that is no index (`-1`, `first`) on an array: say how arrays are indexed.
+            if let Some(array) = target.as_array() {
+                return Err(format!(
+                    "{at} is an array of {} element(s), indexed by a number from 0: no `{key}`",
+                    array.len()
+                ));
+            }
             let table = target
                 .as_table_mut()
                 .ok_or_else(|| format!("{at} is not a table"))?;
@@ -440,6 +447,15 @@ mod tests {
         assert!(
             index.contains("plant.params.pushes has 1 element(s)"),
             "{index}"
+        );
+        // Before, an index that is no number said the array was no table.
+        let negative = message("plant.params.pushes.-1.start=3");
+        assert!(
+            negative.contains(
+                "plant.params.pushes is an array of 1 element(s), indexed by a number from 0: \
+                 no `-1`"
+            ),
+            "{negative}"
         );
         let scalar = message("plant.rate_hz.x=1");
         assert!(scalar.contains("plant.rate_hz is not a table"), "{scalar}");
