@@ -75,6 +75,13 @@ pub fn yaw_rate_ok(yaw_rate: f64) -> bool {
 /// A walk's velocity: a speed of at most [`MAX_SPEED`].
 pub fn walk_velocity(velocity: [f64; 2]) -> Result<(), ControllerError> {
     let [vx, vy] = velocity;
+    // NaN has no speed to compare: saying it is too fast would send the user looking there.
+    if !(vx.is_finite() && vy.is_finite()) {
+        return Err(param(
+            "velocity",
+            format!("[{vx}, {vy}] m/s: each part must be a finite number"),
+        ));
+    }
     if !velocity_ok(velocity) {
         return Err(param(
             "velocity",
@@ -86,6 +93,12 @@ pub fn walk_velocity(velocity: [f64; 2]) -> Result<(), ControllerError> {
 
 /// A walk's yaw rate: within ±[`MAX_YAW_RATE`].
 pub fn walk_yaw_rate(yaw_rate: f64) -> Result<(), ControllerError> {
+    if !yaw_rate.is_finite() {
+        return Err(param(
+            "yaw_rate",
+            format!("{yaw_rate} rad/s must be a finite number"),
+        ));
+    }
     if !yaw_rate_ok(yaw_rate) {
         return Err(param(
             "yaw_rate",
@@ -117,5 +130,23 @@ mod tests {
         assert!(walk([1.0, 0.5], -1.9).is_ok());
         assert_eq!(field_of(walk([1e6, 0.0], 0.0)), "velocity");
         assert_eq!(field_of(walk([0.4, 0.0], 50.0)), "yaw_rate");
+    }
+
+    /// A value that is no number is called that, not too fast. Before, `--velocity nan,0`
+    /// said the speed must be at most 1.5 m/s.
+    #[test]
+    fn a_value_that_is_no_finite_number_is_named_so() {
+        let reason = |r: Result<(), ControllerError>| match r {
+            Err(ControllerError::Param { reason, .. }) => reason,
+            other => panic!("{other:?}"),
+        };
+        for v in [[f64::NAN, 0.0], [0.0, f64::INFINITY]] {
+            let r = reason(walk_velocity(v));
+            assert!(r.ends_with("each part must be a finite number"), "{r}");
+        }
+        assert!(reason(walk_velocity([2.0, 0.0])).contains("at most"));
+        let r = reason(walk_yaw_rate(f64::NAN));
+        assert_eq!(r, "NaN rad/s must be a finite number");
+        assert!(reason(walk_yaw_rate(5.0)).contains("within"));
     }
 }
