@@ -82,7 +82,11 @@ impl Gait {
         if !Self::period_ok(period) {
             return Err(ControllerError::Param {
                 field: "gait_period",
-                reason: format!("{period} s must be > 0.05"),
+                reason: if period.is_finite() {
+                    format!("{period} s must be > 0.05")
+                } else {
+                    format!("{period} is not a finite number of seconds")
+                },
             });
         }
         Ok(())
@@ -92,7 +96,11 @@ impl Gait {
         if !Self::duty_ok(duty) {
             return Err(ControllerError::Param {
                 field: "duty_factor",
-                reason: format!("{duty} must be in (0.05, 1)"),
+                reason: if duty.is_finite() {
+                    format!("{duty} must be in (0.05, 1)")
+                } else {
+                    format!("{duty} is not a finite number")
+                },
             });
         }
         Ok(())
@@ -320,6 +328,11 @@ mod tests {
         assert!(gait.set_timing(0.3, 0.6).is_ok());
         assert_eq!(gait.leg_phase(0), before);
         assert!(gait.set_timing(0.0, 0.5).is_err());
+        let told = |e: Result<(), ControllerError>| e.err().map(|e| e.to_string());
+        assert!(
+            told(Gait::check_period(f64::INFINITY)).is_some_and(|e| e.contains("not a finite"))
+        );
+        assert!(told(Gait::check_duty(f64::NAN)).is_some_and(|e| e.contains("not a finite")));
         assert!(gait.set_timing(0.4, 1.0).is_err());
     }
 }
