@@ -209,7 +209,13 @@ fn set_in(
         table.insert(key.clone(), value.clone());
         return Ok(());
     }
-    let next = if matches!(rest[0], Step::Index(_)) {
+    // A number, even one no index can be (`pushes.-1`), steps into an array: made a table
+    // where none exists, it turned the graph's array into a map.
+    let indexes = match &rest[0] {
+        Step::Index(_) => true,
+        Step::Key(k) => k.parse::<i64>().is_ok(),
+    };
+    let next = if indexes {
         table
             .get_mut(key)
             .ok_or_else(|| format!("{here} does not exist (an index needs an existing array)"))?
@@ -456,6 +462,11 @@ mod tests {
                  no `-1`"
             ),
             "{negative}"
+        );
+        let missing = message("controller.params.pushes.-1.start=3");
+        assert!(
+            missing.contains("controller.params.pushes does not exist"),
+            "{missing}"
         );
         let scalar = message("plant.rate_hz.x=1");
         assert!(scalar.contains("plant.rate_hz is not a table"), "{scalar}");
