@@ -140,6 +140,17 @@ fn a_file_that_is_not_a_recording_is_not_overwritten() {
     assert!(!out.join("vmc.mcap").exists(), "a run ran: {log}");
 }
 
+/// `--out` naming a file is refused as such, before anything runs (it said "File exists").
+#[test]
+fn an_out_that_is_a_file_is_refused_as_one() {
+    let scratch = Scratch::new("compare-out-file");
+    let file = scratch.write("runs", "a file\n");
+    let run = compare(file.to_str().expect("utf-8"), "vmc");
+    let log = text(&run);
+    assert!(!run.status.success(), "{log}");
+    assert!(log.contains("that is a file, not a folder"), "{log}");
+}
+
 /// A realtime graph with restart policies and a live swap is compared in lockstep, the
 /// policies and the swap dropped (each run is one variant from start to end).
 #[test]

@@ -110,6 +110,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
     }
     let resolved = graph::load(args.graph.as_deref(), &args.set)?;
     let (seeds, duration_s) = checked_args(&args, &resolved)?;
+    crate::reproduce::refuse_a_file_as_folder(&args.out)?;
     if let Some(note) = push_window_note(&args, &resolved, &seeds, duration_s) {
         eprintln!("kennel: {note}");
     }

@@ -115,6 +115,7 @@ pub fn run(args: ReproduceArgs) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| Path::new("results").join(args.paper.name()));
+    refuse_a_file_as_folder(&out)?;
     let mut seen = std::collections::HashSet::new();
     if let Some(s) = args.seed.iter().find(|s| !seen.insert(**s)) {
         bail!("--seed: seed {s} is given twice");
@@ -383,6 +384,15 @@ fn report(r: &impl Reproduction, plots: Vec<PathBuf>) -> Result<Report> {
 
 /// Runs every experiment in turn, with a progress line; Ctrl-C stops after the current run's
 /// nodes are stopped and its recording is finalized.
+/// `--out DIR` must name a folder (or nothing yet): a file there made "File exists" the
+/// message, from the folder's creation.
+pub(crate) fn refuse_a_file_as_folder(out: &Path) -> Result<()> {
+    if out.exists() && !out.is_dir() {
+        bail!("--out {}: that is a file, not a folder", out.display());
+    }
+    Ok(())
+}
+
 /// Refuses a run whose recording `out/<name>.mcap` would overwrite a file that is not an
 /// earlier recording (`kennel run --record`'s rule), before anything runs.
 pub(crate) fn refuse_overwriting(experiments: &[experiment::Experiment], out: &Path) -> Result<()> {
