@@ -56,6 +56,19 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// An axis tick as plotters writes it, but a tick that rounds to zero from below reads 0,
+/// not -0.0 (adding 0.0 turns -0.0 into 0.0).
+fn tick_label(value: &f64) -> String {
+    let label =
+        <plotters::coord::types::RangedCoordf64 as plotters::coord::ranged1d::ValueFormatter<
+            f64,
+        >>::format(&(value + 0.0));
+    match label.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest.to_string(),
+        _ => label,
+    }
+}
+
 /// Writes the panels stacked vertically into one SVG file.
 pub fn write_svg(path: &Path, panels: &[Panel<'_>]) -> Result<()> {
     let err = |e: &dyn std::fmt::Display| anyhow!("plot {}: {e}", path.display());
@@ -77,6 +90,8 @@ pub fn write_svg(path: &Path, panels: &[Panel<'_>]) -> Result<()> {
             .configure_mesh()
             .x_desc(panel.x_label)
             .y_desc(panel.y_label)
+            .x_label_formatter(&tick_label)
+            .y_label_formatter(&tick_label)
             .light_line_style(WHITE.mix(0.0))
             .draw()
             .map_err(|e| err(&e))?;
@@ -126,4 +141,22 @@ pub fn write_svg(path: &Path, panels: &[Panel<'_>]) -> Result<()> {
 /// Every `step`-th point, so a 500 Hz series over a minute stays a readable file.
 pub fn thin(points: impl Iterator<Item = (f64, f64)>, step: usize) -> Vec<(f64, f64)> {
     points.step_by(step.max(1)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_tick_at_zero_has_no_sign() {
+        for zero in [-0.0, -1e-12] {
+            assert!(!tick_label(&zero).starts_with('-'), "{}", tick_label(&zero));
+        }
+        assert!(
+            tick_label(&-0.5).starts_with("-0.5"),
+            "{}",
+            tick_label(&-0.5)
+        );
+        assert_eq!(tick_label(&0.25), tick_label(&0.25000000001));
+    }
 }
