@@ -113,10 +113,13 @@ impl SummaryFile {
         })
     }
 
-    /// Replaces the file's content with `json`.
+    /// Replaces the file's content with `json`. Only a regular file is truncated: a pipe or
+    /// `/dev/stdout` cannot be (EINVAL), and holds nothing to replace.
     pub fn write(mut self, json: &str) -> Result<()> {
         let writing = || format!("writing {}", self.path.display());
-        self.file.set_len(0).with_context(writing)?;
+        if self.file.metadata().with_context(writing)?.is_file() {
+            self.file.set_len(0).with_context(writing)?;
+        }
         self.file.write_all(json.as_bytes()).with_context(writing)
     }
 
@@ -272,6 +275,11 @@ mod tests {
             .write("{}")
             .expect("write");
         assert_eq!(std::fs::read_to_string(&old).expect("written"), "{}");
+        // Not a regular file: written, not truncated (ftruncate fails there).
+        SummaryFile::open(Path::new("/dev/null"))
+            .expect("open")
+            .write("{}")
+            .expect("/dev/null takes a summary");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
