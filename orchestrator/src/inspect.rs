@@ -13,12 +13,16 @@ pub fn run(path: &Path) -> Result<()> {
     let mut out = String::new();
     let covered = rec.covered_s();
     let messages: u64 = rec.channels.values().map(|c| c.messages).sum();
+    // The chunks are counted without reading them: a damaged file's are not all intact.
+    let chunks = match rec.damaged {
+        Some(_) => format!("{} chunks in the file, not all intact", rec.chunks),
+        None => format!("{} chunks", rec.chunks),
+    };
     writeln!(
         out,
-        "{name}: {messages} messages in {} channels, {} chunks, duration {covered:.3} s \
+        "{name}: {messages} messages in {} channels, {chunks}, duration {covered:.3} s \
          (log time {:.3} .. {:.3} s)",
         rec.channels.len(),
-        rec.chunks,
         rec.first_log_time.unwrap_or(0) as f64 * 1e-9,
         rec.last_log_time.unwrap_or(0) as f64 * 1e-9,
     )?;

@@ -441,7 +441,8 @@ with open(sys.argv[1], "rb") as f:
     let report = text(&out);
     assert!(
         report.contains("damaged file: Chunk CRC failed")
-            && report.contains("damaged.mcap: damaged"),
+            && report.contains("damaged.mcap: damaged")
+            && report.contains("chunks in the file, not all intact"),
         "{report}"
     );
 }

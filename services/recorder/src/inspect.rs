@@ -86,13 +86,14 @@ impl Inspection {
             let record = match record {
                 Ok(r) => r,
                 Err(e) => {
-                    let crc = matches!(e, mcap::McapError::BadChunkCrc { .. });
+                    // A killed recorder's file just stops: it ends, mid-record, in an EOF.
+                    // Anything else (a CRC, a length, a record that does not parse) is damage.
+                    let cut = matches!(e, mcap::McapError::UnexpectedEof);
                     let read: u64 = out.channels.values().map(|c| c.messages).sum();
-                    let why = format!("{e}, after {read} messages");
-                    if crc || finished {
-                        out.damaged = Some(why);
-                    } else {
+                    if cut && !finished {
                         out.truncated = Some(e.to_string());
+                    } else {
+                        out.damaged = Some(format!("{e}, after {read} messages"));
                     }
                     break;
                 }

@@ -38,6 +38,11 @@ impl RecorderParams {
             if kib == 0 {
                 return invalid("params.chunk_kib = 0: a chunk holds at least 1 KiB".into());
             }
+            let max_kib = crate::records::MAX_CHUNK_BYTES / 1024;
+            if kib > max_kib {
+                // Kennel's readers refuse larger chunks as damage (records.rs).
+                return invalid(format!("params.chunk_kib = {kib}: at most {max_kib} KiB"));
+            }
             options.chunk_size = kib.saturating_mul(1024);
         }
         if let Some(level) = self.compression_level {
@@ -77,6 +82,7 @@ mod tests {
         for (text, field) in [
             ("path = \" \"", "params.path"),
             ("path = \"a.mcap\"\nchunk_kib = 0", "params.chunk_kib"),
+            ("path = \"a.mcap\"\nchunk_kib = 65537", "params.chunk_kib"),
             (
                 "path = \"a.mcap\"\ncompression_level = 0",
                 "params.compression_level",

@@ -252,6 +252,18 @@ mod tests {
         let inspection = crate::inspect::Inspection::read(&damaged).expect("inspect reads on");
         assert!(inspection.damaged.is_some(), "{inspection:?}");
         assert!(inspection.truncated.is_none(), "{inspection:?}");
+        // A chunk claiming a size no chunk of the recorder's has (a garbage length) is refused
+        // before the reader reserves it: 64 times the file's size was gigabytes, an abort.
+        let mut claims = written.clone();
+        let size_at = chunk.chunk_start_offset as usize + 1 + 8 + 16;
+        claims[size_at..size_at + 8].copy_from_slice(&(200_u64 << 30).to_le_bytes());
+        std::fs::write(&damaged, &claims).expect("write");
+        assert!(
+            Playback::read(&damaged).is_err(),
+            "a 200 GiB chunk was read"
+        );
+        let inspection = crate::inspect::Inspection::read(&damaged).expect("inspect reads on");
+        assert!(inspection.damaged.is_some(), "{inspection:?}");
         // Any flipped bit of the compressed records is refused, or decompresses to what was
         // written; none makes the reader allocate what a garbage length asks (an abort).
         let samples = |p: &Playback| p.samples.clone();
