@@ -117,7 +117,8 @@ fn push_table(results: &[VariantResult]) -> String {
         .any(|r| r.push.is_some_and(|p| !p.window_observed && fell(r, &p)))
     {
         out.push_str(&format!(
-            "fell: the robot fell less than {} s after the push, so it has no return to judge\n",
+            "fell: the robot fell before {} s after the push had passed, so it has no return to \
+             judge (a return before the fall is shown)\n",
             recovery::RECOVERY_WINDOW_S
         ));
     }

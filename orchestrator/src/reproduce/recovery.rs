@@ -91,6 +91,8 @@ pub struct RecoveryTrace {
     pub cycle_mean: Vec<(f64, f64)>,
     /// Largest |roll error| over the 2 s before the push, rad.
     pub rocking_before_push_rad: f64,
+    /// The robot fell before the window's end, and the trace ends there.
+    pub cut_by_fall: bool,
 }
 
 impl RecoveryTrace {
@@ -126,6 +128,7 @@ impl RecoveryTrace {
             cycle_mean: gait_cycle_mean(&raw, step_period),
             raw,
             rocking_before_push_rad: rocking,
+            cut_by_fall: fell_at_s.is_some_and(|fell| fell < push_at_s + RECOVERY_WINDOW_S),
         }
     }
 
@@ -137,7 +140,10 @@ impl RecoveryTrace {
             push_at_s,
             recovery_s: settling(&self.cycle_mean),
             recovery_raw_s: settling(&self.raw),
-            first_return_s: first_return_time(&self.cycle_mean),
+            // A fallen robot's only return is one it made before the fall: "never left the
+            // band" (0) is no return for it, nor is a trace the fall ended before the push.
+            first_return_s: first_return_time(&self.cycle_mean)
+                .filter(|t| !self.cut_by_fall || *t > 0.0),
             rocking_before_push_rad: self.rocking_before_push_rad,
             window_observed: observed,
             settled_roll_error_rad: if observed {
@@ -263,6 +269,7 @@ mod tests {
             cycle_mean: gait_cycle_mean(&leaning, 0.45),
             raw: leaning,
             rocking_before_push_rad: 0.025,
+            cut_by_fall: false,
         };
         let settled = trace.recovery(0.0).settled_roll_error_rad;
         // One second holds 2.2 rocking cycles: their remainder is below a millirad.
@@ -271,6 +278,7 @@ mod tests {
             raw: Vec::new(),
             cycle_mean: Vec::new(),
             rocking_before_push_rad: 0.0,
+            cut_by_fall: false,
         };
         assert!(empty.recovery(0.0).settled_roll_error_rad.is_nan());
     }
@@ -316,6 +324,7 @@ mod tests {
             cycle_mean: gait_cycle_mean(&walk, 0.45),
             raw: walk,
             rocking_before_push_rad: 0.025,
+            cut_by_fall: false,
         };
         let cut = trace.recovery(0.0);
         assert!(!cut.window_observed);
@@ -328,10 +337,35 @@ mod tests {
             cycle_mean: gait_cycle_mean(&rocking_walk(0.45), 0.45),
             raw: rocking_walk(0.45),
             rocking_before_push_rad: 0.025,
+            cut_by_fall: false,
         }
         .recovery(0.0);
         assert!(whole.window_observed);
         assert_eq!(whole.recovery_s, whole.first_return_s);
+    }
+
+    /// A robot that fell has no return but one it made before the fall: not "never left the
+    /// band" (0), which a trace the fall ended before the push also read as.
+    #[test]
+    fn a_fallen_robot_s_only_return_is_one_before_the_fall() {
+        let trace = |raw: Vec<(f64, f64)>| RecoveryTrace {
+            cycle_mean: gait_cycle_mean(&raw, 0.45),
+            raw,
+            rocking_before_push_rad: 0.0,
+            cut_by_fall: true,
+        };
+        let before_the_push = trace((-450..-100).map(|k| (k as f64 * 1e-3, 0.0)).collect());
+        assert_eq!(before_the_push.recovery(0.0).first_return_s, None);
+        let calm_until_it_fell = trace((0..800).map(|k| (k as f64 * 1e-3, 0.0)).collect());
+        assert_eq!(calm_until_it_fell.recovery(0.0).first_return_s, None);
+        let back_then_fell = trace(
+            (0..1500)
+                .map(|k| (k as f64 * 1e-3, if k < 500 { -0.05 } else { 0.0 }))
+                .collect(),
+        );
+        let back = back_then_fell.recovery(0.0);
+        assert!(back.first_return_s.is_some_and(|t| t > 0.0), "{back:?}");
+        assert_eq!(back.recovery_s, None);
     }
 
     #[test]
