@@ -44,17 +44,14 @@ pub fn run(args: AccuracyArgs<'_>) -> Result<()> {
         );
     }
     let mut g = resolved.graph.clone().into_lockstep();
-    if let Some(d) = args.duration {
-        g.duration_s = d;
-    }
+    g.duration_s = graph::bounded_duration(
+        "the accuracy report",
+        &resolved.source,
+        args.duration,
+        g.duration_s,
+    )?;
     if let Some(s) = args.seed {
         g.seed = s;
-    }
-    if g.duration_s <= 0.0 {
-        bail!(
-            "{}: the accuracy report needs a bounded run: give duration_s or --duration",
-            resolved.source
-        );
     }
     if !g
         .nodes

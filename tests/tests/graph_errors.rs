@@ -712,4 +712,27 @@ fn a_bad_duration_flag_is_named_as_the_flag_by_every_command() {
         }
     }
     assert!(!scratch.0.join("compare").exists(), "compare wrote nothing");
+    // A 0 given to a command that needs a bounded run names the flag too, not the file.
+    for args in [
+        vec!["accuracy", stand, "--duration", "0"],
+        vec!["latency", "--graph", stand, "--duration", "0"],
+        vec![
+            "compare",
+            stand,
+            "--variants",
+            "vmc",
+            "--duration",
+            "0",
+            "--out",
+            out_dir,
+        ],
+    ] {
+        let out = kennel(&args);
+        let message = text(&out);
+        assert!(!out.status.success(), "{args:?}: {message}");
+        assert!(
+            message.contains("--duration 0: ") && message.contains("needs a bounded run"),
+            "{args:?}: {message}"
+        );
+    }
 }

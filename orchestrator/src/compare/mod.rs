@@ -210,15 +210,12 @@ fn checked_args(args: &CompareArgs, resolved: &ResolvedGraph) -> Result<(Vec<u64
             bail!("--seed: seed {seed} is given twice");
         }
     }
-    if let Some(d) = args.duration {
-        graph::check_duration_flag(d)?;
-    }
-    let duration_s = args.duration.unwrap_or(resolved.graph.duration_s);
-    if !(duration_s > 0.0 && duration_s.is_finite()) {
-        bail!(at(format!(
-            "compare needs a bounded run: duration_s = {duration_s}; give --duration"
-        )));
-    }
+    let duration_s = graph::bounded_duration(
+        "compare",
+        &resolved.source,
+        args.duration,
+        resolved.graph.duration_s,
+    )?;
     if !(args.from >= 0.0 && args.from < duration_s) {
         bail!("--from {}: must be in [0, {duration_s}) s", args.from);
     }

@@ -249,7 +249,11 @@ pub fn load(path: Option<&Path>, overrides: &[Override]) -> Result<ResolvedGraph
 /// wrote: the file's own error with its own lines, or else the first `--set` that breaks it
 /// (the changed text is regenerated, so its line numbers are no one's).
 fn type_error(source: &str, text: &str, overrides: &[Override]) -> GraphError {
-    if let Err(e) = parse(source, text) {
+    // Only whether the file reads as a graph: a value out of range there may be one a
+    // `--set` changes, and would hide the `--set` that does not read.
+    if toml::from_str::<Graph>(text).is_err()
+        && let Err(e) = parse(source, text)
+    {
         return e;
     }
     let breaking = overrides.iter().find_map(|o| {
@@ -310,6 +314,29 @@ pub fn check_duration_flag(duration_s: f64) -> anyhow::Result<()> {
         Some(problem) => anyhow::bail!("--duration {duration_s}: {problem}"),
         None => Ok(()),
     }
+}
+
+/// The length of a run that `what` (a command) needs bounded: `--duration` if given, else the
+/// graph's `duration_s` (from `source`); a 0 is refused naming whichever set it.
+pub fn bounded_duration(
+    what: &str,
+    source: &str,
+    flag: Option<f64>,
+    duration_s: f64,
+) -> anyhow::Result<f64> {
+    if let Some(d) = flag {
+        check_duration_flag(d)?;
+        if d == 0.0 {
+            anyhow::bail!("--duration 0: {what} needs a bounded run (0 runs until Ctrl-C)");
+        }
+        return Ok(d);
+    }
+    if duration_s <= 0.0 {
+        anyhow::bail!(
+            "{source}: duration_s = {duration_s}: {what} needs a bounded run; give --duration"
+        );
+    }
+    Ok(duration_s)
 }
 
 /// Kinds that model the robot and take its `params.robot` (default "a1").
@@ -893,6 +920,19 @@ mod tests {
                 && !e.contains("line"),
             "{e}"
         );
+        // A value out of range in the file, which a --set fixes, does not hide the bad one.
+        std::fs::write(
+            &graph,
+            text.replace("duration_s = 1.0", "duration_s = -1.0"),
+        )
+        .expect("graph");
+        let e = load(
+            Some(&graph),
+            &[set("duration_s=2"), set("tick_rate_hz=fast")],
+        )
+        .expect_err("a string rate")
+        .to_string();
+        assert!(e.contains("--set tick_rate_hz=fast: invalid type"), "{e}");
         std::fs::write(&graph, text.replace("1.0", "\"one\"")).expect("graph");
         let e = load(Some(&graph), &[set("seed=2")])
             .expect_err("the file's own error")

@@ -60,15 +60,8 @@ pub fn run(path: &Path, set: &[graph::Override], duration: Option<f64>, json: bo
         );
     }
     g.clock = ClockMode::Realtime;
-    if let Some(d) = duration {
-        g.duration_s = d;
-    }
-    if g.duration_s <= 0.0 {
-        bail!(
-            "{}: the latency test needs a bounded run: give duration_s or --duration",
-            resolved.source
-        );
-    }
+    g.duration_s =
+        graph::bounded_duration("the latency test", &resolved.source, duration, g.duration_s)?;
     let run_s = g.duration_s;
     resolved = graph::revalidate(&resolved.source, &resolved.text, g)?;
     let stop = Arc::new(AtomicBool::new(false));
