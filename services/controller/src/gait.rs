@@ -291,8 +291,10 @@ mod tests {
                     progress,
                     "{from} -> {to} at step {k}"
                 );
-                // A swing under way keeps going forward, and ends in a touch-down.
-                for _ in 0..200 {
+                // A swing under way keeps going forward, and ends in a touch-down (within
+                // the cycle these 0.5 s hold).
+                let mut landed = stance;
+                for _ in 0..1000 {
                     let before: Vec<f64> = (0..LEGS).map(|i| gait.swing_progress(i)).collect();
                     let was_stance = gait.stance();
                     gait.advance(0.0005);
@@ -300,8 +302,10 @@ mod tests {
                         if !was_stance[i] && !gait.is_stance(i) {
                             assert!(gait.swing_progress(i) >= before[i], "leg {i}, step {k}");
                         }
+                        landed[i] |= gait.is_stance(i);
                     }
                 }
+                assert_eq!(landed, [true; LEGS], "{from} -> {to} at step {k}");
                 // After a cycle every leg runs on the new duty factor.
                 (0..900).for_each(|_| gait.advance(0.0005));
                 let stance_steps = (0..900)
