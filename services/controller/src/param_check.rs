@@ -29,6 +29,13 @@ pub fn non_negative(fields: &[(&'static str, &[f64])]) -> Result<(), ControllerE
     Ok(())
 }
 
+/// Every value of every field is finite and >= 0: springs, dampers and heights, which must be
+/// both (one list, where the two checks each listed them).
+pub fn finite_non_negative(fields: &[(&'static str, &[f64])]) -> Result<(), ControllerError> {
+    finite(fields)?;
+    non_negative(fields)
+}
+
 /// Every value of every field is > 0.
 pub fn positive(fields: &[(&'static str, &[f64])]) -> Result<(), ControllerError> {
     for (field, values) in fields {

@@ -121,16 +121,8 @@ impl VmcParams {
         param_check::finite(&[
             ("velocity", &self.velocity),
             ("yaw_rate", &[self.yaw_rate]),
-            ("kp_pos", &self.kp_pos),
-            ("kd_pos", &self.kd_pos),
-            ("kp_ori", &self.kp_ori),
-            ("kd_ori", &self.kd_ori),
-            ("swing_kp", &self.swing_kp),
-            ("swing_kd", &self.swing_kd),
             ("foothold_gain", &self.foothold_gain),
             ("phase_offset", &self.phase_offset),
-            ("stand_time", &[self.stand_time]),
-            ("swing_height", &[self.swing_height]),
             ("stand_pose", &self.stand_pose),
             ("slope_follow", &self.slope_follow),
         ])?;
@@ -139,11 +131,12 @@ impl VmcParams {
         param_check::non_negative(&[
             ("acc_limit", &self.acc_limit),
             ("ang_acc_limit", &self.ang_acc_limit),
-            ("max_accel", &[self.max_accel]),
             ("pos_error_limit", &[self.pos_error_limit]),
             ("swing_joint_kp", &[self.swing_joint_kp]),
             ("swing_joint_kd", &[self.swing_joint_kd]),
             ("stance_joint_kd", &[self.stance_joint_kd]),
+        ])?;
+        param_check::finite_non_negative(&[
             ("stand_time", &[self.stand_time]),
             ("kp_pos", &self.kp_pos),
             ("kd_pos", &self.kd_pos),

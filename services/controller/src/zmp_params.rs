@@ -132,19 +132,12 @@ impl ZmpParams {
             ("velocity", &self.velocity),
             ("yaw_rate", &[self.yaw_rate]),
             ("phase_offset", &self.phase_offset),
-            ("kp_ori", &self.kp_ori),
-            ("kd_ori", &self.kd_ori),
-            ("swing_kp", &self.swing_kp),
-            ("swing_kd", &self.swing_kd),
             ("foothold_gain", &self.foothold_gain),
             ("stand_pose", &self.stand_pose),
             ("attitude_follows_plane", &self.attitude_follows_plane),
             ("dcm_gain", &[self.dcm_gain]),
-            ("kp_height", &[self.kp_height]),
-            ("kd_height", &[self.kd_height]),
             ("zmp_margin", &[self.zmp_margin]),
             ("ground_time_constant", &[self.ground_time_constant]),
-            ("swing_height", &[self.swing_height]),
             ("early_contact_after", &[self.early_contact_after]),
         ])?;
         param_check::walk(self.velocity, self.yaw_rate)?;
@@ -152,12 +145,13 @@ impl ZmpParams {
         param_check::non_negative(&[
             ("acc_limit", &self.acc_limit),
             ("ang_acc_limit", &self.ang_acc_limit),
-            ("max_accel", &[self.max_accel]),
             ("pos_error_limit", &[self.pos_error_limit]),
             ("stand_time", &[self.stand_time]),
             ("swing_joint_kp", &[self.swing_joint_kp]),
             ("swing_joint_kd", &[self.swing_joint_kd]),
             ("stance_joint_kd", &[self.stance_joint_kd]),
+        ])?;
+        param_check::finite_non_negative(&[
             ("kp_height", &[self.kp_height]),
             ("kd_height", &[self.kd_height]),
             ("kp_ori", &self.kp_ori),
