@@ -514,6 +514,8 @@ fn a_scheduled_swap_the_run_ends_before_fails_the_run() {
     );
     assert!(log.contains("failed"), "the summary is printed: {log}");
     assert!(!log.contains("swap 'controller' -> zmp"), "{log}");
+    // The failure is said once: not also as a requested swap's "abandoned" line.
+    assert!(!log.contains("abandoned: the run ended"), "{log}");
     assert!(leftover_ipc_files(&run_id).is_empty(), "{log}");
 }
 

@@ -21,6 +21,8 @@ mod operator;
 mod restart;
 mod swap;
 
+use swap::SwapOutcome;
+
 /// How long a node gets to exit after its stop command, then after SIGTERM.
 const STOP_GRACE: Duration = Duration::from_secs(3);
 const POLL: Duration = Duration::from_millis(10);
@@ -233,20 +235,27 @@ impl Supervisor {
                 self.swaps_done += 1;
                 // The graph asked for this swap: a run that ends before its shadow is over
                 // did not do what its graph says, and says so (a Ctrl-C is the user's own).
-                if self.swap(&swap)?.is_none() && !self.interrupted.load(Ordering::Relaxed) {
-                    bail!(
-                        "swap[{}] of '{}' to {} at {} s was abandoned: the run reached its end \
+                let outcome = self.swap(&swap)?;
+                if let SwapOutcome::Abandoned(end) = outcome {
+                    if matches!(end, RunEnd::Interrupted)
+                        || self.interrupted.load(Ordering::Relaxed)
+                    {
+                        eprintln!("kennel: {}", swap::abandoned(&swap, end));
+                    } else {
+                        bail!(
+                            "swap[{}] of '{}' to {} at {} s was abandoned: the run reached its end \
                          (duration_s = {} s) {:.3} s after at_s, before the new controller had \
                          started and run its shadow of {} s; the old controller drove to the \
                          end. Schedule the swap earlier or run longer",
-                        self.swaps_done - 1,
-                        swap.node,
-                        swap.to,
-                        swap.at_s,
-                        self.graph.graph.duration_s,
-                        run_start.elapsed().as_secs_f64() - swap.at_s,
-                        swap.shadow_s,
-                    );
+                            self.swaps_done - 1,
+                            swap.node,
+                            swap.to,
+                            swap.at_s,
+                            self.graph.graph.duration_s,
+                            run_start.elapsed().as_secs_f64() - swap.at_s,
+                            swap.shadow_s,
+                        );
+                    }
                 }
             }
             if Instant::now() >= next_request_poll {

@@ -8,6 +8,29 @@ use std::time::{Duration, Instant};
 use super::{RunEnd, STOP_GRACE, Supervisor, controller_instance};
 use crate::{launch, request};
 
+/// How a swap ended, short of an error.
+pub(super) enum SwapOutcome {
+    /// The new process drives the robot; the report gives the swap's timing.
+    Active(String),
+    /// The run ended (its duration, or a Ctrl-C) during the shadow: the old controller still
+    /// drives, to the end.
+    Abandoned(RunEnd),
+}
+
+/// What an abandoned swap says, on stderr and to the `kennel swap` that asked for it.
+pub(super) fn abandoned(swap: &crate::graph::Swap, end: RunEnd) -> String {
+    format!(
+        "swap of '{}' to {} abandoned: the run {} during its shadow; the old controller drove \
+         to the end",
+        swap.node,
+        swap.to,
+        match end {
+            RunEnd::Finished => "ended",
+            RunEnd::Interrupted => "was interrupted",
+        }
+    )
+}
+
 impl Supervisor {
     /// Performs the `kennel swap` requests filed in the run directory. A request that cannot
     /// be done (lockstep, unknown node) is answered with the reason and the run goes on; a
@@ -49,15 +72,11 @@ impl Supervisor {
                 continue;
             }
             match self.swap(&swap) {
-                Ok(Some(report)) => request::answer(&path, Ok(report)),
-                Ok(None) => request::answer(
-                    &path,
-                    Err(
-                        "the run ended during the swap's shadow; the old controller drove to \
-                         the end"
-                            .into(),
-                    ),
-                ),
+                Ok(SwapOutcome::Active(report)) => request::answer(&path, Ok(report)),
+                Ok(SwapOutcome::Abandoned(end)) => {
+                    eprintln!("kennel: {}", abandoned(&swap, end));
+                    request::answer(&path, Err(abandoned(&swap, end)));
+                }
                 // Refused before the switch-over (e.g. an unknown variant): the old controller
                 // runs on. After it, a failure is a node failure and ends the run.
                 Err(e) => {
@@ -72,9 +91,9 @@ impl Supervisor {
     /// A live controller swap: a new process of the node with the new variant takes over the
     /// running one's state, runs in shadow, becomes the plant's command source at a tick
     /// boundary (Activate), and the old process is stopped. Every step is on the control topic,
-    /// so the recording has it. `None`: the run ended (its duration, or a Ctrl-C) during the
-    /// shadow, and the swap was abandoned with the old controller still in charge.
-    pub(super) fn swap(&mut self, swap: &crate::graph::Swap) -> Result<Option<String>> {
+    /// so the recording has it. The caller says what an abandoned swap means: a requested one
+    /// is answered, a scheduled one the run's end cut off fails the run.
+    pub(super) fn swap(&mut self, swap: &crate::graph::Swap) -> Result<SwapOutcome> {
         let began = kennel_runtime::monotonic_ns();
         // Requests and graphs bound the shadow; should one slip through, the swap is refused
         // before anything is launched rather than ending the run on a panic.
@@ -144,17 +163,7 @@ impl Supervisor {
             self.check_exits("during a swap's shadow")?;
             if let Some(end) = self.tend()? {
                 self.drop_swapped_in();
-                eprintln!(
-                    "kennel: swap of '{}' to {} abandoned: the run {} during its shadow; the \
-                     old controller drove to the end",
-                    swap.node,
-                    swap.to,
-                    match end {
-                        RunEnd::Finished => "ended",
-                        RunEnd::Interrupted => "was interrupted",
-                    }
-                );
-                return Ok(None);
+                return Ok(SwapOutcome::Abandoned(end));
             }
             self.wait_for_status()?;
         }
@@ -176,10 +185,9 @@ impl Supervisor {
             (activated - started) as f64 * 1e-6,
         );
         eprintln!("{report}");
-        Ok(Some(report))
+        Ok(SwapOutcome::Active(report))
     }
 
-    /// Brings a swapped-in controller up to running (it takes over once it steps).
     /// Removes the process just launched for a swap that failed before its switch-over: the
     /// old controller still drives the robot, and the run goes on.
     fn drop_swapped_in(&mut self) {
@@ -193,6 +201,7 @@ impl Supervisor {
         kennel_runtime::remove_run_resources(&self.run.id);
     }
 
+    /// Brings a swapped-in controller up to running (it takes over once it steps).
     fn start_swapped_in(&mut self, i: usize) -> Result<()> {
         self.wait_node_ready(i)?;
         kennel_runtime::restrict_run_files(&self.run.id)?;
