@@ -65,10 +65,33 @@ pub fn use_recorded(playback: &Playback, text: &str) -> Result<(String, Option<R
     Ok((toml::to_string(&graph)?, Some(copy)))
 }
 
+/// The prefix of a copy's directory, which is followed by the replaying kennel's pid.
+const COPY_PREFIX: &str = "kennel-replay-";
+
+/// Removes the copies whose kennel is gone (a replay killed before its `Drop` ran).
+fn remove_orphaned_copies(temp: &Path) {
+    let Ok(entries) = std::fs::read_dir(temp) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let owner = name
+            .to_str()
+            .and_then(|n| n.strip_prefix(COPY_PREFIX))
+            .and_then(|rest| rest.split_once('-'))
+            .and_then(|(pid, _)| pid.parse::<i32>().ok());
+        if owner.is_some_and(|pid| !crate::run_dir::pid_alive(pid)) {
+            let _ = std::fs::remove_dir_all(entry.path());
+        }
+    }
+}
+
 impl RobotCopy {
     fn write(file: &RobotFile) -> Result<Self> {
-        let dir = std::env::temp_dir().join(format!(
-            "kennel-replay-{}-{:x}",
+        let temp = std::env::temp_dir();
+        remove_orphaned_copies(&temp);
+        let dir = temp.join(format!(
+            "{COPY_PREFIX}{}-{:x}",
             std::process::id(),
             kennel_runtime::monotonic_ns()
         ));
@@ -108,6 +131,26 @@ mod tests {
             path: "run.mcap".into(),
             ..Playback::default()
         }
+    }
+
+    /// A replay killed hard leaves its copy; the next replay removes it, and not a live one's.
+    #[test]
+    fn a_copy_whose_kennel_is_gone_is_removed_by_the_next_replay() {
+        let temp = std::env::temp_dir().join(format!("kennel-orphans-{}", std::process::id()));
+        std::fs::create_dir_all(&temp).expect("scratch");
+        let mut child = std::process::Command::new("true").spawn().expect("true");
+        let gone = child.id();
+        child.wait().expect("reaped");
+        let orphan = temp.join(format!("{COPY_PREFIX}{gone}-1f"));
+        let live = temp.join(format!("{COPY_PREFIX}{}-2f", std::process::id()));
+        let other = temp.join("kennel-replay-notes");
+        for dir in [&orphan, &live, &other] {
+            std::fs::create_dir_all(dir.join("sub")).expect("dir");
+        }
+        remove_orphaned_copies(&temp);
+        assert!(!orphan.exists());
+        assert!(live.exists() && other.exists());
+        std::fs::remove_dir_all(&temp).expect("cleaned");
     }
 
     #[test]
