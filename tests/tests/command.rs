@@ -4,8 +4,8 @@
 
 use kennel_recorder::playback::Playback;
 use kennel_tests::{
-    Scratch, TERRAIN_NODE, binary, exclusive_cpu, kennel, send_signal, spawn_recorded, stack_graph,
-    text, workspace_root,
+    Scratch, TERRAIN_NODE, binary, exclusive_cpu, kennel, send_signal, spawn_kennel,
+    spawn_recorded, stack_graph, text, workspace_root,
 };
 use shared_types::{ControllerDiagnostics, topics};
 use std::process::{Command, Stdio};
@@ -128,6 +128,97 @@ fn a_running_controller_takes_a_new_gait_and_velocity_and_keeps_them_across_a_sw
     assert!(
         (swapped_ratio - 0.5).abs() < 0.1,
         "momentum ratio {swapped_ratio}"
+    );
+}
+
+/// A command during a swap's shadow is walked at once by the controller that drives, and by
+/// the one in shadow, which walks it on after the switch-over. Until 2026-12-25 it waited for
+/// the shadow's end: with a 4 s shadow the robot walked the old speed 4 s longer.
+#[test]
+fn a_command_during_a_swap_shadow_is_walked_at_once() {
+    let _cpu = exclusive_cpu();
+    let scratch = Scratch::new("command-shadow");
+    let run_id = format!("command-shadow-{}", std::process::id());
+    let graph = stack_graph(
+        12.0,
+        3,
+        "a1",
+        "",
+        "vmc",
+        "[node.params.vmc]\nvelocity = [0.4, 0.0]\n[node.params.zmp]\nvelocity = [0.4, 0.0]\n",
+    )
+    .replace("clock = \"lockstep\"", "clock = \"realtime\"");
+    let path = scratch.write("g.toml", &graph);
+    let recording = scratch.0.join("run.mcap");
+    let run = spawn_recorded(&path, &run_id, &recording);
+    std::thread::sleep(Duration::from_secs(3));
+    let swap = spawn_kennel(&[
+        "swap",
+        "controller",
+        "--to",
+        "zmp",
+        "--run-id",
+        &run_id,
+        "--shadow-s",
+        "4",
+    ]);
+    // Well inside the shadow: the new process starts in well under a second.
+    std::thread::sleep(Duration::from_millis(1500));
+    let slower = kennel(&["command", "--run-id", &run_id, "--velocity", "0.2,0"]);
+    let swap = swap.wait_with_output().expect("kennel swap ends");
+    let out = run.wait_with_output().expect("kennel ends");
+    assert!(out.status.success(), "{}", text(&out));
+    assert!(swap.status.success(), "{}", text(&swap));
+    assert!(slower.status.success(), "{}", text(&slower));
+    assert!(
+        text(&slower).contains(" and "),
+        "both processes: {}",
+        text(&slower)
+    );
+
+    let playback = Playback::read(recording.to_str().expect("utf-8")).expect("recording");
+    let commands = playback.decode(topics::MOTION_COMMAND).expect("commands");
+    let mut targets: Vec<u32> = commands.iter().map(|c| c.target).collect();
+    targets.sort_unstable();
+    targets.dedup();
+    assert_eq!(
+        targets.len(),
+        2,
+        "one command to each process: {commands:?}"
+    );
+    let d = playback
+        .decode(topics::CONTROLLER_DIAGNOSTICS)
+        .expect("diagnostics");
+    let at = |d: &ControllerDiagnostics| d.header.sim_time_ns as f64 * 1e-9;
+    let forward = |d: &ControllerDiagnostics| d.desired_momentum[0];
+    let old_end = d
+        .iter()
+        .filter(|d| d.controller_instance == 1)
+        .map(at)
+        .fold(0.0, f64::max);
+    let before = mean(&d, 1, (2.0, 3.0), forward);
+    // The old controller slows down while it still drives: it was in charge for about 2.5 s
+    // after the command, and its ramp is done well within that.
+    let slowed_at = d
+        .iter()
+        .filter(|d| d.controller_instance == 1 && at(d) > 3.0)
+        .find(|d| forward(d) < 0.9 * before)
+        .map(at)
+        .expect("the driving controller never took the command");
+    assert!(
+        slowed_at < old_end - 1.5,
+        "slowed at {slowed_at} s, drove until {old_end} s"
+    );
+    let ratio = mean(&d, 1, (old_end - 1.0, old_end), forward) / before;
+    assert!(
+        (ratio - 0.5).abs() < 0.05,
+        "old controller's momentum ratio {ratio}"
+    );
+    let end = at(d.last().expect("diagnostics"));
+    let ratio = mean(&d, 2, (end - 2.0, end), forward) / before;
+    assert!(
+        (ratio - 0.5).abs() < 0.1,
+        "new controller's momentum ratio {ratio}"
     );
 }
 

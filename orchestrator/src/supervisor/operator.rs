@@ -51,11 +51,22 @@ impl Supervisor {
         }
         let merged = motion_request::merge(self.commanded.get(&request.node), &command);
         self.commanded.insert(request.node.clone(), merged);
-        let index = self.processes[i].node.index;
-        self.publish_motion(command, index)?;
+        // During a swap's shadow the node has two processes: the old one drives and the new
+        // one follows, and both walk what the operator asks from now on.
+        let targets: Vec<u32> = self
+            .processes
+            .iter()
+            .filter(|p| p.name() == request.node && p.exit.is_none())
+            .map(|p| p.node.index)
+            .collect();
+        for &index in &targets {
+            self.publish_motion(command, index)?;
+        }
+        let nodes: Vec<String> = targets.iter().map(u32::to_string).collect();
         Ok(format!(
-            "kennel: sent to '{}' (node {index}): {}",
+            "kennel: sent to '{}' (node {}): {}",
             request.node,
+            nodes.join(" and "),
             motion_request::describe(&command)
         ))
     }

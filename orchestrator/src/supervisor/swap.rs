@@ -139,8 +139,15 @@ impl Supervisor {
         let started = kennel_runtime::monotonic_ns();
         // Elapsed time against the shadow, not a sum that a long shadow could overflow.
         let shadow_start = Instant::now();
+        let mut next_request_poll = Instant::now();
         while shadow_start.elapsed() < shadow {
             self.drain_statuses()?;
+            // Operator commands reach both processes during the shadow; another swap request
+            // waits for this one to end.
+            if Instant::now() >= next_request_poll {
+                next_request_poll = Instant::now() + super::REQUEST_POLL;
+                self.serve_command_requests()?;
+            }
             // The new process failing in shadow fails the swap, not the run: the old controller
             // still drives the robot. (Another node failing is the run's failure, as always.)
             let failed = self.statuses[new].is_some_and(|s| s.state == NodeState::Failed as u32);

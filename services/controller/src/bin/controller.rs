@@ -126,7 +126,7 @@ impl<C: WholeBody> Task for WholeBodyTask<C> {
                 Notice::ResumeIgnored
             });
         }
-        self.apply_motion_command(ctx);
+        self.apply_motion_commands(ctx);
         let terrain = self.terrain.as_ref().and_then(|t| ctx.input(t).copied());
         // A non-finite estimate is not acted on.
         let Some(input) = ControlInput::from_estimate(&estimate, &sensor) else {
@@ -190,26 +190,28 @@ impl<C: WholeBody> WholeBodyTask<C> {
         ctx.publish(&self.diagnostics, diagnostics)
     }
 
-    /// The newest operator command addressed to this node, once. One the orchestrator checked
-    /// but this variant still refuses (or a velocity while a course sets it) counts as a
-    /// rejected input and changes nothing.
-    fn apply_motion_command(&mut self, ctx: &StepContext<'_>) {
-        let Some(command) = ctx.input(&self.motion).copied() else {
-            return;
-        };
-        if self.motion_seq == Some(command.header.seq)
-            || !(command.target == self.node_index || command.target == ALL_NODES)
-        {
-            return;
-        }
-        self.motion_seq = Some(command.header.seq);
-        let mut command = command;
-        if self.course.is_some() {
-            command.fields &= !(shared_types::MOTION_VELOCITY | shared_types::MOTION_YAW_RATE);
-        }
-        if command.fields == 0 || controller::motion::apply(&mut self.controller, &command).is_err()
-        {
-            self.rejected += 1;
+    /// Every operator command addressed to this node that arrived since the last step, in
+    /// order: the orchestrator may publish one for another process right after this one's
+    /// (a swap's shadow has two), so the newest alone could be someone else's. One the
+    /// orchestrator checked but this variant still refuses (or a velocity while a course sets
+    /// it) counts as a rejected input and changes nothing.
+    fn apply_motion_commands(&mut self, ctx: &StepContext<'_>) {
+        for command in ctx.inputs_this_step(&self.motion) {
+            if self.motion_seq == Some(command.header.seq)
+                || !(command.target == self.node_index || command.target == ALL_NODES)
+            {
+                continue;
+            }
+            self.motion_seq = Some(command.header.seq);
+            let mut command = *command;
+            if self.course.is_some() {
+                command.fields &= !(shared_types::MOTION_VELOCITY | shared_types::MOTION_YAW_RATE);
+            }
+            if command.fields == 0
+                || controller::motion::apply(&mut self.controller, &command).is_err()
+            {
+                self.rejected += 1;
+            }
         }
     }
 }
@@ -232,7 +234,7 @@ fn run_whole_body<C: WholeBody>(mut node: Node, controller: C, setup: Setup) -> 
     } = setup;
     // The waited-for inputs below are listed for `kennel check` by `Built::waits_for`: keep
     // the two in step.
-    let motion = node.input(topics::MOTION_COMMAND, Lag::Newest)?;
+    let motion = node.input_every_sample(topics::MOTION_COMMAND, Lag::Newest)?;
     let node_index = node.config().node_index;
     let estimate = node.input(topics::ESTIMATE, Lag::SameTick)?;
     let sensor = node.input(topics::SENSOR, Lag::SameTick)?;
