@@ -103,6 +103,12 @@ impl NodeParams {
     pub fn build(&self) -> Result<(Built, Option<CourseFollower>), NodeParamsError> {
         let invalid = |table| move |source| NodeParamsError::Invalid { table, source };
         let table = self.variant.params_table();
+        if self.variant == Variant::Stand && self.course.is_some() {
+            return Err(invalid("course")(ControllerError::Param {
+                field: "course",
+                reason: "stand holds a pose and follows no course (a walking variant does)".into(),
+            }));
+        }
         let course = self
             .course
             .clone()
@@ -110,7 +116,13 @@ impl NodeParams {
             .transpose()
             .map_err(invalid("course"))?;
         let built = match self.variant {
-            Variant::Stand => Built::Stand(Stand::new(self.stand.clone())),
+            Variant::Stand => Built::Stand(
+                Stand::new(
+                    self.stand.clone(),
+                    &robot_model::load_robot_param(&self.robot)?,
+                )
+                .map_err(invalid(table))?,
+            ),
             Variant::Vmc => Built::Vmc(Box::new(
                 Vmc::new(robot_model::load_robot_param(&self.robot)?, self.vmc)
                     .map_err(invalid(table))?,

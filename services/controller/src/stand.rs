@@ -1,6 +1,9 @@
 //! Joint PD stand: ramps the joint targets from the pose measured at the first tick to the
 //! standing pose over `ramp_s`, then holds it. Acts on joint encoders only.
 
+use crate::error::ControllerError;
+use crate::param_check;
+use robot_model::RobotModel;
 use serde::Deserialize;
 use shared_types::{JOINTS, JointCommand, SensorSample};
 
@@ -56,12 +59,39 @@ pub struct Stand {
 }
 
 impl Stand {
-    pub fn new(params: StandParams) -> Self {
-        Self {
+    /// A stand for `model`: every value finite, gains and ramp time >= 0, and the pose within
+    /// each joint's range (a target past a joint stop pushes the leg into it, and the robot
+    /// falls).
+    pub fn new(params: StandParams, model: &RobotModel) -> Result<Self, ControllerError> {
+        param_check::finite(&[
+            ("pose", &params.pose),
+            ("kp", &params.kp),
+            ("kd", &params.kd),
+            ("ramp_s", &[params.ramp_s]),
+        ])?;
+        param_check::non_negative(&[
+            ("kp", &params.kp),
+            ("kd", &params.kd),
+            ("ramp_s", &[params.ramp_s]),
+        ])?;
+        let names = model.joint_names();
+        for (j, limits) in model.joint_limits().iter().enumerate() {
+            let q = params.pose[j % 3];
+            if !(limits.lower..=limits.upper).contains(&q) {
+                return Err(ControllerError::Param {
+                    field: "pose",
+                    reason: format!(
+                        "{q} rad is outside joint {}'s range {} .. {} rad",
+                        names[j], limits.lower, limits.upper
+                    ),
+                });
+            }
+        }
+        Ok(Self {
             params,
             start_pose: None,
             start_time: 0.0,
-        }
+        })
     }
 
     /// The command for time `t` given the newest sensor sample.
@@ -93,9 +123,32 @@ impl Stand {
 mod tests {
     use super::*;
 
+    fn a1() -> RobotModel {
+        robot_model::load_robot_param("a1").expect("the shipped A1")
+    }
+
+    #[test]
+    fn a_stand_that_cannot_hold_the_robot_is_refused_naming_the_field() {
+        let refused = |params: StandParams| match Stand::new(params, &a1()) {
+            Err(ControllerError::Param { field, reason }) => format!("{field}: {reason}"),
+            other => panic!("accepted: {:?}", other.map(|_| ())),
+        };
+        let with = |f: fn(&mut StandParams)| {
+            let mut p = StandParams::default();
+            f(&mut p);
+            p
+        };
+        assert!(refused(with(|p| p.kp = [-1.0, 180.0, 300.0])).starts_with("kp: -1"));
+        assert!(refused(with(|p| p.kd[2] = f64::NAN)).starts_with("kd: NaN"));
+        assert!(refused(with(|p| p.ramp_s = -5.0)).starts_with("ramp_s: -5"));
+        assert!(refused(with(|p| p.ramp_s = f64::INFINITY)).starts_with("ramp_s: inf"));
+        let pose = refused(with(|p| p.pose = [0.0, 5.0, 1.0]));
+        assert!(pose.starts_with("pose: 5 rad is outside joint"), "{pose}");
+    }
+
     #[test]
     fn ramps_from_the_measured_pose_to_the_stand_pose() {
-        let mut stand = Stand::new(StandParams::default());
+        let mut stand = Stand::new(StandParams::default(), &a1()).expect("the default stand");
         let sensor = SensorSample::default();
         let first = stand.command(1.0, &sensor, 7);
         assert_eq!(first.q_des[1], 0.0);
