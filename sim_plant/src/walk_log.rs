@@ -26,6 +26,10 @@ pub struct WalkLog {
     min_height_m: f64,
     max_roll_rad: f64,
     max_pitch_rad: f64,
+    /// Commands the plant rejected so far (a field not finite): a walk with any did not do what
+    /// its controller asked. (Safe-mode entries are not said: a realtime plant enters it at
+    /// its start, before the first command.)
+    rejected_commands: u64,
 }
 
 impl Default for WalkLog {
@@ -40,6 +44,7 @@ impl Default for WalkLog {
             min_height_m: f64::INFINITY,
             max_roll_rad: 0.0,
             max_pitch_rad: 0.0,
+            rejected_commands: 0,
         }
     }
 }
@@ -55,6 +60,7 @@ impl WalkLog {
             self.start_height_m = height;
         }
         self.last = (t, [x, y]);
+        self.rejected_commands = truth.rejected_commands;
         self.max_x_m = self.max_x_m.max(x);
         self.min_height_m = self.min_height_m.min(height);
         if t >= STANDING_AT_S {
@@ -116,7 +122,15 @@ impl fmt::Display for WalkLog {
             f,
             "; lowest {:.3} m above the terrain; largest |roll| {:.3} rad, |pitch| {:.3} rad",
             self.min_height_m, self.max_roll_rad, self.max_pitch_rad
-        )
+        )?;
+        if self.rejected_commands > 0 {
+            write!(
+                f,
+                "; REJECTED {} commands (a field not finite)",
+                self.rejected_commands
+            )?;
+        }
+        Ok(())
     }
 }
 
@@ -148,6 +162,25 @@ mod tests {
         let line = log.to_string();
         assert!(
             line.contains("went 1.20 m") && line.contains("did not fall"),
+            "{line}"
+        );
+        assert!(
+            !line.contains("REJECTED") && !line.contains("safe mode"),
+            "{line}"
+        );
+    }
+
+    /// A controller whose commands the plant throws away (a NaN gain) looked like a plain
+    /// fall in the run's log; the line now says why.
+    #[test]
+    fn rejected_commands_are_said() {
+        let mut log = WalkLog::default();
+        let mut truth = sample(0.0, 0.3, 0.0);
+        truth.rejected_commands = 1999;
+        log.observe(0.0, &truth);
+        let line = log.to_string();
+        assert!(
+            line.ends_with("; REJECTED 1999 commands (a field not finite)"),
             "{line}"
         );
     }
