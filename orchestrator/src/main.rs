@@ -244,6 +244,9 @@ fn real_main() -> Result<()> {
             let mut outputs = outputs::recorder_nodes(&resolved);
             outputs.extend(flags);
             outputs::refuse_overwriting(graph.as_deref(), &outputs)?;
+            for note in resolved.notes() {
+                eprintln!("kennel: note: {note}");
+            }
             if let Some(path) = record {
                 resolved = record::append_recorder(resolved, &path)?;
             }
@@ -312,6 +315,9 @@ fn real_main() -> Result<()> {
         Commands::Check { graph, set } => {
             let resolved = graph::load(graph.as_deref(), &set)?;
             outputs::refuse_overwriting(graph.as_deref(), &outputs::recorder_nodes(&resolved))?;
+            for note in resolved.notes() {
+                eprintln!("kennel: note: {note}");
+            }
             println!(
                 "{}: ok ({} nodes, {} Hz ticks, {} ticks)",
                 resolved.source,

@@ -92,6 +92,45 @@ pub fn check(
     }
 }
 
+/// Every variant's parameter table, and the variants that read it.
+const VARIANT_TABLES: [(&str, &str); 4] = [
+    ("stand", "stand"),
+    ("vmc", "vmc and terrain-vmc"),
+    ("zmp", "zmp"),
+    ("sawbc", "sawbc, hp and sp"),
+];
+
+/// What a controller node's params hold that its variant does not read: another variant's
+/// table (say `[node.params.vmc]` with `variant = "zmp"`, whose walk is then zmp's own
+/// default), unless a graph swap makes it that variant. Not an error: a table for a variant
+/// that `kennel swap` may switch to is how that variant is configured.
+pub fn unread_variant_tables(params: &toml::Table, swaps_to: &[&str]) -> Vec<String> {
+    let table_of = |variant: &str| {
+        toml::Value::String(variant.to_string())
+            .try_into::<controller::variant::Variant>()
+            .ok()
+            .map(controller::variant::Variant::params_table)
+    };
+    let Some(variant) = params.get("variant").and_then(toml::Value::as_str) else {
+        return Vec::new();
+    };
+    let read: Vec<&str> = std::iter::once(variant)
+        .chain(swaps_to.iter().copied())
+        .filter_map(table_of)
+        .collect();
+    VARIANT_TABLES
+        .iter()
+        .filter(|(table, _)| params.contains_key(*table) && !read.contains(table))
+        .map(|(table, readers)| {
+            format!(
+                "params.{table} is not read by variant {variant} (only by {readers}, e.g. after \
+                 a `kennel swap`); {variant} reads params.{}",
+                table_of(variant).unwrap_or("?")
+            )
+        })
+        .collect()
+}
+
 /// The params kennel itself gives a process it starts for a swap or a restart: who it is and
 /// what it takes over. In a graph they made a controller stamp another instance's commands,
 /// which the plant ignores (the run stalled, its error blaming a missing producer).
@@ -137,4 +176,27 @@ pub(crate) fn parse<P: DeserializeOwned>(params: &toml::Table) -> Result<P, Stri
         let message: Vec<String> = e.to_string().lines().map(str::to_string).collect();
         format!("params: {}", message.join(" "))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn another_variants_table_is_named_unless_a_swap_reads_it() {
+        let params: toml::Table =
+            toml::from_str("variant = \"zmp\"\n[vmc]\nvelocity = [0.5, 0.0]\n[zmp]\n")
+                .expect("params");
+        let notes = unread_variant_tables(&params, &[]);
+        assert_eq!(notes.len(), 1, "{notes:?}");
+        assert!(
+            notes[0].starts_with("params.vmc is not read by variant zmp")
+                && notes[0].ends_with("zmp reads params.zmp"),
+            "{notes:?}"
+        );
+        assert!(unread_variant_tables(&params, &["terrain-vmc"]).is_empty());
+        let own: toml::Table =
+            toml::from_str("variant = \"terrain-vmc\"\n[vmc]\n").expect("params");
+        assert!(unread_variant_tables(&own, &[]).is_empty());
+    }
 }

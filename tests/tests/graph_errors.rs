@@ -198,7 +198,7 @@ fn node_with_bad_parameters_names_the_parameter() {
 #[test]
 fn kennel_check_refuses_bad_node_parameters_naming_node_and_field() {
     let plant = "[[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 100.0\n";
-    let cases: [(&str, String, &[&str]); 15] = [
+    let cases: [(&str, String, &[&str]); 18] = [
         (
             "plant-dt",
             format!("{plant}[node.params.physics]\ndt = 0.003\n"),
@@ -296,6 +296,38 @@ fn kennel_check_refuses_bad_node_parameters_naming_node_and_field() {
                  [node.params]\nvariant = \"zmp\"\n[node.params.zmp]\nkp_height = -5.0\n"
             ),
             &["params.zmp", "parameter `kp_height`", "must be >= 0"],
+        ),
+        // The stand's table was not checked at all: a NaN gain made every command one the
+        // plant rejects, and a pose past a joint stop pushed the legs into it; both fell.
+        (
+            "stand-nan-gain",
+            format!(
+                "{plant}[[node]]\nname = \"ctl\"\nkind = \"controller\"\nrate_hz = 100.0\n\
+                 [node.params]\nvariant = \"stand\"\n[node.params.stand]\nkd = [8.0, nan, 15.0]\n"
+            ),
+            &["params.stand", "parameter `kd`", "must be finite"],
+        ),
+        (
+            "stand-pose-past-a-stop",
+            format!(
+                "{plant}[[node]]\nname = \"ctl\"\nkind = \"controller\"\nrate_hz = 100.0\n\
+                 [node.params]\nvariant = \"stand\"\n[node.params.stand]\npose = [0.0, 5.0, -1.6]\n"
+            ),
+            &[
+                "params.stand",
+                "parameter `pose`",
+                "5 rad is outside joint",
+                "thigh",
+            ],
+        ),
+        (
+            "stand-course",
+            format!(
+                "{plant}[[node]]\nname = \"ctl\"\nkind = \"controller\"\nrate_hz = 100.0\n\
+                 [node.params]\nvariant = \"stand\"\n\
+                 [node.params.course]\nwaypoints = [[0.0, 0.0], [1.0, 0.0]]\n"
+            ),
+            &["params.course", "stand holds a pose and follows no course"],
         ),
         // The graph's walk is held to what `kennel command` accepts.
         (
@@ -735,4 +767,30 @@ fn a_bad_duration_flag_is_named_as_the_flag_by_every_command() {
             "{args:?}: {message}"
         );
     }
+}
+
+/// A controller's table of another variant is not read: the shipped regions graph run as zmp
+/// walked zmp's default 0.4 m/s, not the 0.5 m/s of its `[node.params.vmc]`. `check` and `run`
+/// say so (a note, not an error: such a table configures a variant `kennel swap` may switch to);
+/// the graph's own variant and a graph swap's are not named.
+#[test]
+fn another_variants_table_is_noted_by_check() {
+    let zmp = kennel(&[
+        "check",
+        "graphs/terrain-vmc-regions.toml",
+        "--set",
+        "controller.params.variant=zmp",
+    ]);
+    assert!(zmp.status.success(), "{}", text(&zmp));
+    assert!(
+        String::from_utf8_lossy(&zmp.stderr).contains(
+            "note: node 'controller': params.vmc is not read by variant zmp (only by vmc and \
+             terrain-vmc"
+        ),
+        "{}",
+        text(&zmp)
+    );
+    let own = kennel(&["check", "graphs/terrain-vmc-regions.toml"]);
+    assert!(own.status.success(), "{}", text(&own));
+    assert!(!text(&own).contains("note:"), "{}", text(&own));
 }

@@ -199,6 +199,29 @@ pub struct ResolvedGraph {
 }
 
 impl ResolvedGraph {
+    /// What the graph holds that no node reads, for `kennel check` and `kennel run` to say
+    /// (not errors): each controller's tables of other variants (see
+    /// [`crate::node_check::unread_variant_tables`]), as `node 'NAME': ...`.
+    pub fn notes(&self) -> Vec<String> {
+        self.nodes
+            .iter()
+            .filter(|n| n.spec.kind.as_deref() == Some(CONTROLLER_KIND))
+            .flat_map(|n| {
+                let swaps_to: Vec<&str> = self
+                    .graph
+                    .swaps
+                    .iter()
+                    .filter(|s| s.node == n.spec.name)
+                    .map(|s| s.to.as_str())
+                    .collect();
+                crate::node_check::unread_variant_tables(&n.spec.params, &swaps_to)
+                    .into_iter()
+                    .map(|note| format!("node '{}': {note}", n.spec.name))
+                    .collect::<Vec<_>>()
+            })
+            .collect()
+    }
+
     /// Plant ticks of the run (0: unbounded).
     pub fn ticks(&self) -> u64 {
         (self.graph.duration_s * self.tick_rate_hz).round() as u64
