@@ -16,14 +16,58 @@ pub enum ClockMode {
 
 /// How a node waits for an input in lockstep.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase", tag = "mode")]
+#[serde(rename_all = "lowercase", tag = "mode", try_from = "WaitSpec")]
 pub enum WaitMode {
     /// Block on the input's iceoryx2 event at once.
     Event,
-    /// Poll the subscriber for up to `spin_us`, then block on the event.
+    /// Poll the subscriber for up to `spin_us` (default [`DEFAULT_SPIN_US`]), then block on
+    /// the event.
     Spin { spin_us: u64 },
     /// Poll without ever blocking (needs a free core per node).
     Busy,
+}
+
+/// How long a spinning wait polls before it blocks, us: the default wait's.
+pub const DEFAULT_SPIN_US: u64 = 20;
+
+/// A `wait` table as written: serde's tagged enum drops a key its mode has none of, so the
+/// table is read flat and then checked.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WaitSpec {
+    mode: WaitModeName,
+    spin_us: Option<u64>,
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum WaitModeName {
+    Event,
+    Spin,
+    Busy,
+}
+
+impl TryFrom<WaitSpec> for WaitMode {
+    type Error = String;
+
+    fn try_from(spec: WaitSpec) -> Result<Self, String> {
+        match (spec.mode, spec.spin_us) {
+            (WaitModeName::Spin, spin_us) => Ok(Self::Spin {
+                spin_us: spin_us.unwrap_or(DEFAULT_SPIN_US),
+            }),
+            (_, Some(_)) => Err("spin_us applies only to mode = \"spin\"".into()),
+            (WaitModeName::Event, None) => Ok(Self::Event),
+            (WaitModeName::Busy, None) => Ok(Self::Busy),
+        }
+    }
+}
+
+impl Default for WaitMode {
+    fn default() -> Self {
+        Self::Spin {
+            spin_us: DEFAULT_SPIN_US,
+        }
+    }
 }
 
 /// Everything the orchestrator tells a node, written as TOML to the file named by
@@ -137,5 +181,42 @@ impl NodeConfig {
             node: self.node_name.clone(),
             message: e.to_string(),
         })
+    }
+}
+
+#[cfg(test)]
+mod wait_mode_tests {
+    use super::*;
+
+    #[derive(Debug, Deserialize)]
+    struct Holder {
+        wait: WaitMode,
+    }
+
+    fn parse(text: &str) -> Result<WaitMode, String> {
+        toml::from_str::<Holder>(text)
+            .map(|h| h.wait)
+            .map_err(|e| e.to_string())
+    }
+
+    /// `wait = { mode = "spin" }` was refused for a missing `spin_us`, and a key no mode has
+    /// was dropped without a word.
+    #[test]
+    fn a_spin_wait_defaults_its_spin_and_an_unknown_key_is_refused() {
+        assert_eq!(
+            parse("wait = { mode = \"spin\" }"),
+            Ok(WaitMode::Spin { spin_us: 20 })
+        );
+        assert_eq!(
+            parse("wait = { mode = \"spin\", spin_us = 5 }"),
+            Ok(WaitMode::Spin { spin_us: 5 })
+        );
+        let unknown = parse("wait = { mode = \"event\", spin_us = 20 }").expect_err("refused");
+        assert!(
+            unknown.contains("spin_us applies only to mode = \"spin\""),
+            "{unknown}"
+        );
+        let unknown = parse("wait = { mode = \"spin\", foo = 1 }").expect_err("refused");
+        assert!(unknown.contains("unknown field `foo`"), "{unknown}");
     }
 }
