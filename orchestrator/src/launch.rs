@@ -26,6 +26,8 @@ pub struct NodeProcess {
     pub child: Child,
     pub tail: Arc<Mutex<VecDeque<String>>>,
     pub exit: Option<std::process::ExitStatus>,
+    /// Why kennel killed it itself (a stall), for the error its exit becomes.
+    pub killed_for: Option<String>,
     /// The threads forwarding its stdout and stderr; each ends when its pipe closes.
     forwarders: Vec<JoinHandle<()>>,
 }
@@ -142,6 +144,7 @@ pub fn spawn(
         child,
         tail,
         exit: None,
+        killed_for: None,
         forwarders,
     })
 }

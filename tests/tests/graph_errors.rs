@@ -794,3 +794,20 @@ fn another_variants_table_is_noted_by_check() {
     assert!(own.status.success(), "{}", text(&own));
     assert!(!text(&own).contains("note:"), "{}", text(&own));
 }
+
+/// A stall timeout shorter than two heartbeats killed every healthy node of the run.
+#[test]
+fn a_stall_timeout_under_two_heartbeats_is_refused() {
+    let out = kennel(&[
+        "check",
+        "graphs/trot-realtime.toml",
+        "--set",
+        "stall_timeout_s=0.15",
+    ]);
+    assert!(!out.status.success(), "{}", text(&out));
+    assert!(
+        text(&out).contains("stall_timeout_s = 0.15 s: must be at least twice heartbeat_s = 0.1 s"),
+        "{}",
+        text(&out)
+    );
+}

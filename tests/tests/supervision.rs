@@ -550,6 +550,39 @@ fn a_node_that_stops_sending_heartbeats_is_killed_and_restarted() {
     );
 }
 
+/// Without a restart policy the stalled node's kill ends the run, and the error says kennel
+/// killed it and why. It said "exited while connecting (signal: 9)" when another node's
+/// restart noticed the death, as if the node had died by itself.
+#[test]
+fn a_node_kennel_kills_for_a_stall_is_named_so_in_the_error() {
+    let scratch = Scratch::new("supervision-stall-error");
+    let graph = scratch.write(
+        "g.toml",
+        "clock = \"realtime\"\nduration_s = 4.0\nstall_timeout_s = 1.0\n\
+         [[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 500.0\n\
+         [[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 250.0\n\
+         [node.params]\nvariant = \"stand\"\n",
+    );
+    let child = spawn_kennel(&["run", graph.to_str().expect("utf-8")]);
+    let pid = signal_node(
+        child.id(),
+        "controller",
+        Duration::from_millis(800),
+        libc::SIGSTOP,
+    );
+    let out = child.wait_with_output().expect("kennel finishes");
+    let log = text(&out);
+    assert_eq!(out.status.code(), Some(1), "{log}");
+    assert!(
+        log.contains("node 'controller' was killed by kennel: it sent no heartbeat for"),
+        "{log}"
+    );
+    assert!(
+        !pid_alive(pid),
+        "the stopped controller {pid} is still there"
+    );
+}
+
 /// A run that fails still prints its per-node summary and writes `--summary-json`, with the
 /// failure in it (`failed`, `error`) and how each node ended (the killed one `killed`), then
 /// exits non-zero with the error; the recording is finished. Before, a failed run dropped its

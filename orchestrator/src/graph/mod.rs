@@ -137,7 +137,7 @@ fn default_backoff() -> f64 {
 }
 
 fn default_wait() -> WaitMode {
-    WaitMode::Spin { spin_us: 20 }
+    WaitMode::default()
 }
 fn default_ready_timeout() -> f64 {
     10.0
@@ -457,6 +457,15 @@ fn validate(
                 "{field} = {value}: must be positive, at most {MAX_SECONDS} s"
             )));
         }
+    }
+    // A running node is killed after stall_timeout_s without a heartbeat: one shorter than two
+    // heartbeats kills healthy nodes between two of theirs.
+    if graph.stall_timeout_s < 2.0 * graph.heartbeat_s {
+        return Err(err(format!(
+            "stall_timeout_s = {} s: must be at least twice heartbeat_s = {} s, or nodes that \
+             beat on time are killed as stalled",
+            graph.stall_timeout_s, graph.heartbeat_s
+        )));
     }
     let mut names = HashSet::new();
     for (i, node) in graph.nodes.iter().enumerate() {

@@ -334,14 +334,18 @@ impl Supervisor {
             if !running || self.processes[i].exit.is_some() || last.elapsed() < timeout {
                 continue;
             }
-            eprintln!(
-                "kennel: node '{}' sent no heartbeat for {:.1} s (stall_timeout_s = {} s): killing it",
-                self.processes[i].name(),
+            let why = format!(
+                "sent no heartbeat for {:.1} s (stall_timeout_s = {} s)",
                 last.elapsed().as_secs_f64(),
                 self.graph.graph.stall_timeout_s
             );
+            eprintln!(
+                "kennel: node '{}' {why}: killing it",
+                self.processes[i].name()
+            );
             self.heard.remove(&pid);
             let _ = self.processes[i].child.kill();
+            self.processes[i].killed_for = Some(why);
         }
     }
 
@@ -439,6 +443,13 @@ impl Supervisor {
                 if !stopped || !exit.success() {
                     let p = &mut self.processes[i];
                     let output = p.last_output();
+                    // Noticed `when` something else happened; kennel's own kill says why.
+                    if let Some(why) = &p.killed_for {
+                        return Err(anyhow!(
+                            "node '{}' was killed by kennel: it {why}:\n  {output}",
+                            p.name(),
+                        ));
+                    }
                     return Err(anyhow!(
                         "node '{}' exited {when} ({exit}):\n  {output}",
                         p.name(),
