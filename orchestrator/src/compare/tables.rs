@@ -217,7 +217,7 @@ mod tests {
     fn the_push_table_gives_each_pushed_variant_s_return_and_none_without_a_push() {
         let pushed = |recovery_s, first_return_s| {
             Some(PushRecovery {
-                push_at_s: 12.001,
+                push_at_s: 12.0,
                 recovery_s,
                 recovery_raw_s: None,
                 first_return_s,
@@ -231,7 +231,7 @@ mod tests {
             test_result("sp", pushed(None, None)),
         ]);
         let lines: Vec<&str> = table.lines().collect();
-        assert_eq!(lines[0], "the first push, at 12.001 s:");
+        assert_eq!(lines[0], "the first push, at 12.000 s:");
         let row = |i: usize| lines[i].split_whitespace().collect::<Vec<_>>();
         assert_eq!(
             row(2),

@@ -298,7 +298,7 @@ fn applied_push(data: &RunData) -> Result<([f64; 3], f64)> {
     let force = data
         .truth
         .iter()
-        .find(|g| g.header.sim_time_ns as f64 * 1e-9 >= start)
+        .find(|g| g.header.sim_time_ns as f64 * 1e-9 > start)
         .map_or([0.0; 3], |g| g.push_force);
     Ok((force, end - start))
 }

@@ -70,7 +70,9 @@ pub fn first_push_start(data: &RunData) -> Option<f64> {
     first_push(data).map(|(start, _)| start)
 }
 
-/// The first and the last instant of the first push the plant applied, s.
+/// The first and the last instant of the first push the plant applied, s. A ground-truth
+/// sample's push is the one applied over the tick that ends at its stamp, so the push began
+/// at the stamp before: a push the graph starts at 12 s is first seen on the 12.001 s sample.
 pub fn first_push(data: &RunData) -> Option<(f64, f64)> {
     let pushing = |g: &GroundTruth| g.push_force.iter().any(|f| *f != 0.0);
     let t = |g: &GroundTruth| g.header.sim_time_ns as f64 * 1e-9;
@@ -79,7 +81,10 @@ pub fn first_push(data: &RunData) -> Option<(f64, f64)> {
         .iter()
         .take_while(|g| pushing(g))
         .last()?;
-    Some((t(&data.truth[start]), t(last)))
+    let began = start
+        .checked_sub(1)
+        .map_or(0.0, |before| t(&data.truth[before]));
+    Some((began, t(last)))
 }
 
 /// The roll error around one push, the series the recovery is measured on.
@@ -231,6 +236,40 @@ fn first_return_time(samples: &[(f64, f64)]) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A 1 kHz run pushed from 12 s for 0.1 s: the plant stamps each sample at the end of its
+    /// tick, so the samples 12.001 .. 12.100 s carry the push.
+    fn pushed_run() -> RunData {
+        let truth = (1..=13_000u64)
+            .map(|k| {
+                let mut g = GroundTruth::default();
+                g.header.sim_time_ns = k * 1_000_000;
+                if (12_001..=12_100).contains(&k) {
+                    g.push_force = [0.0, 100.0, 0.0];
+                }
+                g
+            })
+            .collect();
+        RunData {
+            path: "run.mcap".into(),
+            graph_source: None,
+            seed: None,
+            duration_s: None,
+            graph_text: None,
+            ended_early: false,
+            truth,
+            estimates: Vec::new(),
+            terrain: Vec::new(),
+            diagnostics: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn a_push_starts_at_the_tick_before_the_first_sample_that_carries_it() {
+        let (start, end) = first_push(&pushed_run()).expect("a push");
+        assert!((start - 12.0).abs() < 1e-9, "{start}");
+        assert!((end - start - 0.1).abs() < 1e-9, "lasts {} s", end - start);
+    }
 
     /// A trot's rocking (±0.025 rad at the gait period) on top of a push response that decays
     /// from 0.2 rad with a 0.3 s time constant: it is inside 0.02 rad from 0.3 ln 10 = 0.69 s.
