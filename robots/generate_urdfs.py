@@ -5,7 +5,7 @@ Standard library only. Run from the repository root:
 
     python3 robots/generate_urdfs.py [path/to/a1.xml]
 
-The default MJCF path is ../shared/reference/unitree_a1/a1.xml (relative to the repository root).
+The default MJCF is the repository's copy, robots/reference/unitree_a1/a1.xml.
 The generated files are committed; this script documents exactly how their numbers were made.
 """
 
@@ -15,7 +15,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-DEFAULT_MJCF = ROOT.parent / "shared" / "reference" / "unitree_a1" / "a1.xml"
+DEFAULT_MJCF = ROOT / "robots" / "reference" / "unitree_a1" / "a1.xml"
 
 LEGS = ["FR", "FL", "RR", "RL"]
 # Not in the MJCF: velocity limits of Unitree's own A1 URDF (a1_unitree_mujoco_2022.urdf).

@@ -1,4 +1,4 @@
-"""MuJoCo stepping the Menagerie A1 (shared/reference/unitree_a1/scene.xml) standing under its
+"""MuJoCo stepping the Menagerie A1 (robots/reference/unitree_a1/scene.xml) standing under its
 own position servos: wall time per simulated second, for comparison with sim_plant."""
 import sys
 import time

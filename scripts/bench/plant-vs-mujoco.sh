@@ -5,6 +5,5 @@ cd "$(dirname "$0")/../.."
 ./scripts/setup-python.sh mujoco
 cargo bench -p sim_plant --bench stand
 cargo bench -p robot_model --bench dynamics
-scene="../shared/reference/unitree_a1/scene.xml"
-[ -f "$scene" ] || { echo "missing $scene (the shared reference data)"; exit 1; }
+scene="robots/reference/unitree_a1/scene.xml"
 .venv/bin/python scripts/bench/mujoco_stand.py "$scene"
