@@ -1,6 +1,7 @@
 //! A controller's `params.course`: checked when the graph is, and, without `waypoints`, filled
 //! in with the plant's terrain scenario from its start to its end. The controller process then
-//! gets a complete course, and the recording's graph says where the robot was sent.
+//! gets a complete course in its config; the recording's graph is the graph as written, from
+//! which a replay fills in the same waypoints.
 
 use crate::graph::{Graph, GraphNode};
 use controller::course::CourseParams;
