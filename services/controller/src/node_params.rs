@@ -170,13 +170,10 @@ impl Built {
 
     /// Topics the node publishes.
     pub fn publishes(&self) -> &'static [&'static str] {
-        match self {
-            Built::Stand(_) => &[topics::JOINT_COMMAND.name],
-            _ => &[
-                topics::JOINT_COMMAND.name,
-                topics::CONTROLLER_DIAGNOSTICS.name,
-            ],
-        }
+        &[
+            topics::JOINT_COMMAND.name,
+            topics::CONTROLLER_DIAGNOSTICS.name,
+        ]
     }
 }
 
@@ -223,7 +220,7 @@ mod tests {
         };
         let (stand, stand_out) = waits("stand");
         assert_eq!(stand, ["sensor"]);
-        assert_eq!(stand_out, ["joint_command"]);
+        assert_eq!(stand_out, ["joint_command", "controller_diagnostics"]);
         for variant in ["vmc", "zmp"] {
             assert_eq!(waits(variant).0, ["estimate", "sensor"], "{variant}");
         }

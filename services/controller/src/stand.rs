@@ -5,7 +5,7 @@ use crate::error::ControllerError;
 use crate::param_check;
 use robot_model::RobotModel;
 use serde::Deserialize;
-use shared_types::{JOINTS, JointCommand, SensorSample};
+use shared_types::{ControllerDiagnostics, JOINTS, JointCommand, LEGS, SensorSample};
 
 /// Parameters of the stand controller (graph `params`).
 #[derive(Debug, Clone, Deserialize)]
@@ -92,6 +92,17 @@ impl Stand {
             start_pose: None,
             start_time: 0.0,
         })
+    }
+
+    /// What a stand reports of itself: standing on all four feet, with no gait (a step
+    /// period of 0), so a walking controller that takes over stands up on its own feet.
+    pub fn diagnostics(instance: u64) -> ControllerDiagnostics {
+        ControllerDiagnostics {
+            controller_instance: instance,
+            stance: [1; LEGS],
+            step_period: 0.0,
+            ..ControllerDiagnostics::default()
+        }
     }
 
     /// The command for time `t` given the newest sensor sample.

@@ -26,6 +26,9 @@ struct StandTask {
     instance: u64,
     sensor: InputHandle<SensorSample>,
     command: OutputHandle<JointCommand>,
+    /// Published as every controller's: a walking controller swapped in after a stand takes
+    /// over from them, and without any it waited for them for good and never commanded.
+    diagnostics: OutputHandle<ControllerDiagnostics>,
 }
 
 impl Task for StandTask {
@@ -34,7 +37,8 @@ impl Task for StandTask {
             return Ok(());
         };
         let command = self.stand.command(ctx.sim_time(), &sensor, self.instance);
-        ctx.publish(&self.command, command)
+        ctx.publish(&self.command, command)?;
+        ctx.publish(&self.diagnostics, Stand::diagnostics(self.instance))
     }
 }
 
@@ -303,11 +307,13 @@ fn run() -> Result<()> {
         Built::Stand(stand) => {
             let sensor = node.input(topics::SENSOR, Lag::SameTick)?;
             let command = node.output(topics::JOINT_COMMAND)?;
+            let diagnostics = node.output(topics::CONTROLLER_DIAGNOSTICS)?;
             let task = StandTask {
                 stand,
                 instance: params.instance,
                 sensor,
                 command,
+                diagnostics,
             };
             node.run(task)?;
         }
