@@ -437,6 +437,122 @@ fn a_new_controller_that_dies_in_its_shadow_fails_the_swap_not_the_run() {
     assert!(out.status.success(), "{log}");
 }
 
+/// Another node dying during a shadow gives the swap up and removes its new process; the
+/// death is then handled as at any time (here the estimator's restart policy), and the run
+/// walks on with its one controller. Before, the swap's error left the new process running
+/// beside the old one until the run's end, and the next swap took over from it.
+#[test]
+fn a_node_that_dies_during_a_shadow_gives_the_swap_up_and_leaves_one_controller() {
+    let _cpu = exclusive_cpu();
+    let scratch = Scratch::new("swap-other-death");
+    let run_id = format!("swapother-{}", std::process::id());
+    let graph = built_in_nodes_only(9).replace(
+        "name = \"estimator\"\nkind = \"estimator\"\nrate_hz = 1000.0\n",
+        "name = \"estimator\"\nkind = \"estimator\"\nrate_hz = 1000.0\n\
+         restart = { limit = 1, backoff_s = 0.05 }\n",
+    );
+    assert!(graph.contains("restart ="), "{graph}");
+    let path = scratch.write("g.toml", &graph);
+    let run = spawn_kennel(&["run", path.to_str().expect("utf-8"), "--run-id", &run_id]);
+    std::thread::sleep(Duration::from_secs(2));
+    let old = node_pids(&run_id, "controller");
+    assert_eq!(old.len(), 1, "{old:?}");
+    let swap = spawn_kennel(&[
+        "swap",
+        "controller",
+        "--to",
+        "zmp",
+        "--shadow-s",
+        "3.0",
+        "--run-id",
+        &run_id,
+    ]);
+    let deadline = std::time::Instant::now() + Duration::from_secs(5);
+    while node_pids(&run_id, "controller").len() < 2 {
+        assert!(
+            std::time::Instant::now() < deadline,
+            "no swapped-in controller"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    let estimator = node_pids(&run_id, "estimator");
+    assert_eq!(estimator.len(), 1, "{estimator:?}");
+    send_signal(estimator[0], libc::SIGKILL).expect("SIGKILL to a process of this test's run");
+    let answer = swap.wait_with_output().expect("kennel swap ends");
+    std::thread::sleep(Duration::from_millis(500));
+    let controllers = node_pids(&run_id, "controller");
+    let out = run.wait_with_output().expect("kennel run ends");
+    let log = text(&out);
+    assert!(!answer.status.success(), "{}", text(&answer));
+    assert!(
+        text(&answer).contains("given up: node 'estimator' exited during its shadow"),
+        "{}",
+        text(&answer)
+    );
+    assert_eq!(controllers, old, "only the old controller runs on: {log}");
+    assert!(out.status.success(), "{log}");
+    assert!(
+        log.contains("node 'estimator' restarted and running"),
+        "{log}"
+    );
+    assert!(log.contains("did not fall"), "{log}");
+}
+
+/// A walking controller swapped in after a stand takes the robot over from it and walks. A
+/// stand published no diagnostics, so the new process waited for them for good and sent no
+/// command, and kennel stopped the stand: the robot fell with every swap reported done.
+#[test]
+fn a_walking_controller_swapped_in_after_a_stand_walks() {
+    let _cpu = exclusive_cpu();
+    let scratch = Scratch::new("swap-from-stand");
+    let run_id = format!("swapstand-{}", std::process::id());
+    let graph = built_in_nodes_only(10)
+        + "[[swap]]\nnode = \"controller\"\nto = \"stand\"\nat_s = 2.0\n\
+           [[swap]]\nnode = \"controller\"\nto = \"zmp\"\nat_s = 5.0\n";
+    let path = scratch.write("g.toml", &graph);
+    let recording = scratch.0.join("run.mcap");
+    let out = kennel(&[
+        "run",
+        path.to_str().expect("utf-8"),
+        "--run-id",
+        &run_id,
+        "--record",
+        recording.to_str().expect("utf-8"),
+    ]);
+    let log = text(&out);
+    assert!(out.status.success(), "{log}");
+    assert!(log.contains("did not fall"), "{log}");
+    let playback = kennel_recorder::playback::Playback::read(recording.to_str().expect("utf-8"))
+        .expect("recording");
+    let commands = playback
+        .decode(shared_types::topics::JOINT_COMMAND)
+        .expect("joint commands");
+    let last = commands.last().expect("commands");
+    assert_eq!(last.controller_instance, 3, "zmp drives at the end");
+    let zmp_from = commands
+        .iter()
+        .find(|c| c.controller_instance == 3)
+        .map(|c| c.header.sim_time_ns as f64 * 1e-9)
+        .expect("zmp commanded");
+    // It walked: the trunk moved on after zmp took over from the stand.
+    let truth = playback
+        .decode(shared_types::topics::GROUND_TRUTH)
+        .expect("truth");
+    let x_at = |t: f64| {
+        truth
+            .iter()
+            .find(|g| g.header.sim_time_ns as f64 * 1e-9 >= t)
+            .map_or(f64::NAN, |g| g.base_position[0])
+    };
+    let end = truth.last().expect("truth").header.sim_time_ns as f64 * 1e-9;
+    let walked = x_at(end) - x_at(zmp_from + 0.5);
+    assert!(
+        walked > 0.3,
+        "zmp walked {walked} m from {zmp_from} s to {end} s: {log}"
+    );
+}
+
 /// A shadow is watched like the rest of the run: one longer than the run has left is refused
 /// at once, and a Ctrl-C during one ends the run in order, with the swap abandoned and the
 /// old controller still in charge. Before, the shadow's loop saw neither the run's end nor
@@ -476,7 +592,7 @@ fn a_swap_shadow_neither_outlasts_the_run_nor_holds_off_a_ctrl_c() {
     let log = text(&out);
     assert!(!answer.status.success(), "{}", text(&answer));
     assert!(
-        text(&answer).contains("the run ended during the swap's shadow"),
+        text(&answer).contains("abandoned: the run was interrupted during its shadow"),
         "{}",
         text(&answer)
     );

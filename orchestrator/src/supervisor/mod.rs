@@ -236,6 +236,9 @@ impl Supervisor {
                 // The graph asked for this swap: a run that ends before its shadow is over
                 // did not do what its graph says, and says so (a Ctrl-C is the user's own).
                 let outcome = self.swap(&swap)?;
+                if let SwapOutcome::Failed(reason) = &outcome {
+                    bail!("swap[{}] of the graph: {reason}", self.swaps_done - 1);
+                }
                 if let SwapOutcome::Abandoned(end) = outcome {
                     if matches!(end, RunEnd::Interrupted)
                         || self.interrupted.load(Ordering::Relaxed)

@@ -8,13 +8,18 @@ use std::time::{Duration, Instant};
 use super::{RunEnd, STOP_GRACE, Supervisor, controller_instance};
 use crate::{launch, request};
 
-/// How a swap ended, short of an error.
+/// How a swap ended, short of an error that ends the run.
 pub(super) enum SwapOutcome {
     /// The new process drives the robot; the report gives the swap's timing.
     Active(String),
     /// The run ended (its duration, or a Ctrl-C) during the shadow: the old controller still
     /// drives, to the end.
     Abandoned(RunEnd),
+    /// Refused before anything was launched, or given up before the switch-over with the new
+    /// process removed: the old controller drives on (or, if it was a node's death that
+    /// stopped the swap, that death is handled as at any time: its restart policy, or the
+    /// run's end). The reason.
+    Failed(String),
 }
 
 /// What an abandoned swap says, on stderr and to the `kennel swap` that asked for it.
@@ -33,8 +38,9 @@ pub(super) fn abandoned(swap: &crate::graph::Swap, end: RunEnd) -> String {
 
 impl Supervisor {
     /// Performs the `kennel swap` requests filed in the run directory. A request that cannot
-    /// be done (lockstep, unknown node) is answered with the reason and the run goes on; a
-    /// swap that fails half-way fails the run, as a node failure would.
+    /// be done (lockstep, unknown node, a variant that would not start, a new process that
+    /// fails in its shadow) is answered with the reason and the run goes on; an error of the
+    /// run during the swap (a node failed, the old controller would not stop) ends it.
     pub(super) fn serve_swap_requests(&mut self) -> Result<()> {
         for path in request::pending(&self.run.path, request::SWAP) {
             let swap = match crate::swap_request::take(&path) {
@@ -77,11 +83,15 @@ impl Supervisor {
                     eprintln!("kennel: {}", abandoned(&swap, end));
                     request::answer(&path, Err(abandoned(&swap, end)));
                 }
-                // Refused before the switch-over (e.g. an unknown variant): the old controller
-                // runs on. After it, a failure is a node failure and ends the run.
+                Ok(SwapOutcome::Failed(reason)) => {
+                    eprintln!("kennel: {reason}");
+                    request::answer(&path, Err(reason));
+                }
+                // The run fails (a node failed, the old controller would not stop): the
+                // request is answered so first.
                 Err(e) => {
                     request::answer(&path, Err(format!("{e:#}")));
-                    eprintln!("kennel: {e:#}");
+                    return Err(e);
                 }
             }
         }
@@ -94,19 +104,19 @@ impl Supervisor {
     /// so the recording has it. The caller says what an abandoned swap means: a requested one
     /// is answered, a scheduled one the run's end cut off fails the run.
     pub(super) fn swap(&mut self, swap: &crate::graph::Swap) -> Result<SwapOutcome> {
+        let failed = |reason: String| Ok(SwapOutcome::Failed(reason));
         let began = kennel_runtime::monotonic_ns();
         // Requests and graphs bound the shadow; should one slip through, the swap is refused
         // before anything is launched rather than ending the run on a panic.
-        let shadow = Duration::try_from_secs_f64(swap.shadow_s).map_err(|_| {
-            anyhow!(
+        let Ok(shadow) = Duration::try_from_secs_f64(swap.shadow_s) else {
+            return failed(format!(
                 "swap of '{}': a shadow of {} s is not one a swap can have",
-                swap.node,
-                swap.shadow_s
-            )
-        })?;
+                swap.node, swap.shadow_s
+            ));
+        };
         // The running process of that node: its newest (a node may have been swapped before).
         let Some(old) = self.running_process_of(&swap.node) else {
-            bail!("swap of '{}': the node is not running", swap.node);
+            return failed(format!("swap of '{}': the node is not running", swap.node));
         };
         let old_instance = controller_instance(&self.processes[old].node.spec.params);
         let new_instance = old_instance + 1;
@@ -115,26 +125,31 @@ impl Supervisor {
         let params = &mut node.spec.params;
         params.insert("variant".into(), toml::Value::String(swap.to.clone()));
         // A variant that would not start is refused before anything is launched.
-        let built = crate::node_check::check_controller(params)
-            .map_err(|e| anyhow!("swap of '{}' to \"{}\": {e}", swap.node, swap.to))?;
+        let built = match crate::node_check::check_controller(params) {
+            Ok(built) => built,
+            Err(e) => return failed(format!("swap of '{}' to \"{}\": {e}", swap.node, swap.to)),
+        };
         // So is one that would run as something else (terrain-vmc without a terrain node).
         let who = format!("swap of '{}' to \"{}\": the variant", swap.node, swap.to);
         if let Some(reason) = self.graph.unpublished_input(&who, &built.waits_for()) {
-            bail!(reason);
+            return failed(reason);
         }
         params.insert("instance".into(), toml::Value::Integer(new_instance as i64));
         params.insert(
             "takeover_from".into(),
             toml::Value::Integer(old_instance as i64),
         );
-        let process = launch::spawn(&self.graph, &node, &self.run.id, &self.run.path)?;
+        let process = match launch::spawn(&self.graph, &node, &self.run.id, &self.run.path) {
+            Ok(process) => process,
+            Err(e) => return failed(format!("swap of '{}' to {}: {e:#}", swap.node, swap.to)),
+        };
         self.processes.push(process);
         self.statuses.push(None);
         self.restarts.push(0);
         let new = self.processes.len() - 1;
         if let Err(e) = self.start_swapped_in(new) {
             self.drop_swapped_in();
-            return Err(e.context(format!("swap of '{}' to {}", swap.node, swap.to)));
+            return failed(format!("swap of '{}' to {}: {e:#}", swap.node, swap.to));
         }
         let started = kennel_runtime::monotonic_ns();
         // Elapsed time against the shadow, not a sum that a long shadow could overflow.
@@ -149,9 +164,10 @@ impl Supervisor {
                 self.serve_command_requests()?;
             }
             // The new process failing in shadow fails the swap, not the run: the old controller
-            // still drives the robot. (Another node failing is the run's failure, as always.)
-            let failed = self.statuses[new].is_some_and(|s| s.state == NodeState::Failed as u32);
-            if failed || self.processes[new].poll_exit().is_some() {
+            // still drives the robot.
+            let new_failed =
+                self.statuses[new].is_some_and(|s| s.state == NodeState::Failed as u32);
+            if new_failed || self.processes[new].poll_exit().is_some() {
                 let output = self.processes[new].last_output();
                 let how = self.processes[new]
                     .poll_exit()
@@ -159,20 +175,38 @@ impl Supervisor {
                         format!("exited in its shadow ({exit})")
                     });
                 self.drop_swapped_in();
-                bail!(
+                return failed(format!(
                     "swap of '{}' to {}: the new controller {how}:\n  {output}",
-                    swap.node,
-                    swap.to
-                );
+                    swap.node, swap.to
+                ));
             }
-            // Any other exit ends the run here, as it did before shadows were tended: a
-            // restart in the middle of a hand-over would start a third controller.
-            self.check_exits("during a swap's shadow")?;
-            if let Some(end) = self.tend()? {
+            // Another node's death gives the swap up, with the new process removed, before
+            // the death is handled (its restart policy, or the run's end) as at any time: a
+            // restart in the middle of a hand-over would start a third controller, and a
+            // swap left half-done left its new process running beside the old one.
+            if let Some(dead) = self.died_during_shadow(new) {
+                self.drop_swapped_in();
+                return failed(format!(
+                    "swap of '{}' to {} given up: node '{dead}' exited during its shadow; the \
+                     new controller was removed",
+                    swap.node, swap.to
+                ));
+            }
+            let end = match self.tend() {
+                Ok(end) => end,
+                Err(e) => {
+                    self.drop_swapped_in();
+                    return Err(e);
+                }
+            };
+            if let Some(end) = end {
                 self.drop_swapped_in();
                 return Ok(SwapOutcome::Abandoned(end));
             }
-            self.wait_for_status()?;
+            if let Err(e) = self.wait_for_status() {
+                self.drop_swapped_in();
+                return Err(e);
+            }
         }
         // Every node with an instance-selected input switches at its next tick boundary.
         self.send_argument(ControlCommand::Activate, ALL_NODES, new_instance)?;
@@ -193,6 +227,19 @@ impl Supervisor {
         );
         eprintln!("{report}");
         Ok(SwapOutcome::Active(report))
+    }
+
+    /// A node other than the swap's new process `new` that has exited, short of a controller
+    /// a swap retired (stopped, exit 0): its name.
+    fn died_during_shadow(&mut self, new: usize) -> Option<String> {
+        (0..self.processes.len())
+            .filter(|&i| i != new)
+            .find_map(|i| {
+                let retired =
+                    self.statuses[i].is_some_and(|s| s.state == NodeState::Stopped as u32);
+                let exit = self.processes[i].poll_exit()?;
+                (!(retired && exit.success())).then(|| self.processes[i].name().to_string())
+            })
     }
 
     /// Removes the process just launched for a swap that failed before its switch-over: the
