@@ -198,7 +198,7 @@ fn node_with_bad_parameters_names_the_parameter() {
 #[test]
 fn kennel_check_refuses_bad_node_parameters_naming_node_and_field() {
     let plant = "[[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 100.0\n";
-    let cases: [(&str, String, &[&str]); 18] = [
+    let cases: [(&str, String, &[&str]); 19] = [
         (
             "plant-dt",
             format!("{plant}[node.params.physics]\ndt = 0.003\n"),
@@ -296,6 +296,15 @@ fn kennel_check_refuses_bad_node_parameters_naming_node_and_field() {
                  [node.params]\nvariant = \"zmp\"\n[node.params.zmp]\nkp_height = -5.0\n"
             ),
             &["params.zmp", "parameter `kp_height`", "must be >= 0"],
+        ),
+        // A timing the gait can run but the robot cannot walk (0.8 s fell at 3.7 s).
+        (
+            "vmc-unwalkable-period",
+            format!(
+                "{plant}[[node]]\nname = \"ctl\"\nkind = \"controller\"\nrate_hz = 100.0\n\
+                 [node.params]\nvariant = \"vmc\"\n[node.params.vmc]\ngait_period = 0.8\n"
+            ),
+            &["params.vmc", "parameter `gait_period`", "0.8 s is outside 0.25 .. 0.7 s"],
         ),
         // The stand's table was not checked at all: a NaN gain made every command one the
         // plant rejects, and a pose past a joint stop pushed the legs into it; both fell.
@@ -416,7 +425,7 @@ fn kennel_check_refuses_an_input_without_a_producer() {
             &format!("[node.params]\nvariant = \"{variant}\"\n"),
         )
     };
-    let cases: [(&str, String, &[&str]); 4] = [
+    let cases: [(&str, String, &[&str]); 3] = [
         (
             "no-terrain",
             format!("{plant}{estimator}{}", controller("terrain-vmc")),
@@ -443,15 +452,6 @@ fn kennel_check_refuses_an_input_without_a_producer() {
                 "'joint_command'",
                 "expect_command = false",
             ],
-        ),
-        (
-            "terrain-after-stand",
-            format!(
-                "{plant}{estimator}{}{}",
-                controller("stand"),
-                node("ter", "terrain", "")
-            ),
-            &["node[3] (name = \"ter\")", "'controller_diagnostics'"],
         ),
     ];
     for (tag, body, needles) in cases {

@@ -6,7 +6,6 @@ use shared_types::{
 };
 
 use crate::error::ControllerError;
-use crate::gait::Gait;
 use crate::whole_body::WholeBody;
 
 /// Largest commanded body speed, m/s, and yaw rate, rad/s: beyond a trot of these robots.
@@ -33,10 +32,10 @@ pub fn check(command: &MotionCommand) -> Result<(), ControllerError> {
         crate::param_check::walk_yaw_rate(command.yaw_rate)?;
     }
     if command.fields & MOTION_GAIT_PERIOD != 0 {
-        Gait::check_period(command.gait_period)?;
+        crate::param_check::walk_period(command.gait_period)?;
     }
     if command.fields & MOTION_DUTY_FACTOR != 0 {
-        Gait::check_duty(command.duty_factor)?;
+        crate::param_check::walk_duty(command.duty_factor)?;
     }
     Ok(())
 }
@@ -50,8 +49,8 @@ pub fn acceptable(command: &MotionCommand) -> bool {
         && command.fields != 0
         && (!has(MOTION_VELOCITY) || crate::param_check::velocity_ok(command.velocity))
         && (!has(MOTION_YAW_RATE) || crate::param_check::yaw_rate_ok(command.yaw_rate))
-        && (!has(MOTION_GAIT_PERIOD) || Gait::period_ok(command.gait_period))
-        && (!has(MOTION_DUTY_FACTOR) || Gait::duty_ok(command.duty_factor))
+        && (!has(MOTION_GAIT_PERIOD) || crate::param_check::walk_period_ok(command.gait_period))
+        && (!has(MOTION_DUTY_FACTOR) || crate::param_check::walk_duty_ok(command.duty_factor))
 }
 
 /// Applies `command` to `controller` if it is [`acceptable`]; nothing changes otherwise. A
@@ -122,6 +121,8 @@ mod tests {
             command(MOTION_GAIT_PERIOD, [0.0; 2], 0.01, 0.5),
             command(MOTION_DUTY_FACTOR, [0.0; 2], 0.4, 1.0),
             command(MOTION_DUTY_FACTOR, [0.0; 2], 0.4, 0.6),
+            command(MOTION_DUTY_FACTOR, [0.0; 2], 0.4, 0.85),
+            command(MOTION_GAIT_PERIOD, [0.0; 2], 1.0, 0.5),
             command(KNOWN, [0.0; 2], 0.5, 0.5),
             command(0, [0.0; 2], 0.4, 0.5),
             command(16, [0.0; 2], 0.4, 0.5),
@@ -141,6 +142,22 @@ mod tests {
         assert!(err(command(MOTION_VELOCITY, [2.0, 0.0], 0.0, 0.0)).contains("velocity"));
         assert!(err(command(MOTION_GAIT_PERIOD, [0.0; 2], 0.01, 0.5)).contains("gait_period"));
         assert!(err(command(MOTION_DUTY_FACTOR, [0.0; 2], 0.4, 1.0)).contains("duty_factor"));
+        // Timings the gait can run but the robot cannot walk: the operator's review had each
+        // of these accepted, and each knocked the robot over within 1.5 s.
+        for period in [0.8, 2.0, 100.0, 0.2] {
+            let message = err(command(MOTION_GAIT_PERIOD, [0.0; 2], period, 0.5));
+            assert!(
+                message.contains(&format!("{period} s is outside 0.25 .. 0.7 s")),
+                "{message}"
+            );
+        }
+        for duty in [0.1, 0.3, 0.85, 0.99] {
+            let message = err(command(MOTION_DUTY_FACTOR, [0.0; 2], 0.4, duty));
+            assert!(
+                message.contains(&format!("{duty} is outside 0.4 .. 0.7")),
+                "{message}"
+            );
+        }
         let mut spin = command(MOTION_YAW_RATE, [0.0; 2], 0.0, 0.0);
         spin.yaw_rate = 5.0;
         assert!(err(spin).contains("yaw_rate"));

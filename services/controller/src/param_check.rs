@@ -4,6 +4,18 @@
 
 use crate::error::ControllerError;
 use crate::motion::{MAX_SPEED, MAX_YAW_RATE};
+use std::ops::RangeInclusive;
+
+/// Gait periods a trot of these controllers walks, s. Measured on 2026-12-25 (vmc and zmp on
+/// the A1 on flat ground, sawbc on paper-b-rugged, from the start and commanded mid-walk;
+/// docs/papers.md, Gait): every corner of this range and [`WALK_DUTY`] walked, while a
+/// 0.8 s period, a 0.9 duty factor or a 15 ms swing (0.1 s at 0.85) fell, and `kennel
+/// command` accepted all of them. terrain-vmc's own shortening of the period is not held to
+/// it: that is the controller's, not an input.
+pub const WALK_PERIOD_S: RangeInclusive<f64> = 0.25..=0.7;
+/// Duty factors (stance fraction of the cycle) a trot of these controllers walks; see
+/// [`WALK_PERIOD_S`].
+pub const WALK_DUTY: RangeInclusive<f64> = 0.4..=0.7;
 
 fn param(field: &'static str, reason: String) -> ControllerError {
     ControllerError::Param { field, reason }
@@ -156,4 +168,44 @@ mod tests {
         assert_eq!(r, "NaN rad/s must be a finite number");
         assert!(reason(walk_yaw_rate(5.0)).contains("within"));
     }
+}
+
+/// A gait period a walk may be given (graph or command): within [`WALK_PERIOD_S`].
+pub fn walk_period_ok(period: f64) -> bool {
+    WALK_PERIOD_S.contains(&period)
+}
+
+/// A duty factor a walk may be given: within [`WALK_DUTY`].
+pub fn walk_duty_ok(duty: f64) -> bool {
+    WALK_DUTY.contains(&duty)
+}
+
+/// The rule [`walk_period_ok`] checks, naming the field.
+pub fn walk_period(period: f64) -> Result<(), ControllerError> {
+    if walk_period_ok(period) {
+        return Ok(());
+    }
+    Err(param(
+        "gait_period",
+        format!(
+            "{period} s is outside {} .. {} s, the periods a trot here walks",
+            WALK_PERIOD_S.start(),
+            WALK_PERIOD_S.end()
+        ),
+    ))
+}
+
+/// The rule [`walk_duty_ok`] checks, naming the field.
+pub fn walk_duty(duty: f64) -> Result<(), ControllerError> {
+    if walk_duty_ok(duty) {
+        return Ok(());
+    }
+    Err(param(
+        "duty_factor",
+        format!(
+            "{duty} is outside {} .. {}, the duty factors a trot here walks",
+            WALK_DUTY.start(),
+            WALK_DUTY.end()
+        ),
+    ))
 }

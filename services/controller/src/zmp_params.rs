@@ -141,6 +141,8 @@ impl ZmpParams {
             ("early_contact_after", &[self.early_contact_after]),
         ])?;
         param_check::walk(self.velocity, self.yaw_rate)?;
+        param_check::walk_period(self.gait_period)?;
+        param_check::walk_duty(self.duty_factor)?;
         // Magnitudes: the limits are used as clamp(-x, x), the gains as springs and dampers.
         param_check::non_negative(&[
             ("acc_limit", &self.acc_limit),

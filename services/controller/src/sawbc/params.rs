@@ -221,6 +221,8 @@ impl SawbcParams {
             ("early_contact_after", &[self.early_contact_after]),
         ])?;
         param_check::walk(self.velocity, self.yaw_rate)?;
+        param_check::walk_period(self.gait_period)?;
+        param_check::walk_duty(self.duty_factor)?;
         param_check::non_negative(&[
             ("stand_time", &[self.stand_time]),
             ("swing_joint_kp", &[self.swing_joint_kp]),
