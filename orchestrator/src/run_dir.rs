@@ -223,5 +223,7 @@ pub fn clean_stale_runs() -> Vec<String> {
 fn clean_run(id: &str, dir: &Path) {
     kennel_runtime::remove_run_resources(id);
     kennel_runtime::remove_persistent_segment(id);
+    // What iceoryx2's cleanup of dead nodes does not reach (a node killed during its start).
+    kennel_runtime::remove_all_run_files(id);
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -28,7 +28,8 @@ pub use stats::LoopStats;
 mod task;
 
 pub use cleanup::{
-    leftover_files, remove_persistent_segment, remove_run_resources, run_file_prefix,
+    leftover_files, remove_all_run_files, remove_persistent_segment, remove_run_resources,
+    run_file_prefix,
 };
 pub use clock::monotonic_ns;
 pub use config::{CONFIG_ENV, ClockMode, NodeConfig, WaitMode};
