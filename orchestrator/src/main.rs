@@ -6,6 +6,7 @@ mod course;
 mod dynamics;
 mod graph;
 mod inspect;
+mod interrupt;
 mod latency;
 mod launch;
 mod motion_request;
@@ -222,6 +223,8 @@ fn real_main() -> Result<()> {
             run_id,
             set,
         } => {
+            // Before any file of the run exists: a Ctrl-C from here on ends it in order.
+            interrupt::catch_early()?;
             let flags: Vec<_> = [
                 outputs::flag("--record", record.as_deref(), outputs::Holds::Recording),
                 outputs::flag(

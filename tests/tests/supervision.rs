@@ -4,8 +4,8 @@
 
 use kennel_recorder::playback::Playback;
 use kennel_tests::{
-    Scratch, TERRAIN_NODE, exclusive_cpu, node_pid, pid_alive, read_mcap, read_summary, run_of,
-    send_signal, spawn_kennel, text,
+    Scratch, TERRAIN_NODE, exclusive_cpu, leftover_ipc_files, node_pid, pid_alive, read_mcap,
+    read_summary, run_of, send_signal, spawn_kennel, text,
 };
 use shared_types::{Estimate, GroundTruth, TerrainAssessment, topics};
 use std::time::{Duration, Instant};
@@ -640,4 +640,49 @@ fn a_failed_run_still_prints_and_writes_its_summary() {
         !recorded.recording.is_empty(),
         "the recorder finished the file"
     );
+}
+
+/// A Ctrl-C in `kennel run`'s first milliseconds, before its supervisor was set up, killed
+/// kennel (SIGINT's default action): a 0-byte summary, the run's directory and its first
+/// iceoryx2 files were left behind. Now it ends the run in order at any moment.
+#[test]
+fn a_ctrl_c_in_the_first_milliseconds_ends_the_run_in_order() {
+    let _cpu = exclusive_cpu();
+    for delay_ms in [2, 10, 30, 80] {
+        let scratch = Scratch::new(&format!("early-signal-{delay_ms}"));
+        let run_id = format!("early{delay_ms}-{}", std::process::id());
+        let recording = scratch.0.join("run.mcap");
+        let summary = scratch.0.join("summary.json");
+        let child = spawn_kennel(&[
+            "run",
+            "graphs/stand.toml",
+            "--run-id",
+            &run_id,
+            "--record",
+            recording.to_str().expect("utf-8"),
+            "--summary-json",
+            summary.to_str().expect("utf-8"),
+        ]);
+        std::thread::sleep(Duration::from_millis(delay_ms));
+        send_signal(child.id(), libc::SIGINT).expect("SIGINT to the kennel this test started");
+        // A signal before kennel's main (a loaded machine can take that long to start it)
+        // still kills it, with nothing made yet: the run's files are what is judged.
+        let out = child.wait_with_output().expect("kennel ends");
+        eprintln!("{delay_ms} ms: {:?}", out.status);
+        assert!(
+            leftover_ipc_files(&run_id).is_empty(),
+            "{delay_ms} ms: {:?}",
+            leftover_ipc_files(&run_id)
+        );
+        let run_dir = std::env::temp_dir().join("kennel-runs").join(&run_id);
+        assert!(
+            !run_dir.exists(),
+            "{delay_ms} ms: {} is left",
+            run_dir.display()
+        );
+        // An empty file was all a killed kennel left of its summary.
+        if summary.exists() {
+            read_summary(&summary);
+        }
+    }
 }

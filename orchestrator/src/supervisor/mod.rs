@@ -122,13 +122,12 @@ impl Supervisor {
             None
         };
         let interrupted = Arc::new(AtomicBool::new(false));
-        // SIGHUP: the terminal kennel runs in was closed.
-        for signal in [
-            signal_hook::consts::SIGINT,
-            signal_hook::consts::SIGTERM,
-            signal_hook::consts::SIGHUP,
-        ] {
+        for signal in crate::interrupt::SIGNALS {
             signal_hook::flag::register(signal, Arc::clone(&interrupted))?;
+        }
+        // One that came before this flag was registered (`kennel run`'s first steps).
+        if crate::interrupt::caught_early() {
+            interrupted.store(true, Ordering::Relaxed);
         }
         let statuses = vec![None; graph.nodes.len()];
         let restarts = vec![0; graph.nodes.len()];
