@@ -304,7 +304,11 @@ fn kennel_check_refuses_bad_node_parameters_naming_node_and_field() {
                 "{plant}[[node]]\nname = \"ctl\"\nkind = \"controller\"\nrate_hz = 100.0\n\
                  [node.params]\nvariant = \"vmc\"\n[node.params.vmc]\ngait_period = 0.8\n"
             ),
-            &["params.vmc", "parameter `gait_period`", "0.8 s is outside 0.25 .. 0.7 s"],
+            &[
+                "params.vmc",
+                "parameter `gait_period`",
+                "0.8 s is outside 0.25 .. 0.7 s",
+            ],
         ),
         // The stand's table was not checked at all: a NaN gain made every command one the
         // plant rejects, and a pose past a joint stop pushed the legs into it; both fell.
