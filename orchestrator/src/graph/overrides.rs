@@ -53,7 +53,7 @@ impl FromStr for Override {
     fn from_str(spec: &str) -> Result<Self, String> {
         let (path, value) = spec
             .split_once('=')
-            .ok_or_else(|| format!("`{spec}`: expected PATH=VALUE, e.g. plant.params.seed=3"))?;
+            .ok_or_else(|| format!("`{spec}`: expected PATH=VALUE, e.g. plant.params.terrain.scenario=flat"))?;
         let path = path.trim();
         let steps = path
             .split('.')
@@ -380,6 +380,26 @@ mod tests {
         assert!(value("{ mode = \"event\" }").is_table());
         assert!(parse_value("a b").is_err());
         assert!(parse_value("").is_err());
+    }
+
+    /// The error's example is one the default graph takes (it named `plant.params.seed`, a
+    /// field the plant does not have).
+    #[test]
+    fn the_example_a_bad_spec_is_shown_is_a_good_one() {
+        let message = "controller.rate_hz".parse::<Override>().expect_err("no value");
+        let example = message
+            .split("e.g. ")
+            .nth(1)
+            .expect("an example")
+            .to_string();
+        let set: Override = example.parse().expect("the example parses");
+        let text = apply_all(crate::graph::DEFAULT_GRAPH, &[set]).expect("the path exists");
+        let graph: toml::Table = text.parse().expect("TOML");
+        let plant = graph["node"].as_array().expect("nodes")[0]["params"]
+            .as_table()
+            .expect("the plant's params");
+        crate::node_check::check(crate::graph::PLANT_KIND, plant, 1e-3, 1, &[])
+            .expect("the plant takes the example");
     }
 
     #[test]
