@@ -51,9 +51,9 @@ impl FromStr for Override {
     type Err = String;
 
     fn from_str(spec: &str) -> Result<Self, String> {
-        let (path, value) = spec
-            .split_once('=')
-            .ok_or_else(|| format!("`{spec}`: expected PATH=VALUE, e.g. plant.params.terrain.scenario=flat"))?;
+        let (path, value) = spec.split_once('=').ok_or_else(|| {
+            format!("`{spec}`: expected PATH=VALUE, e.g. plant.params.terrain.scenario=flat")
+        })?;
         let path = path.trim();
         let steps = path
             .split('.')
@@ -386,7 +386,9 @@ mod tests {
     /// field the plant does not have).
     #[test]
     fn the_example_a_bad_spec_is_shown_is_a_good_one() {
-        let message = "controller.rate_hz".parse::<Override>().expect_err("no value");
+        let message = "controller.rate_hz"
+            .parse::<Override>()
+            .expect_err("no value");
         let example = message
             .split("e.g. ")
             .nth(1)
