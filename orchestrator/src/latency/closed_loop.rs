@@ -11,7 +11,8 @@
 //!   computed from.
 //!
 //! All times are the processes' own `CLOCK_MONOTONIC` stamps, so the observer adds nothing
-//! but its subscriptions. `lost` counts commands the plant never applied (superseded or late);
+//! but its subscriptions. `lost` counts commands the plant never applied (superseded or late),
+//! in `controller->plant` and `end-to-end` alike;
 //! `unmatched` the samples whose partner the observer did not see or that came out of order.
 
 use super::{CaseResult, Measured};
@@ -341,7 +342,10 @@ impl Matcher {
         let hops = &mut self.hops;
         if let Some(last) = self.last_applied {
             if seq > last + 1 {
+                // A command never applied closes no loop either: lost end to end too (the row
+                // said 0 where controller->plant lost 17).
                 hops.controller_plant.lost += seq - last - 1;
+                hops.end_to_end.lost += seq - last - 1;
             } else if seq < last {
                 // Another controller instance (a swap) numbers from its own start.
                 hops.controller_plant.unmatched += 1;
@@ -550,5 +554,6 @@ mod tests {
         assert_eq!(hops.controller_plant.unmatched, 1);
         assert_eq!(values(&hops.end_to_end), vec![399, 599]);
         assert_eq!(hops.end_to_end.unmatched, 1);
+        assert_eq!(hops.end_to_end.lost, hops.controller_plant.lost);
     }
 }
