@@ -384,7 +384,8 @@ fn check_robots(graph: &Graph, plant: &GraphNode) -> Result<(), String> {
         if models_robot && robot(node) != plant_robot {
             return Err(format!(
                 "node[{i}] (name = \"{}\"): params.robot = \"{}\" but the plant \"{}\" simulates \
-                 \"{plant_robot}\" (a node without params.robot models \"a1\")",
+                 \"{plant_robot}\" (a node without params.robot models \"a1\"; a URDF path is \
+                 compared as written, so give every node the same path)",
                 node.name,
                 robot(node),
                 plant.name
