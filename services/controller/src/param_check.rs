@@ -127,6 +127,46 @@ pub fn walk_yaw_rate(yaw_rate: f64) -> Result<(), ControllerError> {
     Ok(())
 }
 
+/// A gait period a walk may be given (graph or command): within [`WALK_PERIOD_S`].
+pub fn walk_period_ok(period: f64) -> bool {
+    WALK_PERIOD_S.contains(&period)
+}
+
+/// A duty factor a walk may be given: within [`WALK_DUTY`].
+pub fn walk_duty_ok(duty: f64) -> bool {
+    WALK_DUTY.contains(&duty)
+}
+
+/// The rule [`walk_period_ok`] checks, naming the field.
+pub fn walk_period(period: f64) -> Result<(), ControllerError> {
+    if walk_period_ok(period) {
+        return Ok(());
+    }
+    Err(param(
+        "gait_period",
+        format!(
+            "{period} s is outside {} .. {} s, the periods a trot here walks",
+            WALK_PERIOD_S.start(),
+            WALK_PERIOD_S.end()
+        ),
+    ))
+}
+
+/// The rule [`walk_duty_ok`] checks, naming the field.
+pub fn walk_duty(duty: f64) -> Result<(), ControllerError> {
+    if walk_duty_ok(duty) {
+        return Ok(());
+    }
+    Err(param(
+        "duty_factor",
+        format!(
+            "{duty} is outside {} .. {}, the duty factors a trot here walks",
+            WALK_DUTY.start(),
+            WALK_DUTY.end()
+        ),
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -168,44 +208,4 @@ mod tests {
         assert_eq!(r, "NaN rad/s must be a finite number");
         assert!(reason(walk_yaw_rate(5.0)).contains("within"));
     }
-}
-
-/// A gait period a walk may be given (graph or command): within [`WALK_PERIOD_S`].
-pub fn walk_period_ok(period: f64) -> bool {
-    WALK_PERIOD_S.contains(&period)
-}
-
-/// A duty factor a walk may be given: within [`WALK_DUTY`].
-pub fn walk_duty_ok(duty: f64) -> bool {
-    WALK_DUTY.contains(&duty)
-}
-
-/// The rule [`walk_period_ok`] checks, naming the field.
-pub fn walk_period(period: f64) -> Result<(), ControllerError> {
-    if walk_period_ok(period) {
-        return Ok(());
-    }
-    Err(param(
-        "gait_period",
-        format!(
-            "{period} s is outside {} .. {} s, the periods a trot here walks",
-            WALK_PERIOD_S.start(),
-            WALK_PERIOD_S.end()
-        ),
-    ))
-}
-
-/// The rule [`walk_duty_ok`] checks, naming the field.
-pub fn walk_duty(duty: f64) -> Result<(), ControllerError> {
-    if walk_duty_ok(duty) {
-        return Ok(());
-    }
-    Err(param(
-        "duty_factor",
-        format!(
-            "{duty} is outside {} .. {}, the duty factors a trot here walks",
-            WALK_DUTY.start(),
-            WALK_DUTY.end()
-        ),
-    ))
 }
