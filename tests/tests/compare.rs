@@ -474,10 +474,10 @@ fn push_spread_moves_each_seed_s_push_by_its_phase_of_the_cycle() {
             .as_f64()
             .expect("push_at_s")
     };
-    // The plant's first tick with the force on ends 1 ms after the start; 0.618 * 0.4 s is
+    // The push starts at the tick the graph (and the seed's phase) names; 0.618 * 0.4 s is
     // 0.247 s to the millisecond.
-    assert!((push_at(0) - 3.001).abs() < 1e-6, "{report}");
-    assert!((push_at(1) - 3.248).abs() < 1e-6, "{report}");
+    assert!((push_at(0) - 3.0).abs() < 1e-6, "{report}");
+    assert!((push_at(1) - 3.247).abs() < 1e-6, "{report}");
     // Over the seeds, the first return's mean is that of the seeds' own.
     let first_return = |seed: usize| {
         report["per_seed"][seed]["results"][0]["push"]["first_return_s"]
