@@ -118,18 +118,12 @@ fn a_lockstep_recording_decodes_and_its_counts_match_the_rates_exactly() {
     ] {
         assert_eq!(assert_contiguous(ch, topic, TICK_NS), 1000, "{topic}");
     }
-    assert_eq!(
-        assert_contiguous(ch, "/kennel/joint_command", 2 * TICK_NS),
-        500
-    );
-    // No estimator, terrain evaluator or diagnostics in this graph: channels, no messages.
-    for topic in [
-        "/kennel/estimate",
-        "/kennel/terrain",
-        "/kennel/controller_diagnostics",
-        "/odom",
-        "/rpy",
-    ] {
+    // The stand publishes its diagnostics with each command (standing, no gait).
+    for topic in ["/kennel/joint_command", "/kennel/controller_diagnostics"] {
+        assert_eq!(assert_contiguous(ch, topic, 2 * TICK_NS), 500, "{topic}");
+    }
+    // No estimator or terrain evaluator in this graph: channels, no messages.
+    for topic in ["/kennel/estimate", "/kennel/terrain", "/odom", "/rpy"] {
         assert_eq!(count(ch, topic), 0, "{topic}");
     }
     assert!(count(ch, "/kennel/node_status") >= 3, "{ch}");

@@ -106,8 +106,9 @@ fn a_run_stopped_early_is_replayed_through_its_last_recorded_tick() {
     assert!(log.contains("bit-identical to the recording"), "{log}");
 }
 
-/// The stand controller publishes commands and no diagnostics: its replay compares the
-/// commands (it was refused for want of diagnostics to compare with).
+/// The stand controller is replayed on its commands and its diagnostics (which it publishes
+/// since a walking controller swapped in after it takes over from them; before that, a stand
+/// with no diagnostics was refused for want of them, then replayed on its commands alone).
 #[test]
 fn the_stand_controller_is_replayed_on_its_commands() {
     let scratch = Scratch::new("replay-stand");
@@ -124,7 +125,10 @@ fn the_stand_controller_is_replayed_on_its_commands() {
         log.contains("joint_command: 500 samples, bit-identical"),
         "{log}"
     );
-    assert!(!log.contains("controller_diagnostics"), "{log}");
+    assert!(
+        log.contains("controller_diagnostics: 500 samples, bit-identical"),
+        "{log}"
+    );
 }
 
 /// A run of a robot given by a relative URDF path is replayed on the recording's copy of that
