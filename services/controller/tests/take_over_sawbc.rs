@@ -78,3 +78,51 @@ fn sawbc_taking_over_does_not_stiffen_against_its_predecessor() {
     // it to 30 N/m by the switch-over.
     assert!(largest[0] < 10.0, "K_v,y rose to {:.1} N/m", largest[0]);
 }
+
+/// A stand hands over no forces (it reports no gait): a sawbc in shadow after it keeps its own
+/// applied forces for the wrench observer. Taking the stand's zeros, the observer read the
+/// robot's whole weight as an external push for the shadow, and the stiffness adapted to it.
+#[test]
+fn sawbc_in_shadow_after_a_stand_does_not_read_the_weight_as_a_push() {
+    // The robot stands under a sawbc that does not walk (no velocity): what a stand holds.
+    let standing = SawbcParams {
+        velocity: [0.0, 0.0],
+        ..SawbcParams::default()
+    };
+    let mut plant = common::plant_of(common::paper_b(), Scenario::Flat, &[]);
+    let mut active = Sawbc::new(common::paper_b(), standing, StiffnessMode::FixedSoft)
+        .unwrap_or_else(|e| panic!("{e}"));
+    let stand = controller::stand::Stand::diagnostics(1);
+    let mut shadow: Option<Sawbc> = None;
+    let mut largest_force = 0.0f64;
+    let mut last: Option<ControlOutput> = None;
+    for tick in 0..3_000u64 {
+        if tick % 2 == 0 {
+            let state = *plant.state();
+            let input = common::input_of(&plant, &state);
+            if tick == 2_000 {
+                let mut next = fresh(StiffnessMode::Adaptive);
+                assert!(next.take_over(&stand));
+                shadow = Some(next);
+            }
+            let out = active.tick(plant.time(), &input, None, 1);
+            if let Some(next) = shadow.as_mut() {
+                assert!(next.take_over(&stand));
+                let seen = next.tick(plant.time(), &input, None, 2);
+                let f = seen.diagnostics.disturbance_force;
+                largest_force = largest_force.max(f[2].abs());
+            }
+            last = Some(out);
+        }
+        let a = last
+            .as_ref()
+            .map(|o| sim_plant::wire::actuation(&o.command));
+        plant.advance(a.as_ref());
+    }
+    // The robot's weight is about 161 N; the shadow read 130-150 N of it as a push.
+    eprintln!("largest vertical disturbance estimate in shadow: {largest_force:.1} N");
+    assert!(
+        largest_force < 5.0,
+        "the observer read {largest_force:.1} N of push on a standing robot"
+    );
+}

@@ -62,6 +62,10 @@ pub struct Sawbc {
     /// In shadow (a swap, before the switch-over) the robot stands on the predecessor's
     /// forces, not on this controller's: its newest ones, world frame, for this tick's wrench.
     predecessor_forces: Option<[Vector3<f64>; LEGS]>,
+    /// In shadow after a predecessor that reports no forces (a stand): neither its zeros nor
+    /// this controller's own forces (which do not act) tell the observer what acts, so it is
+    /// held at its start until the take-over ends.
+    observer_held: bool,
     probe: SawbcProbe,
 }
 
@@ -146,6 +150,7 @@ impl Sawbc {
             anchor: None,
             take_over: None,
             predecessor_forces: None,
+            observer_held: false,
             p_des: Vector3::zeros(),
             yaw_des: 0.0,
             v_cmd: [0.0; 2],
@@ -351,7 +356,11 @@ impl Sawbc {
         let com = input.position + r_wb * com_b;
         let v_com = input.velocity + r_wb * input.angular_velocity.cross(&com_b);
         let momentum = join(&(v_com * self.mass), &(inertia_w * w_world));
-        self.observer.update(&momentum, &self.applied, dt);
+        if self.observer_held {
+            self.observer.restart();
+        } else {
+            self.observer.update(&momentum, &self.applied, dt);
+        }
         let (te_lin, te_ang) = split(&self.observer.disturbance());
         let t_ext: [f64; 6] = join(&(rh.transpose() * te_lin), &(rh.transpose() * te_ang)).into();
         if self.mode == StiffnessMode::Adaptive && running {
@@ -505,10 +514,16 @@ impl WholeBody for Sawbc {
 
     /// In shadow the wrench observer also takes the predecessor's forces as the applied ones:
     /// its own would read the difference between the two controllers as an external wrench,
-    /// and the stiffness would adapt to it.
+    /// and the stiffness would adapt to it. A predecessor without a gait (a stand) reports no
+    /// forces: its zeros read the robot's weight as a push (130-150 N in shadow), and so did
+    /// this controller's own, so the observer is held until the take-over ends.
     fn take_over(&mut self, from: &ControllerDiagnostics) -> bool {
         let started = self.anchor.is_some();
-        if started {
+        let walking = from.step_period.is_finite() && from.step_period > 0.05;
+        self.observer_held = !walking;
+        if started && !walking {
+            self.predecessor_forces = None;
+        } else if started {
             let forces = std::array::from_fn(|i| {
                 Vector3::new(
                     from.foot_force[3 * i],
@@ -526,6 +541,7 @@ impl WholeBody for Sawbc {
     }
 
     fn end_take_over(&mut self) {
+        self.observer_held = false;
         let _ = self
             .gait
             .set_timing(self.params.gait_period, self.params.duty_factor);

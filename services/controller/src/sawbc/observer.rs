@@ -41,11 +41,17 @@ impl WrenchObserver {
         self.estimate - self.bias
     }
 
+    /// Back to its start: the next [`WrenchObserver::update`] takes the momentum it is given
+    /// as its origin.
+    pub fn restart(&mut self) {
+        *self = Self::new(self.gain, self.bias_time);
+    }
+
     /// One step: `momentum` = [m v_com; I ω] now, `applied` = the wrench that acted over the
     /// last `dt` s (foot forces and gravity). A non-finite input restarts the observer.
     pub fn update(&mut self, momentum: &Vector6<f64>, applied: &Vector6<f64>, dt: f64) {
         if !(momentum.iter().chain(applied.iter()).all(|v| v.is_finite()) && dt.is_finite()) {
-            *self = Self::new(self.gain, self.bias_time);
+            self.restart();
             return;
         }
         let Some(start) = self.start else {
