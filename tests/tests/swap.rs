@@ -463,7 +463,7 @@ fn a_node_that_dies_during_a_shadow_gives_the_swap_up_and_leaves_one_controller(
         "--to",
         "zmp",
         "--shadow-s",
-        "3.0",
+        "4.0",
         "--run-id",
         &run_id,
     ]);
@@ -475,7 +475,9 @@ fn a_node_that_dies_during_a_shadow_gives_the_swap_up_and_leaves_one_controller(
         );
         std::thread::sleep(Duration::from_millis(20));
     }
-    std::thread::sleep(Duration::from_millis(500));
+    // Well inside the shadow, past the new process's start (a loaded machine can take most of
+    // a second for it).
+    std::thread::sleep(Duration::from_millis(1500));
     let estimator = node_pids(&run_id, "estimator");
     assert_eq!(estimator.len(), 1, "{estimator:?}");
     send_signal(estimator[0], libc::SIGKILL).expect("SIGKILL to a process of this test's run");

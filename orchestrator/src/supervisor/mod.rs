@@ -177,6 +177,11 @@ impl Supervisor {
 
     fn launch_and_watch(&mut self) -> Result<()> {
         for node in self.graph.nodes.clone() {
+            // A signal already caught launches nothing more (a node that is not listening
+            // yet misses the Stop, and costs its stop grace).
+            if self.interrupted.load(Ordering::Relaxed) {
+                bail!("interrupted while the nodes were being launched");
+            }
             let process = launch::spawn(&self.graph, &node, &self.run.id, &self.run.path)?;
             self.processes.push(process);
         }
@@ -280,11 +285,24 @@ impl Supervisor {
     /// failures, then whether the run is over. Shared by the run's loop and a swap's shadow,
     /// so a long shadow neither hides a dead node nor outlasts the run or a Ctrl-C.
     fn tend(&mut self) -> Result<Option<RunEnd>> {
+        self.tend_nodes(true)
+    }
+
+    /// [`Self::tend`] during a swap's shadow: a node's death (also one killed for a stall
+    /// just now) is left to the shadow's loop, which gives the swap up first; restarted here,
+    /// it would join in the middle of the hand-over.
+    fn tend_in_shadow(&mut self) -> Result<Option<RunEnd>> {
+        self.tend_nodes(false)
+    }
+
+    fn tend_nodes(&mut self, handle_deaths: bool) -> Result<Option<RunEnd>> {
         self.drain_statuses()?;
         self.keep_last_states()?;
         self.kill_silent_nodes();
-        self.restart_dead_nodes()?;
-        self.check_exits("during the run")?;
+        if handle_deaths {
+            self.restart_dead_nodes()?;
+            self.check_exits("during the run")?;
+        }
         if let Some((i, _)) = self
             .statuses
             .iter()

@@ -16,9 +16,9 @@ pub(super) enum SwapOutcome {
     /// drives, to the end.
     Abandoned(RunEnd),
     /// Refused before anything was launched, or given up before the switch-over with the new
-    /// process removed: the old controller drives on (or, if it was a node's death that
-    /// stopped the swap, that death is handled as at any time: its restart policy, or the
-    /// run's end). The reason.
+    /// process removed: the old controller drives on. For a requested swap that another
+    /// node's death stopped, the death is then handled as at any time (its restart policy, or
+    /// the run's end); a graph's scheduled swap that fails ends the run. The reason.
     Failed(String),
 }
 
@@ -184,15 +184,17 @@ impl Supervisor {
             // the death is handled (its restart policy, or the run's end) as at any time: a
             // restart in the middle of a hand-over would start a third controller, and a
             // swap left half-done left its new process running beside the old one.
-            if let Some(dead) = self.died_during_shadow(new) {
+            if let Some((dead, exit)) = self.died_during_shadow(new) {
+                let output = self.processes[dead].last_output();
+                let name = self.processes[dead].name().to_string();
                 self.drop_swapped_in();
                 return failed(format!(
-                    "swap of '{}' to {} given up: node '{dead}' exited during its shadow; the \
-                     new controller was removed",
+                    "swap of '{}' to {} given up: node '{name}' exited during its shadow \
+                     ({exit}); the new controller was removed:\n  {output}",
                     swap.node, swap.to
                 ));
             }
-            let end = match self.tend() {
+            let end = match self.tend_in_shadow() {
                 Ok(end) => end,
                 Err(e) => {
                     self.drop_swapped_in();
@@ -230,15 +232,15 @@ impl Supervisor {
     }
 
     /// A node other than the swap's new process `new` that has exited, short of a controller
-    /// a swap retired (stopped, exit 0): its name.
-    fn died_during_shadow(&mut self, new: usize) -> Option<String> {
+    /// a swap retired (stopped, exit 0): its index and exit.
+    fn died_during_shadow(&mut self, new: usize) -> Option<(usize, std::process::ExitStatus)> {
         (0..self.processes.len())
             .filter(|&i| i != new)
             .find_map(|i| {
                 let retired =
                     self.statuses[i].is_some_and(|s| s.state == NodeState::Stopped as u32);
                 let exit = self.processes[i].poll_exit()?;
-                (!(retired && exit.success())).then(|| self.processes[i].name().to_string())
+                (!(retired && exit.success())).then_some((i, exit))
             })
     }
 
