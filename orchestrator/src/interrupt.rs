@@ -9,7 +9,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 static EARLY: OnceLock<Arc<AtomicBool>> = OnceLock::new();
 
-/// The signals that end a run in order: SIGINT, SIGTERM, and SIGHUP (its terminal closed).
+/// The signals that end a run (and `reproduce`, `latency`) in order: SIGINT, SIGTERM, and
+/// SIGHUP (its terminal closed).
 pub const SIGNALS: [i32; 3] = [
     signal_hook::consts::SIGINT,
     signal_hook::consts::SIGTERM,

@@ -224,11 +224,7 @@ pub fn run(args: LatencyArgs) -> Result<()> {
     let duration = Duration::from_secs_f64(per_case);
     // Ctrl-C / SIGTERM end the case under way; its peer and files are removed below.
     let interrupted = Arc::new(AtomicBool::new(false));
-    for signal in [
-        signal_hook::consts::SIGINT,
-        signal_hook::consts::SIGTERM,
-        signal_hook::consts::SIGHUP,
-    ] {
+    for signal in crate::interrupt::SIGNALS {
         signal_hook::flag::register(signal, Arc::clone(&interrupted))
             .context("installing the signal handlers")?;
     }

@@ -414,11 +414,7 @@ pub(crate) fn refuse_overwriting(experiments: &[experiment::Experiment], out: &P
 pub(crate) fn run_all(experiments: &[experiment::Experiment], out: &Path) -> Result<Vec<PathBuf>> {
     refuse_overwriting(experiments, out)?;
     let interrupted = Arc::new(AtomicBool::new(false));
-    for signal in [
-        signal_hook::consts::SIGINT,
-        signal_hook::consts::SIGTERM,
-        signal_hook::consts::SIGHUP,
-    ] {
+    for signal in crate::interrupt::SIGNALS {
         signal_hook::flag::register(signal, Arc::clone(&interrupted))?;
     }
     let bar = ProgressBar::new(experiments.len() as u64);
