@@ -56,12 +56,31 @@ fn a_killed_controller_is_detected_restarted_and_the_run_completes() {
         .find_map(|l| {
             l.split("detected at ")
                 .nth(1)?
+                .split(" s into the run (")
+                .nth(1)?
                 .split(' ')
                 .next()?
                 .parse()
                 .ok()
         })
         .unwrap_or_else(|| panic!("no detection line in:\n{log}"));
+    // The detection says when in the run it was too: about a second after the start (the
+    // kill), before the run's 3 s end.
+    let detected_run_s: f64 = log
+        .lines()
+        .find_map(|l| {
+            l.split("detected at ")
+                .nth(1)?
+                .split(' ')
+                .next()?
+                .parse()
+                .ok()
+        })
+        .unwrap_or_else(|| panic!("no run time in the detection line:\n{log}"));
+    assert!(
+        (0.5..3.0).contains(&detected_run_s),
+        "detected {detected_run_s} s into the run:\n{log}"
+    );
     let detection_ms = (detected_ns - killed_ns) as f64 * 1e-6;
     eprintln!("detection {detection_ms:.2} ms after SIGKILL");
     // kennel polls child exits every millisecond (three controller periods are 12 ms); the

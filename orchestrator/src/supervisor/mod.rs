@@ -74,6 +74,9 @@ pub struct Supervisor {
     interrupted: Arc<AtomicBool>,
     /// Set once every node was told to start (observers that publish wait for it).
     started: Arc<AtomicBool>,
+    /// When every node was told to start: the run's time 0, which a realtime plant's
+    /// simulated time follows (it lags only by its deadline misses).
+    run_started: Option<Instant>,
     /// When the run's end began (CLOCK_MONOTONIC ns; 0 before): what the nodes publish while
     /// they are stopped one after the other is no part of the run an observer measures.
     stopping_at_ns: Arc<AtomicU64>,
@@ -152,6 +155,7 @@ impl Supervisor {
             reached_end: false,
             interrupted,
             started: Arc::new(AtomicBool::new(false)),
+            run_started: None,
             stopping_at_ns: Arc::new(AtomicU64::new(0)),
             _iceoryx: iceoryx,
         })
@@ -159,6 +163,19 @@ impl Supervisor {
 
     pub fn run_id(&self) -> &str {
         &self.run.id
+    }
+
+    /// Now as an operator reads it: seconds into the run (where a realtime run's recording
+    /// has it on its simulated-time axis, to within the plant's deadline misses) and the
+    /// `CLOCK_MONOTONIC` stamp (a recording's publish time) of `monotonic_ns`.
+    fn run_time(&self, monotonic_ns: u64) -> String {
+        match self.run_started {
+            Some(t0) => format!(
+                "{:.3} s into the run ({monotonic_ns} ns CLOCK_MONOTONIC)",
+                t0.elapsed().as_secs_f64()
+            ),
+            None => format!("{monotonic_ns} ns (CLOCK_MONOTONIC), before the run started"),
+        }
     }
 
     /// Runs the graph to its end. Whatever happens, every node is stopped and reaped.
@@ -191,6 +208,7 @@ impl Supervisor {
         self.connect(ALL_NODES)?;
         self.send(ControlCommand::Start, ALL_NODES)?;
         self.started.store(true, Ordering::Relaxed);
+        self.run_started = Some(Instant::now());
         self.watch()
     }
 

@@ -37,8 +37,10 @@ impl Supervisor {
             }
             self.restarts[i] += 1;
             eprintln!(
-                "kennel: node '{name}' died ({exit}); detected at {detected_ns} ns (CLOCK_MONOTONIC); restarting ({}/{})",
-                self.restarts[i], policy.limit
+                "kennel: node '{name}' died ({exit}); detected at {}; restarting ({}/{})",
+                self.run_time(detected_ns),
+                self.restarts[i],
+                policy.limit
             );
             // The dead process's ports still count against the services' limits: remove them.
             kennel_runtime::remove_run_resources(&self.run.id);

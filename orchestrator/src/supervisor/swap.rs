@@ -221,11 +221,12 @@ impl Supervisor {
         }
         let report = format!(
             "kennel: swap '{}' -> {} (instance {new_instance}): launched and started in {:.1} ms, \
-             shadow {:.0} ms, active at {activated} ns (CLOCK_MONOTONIC), old instance {old_instance} stopped",
+             shadow {:.0} ms, active at {}, old instance {old_instance} stopped",
             swap.node,
             swap.to,
             (started - began) as f64 * 1e-6,
             (activated - started) as f64 * 1e-6,
+            self.run_time(activated),
         );
         eprintln!("{report}");
         Ok(SwapOutcome::Active(report))
