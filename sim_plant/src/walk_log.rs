@@ -61,7 +61,10 @@ impl WalkLog {
         }
         self.last = (t, [x, y]);
         self.rejected_commands = truth.rejected_commands;
-        self.max_x_m = self.max_x_m.max(x);
+        // Progress ends at the fall: a fallen trunk's slide or tumble is none.
+        if self.fell_at_s.is_none() {
+            self.max_x_m = self.max_x_m.max(x);
+        }
         self.min_height_m = self.min_height_m.min(height);
         if t >= STANDING_AT_S {
             self.standing_height_m.get_or_insert(height);
@@ -84,7 +87,8 @@ impl WalkLog {
         self.fell_at_s
     }
 
-    /// The furthest the trunk got along world x, m (`f64::MIN` before any sample).
+    /// The furthest the trunk got along world x up to its fall (its first fallen sample
+    /// included), m (`f64::MIN` before any sample).
     pub fn max_x_m(&self) -> f64 {
         self.max_x_m
     }
@@ -115,7 +119,7 @@ impl fmt::Display for WalkLog {
             self.duration_s()
         )?;
         match self.fell_at_s {
-            Some(t) => write!(f, "FELL at {t:.3} s")?,
+            Some(t) => write!(f, "FELL at {t:.3} s, at x {:+.2} m at most", self.max_x_m)?,
             None => write!(f, "did not fall")?,
         }
         write!(
@@ -181,6 +185,28 @@ mod tests {
         let line = log.to_string();
         assert!(
             line.ends_with("; REJECTED 1999 commands (a field not finite)"),
+            "{line}"
+        );
+    }
+
+    /// A push that throws the fallen robot 3 m on was counted as progress.
+    #[test]
+    fn progress_ends_at_the_fall() {
+        let mut log = WalkLog::default();
+        for k in 0..=200 {
+            let t = k as f64 * 0.01;
+            log.observe(t, &sample(0.5 * t, 0.3, 0.0));
+        }
+        // Tipped over at 2.01 s, then tumbling forward.
+        for k in 201..=300 {
+            let t = k as f64 * 0.01;
+            log.observe(t, &sample(1.0 + 3.0 * (t - 2.0), 0.1, 1.2));
+        }
+        assert!((log.fell_at_s().expect("fell") - 2.01).abs() < 1e-9);
+        assert!((log.max_x_m() - 1.03).abs() < 1e-9, "{}", log.max_x_m());
+        let line = log.to_string();
+        assert!(
+            line.contains("FELL at 2.010 s, at x +1.03 m at most"),
             "{line}"
         );
     }

@@ -14,9 +14,10 @@ pub struct VariantResult {
     /// Simulated time of the first fall (trunk below 60 % of its standing height, or |roll| or
     /// |pitch| above 0.6 rad), s.
     pub fell_at_s: Option<f64>,
-    /// Largest x reached, m.
+    /// Largest x reached before the fall (to the end without one), m.
     pub final_x_m: f64,
-    /// Horizontal displacement over the judged time, divided by it, m/s.
+    /// Horizontal displacement over the judged time up to the fall (its tumble is no walk),
+    /// divided by that time, m/s; 0 for a robot that fell before the judged time.
     pub speed_m_s: f64,
     /// Standard deviation of true minus commanded roll, pitch, yaw.
     pub std_roll_deg: f64,
@@ -49,7 +50,7 @@ pub fn judge(
 ) -> Result<VariantResult> {
     let fall = data.fall_check();
     let rows: Vec<_> = data.rows().into_iter().filter(|r| r.t >= from_s).collect();
-    let (Some(first), Some(last)) = (rows.first(), rows.last()) else {
+    if rows.is_empty() {
         bail!("{}: no controller tick after {from_s} s", path.display());
     };
     let mut spread = [Spread::default(); 3];
@@ -64,14 +65,7 @@ pub fn judge(
         max_roll = max_roll.max(e[0].abs());
         max_pitch = max_pitch.max(e[1].abs());
     }
-    let horizontal = |r: &Row<'_>| [r.truth.base_position[0], r.truth.base_position[1]];
-    let ([x0, y0], [x1, y1]) = (horizontal(first), horizontal(last));
-    let judged_s = last.t - first.t;
-    let speed = if judged_s > 0.0 {
-        (x1 - x0).hypot(y1 - y0) / judged_s
-    } else {
-        0.0
-    };
+    let speed = walking_speed(&rows, fall.fell_at_s);
     Ok(VariantResult {
         variant: variant.to_string(),
         fell_at_s: fall.fell_at_s,
@@ -88,6 +82,25 @@ pub fn judge(
         push,
         recording: path.display().to_string(),
     })
+}
+
+/// The trunk's horizontal speed over `rows` (in tick order) before the fall at `fell_at_s`,
+/// m/s: a fallen body's slide moves the trunk metres, and is no walk.
+fn walking_speed(rows: &[Row<'_>], fell_at_s: Option<f64>) -> f64 {
+    let walked = match fell_at_s {
+        Some(fell) => &rows[..rows.partition_point(|r| r.t < fell)],
+        None => rows,
+    };
+    let (Some(first), Some(last)) = (walked.first(), walked.last()) else {
+        return 0.0;
+    };
+    let walked_s = last.t - first.t;
+    if walked_s <= 0.0 {
+        return 0.0;
+    }
+    let [x0, y0, _] = first.truth.base_position;
+    let [x1, y1, _] = last.truth.base_position;
+    (x1 - x0).hypot(y1 - y0) / walked_s
 }
 
 /// The roll error around the run's first push, with its start and length, s (None: the run
@@ -124,5 +137,59 @@ pub fn test_result(variant: &str, push: Option<PushRecovery>) -> VariantResult {
         safe_mode_events: 0,
         push,
         recording: String::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shared_types::{ControllerDiagnostics, GroundTruth};
+
+    /// A 100 Hz walk at 0.5 m/s along x for 6 s, then fallen (trunk at 0.1 m) and thrown 3 m
+    /// sideways over the next second.
+    fn walked_then_fell() -> RunData {
+        let (mut truth, mut diagnostics) = (Vec::new(), Vec::new());
+        for k in 0..=700u64 {
+            let t = k as f64 * 0.01;
+            let mut g = GroundTruth::default();
+            g.header.sim_time_ns = k * 10_000_000;
+            g.header.origin_seq = k;
+            g.base_orientation = [1.0, 0.0, 0.0, 0.0];
+            g.base_position = if t <= 6.0 {
+                [0.5 * t, 0.0, 0.3]
+            } else {
+                [3.0, 3.0 * (t - 6.0), 0.1]
+            };
+            let mut d = ControllerDiagnostics::default();
+            d.header = g.header;
+            truth.push(g);
+            diagnostics.push(d);
+        }
+        RunData {
+            path: "run.mcap".into(),
+            graph_source: None,
+            seed: None,
+            duration_s: None,
+            graph_text: None,
+            ended_early: false,
+            truth,
+            estimates: Vec::new(),
+            terrain: Vec::new(),
+            diagnostics,
+        }
+    }
+
+    /// A robot pushed over read 0.54 m/s, above its commanded 0.5, from its tumble.
+    #[test]
+    fn a_fallen_robot_s_speed_and_distance_end_at_its_fall() {
+        let data = walked_then_fell();
+        let r = judge("v", &data, Path::new("run.mcap"), 3.0, 12.0, None).expect("judged");
+        let fell = r.fell_at_s.expect("fell");
+        assert!((fell - 6.01).abs() < 1e-9, "{fell}");
+        assert!((r.speed_m_s - 0.5).abs() < 1e-9, "{}", r.speed_m_s);
+        assert!((r.final_x_m - 3.0).abs() < 1e-9, "{}", r.final_x_m);
+        // Judged from after the fall, there was no walk to time.
+        let late = judge("v", &data, Path::new("run.mcap"), 6.5, 12.0, None).expect("judged");
+        assert_eq!(late.speed_m_s, 0.0);
     }
 }
