@@ -73,10 +73,7 @@ fn push_table(results: &[VariantResult]) -> String {
     };
     let time = |t: Option<f64>| t.map_or("none".to_string(), |t| format!("{t:.3}"));
     // A robot that fell within the window has no return to judge (its trace ends there).
-    let fell = |r: &VariantResult, p: &recovery::PushRecovery| {
-        r.fell_at_s
-            .is_some_and(|t| t < p.push_at_s + recovery::RECOVERY_WINDOW_S)
-    };
+    let fell = |r: &VariantResult, p: &recovery::PushRecovery| p.fell_in_window(r.fell_at_s);
     let mut out = format!(
         "the first push, at {:.3} s:\n{:<14} {:>8} {:>8} {:>8} {:>8} {:>8}\n",
         first.push_at_s, "variant", "recov s", "return s", "raw s", "rocking", "settled"

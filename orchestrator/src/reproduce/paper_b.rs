@@ -424,11 +424,7 @@ impl Reproduction for PaperB {
                 .map_or("no".into(), |t| format!("at {t:.1} s"));
             let [a, b, c] = r.orientation_std_deg;
             let [pa, pb, pc] = r.paper_orientation_std_deg;
-            let recovery = |t: Option<f64>| match t {
-                Some(t) => format!("{t:.3}"),
-                None if r.push.window_observed => format!("not within {RECOVERY_WINDOW_S} s"),
-                None => "the run ended first".into(),
-            };
+            let recovery = |t: Option<f64>| r.push.describe(t, r.fall.fell_at_s);
             let _ = writeln!(
                 md,
                 "| {} | {fell} | {a:.3} | {b:.3} | {c:.3} | {} | {} | {} | {:.4} | {:+.4} | {pa:.3} | {pb:.3} | {pc:.3} | {:.3} |",

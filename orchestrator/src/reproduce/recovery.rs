@@ -51,6 +51,25 @@ pub struct PushRecovery {
     pub settled_roll_error_rad: f64,
 }
 
+impl PushRecovery {
+    /// Whether a robot that fell at `fell_at_s` fell within this push's window: then its
+    /// trace ends at the fall, and it has no return to judge.
+    pub fn fell_in_window(&self, fell_at_s: Option<f64>) -> bool {
+        fell_at_s.is_some_and(|t| t < self.push_at_s + RECOVERY_WINDOW_S)
+    }
+
+    /// What a table or a legend says for a recovery time `t` of this push: the time, or why
+    /// there is none (not within the window, the fall at `fell_at_s`, or the run's end).
+    pub fn describe(&self, t: Option<f64>, fell_at_s: Option<f64>) -> String {
+        match t {
+            Some(t) => format!("{t:.3}"),
+            None if self.window_observed => format!("not within {RECOVERY_WINDOW_S} s"),
+            None if self.fell_in_window(fell_at_s) => "fell".into(),
+            None => "the run ended first".into(),
+        }
+    }
+}
+
 /// How far into a gait cycle of `cycle_s` seconds seed `seed`'s push lands, s, to the plant's
 /// millisecond: (seed - 1) times the golden ratio's fractional part, modulo 1, of the cycle.
 /// **(choice)** A push's recovery depends on the gait phase it meets far more than on the

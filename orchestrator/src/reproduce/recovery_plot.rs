@@ -49,12 +49,13 @@ pub fn write(path: &Path, title: &str, push_s: f64, runs: &[Recovered]) -> Resul
             lines: runs
                 .iter()
                 .map(|r| {
-                    let mut label = match recovery(&r.recovery) {
+                    let time = recovery(&r.recovery);
+                    let mut label = match time {
                         Some(t) => format!("{}: {t:.3} s", r.variant),
-                        None if r.recovery.window_observed => {
-                            format!("{}: not within {RECOVERY_WINDOW_S} s", r.variant)
+                        None if r.trace.cut_by_fall && !r.recovery.window_observed => {
+                            format!("{}: fell", r.variant)
                         }
-                        None => format!("{}: the run ended first", r.variant),
+                        None => format!("{}: {}", r.variant, r.recovery.describe(None, None)),
                     };
                     // An overshoot out of the band: when the return first came back into it.
                     if let Some(back) = first_return(&r.recovery)
@@ -88,4 +89,35 @@ pub fn write(path: &Path, title: &str, push_s: f64, runs: &[Recovered]) -> Resul
         panel("raw", |t| &t.raw, |r| r.recovery_raw_s, |_| None),
     ];
     plots::write_svg(path, &panels)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A robot pushed over in the window: its legend said "the run ended first", against the
+    /// table's "fell".
+    #[test]
+    fn a_robot_that_fell_in_the_window_is_said_to_have_fallen() {
+        let raw: Vec<(f64, f64)> = (-450..1200).map(|k| (k as f64 * 1e-3, 0.1)).collect();
+        let trace = |cut_by_fall| RecoveryTrace {
+            cycle_mean: raw.clone(),
+            raw: raw.clone(),
+            rocking_before_push_rad: 0.0,
+            cut_by_fall,
+        };
+        let runs = [
+            Recovered::new("pushed-over", trace(true), 6.0),
+            Recovered::new("cut-short", trace(false), 6.0),
+        ];
+        let dir = std::env::temp_dir().join(format!("kennel-recovery-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("scratch dir");
+        let path = dir.join(FILE);
+        write(&path, "test", 0.2, &runs).expect("plot written");
+        let svg = std::fs::read_to_string(&path).expect("plot read");
+        std::fs::remove_dir_all(&dir).expect("scratch removed");
+        assert!(svg.contains("pushed-over: fell"), "{svg}");
+        assert!(!svg.contains("pushed-over: the run ended first"), "{svg}");
+        assert!(svg.contains("cut-short: the run ended first"), "{svg}");
+    }
 }
