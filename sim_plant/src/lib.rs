@@ -11,6 +11,7 @@
 pub mod actuator_disturbance;
 pub mod config;
 pub mod contact;
+pub mod contact_stability;
 pub mod error;
 pub mod joint_stop;
 pub mod node_params;

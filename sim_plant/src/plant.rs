@@ -4,6 +4,7 @@
 
 use crate::actuator_disturbance::{ActuatorDisturbance, ActuatorDisturbanceConfig};
 use crate::contact::{ContactOutput, ContactParams};
+use crate::contact_stability;
 use crate::error::{ConfigError, finite, finite3, non_negative};
 use crate::joint_stop::JointStop;
 use crate::sensors::{EncoderSample, FootContactSample, GpsSample, ImuSample};
@@ -197,6 +198,9 @@ impl Plant {
         model.set_armature([physics.armature; N_JOINTS]);
         let world = PlantWorld::new(world_config, tick_dt)?;
         let state = initial_state(&model, &world, initial);
+        if let Some((mass, leg)) = contact_stability::lightest_foot_mass(&model, &state) {
+            contact_stability::check(&world.contact, physics.dt, mass, leg)?;
+        }
         let effort_limit = model.effort_limits();
         let model_limits = (model.lower_limits(), model.upper_limits());
         let mut plant = Self {

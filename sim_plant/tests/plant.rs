@@ -222,6 +222,35 @@ fn a_negative_joint_stop_is_refused_naming_the_field() {
     assert!(e.to_string().contains("physics.joint_stop_damping"), "{e}");
 }
 
+/// A 10⁹ N/m contact spring threw the robot off the ground on its first landing, and the run
+/// exited 0.
+#[test]
+fn contact_springs_unstable_at_the_substep_are_refused_naming_the_field() {
+    let build = |stiffness: f64, damping: f64| {
+        let mut w = world(Scenario::Flat, 0);
+        w.contact.normal_stiffness = stiffness;
+        w.contact.normal_damping = damping;
+        Plant::new(
+            model(),
+            &w,
+            PhysicsConfig::default(),
+            &InitialState::default(),
+            TICK,
+        )
+        .err()
+        .map(|e| e.to_string())
+    };
+    assert_eq!(build(5.0e4, 200.0), None);
+    let stiff = build(1e9, 200.0).expect("refused");
+    assert!(
+        stiff.starts_with("contact.normal_stiffness: ") && stiff.contains("unstable"),
+        "{stiff}"
+    );
+    // c dt / m = 2000 x 0.0005 / 0.3 > 2: the damping's own limit.
+    let damped = build(5.0e4, 2000.0).expect("refused");
+    assert!(damped.starts_with("contact.normal_damping: "), "{damped}");
+}
+
 /// The error of building the A1's plant with these settings, `None` if it builds.
 fn build_error(urdf: &str, physics: PhysicsConfig, initial: InitialState) -> Option<String> {
     let model = RobotModel::from_urdf_str(urdf).expect("the URDF loads");
