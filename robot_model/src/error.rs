@@ -44,7 +44,10 @@ pub enum ModelError {
 
     /// The body moved by a movable joint (or the floating base, `joint` = "(floating base)") has no mass: the link and all
     /// links fixed to it lack `<inertial>` (urdf-rs reads a missing `<inertial>` as zero mass).
-    #[error("link `{link}` has no <inertial> (zero mass), but it is moved by `{joint}`")]
+    #[error(
+        "link `{link}` has zero mass (a mass of 0, or no <inertial>, which reads as 0), but it \
+         is moved by `{joint}`"
+    )]
     MissingInertial { link: String, joint: String },
 
     #[error("link `{link}` has a bad inertia: {reason}")]

@@ -128,6 +128,17 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<RigidInertia, ModelError> {
             i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz
         )));
     }
+    // A real body's principal moments satisfy the triangle inequality (each at most the sum
+    // of the other two: I_z = ∫x²+y² <= ∫(y²+z²) + ∫(x²+z²)); one that breaks it is a typo.
+    let moments = tensor.symmetric_eigenvalues();
+    let tolerance = 1e-9 * moments.sum();
+    if (0..3).any(|k| moments[k] > moments.sum() - moments[k] + tolerance) {
+        return Err(bad(format!(
+            "inertia tensor [ixx {} ixy {} ixz {} iyy {} iyz {} izz {}] has principal moments \
+             {:.6}, {:.6}, {:.6}: one exceeds the sum of the other two, which no body has",
+            i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz, moments[0], moments[1], moments[2]
+        )));
+    }
     let rot = pose_rotation(&inertial.origin);
     Ok(RigidInertia {
         mass,

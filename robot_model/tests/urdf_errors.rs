@@ -184,6 +184,31 @@ fn inertia_not_positive_definite() {
     assert!(e.to_string().contains("FR_calf"));
 }
 
+/// Positive definite, but no body has it: izz above ixx + iyy (a typo in one moment).
+#[test]
+fn inertia_breaking_the_triangle_inequality() {
+    let text = mini_quadruped();
+    let start = text.find("<link name=\"FR_calf\">").expect("link");
+    let at = |s: &str, what: &str| s.find(what).map(|i| i + what.len());
+    let izz = at(&text[start..], "izz=\"").expect("izz") + start;
+    let end = izz + text[izz..].find('"').expect("end of izz");
+    let bad = format!("{}0.1{}", &text[..izz], &text[end..]);
+    let e = load_err(&bad);
+    match &e {
+        ModelError::BadInertia { link, reason } => {
+            assert_eq!(link, "FR_calf");
+            assert!(
+                reason.contains("exceeds the sum of the other two"),
+                "{reason}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    // A flat plate in the xy plane is a body: izz = ixx + iyy, the bound with equality.
+    let plate = format!("{}0.002{}", &text[..izz], &text[end..]);
+    assert!(RobotModel::from_urdf_str(&plate).is_ok());
+}
+
 #[test]
 fn bad_inertia_on_a_fixed_link_is_caught_too() {
     let text = replace_once(

@@ -72,13 +72,18 @@ impl PlantParams {
         }
         let model = robot_model::load_robot_param(&self.robot)?;
         let world = self.world_config(run_seed);
-        Ok(Plant::new(
-            model,
-            &world,
-            self.physics.clone(),
-            &self.initial,
-            tick_dt,
-        )?)
+        Plant::new(model, &world, self.physics.clone(), &self.initial, tick_dt)
+            .map_err(|e| match e {
+                // The robot's own limits are the file's: name it, as the loader's errors do.
+                ConfigError::Invalid { field, reason } if field == "robot" => {
+                    ConfigError::Invalid {
+                        field: format!("robot = {:?}", self.robot),
+                        reason,
+                    }
+                }
+                e => e,
+            })
+            .map_err(Into::into)
     }
 
     /// The world of this run; sensor noise is seeded by the run's seed mixed with
@@ -131,5 +136,21 @@ mod tests {
         );
         let robot = build("robot = \"/nowhere/dog.urdf\"\n");
         assert!(robot.starts_with("params.robot"), "{robot}");
+        // A limit the plant cannot drive with names the file, not only the robot inside it.
+        let dir = std::env::temp_dir().join(format!("kennel-node-params-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("scratch dir");
+        let urdf = dir.join("weak.urdf");
+        let a1 = robot_model::shipped_urdf(&robot_model::default_robot()).expect("the A1");
+        std::fs::write(&urdf, a1.replacen("effort=\"33.5\"", "effort=\"0\"", 1))
+            .expect("URDF written");
+        let weak = build(&format!("robot = {:?}\n", urdf.display().to_string()));
+        std::fs::remove_dir_all(&dir).expect("scratch removed");
+        assert!(
+            weak.starts_with(&format!(
+                "params.robot = {:?}: joint ",
+                urdf.display().to_string()
+            )) && weak.contains("<limit effort> is 0 N m"),
+            "{weak}"
+        );
     }
 }

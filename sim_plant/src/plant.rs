@@ -434,8 +434,8 @@ fn validate_drives(model: &RobotModel) -> Result<(), ConfigError> {
         };
         if !(limits.effort > 0.0 && limits.effort.is_finite()) {
             return Err(bad(format!(
-                "<limit effort> is {} N m; it must be finite and > 0, since every torque is \
-                 clamped to it",
+                "<limit effort> is {} N m (a joint without <limit> reads 0); it must be \
+                 finite and > 0, since every torque is clamped to it",
                 limits.effort
             )));
         }
