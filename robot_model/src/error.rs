@@ -50,6 +50,18 @@ pub enum ModelError {
     )]
     MissingInertial { link: String, joint: String },
 
+    /// A leg joint turning about another axis than kennel's convention (module `urdf`).
+    #[error(
+        "joint `{joint}` turns about {axis:?} in the trunk frame in the zero pose; kennel's \
+         legs turn as the A1's (hip about +x, thigh and calf about +y, each to within 0.01 \
+         rad): for a mirrored axis, flip it and negate the joint's limits"
+    )]
+    AxisConvention {
+        joint: String,
+        axis: [f64; 3],
+        expected: [f64; 3],
+    },
+
     #[error("link `{link}` has a bad inertia: {reason}")]
     BadInertia { link: String, reason: String },
 

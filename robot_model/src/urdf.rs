@@ -411,7 +411,7 @@ fn build(text: &str, path: Option<&Path>) -> Result<RobotModel, ModelError> {
 
     let trunk_corners = box_corners(&links[bodies[order_bodies[0]].link]);
     let total_mass = inertias.iter().map(|i| i.mass).sum();
-    Ok(RobotModel {
+    let model = RobotModel {
         name: robot.name.clone(),
         joint_names,
         body_names,
@@ -427,5 +427,34 @@ fn build(text: &str, path: Option<&Path>) -> Result<RobotModel, ModelError> {
         armature: [0.0; JOINT_COUNT],
         gravity: GRAVITY,
         total_mass,
-    })
+    };
+    check_leg_axes(&model)?;
+    Ok(model)
+}
+
+/// How far a joint axis may lean off kennel's convention, rad.
+const AXIS_TOLERANCE_RAD: f64 = 0.01;
+
+/// Refuses legs that do not turn as the A1's: in the zero pose, the hip about the trunk's +x,
+/// the thigh and the calf about its +y. Start poses, stand-up and swing targets, and joint
+/// seeds are written in that convention, so a mirrored axis (`0 -1 0`, with angles and
+/// limits negated) is a robot that walks wrongly without a word.
+fn check_leg_axes(model: &RobotModel) -> Result<(), ModelError> {
+    let poses = model.body_poses_base(&nalgebra::SVector::zeros());
+    for j in 0..JOINT_COUNT {
+        let expected = if j % 3 == 0 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        };
+        let axis = poses.rotation(RobotModel::joint_child(j)) * model.joint(j).axis;
+        if axis.angle(&expected) > AXIS_TOLERANCE_RAD {
+            return Err(ModelError::AxisConvention {
+                joint: model.joint_names()[j].to_string(),
+                axis: [axis.x, axis.y, axis.z],
+                expected: [expected.x, expected.y, expected.z],
+            });
+        }
+    }
+    Ok(())
 }

@@ -177,8 +177,9 @@ fn inverse_kinematics_errors() {
         m.inverse_kinematics(Leg::FR, &inside),
         Err(IkError::Unreachable { leg: Leg::FR })
     );
-    // a hip about z has no analytic solution here
-    let text = mini_quadruped().replacen("<axis xyz=\"1 0 0\"/>", "<axis xyz=\"0 0 1\"/>", 1);
+    // a hip tilted 0.005 rad off x (within the loader's axis tolerance) has no analytic
+    // solution here
+    let text = mini_quadruped().replacen("<axis xyz=\"1 0 0\"/>", "<axis xyz=\"1 0 0.005\"/>", 1);
     let odd = RobotModel::from_urdf_str(&text).expect("loads");
     let bad: Vec<_> = Leg::ALL
         .iter()

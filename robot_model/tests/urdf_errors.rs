@@ -209,6 +209,37 @@ fn inertia_breaking_the_triangle_inequality() {
     assert!(RobotModel::from_urdf_str(&plate).is_ok());
 }
 
+/// A mirrored thigh axis walked the robot sideways, and a hip turning about y (the hip's
+/// and the thigh's axes swapped) fell, both without a word.
+#[test]
+fn leg_axes_off_the_convention_are_refused_naming_the_joint() {
+    let text = mini_quadruped();
+    let thigh = text.find("<joint name=\"FL_thigh_joint\"").expect("joint");
+    let mirrored = format!(
+        "{}{}",
+        &text[..thigh],
+        text[thigh..].replacen("<axis xyz=\"0 1 0\"/>", "<axis xyz=\"0 -1 0\"/>", 1)
+    );
+    let e = load_err(&mirrored);
+    assert!(
+        matches!(&e, ModelError::AxisConvention { joint, .. } if joint == "FL_thigh_joint"),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("negate the joint's limits"), "{e}");
+    let hip = text.find("<joint name=\"RR_hip_joint\"").expect("joint");
+    let about_y = format!(
+        "{}{}",
+        &text[..hip],
+        text[hip..].replacen("<axis xyz=\"1 0 0\"/>", "<axis xyz=\"0 1 0\"/>", 1)
+    );
+    let e = load_err(&about_y);
+    assert!(
+        matches!(&e, ModelError::AxisConvention { joint, expected, .. }
+            if joint == "RR_hip_joint" && *expected == [1.0, 0.0, 0.0]),
+        "{e:?}"
+    );
+}
+
 #[test]
 fn bad_inertia_on_a_fixed_link_is_caught_too() {
     let text = replace_once(
