@@ -37,7 +37,7 @@ pub fn run(args: AccuracyArgs<'_>) -> Result<()> {
     }
     let mut resolved = graph::load(args.graph, args.set)?;
     if resolved.graph.clock != kennel_runtime::ClockMode::Lockstep {
-        eprintln!(
+        errln!(
             "kennel: {} is a realtime graph; accuracy runs it in lockstep, so the same graph \
              and seed give the same table",
             resolved.source
@@ -102,7 +102,7 @@ pub fn run(args: AccuracyArgs<'_>) -> Result<()> {
         )
     })?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&json(&table))?);
+        outln!("{}", serde_json::to_string_pretty(&json(&table))?);
     } else {
         print(&table);
     }
@@ -211,17 +211,29 @@ impl Pairing {
 }
 
 fn print(table: &Table1) {
-    println!(
+    outln!(
         "{:<8} {:<4} {:>10} {:>10} {:>10} {:>10} {:>13}",
-        "error", "unit", "max", "min", "mean", "RMSE", "paper B RMSE"
+        "error",
+        "unit",
+        "max",
+        "min",
+        "mean",
+        "RMSE",
+        "paper B RMSE"
     );
     for ((name, unit, s), paper) in table.rows().iter().zip(PAPER_B_RMSE) {
-        println!(
+        outln!(
             "{:<8} {:<4} {:>10.4} {:>10.4} {:>10.4} {:>10.4} {:>13.4}",
-            name, unit, s.max, s.min, s.mean, s.rmse, paper
+            name,
+            unit,
+            s.max,
+            s.min,
+            s.mean,
+            s.rmse,
+            paper
         );
     }
-    println!(
+    outln!(
         "over {} estimates, each against the ground truth of its tick",
         table.samples
     );

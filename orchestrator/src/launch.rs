@@ -157,7 +157,7 @@ fn forward(
     std::thread::spawn(move || {
         for line in BufReader::new(stream).lines() {
             let Ok(line) = line else { break };
-            eprintln!("[{name}] {line}");
+            errln!("[{name}] {line}");
             if let Ok(mut t) = tail.lock() {
                 if t.len() == TAIL_LINES {
                     t.pop_front();

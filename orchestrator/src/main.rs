@@ -1,5 +1,8 @@
 //! `kennel`: launches a graph of node processes, records, swaps, and measures latency.
 
+#[macro_use]
+mod console;
+
 mod accuracy;
 mod compare;
 mod course;
@@ -167,7 +170,7 @@ enum Commands {
 
 fn main() {
     if let Err(e) = real_main() {
-        eprintln!("kennel: error: {}", kennel_runtime::error_chain(e.as_ref()));
+        errln!("kennel: error: {}", kennel_runtime::error_chain(e.as_ref()));
         std::process::exit(1);
     }
 }
@@ -248,7 +251,7 @@ fn real_main() -> Result<()> {
             outputs.extend(flags);
             outputs::refuse_overwriting(graph.as_deref(), &outputs)?;
             for note in resolved.notes() {
-                eprintln!("kennel: note: {note}");
+                errln!("kennel: note: {note}");
             }
             if let Some(path) = record {
                 resolved = record::append_recorder(resolved, &path)?;
@@ -279,7 +282,7 @@ fn real_main() -> Result<()> {
             match failure {
                 Some(error) => {
                     if let Err(e) = written {
-                        eprintln!("kennel: error: {e:#}");
+                        errln!("kennel: error: {e:#}");
                     }
                     Err(error)
                 }
@@ -319,9 +322,9 @@ fn real_main() -> Result<()> {
             let resolved = graph::load(graph.as_deref(), &set)?;
             outputs::refuse_overwriting(graph.as_deref(), &outputs::recorder_nodes(&resolved))?;
             for note in resolved.notes() {
-                eprintln!("kennel: note: {note}");
+                errln!("kennel: note: {note}");
             }
-            println!(
+            outln!(
                 "{}: ok ({} nodes, {} Hz ticks, {} ticks)",
                 resolved.source,
                 resolved.nodes.len(),

@@ -98,7 +98,7 @@ pub fn file_and_wait(
             return match outcome.strip_prefix("error: ") {
                 Some(e) => bail!("run '{run_id}': {e}"),
                 None => {
-                    println!("{outcome}");
+                    outln!("{outcome}");
                     Ok(())
                 }
             };

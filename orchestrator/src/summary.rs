@@ -75,7 +75,7 @@ pub fn state_name(status: Option<&NodeStatus>) -> String {
 }
 
 pub fn print_table(summary: &RunSummary) {
-    println!(
+    outln!(
         "run {} ({}, {}, {}, {:.2} s wall)",
         summary.run_id,
         summary.graph,
@@ -83,7 +83,7 @@ pub fn print_table(summary: &RunSummary) {
         ticks_text(summary),
         summary.wall_s
     );
-    println!(
+    outln!(
         "{:<16} {:>8} {:>10} {:>10} {:>10} {:>10} {:>10} {:>8} {:>7} {:>7} {:>9} {:>8} {:>9}",
         "node",
         "steps",
@@ -109,7 +109,7 @@ pub fn print_table(summary: &RunSummary) {
             Some(i) if swapped => format!("{}#{i}", n.name),
             _ => n.name.clone(),
         };
-        println!(
+        outln!(
             "{:<16} {:>8} {:>10.1} {:>10.1} {:>10.1} {:>10.1} {:>10.1} {:>8} {:>7} {:>7} {:>9} {:>8} {:>9}",
             name,
             n.steps,

@@ -629,3 +629,30 @@ fn a_realtime_recording_says_what_it_could_not_keep() {
         assert_eq!(ticks, sensor, "{recording}");
     }
 }
+
+/// `kennel run ... | head -1` closed kennel's output after a line, and the next write panicked
+/// it (exit 101). A closed output now drops what kennel says; the run goes on to its end, the
+/// recording is finished and the summary written.
+#[test]
+fn a_closed_output_does_not_end_the_run() {
+    let scratch = Scratch::new("rec-closed-output");
+    let graph = graph(&scratch, "lockstep");
+    let mcap = scratch.0.join("run.mcap");
+    let summary = scratch.0.join("s.json");
+    let mut child = spawn_kennel(&[
+        "run",
+        &graph,
+        "--record",
+        mcap.to_str().expect("utf-8"),
+        "--summary-json",
+        summary.to_str().expect("utf-8"),
+    ]);
+    drop(child.stdout.take());
+    drop(child.stderr.take());
+    let out = wait_with_timeout(child, Duration::from_secs(60));
+    assert!(out.status.success(), "{:?}", out.status);
+    assert_eq!(read_summary(&summary)["failed"], false);
+    let meta = &read_mcap(&mcap, false)["metadata"];
+    assert_eq!(meta["kennel.recording"]["complete"], "true", "{meta}");
+    assert_eq!(meta["kennel.recording"]["ended_early"], "false", "{meta}");
+}

@@ -112,7 +112,7 @@ pub fn run(args: CompareArgs) -> Result<()> {
     let (seeds, duration_s) = checked_args(&args, &resolved)?;
     crate::reproduce::refuse_a_file_as_folder(&args.out)?;
     if let Some(note) = push_window_note(&args, &resolved, &seeds, duration_s) {
-        eprintln!("kennel: {note}");
+        errln!("kennel: {note}");
     }
     let commanded = walk::shared_walk(&resolved, &args.node, args.velocity)?;
     let mass = robot_mass(&resolved.source, &resolved.graph)?;
@@ -153,9 +153,9 @@ pub fn run(args: CompareArgs) -> Result<()> {
     if !several {
         let report = &reports[0];
         if args.json {
-            println!("{}", serde_json::to_string_pretty(report)?);
+            outln!("{}", serde_json::to_string_pretty(report)?);
         } else {
-            print!("{}", tables::table(report));
+            out!("{}", tables::table(report));
         }
         return Ok(());
     }
@@ -177,12 +177,12 @@ pub fn run(args: CompareArgs) -> Result<()> {
         recovery_speedup,
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         for r in &report.per_seed {
-            println!("{}", tables::table(r));
+            outln!("{}", tables::table(r));
         }
-        print!("{}", tables::seeds_table(&report));
+        out!("{}", tables::seeds_table(&report));
     }
     Ok(())
 }

@@ -55,7 +55,7 @@ pub fn run(path: &Path, set: &[graph::Override], duration: Option<f64>, json: bo
     let mut resolved = graph::load(Some(path), set)?;
     let mut g = resolved.graph.clone();
     if g.clock == ClockMode::Lockstep {
-        eprintln!(
+        errln!(
             "kennel: {} is a lockstep graph; the latency test runs it in realtime",
             resolved.source
         );
@@ -102,11 +102,11 @@ pub fn run(path: &Path, set: &[graph::Override], duration: Option<f64>, json: bo
     let report = report(hops, &summary);
     super::warn_thin_tails(&report.results);
     if json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         super::print_table(&report.results);
         for n in &report.nodes {
-            println!(
+            outln!(
                 "{:<16} {:>8} steps at {:>7.1} Hz, {:>5} deadline misses, loop p99 {:.1} us",
                 n.name,
                 n.steps,

@@ -231,7 +231,7 @@ pub fn run(args: LatencyArgs) -> Result<()> {
     // The measurement is a run of its own: a kennel killed hard leaves its iceoryx2 files and
     // its socket in its run directory, which the next kennel's clean_stale_runs removes.
     for id in run_dir::clean_stale_runs() {
-        eprintln!("kennel: cleaned resources left by crashed run {id}");
+        errln!("kennel: cleaned resources left by crashed run {id}");
     }
     let run = RunDir::create(Some(&format!(
         "lat-{:x}-{:04x}",
@@ -268,7 +268,7 @@ pub fn run(args: LatencyArgs) -> Result<()> {
             results,
             interrupted: stopped_in.is_some(),
         };
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         print_table(&results);
     }
@@ -341,7 +341,7 @@ const SAMPLES_FOR_P999: u64 = 1000;
 /// Says on stderr which cases' tails rest on too few samples to be measured values.
 pub(crate) fn warn_thin_tails(results: &[CaseResult]) {
     for r in results.iter().filter(|r| r.samples < SAMPLES_FOR_P999) {
-        eprintln!(
+        errln!(
             "kennel: {} ({} wait, {} B): {} samples, so its p99.9 is its largest sample, not a \
              percentile (a longer --duration gives {SAMPLES_FOR_P999} or more)",
             r.hop.unwrap_or(r.transport),
@@ -353,7 +353,7 @@ pub(crate) fn warn_thin_tails(results: &[CaseResult]) {
 }
 
 fn print_table(results: &[CaseResult]) {
-    println!(
+    outln!(
         "{:<22} {:<9} {:<6} {:>9} {:>8} {:>5} {:>5} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
         "hop",
         "transport",
@@ -372,7 +372,7 @@ fn print_table(results: &[CaseResult]) {
     for r in results {
         let us = |ns: u64| ns as f64 / 1e3;
         let count = |n: Option<u64>| n.map_or_else(|| "-".to_string(), |n| n.to_string());
-        println!(
+        outln!(
             "{:<22} {:<9} {:<6} {:>9} {:>8} {:>5} {:>5} {:>9} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.1}",
             r.hop.unwrap_or("-"),
             r.transport,

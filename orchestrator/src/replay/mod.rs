@@ -141,7 +141,7 @@ fn replay(playback: Playback, node_name: &str) -> Result<()> {
         all => recorded.min(all),
     };
     if ticks < graph_ticks || graph_ticks == 0 {
-        println!(
+        outln!(
             "{path}: the run was stopped at tick {ticks}; replaying ticks 0-{}",
             ticks - 1
         );
@@ -187,7 +187,7 @@ fn replay(playback: Playback, node_name: &str) -> Result<()> {
     if differences > 0 {
         bail!("replay of node '{node_name}' differs from the recording in {differences} sample(s)");
     }
-    println!(
+    outln!(
         "replay of node '{node_name}': bit-identical to the recording (wall-clock fields aside)"
     );
     Ok(())
@@ -421,7 +421,7 @@ fn feed_and_collect(
 fn compare(topic: &str, want: &[Vec<u8>], got: &[Vec<u8>]) -> Result<usize> {
     let mut differing = 0;
     if want.len() != got.len() {
-        println!(
+        outln!(
             "{topic}: {} samples recorded, {} replayed",
             want.len(),
             got.len()
@@ -436,16 +436,16 @@ fn compare(topic: &str, want: &[Vec<u8>], got: &[Vec<u8>]) -> Result<usize> {
         differing += 1;
         if differing <= MAX_REPORTED {
             let tick = header_of(w).map_or(0, |h| h.origin_seq);
-            println!(
+            outln!(
                 "{topic}: sample {i} (seq {i}, tick {tick}) differs in {}",
                 fields.join(", ")
             );
         }
     }
     if differing == 0 {
-        println!("{topic}: {} samples, bit-identical", want.len());
+        outln!("{topic}: {} samples, bit-identical", want.len());
     } else if differing > MAX_REPORTED {
-        println!("{topic}: ... {} more", differing - MAX_REPORTED);
+        outln!("{topic}: ... {} more", differing - MAX_REPORTED);
     }
     Ok(differing)
 }

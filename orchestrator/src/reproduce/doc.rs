@@ -142,7 +142,7 @@ pub fn update(
         }
     }
     std::fs::write(doc_path, doc).with_context(|| format!("writing {}", doc_path.display()))?;
-    println!(
+    outln!(
         "{}: updated {} ({paper})",
         doc_path.display(),
         filled.join(", ")

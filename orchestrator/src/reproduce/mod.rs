@@ -182,8 +182,8 @@ pub fn run(args: ReproduceArgs) -> Result<()> {
         .with_context(|| format!("writing {}", md_path.display()))?;
     let json = with_overrides(serde_json::to_string_pretty(&summary)?, &changes)?;
     std::fs::write(&json_path, json).with_context(|| format!("writing {}", json_path.display()))?;
-    println!("{markdown}");
-    println!(
+    outln!("{markdown}");
+    outln!(
         "Over {} seeds: {}, {}",
         args.seed.len(),
         md_path.display(),
@@ -264,8 +264,8 @@ fn reproduce_seed(args: &ReproduceArgs, seed: u64, out: &Path) -> Result<SeedOut
     std::fs::write(&md_path, &markdown)
         .with_context(|| format!("writing {}", md_path.display()))?;
     std::fs::write(&json_path, json).with_context(|| format!("writing {}", json_path.display()))?;
-    println!("{markdown}");
-    println!(
+    outln!("{markdown}");
+    outln!(
         "{} of {} findings hold. Tables: {}, {}; plots: {}; recordings: {}",
         holding.0,
         holding.1,
@@ -429,13 +429,13 @@ pub(crate) fn run_all(experiments: &[experiment::Experiment], out: &Path) -> Res
         let started = Instant::now();
         let path = e.run_recorded(out);
         bar.suspend(|| match &path {
-            Ok(p) => eprintln!(
+            Ok(p) => errln!(
                 "kennel: {} done in {:.0} s: {}",
                 e.name,
                 started.elapsed().as_secs_f64(),
                 p.display()
             ),
-            Err(err) => eprintln!(
+            Err(err) => errln!(
                 "kennel: {} failed: {}",
                 e.name,
                 kennel_runtime::error_chain(err.as_ref())

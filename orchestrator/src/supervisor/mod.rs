@@ -94,7 +94,7 @@ impl Supervisor {
     /// nothing of it, when a live kennel holds that run.
     pub fn with_run_id(graph: ResolvedGraph, run_id: Option<&str>) -> Result<Self> {
         for id in run_dir::clean_stale_runs() {
-            eprintln!("kennel: cleaned resources left by crashed run {id}");
+            errln!("kennel: cleaned resources left by crashed run {id}");
         }
         let run = RunDir::create(run_id)?;
         let iceoryx = kennel_runtime::open_iceoryx_node(&run.id, "kennel")?;
@@ -265,7 +265,7 @@ impl Supervisor {
                     if matches!(end, RunEnd::Interrupted)
                         || self.interrupted.load(Ordering::Relaxed)
                     {
-                        eprintln!("kennel: {}", swap::abandoned(&swap, end));
+                        errln!("kennel: {}", swap::abandoned(&swap, end));
                     } else {
                         bail!(
                             "swap[{}] of '{}' to {} at {} s was abandoned: the run reached its end \
@@ -290,7 +290,7 @@ impl Supervisor {
             }
             if let Some(end) = self.tend()? {
                 match end {
-                    RunEnd::Interrupted => eprintln!("kennel: interrupted; stopping the nodes"),
+                    RunEnd::Interrupted => errln!("kennel: interrupted; stopping the nodes"),
                     RunEnd::Finished => self.reached_end = true,
                 }
                 return Ok(());
@@ -377,7 +377,7 @@ impl Supervisor {
                 last.elapsed().as_secs_f64(),
                 self.graph.graph.stall_timeout_s
             );
-            eprintln!(
+            errln!(
                 "kennel: node '{}' {why}: killing it",
                 self.processes[i].name()
             );

@@ -36,7 +36,7 @@ impl Supervisor {
                 );
             }
             self.restarts[i] += 1;
-            eprintln!(
+            errln!(
                 "kennel: node '{name}' died ({exit}); detected at {}; restarting ({}/{})",
                 self.run_time(detected_ns),
                 self.restarts[i],
@@ -58,7 +58,7 @@ impl Supervisor {
             if self.active_instance != 1 {
                 self.send_argument(ControlCommand::Activate, node.index, self.active_instance)?;
             }
-            eprintln!(
+            errln!(
                 "kennel: node '{name}' restarted and running {:.1} ms after its death was detected",
                 (kennel_runtime::monotonic_ns() - detected_ns) as f64 * 1e-6
             );
@@ -97,7 +97,7 @@ impl Supervisor {
                     let value = toml::Value::try_from(state).context("the last estimate")?;
                     set_param(params, &RESUME_PARAM_PATH, value)
                         .with_context(|| format!("node '{name}': params"))?;
-                    eprintln!(
+                    errln!(
                         "kennel: node '{name}' resumes from its last estimate (t = {:.3} s)",
                         state.sim_time_ns as f64 * 1e-9
                     );
@@ -116,7 +116,7 @@ impl Supervisor {
                     let value = toml::Value::try_from(state).context("the last diagnostics")?;
                     set_param(params, &[RESUME_PARAM], value)
                         .with_context(|| format!("node '{name}': params"))?;
-                    eprintln!(
+                    errln!(
                         "kennel: node '{name}' takes over its last gait (t = {:.3} s)",
                         state.sim_time_ns as f64 * 1e-9
                     );

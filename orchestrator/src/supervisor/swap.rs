@@ -80,11 +80,11 @@ impl Supervisor {
             match self.swap(&swap) {
                 Ok(SwapOutcome::Active(report)) => request::answer(&path, Ok(report)),
                 Ok(SwapOutcome::Abandoned(end)) => {
-                    eprintln!("kennel: {}", abandoned(&swap, end));
+                    errln!("kennel: {}", abandoned(&swap, end));
                     request::answer(&path, Err(abandoned(&swap, end)));
                 }
                 Ok(SwapOutcome::Failed(reason)) => {
-                    eprintln!("kennel: {reason}");
+                    errln!("kennel: {reason}");
                     request::answer(&path, Err(reason));
                 }
                 // The run fails (a node failed, the old controller would not stop): the
@@ -228,7 +228,7 @@ impl Supervisor {
             (activated - started) as f64 * 1e-6,
             self.run_time(activated),
         );
-        eprintln!("{report}");
+        errln!("{report}");
         Ok(SwapOutcome::Active(report))
     }
 
