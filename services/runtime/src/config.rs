@@ -135,8 +135,22 @@ impl NodeConfig {
     }
 
     fn validate(&self) -> Result<(), String> {
-        if !(self.rate_hz > 0.0 && self.plant_rate_hz > 0.0) {
-            return Err("rate_hz and plant_rate_hz must be positive".into());
+        // The orchestrator checks these too; a config written by hand reaches only this. An
+        // infinite rate made the step divisor 0 (a panic), a NaN stall timeout no stall.
+        let finite_positive = |v: f64| v.is_finite() && v > 0.0;
+        if !(finite_positive(self.rate_hz) && finite_positive(self.plant_rate_hz)) {
+            return Err(format!(
+                "rate_hz {} and plant_rate_hz {} must be finite and positive",
+                self.rate_hz, self.plant_rate_hz
+            ));
+        }
+        for (field, value) in [
+            ("heartbeat_s", self.heartbeat_s),
+            ("stall_timeout_s", self.stall_timeout_s),
+        ] {
+            if !finite_positive(value) {
+                return Err(format!("{field} {value} must be finite and positive"));
+            }
         }
         let divisor = self.plant_rate_hz / self.rate_hz;
         if (divisor - divisor.round()).abs() > 1e-9 || divisor.round() < 1.0 {
@@ -218,5 +232,39 @@ mod wait_mode_tests {
         );
         let unknown = parse("wait = { mode = \"spin\", foo = 1 }").expect_err("refused");
         assert!(unknown.contains("unknown field `foo`"), "{unknown}");
+    }
+}
+
+#[cfg(test)]
+mod validate_tests {
+    use super::*;
+
+    fn config(rate_hz: f64, stall_timeout_s: f64) -> NodeConfig {
+        NodeConfig {
+            run_id: "r".into(),
+            node_name: "n".into(),
+            node_index: 0,
+            clock: ClockMode::Lockstep,
+            rate_hz,
+            plant_rate_hz: 1000.0,
+            ticks: 10,
+            seed: 0,
+            wait: WaitMode::default(),
+            heartbeat_s: 0.1,
+            stall_timeout_s,
+            phase_s: 0.0,
+            params: toml::Table::new(),
+        }
+    }
+
+    /// A hand-written config with an infinite rate made the step divisor 0 (a panic), and a
+    /// NaN stall timeout switched the stall error off.
+    #[test]
+    fn rates_and_timeouts_that_are_not_finite_are_refused_by_name() {
+        assert_eq!(config(500.0, 10.0).validate(), Ok(()));
+        let rate = config(f64::INFINITY, 10.0).validate().expect_err("refused");
+        assert!(rate.contains("rate_hz inf"), "{rate}");
+        let stall = config(500.0, f64::NAN).validate().expect_err("refused");
+        assert!(stall.starts_with("stall_timeout_s NaN"), "{stall}");
     }
 }
