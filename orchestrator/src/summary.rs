@@ -45,6 +45,10 @@ pub struct RunSummary {
     pub failed: bool,
     pub error: Option<String>,
     pub wall_s: f64,
+    /// How the robot walked, as the plant reported at its end (the run's log line, by the
+    /// rule of `sim_plant::walk_log`); `None` without a plant, or one that did not end its run
+    /// (killed).
+    pub walk: Option<sim_plant::walk_log::WalkReport>,
     pub nodes: Vec<NodeSummary>,
 }
 

@@ -3,8 +3,10 @@
 //! plant logs it when its run ends (so `kennel run` says whether the robot walked), and
 //! `kennel compare` and `kennel reproduce` judge their recordings by the same rule.
 
+use serde::{Deserialize, Serialize};
 use shared_types::GroundTruth;
 use std::fmt;
+use std::path::{Path, PathBuf};
 
 /// The trunk's height above the terrain this long into the run is its standing height, s
 /// (the stand-up is over by then); before it, the height it started at stands in.
@@ -102,6 +104,52 @@ impl WalkLog {
     /// Simulated time from the first sample to the last, s.
     pub fn duration_s(&self) -> f64 {
         self.last.0 - self.start.map_or(self.last.0, |(t, _)| t)
+    }
+}
+
+/// How the walk went, as the plant writes it at its end for kennel's run summary (JSON).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct WalkReport {
+    /// Horizontal displacement of the trunk from the first tick to the last, m.
+    pub distance_m: f64,
+    pub displacement_x_m: f64,
+    pub displacement_y_m: f64,
+    /// Simulated time from the first tick to the last, s.
+    pub duration_s: f64,
+    /// Simulated time of the first fallen tick, s (None: it did not fall).
+    pub fell_at_s: Option<f64>,
+    /// The furthest the trunk got along world x before a fall, m.
+    pub max_x_m: f64,
+    /// The trunk's lowest height above the terrain, m.
+    pub min_height_m: f64,
+    pub max_abs_roll_rad: f64,
+    pub max_abs_pitch_rad: f64,
+    /// Commands the plant rejected (a field not finite).
+    pub rejected_commands: u64,
+}
+
+/// Where the plant node `node` of the run whose files are in `run_dir` writes its report.
+pub fn report_file(run_dir: &Path, node: &str) -> PathBuf {
+    run_dir.join(format!("{node}.walk.json"))
+}
+
+impl WalkLog {
+    /// The report of the walk so far (None before any tick).
+    pub fn report(&self) -> Option<WalkReport> {
+        self.start?;
+        let [dx, dy] = self.displacement_m();
+        Some(WalkReport {
+            distance_m: dx.hypot(dy),
+            displacement_x_m: dx,
+            displacement_y_m: dy,
+            duration_s: self.duration_s(),
+            fell_at_s: self.fell_at_s,
+            max_x_m: self.max_x_m,
+            min_height_m: self.min_height_m,
+            max_abs_roll_rad: self.max_roll_rad,
+            max_abs_pitch_rad: self.max_pitch_rad,
+            rejected_commands: self.rejected_commands,
+        })
     }
 }
 
@@ -208,6 +256,26 @@ mod tests {
         assert!(
             line.contains("FELL at 2.010 s, at x +1.03 m at most"),
             "{line}"
+        );
+    }
+
+    #[test]
+    fn the_report_holds_what_the_line_says_and_reads_back() {
+        assert_eq!(WalkLog::default().report(), None);
+        let mut log = WalkLog::default();
+        for k in 0..=100 {
+            let t = k as f64 * 0.01;
+            log.observe(t, &sample(0.5 * t, 0.3, 0.0));
+        }
+        log.observe(1.01, &sample(0.5, 0.1, 1.0));
+        let report = log.report().expect("ticks");
+        assert!((report.distance_m - 0.5).abs() < 1e-12, "{report:?}");
+        assert!((report.fell_at_s.expect("fell") - 1.01).abs() < 1e-12);
+        assert!((report.max_abs_roll_rad - 1.0).abs() < 1e-12);
+        let text = serde_json::to_string(&report).expect("serializes");
+        assert_eq!(
+            serde_json::from_str::<WalkReport>(&text).expect("reads"),
+            report
         );
     }
 

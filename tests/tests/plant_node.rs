@@ -31,6 +31,26 @@ fn an_unactuated_lockstep_plant_runs_without_waiting_for_commands() {
     assert_eq!(summary["nodes"][0]["steps"], 250);
 }
 
+/// How the robot walked was only in the plant's log line, which a script had to parse: the
+/// summary JSON has the plant's report. Here a robot left without torques collapses.
+#[test]
+fn the_summary_json_says_how_the_robot_walked() {
+    let scratch = Scratch::new("plant-walk-report");
+    let collapsing = plant_graph("lockstep", "expect_command = false")
+        .replace("duration_s = 0.5", "duration_s = 2.0");
+    let graph = scratch.write("g.toml", &collapsing);
+    let (summary, log) = run_summarized(&graph);
+    let walk = &summary["walk"];
+    let fell = walk["fell_at_s"].as_f64().expect("a fall");
+    assert!((0.0..2.0).contains(&fell), "{walk}");
+    assert!(
+        (walk["duration_s"].as_f64().expect("duration") - 2.0).abs() < 0.01,
+        "{walk}"
+    );
+    // The log line says the same fall.
+    assert!(log.contains(&format!("FELL at {fell:.3} s")), "{log}");
+}
+
 #[test]
 fn an_unknown_terrain_scenario_is_named() {
     let scratch = Scratch::new("plant-terrain");
@@ -81,7 +101,10 @@ fn a_diverging_simulation_ends_the_run_with_the_plants_reason() {
         "g.toml",
         &plant_graph(
             "lockstep",
-            "expect_command = false\n[node.params.contact]\nnormal_stiffness = 1e12",
+            // A spring too stiff for the step is refused before the run; a drive disturbance
+            // of 1e300 N m is not, and blows the state up at once.
+            "expect_command = false\n[node.params.physics.actuator_disturbance]\n\
+             sigma = 1e300\ncorrelation_s = 0.01",
         ),
     );
     let out = kennel(&["run", graph.to_str().expect("utf-8")]);

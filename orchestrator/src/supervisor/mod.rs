@@ -630,7 +630,25 @@ impl Supervisor {
             failed: false,
             error: None,
             wall_s,
+            walk: self.walk_report(),
             nodes,
+        }
+    }
+
+    /// The plant's walk report, which it writes into the run's directory as it ends.
+    fn walk_report(&self) -> Option<sim_plant::walk_log::WalkReport> {
+        let plant = self.graph.nodes.iter().find(|n| n.is_plant)?;
+        let path = sim_plant::walk_log::report_file(&self.run.path, &plant.spec.name);
+        let text = std::fs::read_to_string(&path).ok()?;
+        match serde_json::from_str(&text) {
+            Ok(report) => Some(report),
+            Err(e) => {
+                errln!(
+                    "kennel: the plant's walk report {} is unreadable: {e}",
+                    path.display()
+                );
+                None
+            }
         }
     }
 }

@@ -7,7 +7,7 @@ use kennel_runtime::{
 };
 use shared_types::{GroundTruth, JointCommand, SensorSample, topics};
 use sim_plant::node_params::PlantParams;
-use sim_plant::walk_log::WalkLog;
+use sim_plant::walk_log::{self, WalkLog};
 use sim_plant::{Plant, wire};
 
 kennel_runtime::count_allocations!();
@@ -21,6 +21,8 @@ struct PlantTask {
     sensor: OutputHandle<SensorSample>,
     ground_truth: OutputHandle<GroundTruth>,
     walk: WalkLog,
+    /// Where the walk report goes at the end (None: no run directory to put it in).
+    walk_report: Option<std::path::PathBuf>,
 }
 
 impl PlantTask {
@@ -79,9 +81,20 @@ impl Task for PlantTask {
         ctx.publish(&self.ground_truth, truth)
     }
 
-    /// The run's log says how the walk went.
+    /// The run's log says how the walk went, and kennel's summary gets it as a report.
     fn finish(&mut self) -> Result<(), TaskError> {
         eprintln!("plant: {}", self.walk);
+        if let (Some(path), Some(report)) = (&self.walk_report, self.walk.report()) {
+            let written = serde_json::to_string(&report)
+                .map_err(std::io::Error::other)
+                .and_then(|text| std::fs::write(path, text));
+            if let Err(e) = written {
+                eprintln!(
+                    "plant: cannot write the walk report {}: {e}",
+                    path.display()
+                );
+            }
+        }
         Ok(())
     }
 
@@ -125,6 +138,10 @@ fn run() -> Result<()> {
         sensor: node.output(topics::SENSOR)?,
         ground_truth: node.output(topics::GROUND_TRUTH)?,
         walk: WalkLog::default(),
+        // Beside the node's config, in the run's directory (where kennel looks for it).
+        walk_report: std::env::var_os(kennel_runtime::CONFIG_ENV)
+            .and_then(|config| Some(std::path::PathBuf::from(config).parent()?.to_path_buf()))
+            .map(|dir| walk_log::report_file(&dir, &config.node_name)),
     };
     node.run(task)?;
     Ok(())
