@@ -4,7 +4,7 @@
 use crate::RecorderError;
 use crate::cdr::ENCAPSULATION_LE;
 use crate::run_info::{RobotFile, URDF_MEDIA_TYPE};
-use crate::schemas::{KENNEL_SAMPLES, kennel_schema};
+use crate::schemas::kennel_schema;
 use mcap::records::Record;
 use shared_types::{WireSample, topics::Topic};
 use std::collections::BTreeMap;
@@ -116,7 +116,7 @@ impl Playback {
         let current = shared_types::topics::ALL
             .iter()
             .position(|t| *t == topic)
-            .map(|i| kennel_schema(KENNEL_SAMPLES[i].1));
+            .map(kennel_schema);
         if current.is_none() || self.schemas.get(topic) != current.as_ref() {
             return Err(RecorderError::LayoutMismatch {
                 path: self.path.clone(),
@@ -305,6 +305,21 @@ mod tests {
             *schema = schema.replace("float64[3] disturbance_force\n", "");
         }
         let err = playback
+            .decode(topics::CONTROLLER_DIAGNOSTICS)
+            .expect_err("layout mismatch");
+        assert!(matches!(err, RecorderError::LayoutMismatch { .. }), "{err}");
+        // So is one with the same fields whose coded values meant other things (a renumbered
+        // QpStatus): its layout version differs, which the fields alone did not show.
+        let mut renumbered = Playback::read(&recorded(&dir)).expect("read");
+        let current = format!(
+            "# kennel layout {:016x}\n",
+            <ControllerDiagnostics as shared_types::WireLayout>::LAYOUT_HASH
+        );
+        if let Some(schema) = renumbered.schemas.get_mut(&name) {
+            assert!(schema.starts_with(&current), "{schema}");
+            *schema = schema.replace(&current, "# kennel layout 0123456789abcdef\n");
+        }
+        let err = renumbered
             .decode(topics::CONTROLLER_DIAGNOSTICS)
             .expect_err("layout mismatch");
         assert!(matches!(err, RecorderError::LayoutMismatch { .. }), "{err}");

@@ -23,12 +23,11 @@ impl RawChannels {
         writer: &mut mcap::Writer<W>,
     ) -> Result<Self, RecorderError> {
         let mut ids = [0; topics::ALL.len()];
-        for (i, ((type_name, fields), topic)) in KENNEL_SAMPLES.iter().zip(topics::ALL).enumerate()
-        {
+        for (i, ((type_name, _), topic)) in KENNEL_SAMPLES.iter().zip(topics::ALL).enumerate() {
             let schema = writer.add_schema(
                 &format!("kennel_msgs/msg/{type_name}"),
                 "ros2msg",
-                kennel_schema(fields).as_bytes(),
+                kennel_schema(i).as_bytes(),
             )?;
             ids[i] = writer.add_channel(schema, &channel_topic(topic), "cdr", &BTreeMap::new())?;
         }
