@@ -534,8 +534,13 @@ impl Supervisor {
             }
             let index = self.processes[i].node.index;
             let at_end = if self.reached_end { STOP_AT_RUN_END } else { 0 };
-            let _ = self.send_argument(ControlCommand::Stop, index, at_end);
-            if !self.wait_exit(i, STOP_GRACE) {
+            // A node never heard from may not be listening for Stop yet (a signal during the
+            // start-up): SIGTERM at once, which the runtime takes as a stop, not after a grace.
+            let listening = self.statuses[i].is_some();
+            if listening {
+                let _ = self.send_argument(ControlCommand::Stop, index, at_end);
+            }
+            if !listening || !self.wait_exit(i, STOP_GRACE) {
                 // SAFETY: plain kill(2) on our own child's pid.
                 unsafe { libc::kill(self.processes[i].child.id() as i32, libc::SIGTERM) };
                 if !self.wait_exit(i, STOP_GRACE) {
