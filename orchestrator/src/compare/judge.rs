@@ -160,8 +160,10 @@ mod tests {
             } else {
                 [3.0, 3.0 * (t - 6.0), 0.1]
             };
-            let mut d = ControllerDiagnostics::default();
-            d.header = g.header;
+            let d = ControllerDiagnostics {
+                header: g.header,
+                ..ControllerDiagnostics::default()
+            };
             truth.push(g);
             diagnostics.push(d);
         }
