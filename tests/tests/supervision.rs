@@ -569,6 +569,73 @@ fn a_node_that_stops_sending_heartbeats_is_killed_and_restarted() {
     );
 }
 
+/// A node that hangs right after its Start, before its first Running heartbeat, is killed for
+/// the stall and restarted too. A node said Running only with its first heartbeat,
+/// `heartbeat_s` after Connected, and kennel's stall check counted only Running and Finished
+/// nodes: one stopped in that window kept reading `connected`, was never killed and its
+/// restart policy never fired; the run ran on without it and ended with "node(s) controller
+/// did not stop and were killed". Now a node says Running as it takes its Start, and every
+/// started node that has not reported its end may not go silent for `stall_timeout_s`.
+#[test]
+fn a_node_that_hangs_right_after_its_start_is_killed_and_restarted() {
+    let scratch = Scratch::new("supervision-silent-start");
+    let graph = scratch.write(
+        "g.toml",
+        "clock = \"realtime\"\nduration_s = 8.0\nheartbeat_s = 2.0\nstall_timeout_s = 4.0\n\
+         [[node]]\nname = \"plant\"\nkind = \"sim_plant\"\nrate_hz = 500.0\n\
+         [[node]]\nname = \"controller\"\nkind = \"controller\"\nrate_hz = 250.0\n\
+         restart = { limit = 1, backoff_s = 0.05 }\n\
+         [node.params]\nvariant = \"stand\"\n",
+    );
+    let summary = scratch.0.join("s.json");
+    let child = spawn_kennel(&[
+        "run",
+        graph.to_str().expect("utf-8"),
+        "--summary-json",
+        summary.to_str().expect("utf-8"),
+    ]);
+    // Launch to Start takes a few hundred milliseconds: this lands well inside the 2 s before
+    // the first heartbeat after Connected.
+    let pid = signal_node(
+        child.id(),
+        "controller",
+        Duration::from_millis(600),
+        libc::SIGSTOP,
+    );
+    let stopped = Instant::now();
+    let out = child.wait_with_output().expect("kennel finishes");
+    let log = text(&out);
+    assert!(out.status.success(), "{log}");
+    let silent_s: f64 = log
+        .lines()
+        .find_map(|l| {
+            l.split("node 'controller' sent no heartbeat for ")
+                .nth(1)?
+                .split(' ')
+                .next()?
+                .parse()
+                .ok()
+        })
+        .unwrap_or_else(|| panic!("the stopped controller was not killed for the stall:\n{log}"));
+    // Silent since its last heartbeat, at most one heartbeat_s before the SIGSTOP.
+    assert!(
+        (4.0..6.5).contains(&silent_s),
+        "silent {silent_s} s:\n{log}"
+    );
+    assert!(log.contains("restarted and running"), "{log}");
+    let s = read_summary(&summary);
+    assert_eq!(s["nodes"][1]["restarts"], 1, "{}", s["nodes"][1]);
+    assert_eq!(s["nodes"][1]["final_state"], "stopped", "{}", s["nodes"][1]);
+    assert!(
+        !pid_alive(pid),
+        "the stopped controller {pid} is still there"
+    );
+    eprintln!(
+        "run ended {:.1} s after the SIGSTOP",
+        stopped.elapsed().as_secs_f64()
+    );
+}
+
 /// Without a restart policy the stalled node's kill ends the run, and the error says kennel
 /// killed it and why. It said "exited while connecting (signal: 9)" when another node's
 /// restart noticed the death, as if the node had died by itself.

@@ -359,11 +359,18 @@ impl Supervisor {
     /// Kills a running node that has sent no heartbeat for `stall_timeout_s`: a process stuck
     /// in its step (a deadlock, an endless loop, SIGSTOP) is alive, so nothing else would notice
     /// it. Killed, it is a dead node: restarted by its policy, or the end of the run.
+    ///
+    /// Every process here was told to start (this runs only while the run is watched, and a
+    /// restarted or swapped-in node is started before the watch goes on), so a node whose last
+    /// word is Ready or Connected counts too: one that hangs before it took its Start, or in
+    /// the `heartbeat_s` before its first Running heartbeat (before 2026-12-25 it said Running
+    /// only then), was never killed, and its restart policy never fired. Only a node that
+    /// reported its end (Stopped, Failed) may be silent.
     fn kill_silent_nodes(&mut self) {
         let timeout = Duration::from_secs_f64(self.graph.graph.stall_timeout_s);
         for i in 0..self.processes.len() {
             let running = self.statuses[i].is_some_and(|s| {
-                s.state == NodeState::Running as u32 || s.state == NodeState::Finished as u32
+                s.state != NodeState::Stopped as u32 && s.state != NodeState::Failed as u32
             });
             let pid = self.processes[i].child.id();
             let Some(last) = self.heard.get(&pid).copied() else {

@@ -183,6 +183,10 @@ impl Node {
         let mut runner = Runner::new(&self.config);
         runner.publish_status(&mut self.status, NodeState::Ready, &task, 0);
         if self.wait_for_start(&mut runner, &task)? {
+            // Running from the Start on, not from the first heartbeat `heartbeat_s` later: a
+            // node that hangs in between would otherwise still read `connected`, which the
+            // orchestrator's stall check took for a node not yet running.
+            runner.publish_status(&mut self.status, NodeState::Running, &task, 0);
             let result = self.step_loop(&mut runner, &mut task);
             if let Err(e) = result {
                 runner.publish_status(&mut self.status, NodeState::Failed, &task, 0);

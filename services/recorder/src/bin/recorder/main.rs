@@ -205,6 +205,9 @@ fn run() -> Result<()> {
             Some(ControlCommand::Start) if phase == NodeState::Ready => {
                 phase = NodeState::Running;
                 heartbeat.start_clock();
+                // Running from the Start on (see kennel_runtime's Node::run), before the loop's
+                // allocations are counted.
+                heartbeat.publish(phase, &progress(&state, LoopAllocations::now(), phase));
                 allocations_at_start = LoopAllocations::now();
             }
             _ => {}
