@@ -636,6 +636,62 @@ fn a_node_that_hangs_right_after_its_start_is_killed_and_restarted() {
     );
 }
 
+/// A lockstep subscriber that stops draining (here the recorder, SIGSTOPped) holds its
+/// producers back inside their publish. Before, iceoryx2 retried there for good: the
+/// publishers saw neither Stop nor the stall, the run's error named a node that was only held
+/// back (the controller's "waited 2.0 s for 'estimate'", or the blocked plant killed for its
+/// silence), SIGTERM came through only as `InternalError` from iceoryx2's cut-short sleep, and
+/// the teardown took 17 s. Now the blocked publish gives up with an error naming the topic
+/// and the subscriber's node, the run's error names the recorder, and the run ends at once.
+#[test]
+fn a_lockstep_subscriber_that_stops_draining_is_named_and_the_run_ends_fast() {
+    let _cpu = exclusive_cpu();
+    let scratch = Scratch::new("supervision-undrained");
+    let recording = scratch.0.join("r.mcap");
+    let child = spawn_kennel(&[
+        "run",
+        "graphs/default.toml",
+        "--duration",
+        "60",
+        "--set",
+        "stall_timeout_s=2",
+        "--record",
+        recording.to_str().expect("utf-8"),
+    ]);
+    let pid = signal_node(
+        child.id(),
+        "recorder",
+        Duration::from_millis(500),
+        libc::SIGSTOP,
+    );
+    let stopped = Instant::now();
+    let out = child.wait_with_output().expect("kennel finishes");
+    let took = stopped.elapsed();
+    let log = text(&out);
+    assert_eq!(out.status.code(), Some(1), "{log}");
+    let error = log
+        .split("kennel: error: ")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no error:\n{log}"));
+    assert!(
+        error.starts_with("node 'recorder'") || error.contains("subscriber node 'recorder'"),
+        "the run's error does not name the recorder: {error}\n{log}"
+    );
+    assert!(
+        log.contains("subscriber node 'recorder' has not drained its buffer for"),
+        "{log}"
+    );
+    assert!(!log.contains("InternalError"), "{log}");
+    // 2 s of stall timeout, the failures gathered, the rest stopped: not 3 s of stop grace
+    // per held-back node.
+    assert!(
+        took < Duration::from_secs(6),
+        "the run ended {:.1} s after the SIGSTOP:\n{log}",
+        took.as_secs_f64()
+    );
+    assert!(!pid_alive(pid), "the stopped recorder {pid} is still there");
+}
+
 /// Without a restart policy the stalled node's kill ends the run, and the error says kennel
 /// killed it and why. It said "exited while connecting (signal: 9)" when another node's
 /// restart noticed the death, as if the node had died by itself.

@@ -28,6 +28,9 @@ const STOP_GRACE: Duration = Duration::from_secs(3);
 const POLL: Duration = Duration::from_millis(10);
 /// While running, how often child exits are checked: bounds the time to detect a dead node.
 const WATCH_POLL: Duration = Duration::from_millis(1);
+/// How long the failures that come with a node's failure are gathered before the run's error
+/// names its cause ([`Supervisor::failure_cause`]).
+const FAILURE_SETTLE: Duration = Duration::from_millis(300);
 /// How often `kennel swap` and `kennel command` requests are looked for.
 const REQUEST_POLL: Duration = Duration::from_millis(50);
 
@@ -321,14 +324,8 @@ impl Supervisor {
             self.restart_dead_nodes()?;
             self.check_exits("during the run")?;
         }
-        if let Some((i, _)) = self
-            .statuses
-            .iter()
-            .enumerate()
-            .find(|(_, s)| s.is_some_and(|s| s.state == NodeState::Failed as u32))
-        {
-            let output = self.processes[i].last_output();
-            bail!("node '{}' failed: {output}", self.processes[i].name());
+        if let Some(i) = self.first_failed() {
+            return Err(self.failure_cause(i));
         }
         let lockstep_bounded =
             self.graph.graph.clock == ClockMode::Lockstep && self.graph.ticks() > 0;
@@ -342,6 +339,62 @@ impl Supervisor {
             return Ok(Some(RunEnd::Interrupted));
         }
         Ok(None)
+    }
+
+    fn first_failed(&self) -> Option<usize> {
+        self.statuses
+            .iter()
+            .position(|s| s.is_some_and(|s| s.state == NodeState::Failed as u32))
+    }
+
+    /// The error of a run in which node `first` failed, naming the node that caused it. One
+    /// node that stops reading a lockstep topic fails several at once, each within
+    /// milliseconds of `stall_timeout_s`: its producer's publish ("subscriber node 'x' has
+    /// not drained its buffer"), the producer's consumers waiting for an input ("lockstep
+    /// stall"), and, when it is frozen, its own silence. The first failure to arrive was
+    /// often a consumer's, which names the input it waited for, not the node that stopped
+    /// it (before 2026-12-25: "[controller] waited 2.0 s for 'estimate'" with the recorder
+    /// SIGSTOPped). So the failures of the next moment are gathered first, and a node killed
+    /// for its silence, then a subscriber that did not drain, is the cause reported.
+    fn failure_cause(&mut self, first: usize) -> anyhow::Error {
+        // A publisher gives up two heartbeats before its silence would be a stall: the frozen
+        // subscriber's own silence reaches the stall timeout within them.
+        let settle = Instant::now()
+            + FAILURE_SETTLE
+            + Duration::from_secs_f64(2.0 * self.graph.graph.heartbeat_s);
+        while Instant::now() < settle {
+            let _ = self.drain_statuses();
+            self.kill_silent_nodes();
+            for p in &mut self.processes {
+                let _ = p.poll_exit();
+            }
+            std::thread::sleep(POLL);
+        }
+        if let Some(p) = self.processes.iter_mut().find(|p| p.killed_for.is_some()) {
+            let why = p.killed_for.clone().unwrap_or_default();
+            let output = p.last_output();
+            return anyhow!(
+                "node '{}' was killed by kennel: it {why}:\n  {output}",
+                p.name()
+            );
+        }
+        let failed: Vec<usize> = (0..self.processes.len())
+            .filter(|&i| {
+                self.statuses
+                    .get(i)
+                    .copied()
+                    .flatten()
+                    .is_some_and(|s| s.state == NodeState::Failed as u32)
+            })
+            .collect();
+        let not_drained = failed.iter().copied().find(|&i| {
+            self.processes[i]
+                .last_output()
+                .contains(kennel_runtime::NOT_DRAINING)
+        });
+        let i = not_drained.unwrap_or(first);
+        let output = self.processes[i].last_output();
+        anyhow!("node '{}' failed: {output}", self.processes[i].name())
     }
 
     /// Waits for the next status sample (at most `WATCH_POLL`). SIGINT interrupts the wait

@@ -43,11 +43,31 @@ pub enum RuntimeError {
     Task { tick: u64, source: TaskError },
 }
 
+/// What a node's error says of a subscriber that held a lossless publish back
+/// ([`TaskError::NotDrained`]); the orchestrator looks for it to name the stuck node.
+pub const NOT_DRAINING: &str = "has not drained its buffer";
+
 /// An error a task's step reports; the node stops and reports it.
 #[derive(Debug, Error)]
 pub enum TaskError {
     #[error("publishing on '{topic}' failed: {detail}")]
     Publish { topic: &'static str, detail: String },
+    /// A lossless publish gave up on a subscriber whose buffer stayed full: that subscriber's
+    /// node stopped reading (frozen, stuck), not this one.
+    #[error(
+        "{}",
+        if *terminated {
+            format!("publishing on '{topic}' was given up on termination: subscriber node '{subscriber}' {NOT_DRAINING} for {waited_s:.1} s")
+        } else {
+            format!("publishing on '{topic}' failed: subscriber node '{subscriber}' {NOT_DRAINING} for {waited_s:.1} s (lockstep stall): it stopped reading")
+        }
+    )]
+    NotDrained {
+        topic: &'static str,
+        subscriber: String,
+        waited_s: f64,
+        terminated: bool,
+    },
     #[error("{0}")]
     Other(String),
 }

@@ -34,7 +34,7 @@ pub use cleanup::{
 pub use clock::monotonic_ns;
 pub use config::{CONFIG_ENV, ClockMode, NodeConfig, WaitMode};
 pub use endpoints::{TopicPublisher, TopicSubscriber};
-pub use error::{RuntimeError, TaskError};
+pub use error::{NOT_DRAINING, RuntimeError, TaskError};
 pub use ipc::{
     MAX_NODE_NAME_LEN, SUBSCRIBER_BUFFER, TopicService, open_iceoryx_node, run_config, service_name,
 };

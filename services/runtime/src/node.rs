@@ -173,7 +173,20 @@ impl Node {
         topic: topics::Topic<T>,
     ) -> Result<OutputHandle<T>, RuntimeError> {
         let service = TopicService::open(&self.iceoryx, topic, self.config.clock)?;
-        self.outputs.push(Box::new(OutputPort::open(&service)?));
+        // A subscriber that stops draining a lossless topic fails the publish, or at once on
+        // SIGTERM, instead of holding the node inside iceoryx2 for good. A node blocked there
+        // sends no heartbeat, so it gives up two heartbeats before kennel would kill it for its
+        // silence (which would name the blocked node, not the one that stopped reading), and
+        // before its consumers' own lockstep stall.
+        let stall = self.config.stall_timeout_s;
+        let bound = crate::endpoints::DeliveryBound {
+            termination: self.termination.flag(),
+            stall_timeout: Duration::from_secs_f64(
+                (stall - 2.0 * self.config.heartbeat_s).max(stall / 2.0),
+            ),
+        };
+        self.outputs
+            .push(Box::new(OutputPort::open_bounded(service, bound)?));
         Ok(OutputHandle::new(self.outputs.len() - 1))
     }
 

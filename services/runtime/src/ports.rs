@@ -1,6 +1,6 @@
 //! Input and output ports. The runtime owns them; a task holds typed handles.
 
-use crate::endpoints::{TopicPublisher, TopicSubscriber};
+use crate::endpoints::{DeliveryBound, TopicPublisher, TopicSubscriber};
 use crate::{RuntimeError, SeqGaps, TaskError, TopicService};
 use iceoryx2::prelude::*;
 use shared_types::WireSample;
@@ -291,6 +291,17 @@ impl<T: WireSample + ZeroCopySend> OutputPort<T> {
     pub(crate) fn open(service: &TopicService<T>) -> Result<Self, RuntimeError> {
         Ok(Self {
             endpoint: TopicPublisher::open(service)?,
+        })
+    }
+
+    /// A node's output: a lossless delivery waits only within `bound`
+    /// ([`TopicPublisher::open_bounded`]).
+    pub(crate) fn open_bounded(
+        service: TopicService<T>,
+        bound: DeliveryBound,
+    ) -> Result<Self, RuntimeError> {
+        Ok(Self {
+            endpoint: TopicPublisher::open_bounded(service, bound)?,
         })
     }
 

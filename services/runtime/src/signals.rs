@@ -14,6 +14,11 @@ impl Termination {
         Ok(Self(flag))
     }
 
+    /// The flag itself, for what checks it outside the loop (a blocked publish).
+    pub(crate) fn flag(&self) -> Arc<AtomicBool> {
+        Arc::clone(&self.0)
+    }
+
     pub(crate) fn requested(&self) -> bool {
         self.0.load(Ordering::Relaxed)
     }
