@@ -170,3 +170,139 @@ fn a_replay_models_the_recorded_urdf_not_the_file_its_path_names_now() {
     let out = kennel_in(&scratch.0, &["replay", rec, "--node", "estimator"]);
     assert!(out.status.success(), "{}", text(&out));
 }
+
+/// A recording whose estimates were altered after the run (five samples' base height, 5 cm
+/// up) is reported as differing: the estimator's replay names the samples and the field, and
+/// the controller fed the altered estimates commands otherwise. Before, no test expected a
+/// difference, and a replay comparing the recording with itself passed them all.
+#[test]
+fn a_recording_whose_estimates_were_altered_is_reported_as_differing() {
+    use shared_types::{Estimate, WireSample};
+    let scratch = Scratch::new("replay-altered");
+    let recording = scratch.0.join("run.mcap");
+    let out = kennel(&[
+        "run",
+        "--duration",
+        "2",
+        "--record",
+        recording.to_str().expect("utf-8"),
+    ]);
+    assert!(out.status.success(), "{}", text(&out));
+    let (_, at, len) = *Estimate::FIELDS
+        .iter()
+        .find(|(name, _, _)| *name == "position")
+        .expect("an estimate's position");
+    assert_eq!(len, 24, "three f64");
+    let altered = scratch.0.join("altered.mcap");
+    let mut changed = Vec::new();
+    rewrite_recording(&recording, &altered, "/kennel/estimate", |i, data| {
+        // The CDR encapsulation (4 bytes), then the sample as laid out in memory.
+        if (1000..1005).contains(&i) {
+            let z = 4 + at + 16;
+            let height = f64::from_le_bytes(data[z..z + 8].try_into().expect("8 bytes"));
+            data[z..z + 8].copy_from_slice(&(height + 0.05).to_le_bytes());
+            changed.push(i);
+        }
+    });
+    assert_eq!(changed, [1000, 1001, 1002, 1003, 1004]);
+    let rec = altered.to_str().expect("utf-8");
+
+    let out = kennel(&["replay", rec, "--node", "estimator"]);
+    let log = text(&out);
+    assert_eq!(out.status.code(), Some(1), "{log}");
+    assert!(
+        log.contains("replay of node 'estimator' differs from the recording in 5 sample(s)"),
+        "{log}"
+    );
+    for i in 1000..1005 {
+        assert!(
+            log.contains(&format!(
+                "estimate: sample {i} (seq {i}, tick {i}) differs in position\n"
+            )),
+            "sample {i}: {log}"
+        );
+    }
+    assert_eq!(log.matches(" differs in ").count(), 5, "{log}");
+    assert!(!log.contains("bit-identical"), "{log}");
+
+    // The controller, fed the altered heights, commands otherwise than it did.
+    let out = kennel(&["replay", rec, "--node", "controller"]);
+    let log = text(&out);
+    assert_eq!(out.status.code(), Some(1), "{log}");
+    assert!(
+        log.contains("replay of node 'controller' differs from the recording in"),
+        "{log}"
+    );
+    assert!(
+        log.lines()
+            .any(|l| l.starts_with("joint_command: sample ") && l.contains(" differs in ")),
+        "{log}"
+    );
+}
+
+/// Copies a recording record by record (schemas, channels, messages, attachments, metadata;
+/// the indexes and the summary are written anew), `alter` given the index and the data of
+/// each message of `topic`.
+fn rewrite_recording(
+    from: &std::path::Path,
+    to: &std::path::Path,
+    topic: &str,
+    mut alter: impl FnMut(usize, &mut Vec<u8>),
+) {
+    use mcap::records::Record;
+    let bytes = std::fs::read(from).expect("the recording");
+    let file = std::fs::File::create(to).expect("the altered copy");
+    let mut writer = mcap::WriteOptions::new()
+        .profile("ros2")
+        .compression(Some(mcap::Compression::Zstd))
+        .create(std::io::BufWriter::new(file))
+        .expect("an MCAP writer");
+    let mut altered_channel = None;
+    let mut seen = 0;
+    for record in mcap::read::ChunkFlattener::new(&bytes).expect("an MCAP file") {
+        match record.expect("a record") {
+            Record::Schema { header, data } => {
+                writer
+                    .add_schema_with_id(header.id, &header.name, &header.encoding, &data)
+                    .expect("schema");
+            }
+            Record::Channel(c) => {
+                if c.topic == topic {
+                    altered_channel = Some(c.id);
+                }
+                writer
+                    .add_channel_with_id(
+                        c.id,
+                        c.schema_id,
+                        &c.topic,
+                        &c.message_encoding,
+                        &c.metadata,
+                    )
+                    .expect("channel");
+            }
+            Record::Message { header, data } => {
+                let mut data = data.into_owned();
+                if Some(header.channel_id) == altered_channel {
+                    alter(seen, &mut data);
+                    seen += 1;
+                }
+                writer
+                    .write_to_known_channel(&header, &data)
+                    .expect("message");
+            }
+            Record::Attachment { header, data, .. } => writer
+                .attach(&mcap::Attachment {
+                    log_time: header.log_time,
+                    create_time: header.create_time,
+                    name: header.name,
+                    media_type: header.media_type,
+                    data,
+                })
+                .expect("attachment"),
+            Record::Metadata(m) => writer.write_metadata(&m).expect("metadata"),
+            _ => {}
+        }
+    }
+    writer.finish().expect("the altered copy finished");
+    assert!(seen > 0, "no '{topic}' messages");
+}
