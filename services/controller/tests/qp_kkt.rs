@@ -1,12 +1,14 @@
 //! The force QP against references: (1) the cost built by `cost_terms` equals paper A's cost
 //! written out with explicit A, S, G, W; (2) clarabel's solution satisfies the KKT conditions
 //! (stationarity, primal and dual feasibility, complementarity); (3) for two stance feet it
-//! matches an exhaustive active-set solver (every subset of the 12 inequalities).
+//! matches an exhaustive active-set solver (every subset of the 12 inequalities). The
+//! inequalities (friction pyramid, f_min, f_max) are written out here, not taken from the
+//! code under test, and every solution is checked against them, with each case's named
+//! constraint active.
 
 use clarabel::solver::{DefaultSolver, IPSolver, SupportedConeT};
 use controller::qp::{
-    CostWeights, ForceQp, QpParams, QpStatus, constraint_rows, cost_terms, default_settings,
-    tuned_settings,
+    CostWeights, ForceQp, QpParams, QpStatus, cost_terms, default_settings, tuned_settings,
 };
 use nalgebra::{DMatrix, DVector, Vector3, Vector6};
 
@@ -22,6 +24,18 @@ struct Case {
     stance: [bool; 4],
     b: Vector6<f64>,
     params: QpParams,
+    /// The constraint the case's name says binds at the optimum.
+    active: Option<Active>,
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Active {
+    /// |f_x| or |f_y| = mu f_z on some foot.
+    Friction,
+    /// f_z = f_min on every stance foot.
+    FMin,
+    /// f_z = f_max on some foot.
+    FMax,
 }
 
 fn cases() -> Vec<Case> {
@@ -32,12 +46,14 @@ fn cases() -> Vec<Case> {
             stance: [true; 4],
             b: Vector6::new(0.0, 0.0, MG, 0.0, 0.0, 0.0),
             params: base,
+            active: None,
         },
         Case {
             name: "4 stance, push sideways and pitch: friction active",
             stance: [true; 4],
             b: Vector6::new(20.0, 70.0, MG, 3.0, -8.0, 2.0),
             params: base,
+            active: Some(Active::Friction),
         },
         Case {
             name: "4 stance, f_max 30 N active",
@@ -47,12 +63,14 @@ fn cases() -> Vec<Case> {
                 f_max: 30.0,
                 ..base
             },
+            active: Some(Active::FMax),
         },
         Case {
             name: "trot FR+RL, roll moment",
             stance: [true, false, false, true],
             b: Vector6::new(10.0, -5.0, MG, 4.0, -2.0, 1.0),
             params: base,
+            active: None,
         },
         Case {
             name: "trot FL+RR, f_min 40 N active",
@@ -62,6 +80,7 @@ fn cases() -> Vec<Case> {
                 f_min: 40.0,
                 ..base
             },
+            active: Some(Active::FMin),
         },
     ]
 }
@@ -112,15 +131,75 @@ fn legs_of(stance: &[bool; 4]) -> Vec<usize> {
     (0..4).filter(|&l| stance[l]).collect()
 }
 
+/// The inequalities G f <= h of `k` stance feet on flat ground, written out: per foot the
+/// four faces of the friction pyramid (+-f_x - mu f_z <= 0, +-f_y - mu f_z <= 0), then
+/// -f_z <= -f_min and f_z <= f_max.
 fn dense_constraints(case: &Case, k: usize) -> (DMatrix<f64>, DVector<f64>) {
-    let (a, b) = constraint_rows(k, case.params.mu, case.params.f_min, case.params.f_max);
-    let mut dense = DMatrix::zeros(a.m, a.n);
-    for col in 0..a.n {
-        for idx in a.colptr[col]..a.colptr[col + 1] {
-            dense[(a.rowval[idx], col)] = a.nzval[idx];
+    let QpParams {
+        mu, f_min, f_max, ..
+    } = case.params;
+    let faces: [([f64; 3], f64); 6] = [
+        ([1.0, 0.0, -mu], 0.0),
+        ([-1.0, 0.0, -mu], 0.0),
+        ([0.0, 1.0, -mu], 0.0),
+        ([0.0, -1.0, -mu], 0.0),
+        ([0.0, 0.0, -1.0], -f_min),
+        ([0.0, 0.0, 1.0], f_max),
+    ];
+    let (mut g, mut h) = (DMatrix::zeros(6 * k, 3 * k), DVector::zeros(6 * k));
+    for foot in 0..k {
+        for (row, (coef, bound)) in faces.iter().enumerate() {
+            for (col, c) in coef.iter().enumerate() {
+                g[(6 * foot + row, 3 * foot + col)] = *c;
+            }
+            h[6 * foot + row] = *bound;
         }
     }
-    (dense, DVector::from_vec(b))
+    (g, h)
+}
+
+/// A dense matrix as clarabel CSC (every entry stored).
+fn dense_csc(a: &DMatrix<f64>) -> clarabel::algebra::CscMatrix<f64> {
+    let (m, n) = a.shape();
+    let (mut colptr, mut rowval, mut nzval) = (vec![0], vec![], vec![]);
+    for c in 0..n {
+        for r in 0..m {
+            rowval.push(r);
+            nzval.push(a[(r, c)]);
+        }
+        colptr.push(rowval.len());
+    }
+    clarabel::algebra::CscMatrix::new(m, n, colptr, rowval, nzval)
+}
+
+/// The forces of the stance feet keep inside the pyramid and the normal bounds, and the
+/// case's named constraint binds (within `tol` N).
+fn assert_feasible_and_active(case: &Case, forces: &[Vector3<f64>], tol: f64, solver: &str) {
+    let QpParams {
+        mu, f_min, f_max, ..
+    } = case.params;
+    let name = case.name;
+    for f in forces {
+        assert!(f.z <= f_max + tol, "{name} ({solver}): f_z {} > f_max", f.z);
+        assert!(f.z >= f_min - tol, "{name} ({solver}): f_z {} < f_min", f.z);
+        assert!(
+            f.x.abs() <= mu * f.z + tol && f.y.abs() <= mu * f.z + tol,
+            "{name} ({solver}): {f:?} outside the friction pyramid"
+        );
+    }
+    let active = match case.active {
+        None => return,
+        Some(Active::Friction) => forces
+            .iter()
+            .any(|f| (f.x.abs().max(f.y.abs()) - mu * f.z).abs() < tol),
+        Some(Active::FMax) => forces.iter().any(|f| (f.z - f_max).abs() < tol),
+        Some(Active::FMin) => forces.iter().all(|f| (f.z - f_min).abs() < tol),
+    };
+    assert!(
+        active,
+        "{name} ({solver}): {:?} not active in {forces:?}",
+        case.active
+    );
 }
 
 #[test]
@@ -168,7 +247,7 @@ fn clarabel_solution_satisfies_kkt_and_matches_force_qp() {
         let (g, h) = dense_constraints(&case, k);
         // Solve directly to read the duals.
         let p_csc = upper_csc(&p);
-        let (a_csc, b) = constraint_rows(k, case.params.mu, case.params.f_min, case.params.f_max);
+        let (a_csc, b) = (dense_csc(&g), h.as_slice().to_vec());
         let cones = [SupportedConeT::NonnegativeConeT(6 * k)];
         let mut tuned_x = DVector::zeros(n);
         // Tuned settings (as in the controller) and clarabel's tighter defaults.
@@ -222,6 +301,10 @@ fn clarabel_solution_satisfies_kkt_and_matches_force_qp() {
                 "{}: complementarity {complementarity}",
                 case.name
             );
+            let forces: Vec<Vector3<f64>> = (0..k)
+                .map(|i| Vector3::new(x[3 * i], x[3 * i + 1], x[3 * i + 2]))
+                .collect();
+            assert_feasible_and_active(&case, &forces, 1e-3, "clarabel");
             if rel_tol > 1e-6 {
                 tuned_x = x;
             }
@@ -232,6 +315,8 @@ fn clarabel_solution_satisfies_kkt_and_matches_force_qp() {
         let mut fqp = ForceQp::new(case.params, &tuned_settings()).expect("builds");
         let out = fqp.solve(&case.stance, &r, &case.b);
         assert_eq!(out.status, QpStatus::Solved, "{}", case.name);
+        let stance_forces: Vec<Vector3<f64>> = legs.iter().map(|&l| out.forces[l]).collect();
+        assert_feasible_and_active(&case, &stance_forces, 1e-3, "ForceQp");
         for (i, &leg) in legs.iter().enumerate() {
             let xi = Vector3::new(x[3 * i], x[3 * i + 1], x[3 * i + 2]);
             assert!(
@@ -303,8 +388,14 @@ fn two_stance_matches_exhaustive_active_set() {
         let (p, q) = reference_cost(&case, &legs, &r);
         let (g, h) = dense_constraints(&case, legs.len());
         let exact = exhaustive(&p, &q, &g, &h);
+        let exact_forces: Vec<Vector3<f64>> = (0..legs.len())
+            .map(|i| Vector3::new(exact[3 * i], exact[3 * i + 1], exact[3 * i + 2]))
+            .collect();
+        assert_feasible_and_active(&case, &exact_forces, 1e-6, "exhaustive");
         let mut fqp = ForceQp::new(case.params, &tuned_settings()).expect("builds");
         let out = fqp.solve(&case.stance, &r, &case.b);
+        let stance_forces: Vec<Vector3<f64>> = legs.iter().map(|&l| out.forces[l]).collect();
+        assert_feasible_and_active(&case, &stance_forces, 1e-3, "ForceQp");
         for (i, &leg) in legs.iter().enumerate() {
             let xi = Vector3::new(exact[3 * i], exact[3 * i + 1], exact[3 * i + 2]);
             let err = (out.forces[leg] - xi).norm();
