@@ -395,7 +395,15 @@ fn a_new_controller_that_dies_in_its_shadow_fails_the_swap_not_the_run() {
     let scratch = Scratch::new("swap-shadow-death");
     let run_id = format!("swapdeath-{}", std::process::id());
     let path = scratch.write("g.toml", &built_in_nodes_only(6));
-    let run = spawn_kennel(&["run", path.to_str().expect("utf-8"), "--run-id", &run_id]);
+    let recording = scratch.0.join("run.mcap");
+    let run = spawn_kennel(&[
+        "run",
+        path.to_str().expect("utf-8"),
+        "--run-id",
+        &run_id,
+        "--record",
+        recording.to_str().expect("utf-8"),
+    ]);
     std::thread::sleep(Duration::from_secs(2));
     let old = node_pids(&run_id, "controller");
     assert_eq!(old.len(), 1, "{old:?}");
@@ -426,6 +434,8 @@ fn a_new_controller_that_dies_in_its_shadow_fails_the_swap_not_the_run() {
     std::thread::sleep(Duration::from_millis(300));
     send_signal(new, libc::SIGKILL).expect("SIGKILL to a process of this test's run");
     let answer = swap.wait_with_output().expect("kennel swap ends");
+    std::thread::sleep(Duration::from_millis(500));
+    let controllers = node_pids(&run_id, "controller");
     let out = run.wait_with_output().expect("kennel run ends");
     let log = text(&out);
     assert!(!answer.status.success(), "{}", text(&answer));
@@ -434,7 +444,31 @@ fn a_new_controller_that_dies_in_its_shadow_fails_the_swap_not_the_run() {
         "{}",
         text(&answer)
     );
+    assert_eq!(controllers, old, "only the old controller runs on: {log}");
     assert!(out.status.success(), "{log}");
+    assert!(log.contains("did not fall"), "{log}");
+    // The plant was driven by the old controller (instance 1) to the end: every command of
+    // the run's last 2 s is its.
+    let playback = kennel_recorder::playback::Playback::read(recording.to_str().expect("utf-8"))
+        .expect("recording");
+    let commands = playback
+        .decode(shared_types::topics::JOINT_COMMAND)
+        .expect("joint commands");
+    let late: Vec<u64> = commands
+        .iter()
+        .filter(|c| c.header.sim_time_ns >= 4_000_000_000)
+        .map(|c| c.controller_instance)
+        .collect();
+    assert!(
+        late.len() > 100,
+        "{} commands in the last 2 s: {log}",
+        late.len()
+    );
+    assert!(
+        late.iter().all(|&i| i == 1),
+        "commands of instances {:?} in the last 2 s: {log}",
+        late.iter().collect::<std::collections::BTreeSet<_>>()
+    );
 }
 
 /// Another node dying during a shadow gives the swap up and removes its new process; the
