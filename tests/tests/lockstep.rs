@@ -157,3 +157,94 @@ fn node<'a>(summary: &'a serde_json::Value, name: &str) -> &'a serde_json::Value
         .and_then(|nodes| nodes.iter().find(|n| n["name"] == name))
         .unwrap_or_else(|| panic!("no node {name} in {summary}"))
 }
+
+/// The whole walking stack (plant, estimator, terrain evaluator, terrain-vmc controller over
+/// paper A's regions) run twice with one seed publishes bit-identical samples on every topic
+/// between its nodes: sensor, ground truth, estimate, terrain assessment, controller
+/// diagnostics and joint commands, each compared sample by sample from the two recordings with
+/// only the wall-clock fields (the header's, `qp_solve_wall_ns`, `*_received_wall_ns`)
+/// cleared. The test above digests a stand's three topics only.
+#[test]
+fn the_walking_stack_gives_bit_identical_samples_on_every_topic() {
+    use kennel_recorder::playback::Playback;
+    use shared_types::topics::{self, Topic};
+    use shared_types::{WireSample, fnv1a};
+
+    let scratch = Scratch::new("determinism-walk");
+    let graph = kennel_tests::workspace_root().join("graphs/terrain-vmc-regions.toml");
+    let record = |name: &str| {
+        let recording = scratch.0.join(name);
+        let out = kennel_tests::kennel(&[
+            "run",
+            graph.to_str().expect("utf-8"),
+            "--duration",
+            "3",
+            "--record",
+            recording.to_str().expect("utf-8"),
+        ]);
+        assert!(out.status.success(), "{}", kennel_tests::text(&out));
+        Playback::read(recording.to_str().expect("utf-8")).expect("the recording")
+    };
+    let (a, b) = (record("a.mcap"), record("b.mcap"));
+
+    /// The count of samples of `topic`, once every one is found equal in both recordings.
+    fn same<T: WireSample>(a: &Playback, b: &Playback, topic: Topic<T>) -> usize {
+        let cleared = |p: &Playback| -> Vec<T> {
+            let mut samples = p.decode(topic).expect("decoded");
+            for s in &mut samples {
+                s.clear_wall_times();
+            }
+            samples
+        };
+        let (a, b) = (cleared(a), cleared(b));
+        let bytes = |s: &T| {
+            // SAFETY: wire samples are padding-free plain numbers.
+            unsafe { std::slice::from_raw_parts((s as *const T).cast::<u8>(), size_of::<T>()) }
+                .to_vec()
+        };
+        assert_eq!(a.len(), b.len(), "{}: sample counts", topic.name);
+        for (i, (x, y)) in a.iter().zip(&b).enumerate() {
+            let (x, y) = (bytes(x), bytes(y));
+            let fields: Vec<&str> = T::FIELDS
+                .iter()
+                .filter(|(_, at, len)| x[*at..at + len] != y[*at..at + len])
+                .map(|(name, _, _)| *name)
+                .collect();
+            assert!(
+                fields.is_empty(),
+                "{}: sample {i} differs between the runs in {fields:?} (hashes {:016x}, {:016x})",
+                topic.name,
+                fnv1a(&x),
+                fnv1a(&y)
+            );
+        }
+        a.len()
+    }
+    let counts = [
+        ("sensor", same(&a, &b, topics::SENSOR)),
+        ("ground_truth", same(&a, &b, topics::GROUND_TRUTH)),
+        ("estimate", same(&a, &b, topics::ESTIMATE)),
+        ("terrain", same(&a, &b, topics::TERRAIN)),
+        (
+            "controller_diagnostics",
+            same(&a, &b, topics::CONTROLLER_DIAGNOSTICS),
+        ),
+        ("joint_command", same(&a, &b, topics::JOINT_COMMAND)),
+    ];
+    // Every tick of every node's 3 s (plant and estimator at 1 kHz, the rest at 500 Hz).
+    assert_eq!(
+        counts,
+        [
+            ("sensor", 3000),
+            ("ground_truth", 3000),
+            ("estimate", 3000),
+            ("terrain", 1500),
+            ("controller_diagnostics", 1500),
+            ("joint_command", 1500),
+        ]
+    );
+    // The robot walked in those 3 s: the samples compared are of a walk, not of a stand.
+    let truth = a.decode(topics::GROUND_TRUTH).expect("truth");
+    let x = truth.last().expect("truth").base_position[0] - truth[0].base_position[0];
+    assert!(x > 0.5, "the trunk moved {x} m");
+}
