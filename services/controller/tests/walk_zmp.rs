@@ -246,11 +246,14 @@ fn zmp_trots_ten_metres_up_paper_b_slope() {
     check(Scenario::PaperBSlope, 0.5, 30.0);
 }
 
-/// Paper A's Table 2 measures (std of the roll error and of the lateral momentum error, per
-/// region) for `zmp` beside `vmc`, same command (0.5 m/s), same harness, 50 s (all four
-/// regions). The `vmc` run is `common::walk_with`'s (same params and plant), wrapped to record.
+/// `zmp` and `vmc`, same command (0.5 m/s), same harness, 50 s, both walk paper A's four
+/// regions without falling, each measured over more than 1000 ticks of every region; paper A's
+/// Table 2 measures (std of the roll error and of the lateral momentum error, per region) are
+/// printed side by side. No ordering of the two is asserted: docs/results.md finds none that
+/// holds on every seed (vmc's roll is above zmp's on the mean only). The `vmc` run is
+/// `common::walk_with`'s (same params and plant), wrapped to record.
 #[test]
-fn zmp_versus_vmc_on_paper_a_regions() {
+fn zmp_and_vmc_both_walk_and_are_measured_in_all_four_paper_a_regions() {
     let seconds = 50.0;
     let (rz, zmp) = walk_zmp(Scenario::PaperARegions, 0.5, seconds);
     let vmc_params = VmcParams {
@@ -288,8 +291,27 @@ fn zmp_versus_vmc_on_paper_a_regions() {
     );
     println!("zmp check: {:?}", zmp.zmp);
     assert!(rz.fell_at.is_none(), "zmp fell: {rz:?}");
-    // Every region was reached and measured.
-    assert!(zmp.roll.iter().all(|s| s.n > 1000 && s.std().is_finite()));
+    assert!(rv.fell_at.is_none(), "vmc fell: {rv:?}");
+    // Every region was reached and measured, by both.
+    for (name, rec_roll, rec_lateral) in [
+        ("zmp", &zmp.roll, &zmp.lateral),
+        ("vmc", &vmc.roll, &vmc.lateral),
+    ] {
+        for k in 0..4 {
+            let (roll, lateral) = (rec_roll[k], rec_lateral[k]);
+            assert!(
+                roll.n > 1000 && lateral.n == roll.n,
+                "{name}: region {} measured over {} ticks",
+                k + 1,
+                roll.n
+            );
+            assert!(
+                roll.std().is_finite() && lateral.std().is_finite(),
+                "{name}: region {}",
+                k + 1
+            );
+        }
+    }
 }
 
 /// A non-finite input gives a damping-only command (no torque, no position gain).
