@@ -336,6 +336,27 @@ pub fn node_pid(run_id: &str, node: &str) -> Option<u32> {
     })
 }
 
+/// Pids of the live processes of any node of run `run_id`: every process the orchestrator
+/// launched for the run has a node config file under the run's directory.
+pub fn run_processes(run_id: &str) -> Vec<u32> {
+    let dir = std::env::temp_dir().join("kennel-runs").join(run_id);
+    let marker = format!("KENNEL_NODE_CONFIG={}/", dir.display());
+    let Ok(entries) = std::fs::read_dir("/proc") else {
+        return Vec::new();
+    };
+    entries
+        .flatten()
+        .filter_map(|entry| {
+            let pid = entry.file_name().to_str()?.parse::<u32>().ok()?;
+            let environ = std::fs::read(entry.path().join("environ")).ok()?;
+            let found = String::from_utf8_lossy(&environ)
+                .split('\0')
+                .any(|v| v.starts_with(&marker));
+            (found && pid_alive(pid)).then_some(pid)
+        })
+        .collect()
+}
+
 /// The terrain evaluator as a graph node, at the controllers' 500 Hz: the piece of graph text
 /// every test with a terrain-reading controller adds.
 pub const TERRAIN_NODE: &str =

@@ -1,16 +1,35 @@
 //! Every bad-graph case: a clear message naming the problem, a non-zero exit, and nothing left
 //! running.
 
-use kennel_tests::{Scratch, kennel, processes_with, text};
+use kennel_tests::{Scratch, kennel, leftover_ipc_files, processes_with, run_processes, text};
 
 const HEADER: &str =
     "clock = \"lockstep\"\nduration_s = 0.1\ntick_rate_hz = 100.0\nready_timeout_s = 2.0\n";
 
+/// Runs the graph on a run id of its own and, once `kennel` has ended, checks that the run
+/// left nothing behind: no process of any of its nodes, no shared-memory file.
 fn run_graph(tag: &str, body: &str) -> (bool, String) {
     let scratch = Scratch::new(tag);
     let path = scratch.write("graph.toml", &format!("{HEADER}{body}"));
-    let out = kennel(&["run", path.to_str().expect("utf-8 path")]);
-    (out.status.success(), text(&out))
+    let run_id = format!("ge-{tag}-{}", std::process::id());
+    let out = kennel(&[
+        "run",
+        path.to_str().expect("utf-8 path"),
+        "--run-id",
+        &run_id,
+    ]);
+    let message = text(&out);
+    let processes = run_processes(&run_id);
+    assert!(
+        processes.is_empty(),
+        "{tag}: processes {processes:?} of the run left running:\n{message}"
+    );
+    let files = leftover_ipc_files(&run_id);
+    assert!(
+        files.is_empty(),
+        "{tag}: files {files:?} of the run left behind:\n{message}"
+    );
+    (out.status.success(), message)
 }
 
 fn assert_fails_with(tag: &str, body: &str, needles: &[&str]) {
@@ -22,7 +41,6 @@ fn assert_fails_with(tag: &str, body: &str, needles: &[&str]) {
             "{tag}: message lacks {needle:?}:\n{message}"
         );
     }
-    assert!(message.contains("graph.toml") || !needles.iter().any(|n| n.contains("graph.toml")));
 }
 
 #[test]
@@ -166,9 +184,13 @@ fn node_that_never_becomes_ready_is_reported_and_reaped() {
     );
 }
 
+/// The sibling launched before it (a program that would wait 27 s for nothing, deaf to
+/// SIGTERM, so that only kennel's reaping ends it, not the SIGTERM its death sends its nodes)
+/// is reaped with the run: `run_graph` finds no process of the run once `kennel` has ended.
 #[test]
 fn node_that_exits_early_is_reported_with_its_output() {
-    let body = "[[node]]\nname = \"quitter\"\ncommand = [\"sh\", \"-c\", \"echo bad sensor config >&2; exit 3\"]\nrate_hz = 100.0\n";
+    let body = "[[node]]\nname = \"sibling\"\ncommand = [\"sh\", \"-c\", \"trap '' TERM; exec sleep 27.1828\"]\nrate_hz = 100.0\n\
+                [[node]]\nname = \"quitter\"\ncommand = [\"sh\", \"-c\", \"sleep 0.3; echo bad sensor config >&2; exit 3\"]\nrate_hz = 100.0\n";
     let (ok, message) = run_graph("exits-early", body);
     assert!(!ok, "{message}");
     assert!(
