@@ -250,3 +250,124 @@ fn json(table: &Table1) -> serde_json::Value {
         .collect();
     serde_json::json!({ "rows": rows, "samples": table.samples })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use shared_types::{Estimate, GroundTruth};
+
+    /// Tick `tick`'s true pose: distinct on every tick, in position and in yaw.
+    fn truth_pose(tick: u64) -> PoseSample {
+        let t = tick as f64;
+        let yaw = 0.02 * t;
+        PoseSample {
+            position: [0.1 * t, -0.05 * t, 0.3 + 0.01 * t],
+            orientation: [(yaw / 2.0).cos(), 0.0, 0.0, (yaw / 2.0).sin()],
+        }
+    }
+
+    /// Tick `tick`'s estimate: its truth off by (1, 2, 3) mm and 4 mrad of yaw.
+    fn estimate_pose(tick: u64) -> PoseSample {
+        let t = truth_pose(tick);
+        let yaw = 0.02 * tick as f64 + 0.004;
+        PoseSample {
+            position: [
+                t.position[0] + 0.001,
+                t.position[1] + 0.002,
+                t.position[2] + 0.003,
+            ],
+            orientation: [(yaw / 2.0).cos(), 0.0, 0.0, (yaw / 2.0).sin()],
+        }
+    }
+
+    /// Every estimate is paired with the ground truth of its own tick, whether it arrives
+    /// before its truth, after it, or in a batch with others; those before `from_tick` and
+    /// the unaligned are left out. Each tick has a pose of its own, so an estimate paired with
+    /// a neighbouring tick's truth (an off-by-one) is off by 0.1 m in x, not by 1 mm.
+    #[test]
+    fn each_estimate_is_paired_with_the_ground_truth_of_its_tick() {
+        let run_id = format!("accpair{:x}", std::process::id());
+        let node = kennel_runtime::open_iceoryx_node(&run_id, "accuracy-test").expect("node");
+        let truth_topic =
+            TopicService::open(&node, topics::GROUND_TRUTH, ClockMode::Lockstep).expect("truth");
+        let estimate_topic =
+            TopicService::open(&node, topics::ESTIMATE, ClockMode::Lockstep).expect("estimate");
+        let (truth_rx, estimate_rx) = (
+            truth_topic.subscriber().expect("subscriber"),
+            estimate_topic.subscriber().expect("subscriber"),
+        );
+        let (mut truth_tx, mut estimate_tx) = (
+            truth_topic.publisher().expect("publisher"),
+            estimate_topic.publisher().expect("publisher"),
+        );
+        for connect in [
+            truth_rx.connect(),
+            estimate_rx.connect(),
+            truth_tx.connect(),
+            estimate_tx.connect(),
+        ] {
+            connect.expect("connected");
+        }
+        let mut send_truth = |tick: u64| {
+            let p = truth_pose(tick);
+            let mut t = GroundTruth::default();
+            t.header.origin_seq = tick;
+            t.base_position = p.position;
+            t.base_orientation = p.orientation;
+            truth_tx.publish(t).expect("truth published");
+        };
+        let mut send_estimate = |tick: u64, aligned: u8| {
+            let p = estimate_pose(tick);
+            let mut e = Estimate::default();
+            e.header.origin_seq = tick;
+            e.position = p.position;
+            e.orientation = p.orientation;
+            e.aligned = aligned;
+            estimate_tx.publish(e).expect("estimate published");
+        };
+        let mut pairing = Pairing::new(2);
+        // Ticks 0-9 one by one: an even tick's estimate before its truth, an odd one's after.
+        for tick in 0..10 {
+            if tick % 2 == 0 {
+                send_estimate(tick, 1);
+                pairing.drain(&truth_rx, &estimate_rx).expect("drained");
+                send_truth(tick);
+            } else {
+                send_truth(tick);
+                pairing.drain(&truth_rx, &estimate_rx).expect("drained");
+                send_estimate(tick, 1);
+            }
+            pairing.drain(&truth_rx, &estimate_rx).expect("drained");
+        }
+        // Ticks 10-15 in one batch, the estimates first; tick 12's is not aligned yet.
+        for tick in 10..16 {
+            send_estimate(tick, u8::from(tick != 12));
+        }
+        for tick in 10..16 {
+            send_truth(tick);
+        }
+        pairing.drain(&truth_rx, &estimate_rx).expect("drained");
+
+        let table = pairing.accumulator.table().expect("pairs");
+        // Ticks 2-15 but 12.
+        assert_eq!(table.samples, 13, "{table:?}");
+        for (row, want) in [
+            (table.x, 0.001),
+            (table.y, 0.002),
+            (table.z, 0.003),
+            (table.roll, 0.0),
+            (table.pitch, 0.0),
+            (table.yaw, 0.004),
+        ] {
+            assert!(
+                (row.max - want).abs() < 1e-9 && (row.min - want).abs() < 1e-9,
+                "{row:?}, every pair's error {want}: {table:?}"
+            );
+        }
+        drop((truth_rx, estimate_rx, truth_tx, estimate_tx));
+        drop((truth_topic, estimate_topic, node));
+        kennel_runtime::remove_run_resources(&run_id);
+        kennel_runtime::remove_persistent_segment(&run_id);
+        kennel_runtime::remove_all_run_files(&run_id);
+    }
+}
