@@ -276,10 +276,19 @@ fn kennel_swap_acts_on_a_running_graph_and_a_bad_request_leaves_it_running() {
     for needle in ["terrain-vmc", "'terrain'", "kind \"terrain\""] {
         assert!(text(&unfed).contains(needle), "{}", text(&unfed));
     }
+    // Each refusal gives its reason, not only the input it refuses.
     assert!(!bad.status.success());
-    assert!(text(&bad).contains("no-such-variant"), "{}", text(&bad));
+    assert!(
+        text(&bad).contains("unknown variant `no-such-variant`"),
+        "{}",
+        text(&bad)
+    );
     assert!(!missing.status.success());
-    assert!(text(&missing).contains("no-such-run"), "{}", text(&missing));
+    assert!(
+        text(&missing).contains("no run 'no-such-run' on this machine"),
+        "{}",
+        text(&missing)
+    );
     // The refused variant was checked before a process was launched for it: no controller
     // process started with it and died of its params.
     assert!(!log.contains("invalid parameters"), "{log}");
