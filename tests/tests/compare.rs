@@ -35,9 +35,13 @@ fn two_variants_walk_the_same_run_and_the_report_repeats_to_the_bit() {
     assert_eq!(names, ["vmc", "zmp"]);
     for r in results {
         assert!(r["fell_at_s"].is_null(), "{r}");
-        // 3 s of the default trot at 0.4 m/s, its first second standing up.
+        // 3 s of the default trot at 0.4 m/s, its first second standing up: from 1 s on
+        // (--from) it walks about the commanded speed.
         let x = r["final_x_m"].as_f64().expect("final_x_m");
         assert!(x > 0.2, "{r}");
+        let speed = r["speed_m_s"].as_f64().expect("speed_m_s");
+        // (0.35 and 0.38 m/s: the 2 s measured hold the end of the command's ramp.)
+        assert!((speed - 0.4).abs() < 0.08, "speed {speed} m/s: {r}");
         for key in ["std_roll_deg", "std_pitch_deg", "std_yaw_deg"] {
             let v = r[key].as_f64().expect(key);
             assert!(v.is_finite() && v > 0.0, "{key}: {r}");
