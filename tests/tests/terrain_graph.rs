@@ -39,6 +39,19 @@ fn the_terrain_evaluator_runs_in_the_stack_and_its_assessments_are_recorded() {
         read["channels"]["/kennel/controller_diagnostics"]["count"],
         2000
     );
+    // What was recorded is an assessment of the walk, not a constant: a gait cycle is scored
+    // after another, and every axis of C_m is read above zero from the walk's sway.
+    let playback = Playback::read(recording.to_str().expect("utf-8")).expect("recording");
+    let assessments = playback.decode(topics::TERRAIN).expect("assessments");
+    let cycles = assessments.last().expect("assessments").gait_cycle;
+    assert!(cycles >= 4, "{cycles} gait cycles scored in 4 s");
+    for axis in 0..3 {
+        let most = assessments
+            .iter()
+            .map(|a| a.complexity[axis])
+            .fold(0.0, f64::max);
+        assert!(most > 0.005, "axis {axis}: C_m at most {most} in 4 s");
+    }
 }
 
 /// Mean C_m per axis over the gait cycles that end between `from` and `to` s.
@@ -78,6 +91,11 @@ fn flat_ground_scores_alike_at_the_start_of_a_walk_and_later() {
     let early = mean_complexity(&assessments, (3.0, 10.0));
     let late = mean_complexity(&assessments, (14.0, 24.0));
     for axis in 0..3 {
+        // Alike, and not alike by being nothing: a walk's sway is scored on flat ground too.
+        assert!(
+            early[axis] > 0.005 && late[axis] > 0.005,
+            "axis {axis}: C_m {early:?} in 3-10 s, {late:?} in 14-24 s"
+        );
         assert!(
             (early[axis] - late[axis]).abs() < 0.03 && early[axis] < 0.05,
             "axis {axis}: C_m {early:?} in 3-10 s, {late:?} in 14-24 s"
