@@ -378,17 +378,7 @@ mod tests {
 
     #[test]
     fn layouts_differ_between_types() {
-        let hashes = [
-            SensorSample::LAYOUT_HASH,
-            GroundTruth::LAYOUT_HASH,
-            Estimate::LAYOUT_HASH,
-            TerrainAssessment::LAYOUT_HASH,
-            JointCommand::LAYOUT_HASH,
-            ControllerDiagnostics::LAYOUT_HASH,
-            NodeStatus::LAYOUT_HASH,
-            Control::LAYOUT_HASH,
-            MotionCommand::LAYOUT_HASH,
-        ];
+        let hashes = crate::topics::LAYOUTS;
         for (i, a) in hashes.iter().enumerate() {
             for b in &hashes[i + 1..] {
                 assert_ne!(a, b);

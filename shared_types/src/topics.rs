@@ -23,6 +23,11 @@ impl<T: WireSample> Topic<T> {
             _payload: PhantomData,
         }
     }
+
+    /// The layout version of the topic's samples ([`crate::WireLayout::LAYOUT_HASH`]).
+    pub const fn layout_hash(&self) -> u64 {
+        T::LAYOUT_HASH
+    }
 }
 
 impl<T: WireSample> Clone for Topic<T> {
@@ -63,4 +68,17 @@ pub const ALL: [&str; 9] = [
     NODE_STATUS.name,
     CONTROL.name,
     MOTION_COMMAND.name,
+];
+
+/// The layout version of every topic's samples, in [`ALL`]'s order (a recording names it).
+pub const LAYOUTS: [u64; ALL.len()] = [
+    SENSOR.layout_hash(),
+    GROUND_TRUTH.layout_hash(),
+    ESTIMATE.layout_hash(),
+    TERRAIN.layout_hash(),
+    JOINT_COMMAND.layout_hash(),
+    CONTROLLER_DIAGNOSTICS.layout_hash(),
+    NODE_STATUS.layout_hash(),
+    CONTROL.layout_hash(),
+    MOTION_COMMAND.layout_hash(),
 ];

@@ -318,29 +318,9 @@ pub fn run_of(kennel_pid: u32) -> Option<String> {
         .find(|id| id.starts_with(&prefix) && id.len() == prefix.len() + 4)
 }
 
-/// Pid of a run's node, found by the config file the orchestrator handed it.
-pub fn node_pid(run_id: &str, node: &str) -> Option<u32> {
-    let config = std::env::temp_dir()
-        .join("kennel-runs")
-        .join(run_id)
-        .join(format!("{node}.toml"));
-    let marker = format!("KENNEL_NODE_CONFIG={}", config.display());
-    let entries = std::fs::read_dir("/proc").ok()?;
-    entries.flatten().find_map(|entry| {
-        let pid = entry.file_name().to_str()?.parse::<u32>().ok()?;
-        let environ = std::fs::read(entry.path().join("environ")).ok()?;
-        let found = String::from_utf8_lossy(&environ)
-            .split('\0')
-            .any(|v| v == marker);
-        (found && pid_alive(pid)).then_some(pid)
-    })
-}
-
-/// Pids of the live processes of any node of run `run_id`: every process the orchestrator
-/// launched for the run has a node config file under the run's directory.
-pub fn run_processes(run_id: &str) -> Vec<u32> {
-    let dir = std::env::temp_dir().join("kennel-runs").join(run_id);
-    let marker = format!("KENNEL_NODE_CONFIG={}/", dir.display());
+/// Live processes whose node config (`KENNEL_NODE_CONFIG`, the file the orchestrator hands
+/// each node) satisfies `matches`.
+fn live_node_processes(matches: impl Fn(&str) -> bool) -> Vec<u32> {
     let Ok(entries) = std::fs::read_dir("/proc") else {
         return Vec::new();
     };
@@ -351,10 +331,35 @@ pub fn run_processes(run_id: &str) -> Vec<u32> {
             let environ = std::fs::read(entry.path().join("environ")).ok()?;
             let found = String::from_utf8_lossy(&environ)
                 .split('\0')
-                .any(|v| v.starts_with(&marker));
+                .filter_map(|var| var.strip_prefix("KENNEL_NODE_CONFIG="))
+                .any(&matches);
             (found && pid_alive(pid)).then_some(pid)
         })
         .collect()
+}
+
+/// Pids of the live processes of node `node` of run `run_id` (both controllers during a swap),
+/// found by the config file the orchestrator handed them.
+pub fn node_pids(run_id: &str, node: &str) -> Vec<u32> {
+    let config = std::env::temp_dir()
+        .join("kennel-runs")
+        .join(run_id)
+        .join(format!("{node}.toml"));
+    let config = config.display().to_string();
+    live_node_processes(|c| c == config)
+}
+
+/// Pid of a run's node (the first, should a swap have started a second).
+pub fn node_pid(run_id: &str, node: &str) -> Option<u32> {
+    node_pids(run_id, node).into_iter().next()
+}
+
+/// Pids of the live processes of any node of run `run_id`: every process the orchestrator
+/// launched for the run has a node config file under the run's directory.
+pub fn run_processes(run_id: &str) -> Vec<u32> {
+    let dir = std::env::temp_dir().join("kennel-runs").join(run_id);
+    let dir = format!("{}/", dir.display());
+    live_node_processes(|c| c.starts_with(&dir))
 }
 
 /// The terrain evaluator as a graph node, at the controllers' 500 Hz: the piece of graph text

@@ -10,7 +10,8 @@
 
 use kennel_tests::{
     Scratch, TERRAIN_NODE, example, exclusive_cpu, kennel, leftover_ipc_files, mcap_python,
-    read_summary, run_recorded, script_report, send_signal, spawn_kennel, text, workspace_root,
+    node_pids, read_summary, run_recorded, script_report, send_signal, spawn_kennel, text,
+    workspace_root,
 };
 use std::process::Command;
 use std::time::Duration;
@@ -369,30 +370,6 @@ print(json.dumps({"n": len(periods), "min": min(periods), "max": max(periods),
     assert_eq!(activations.len(), 1, "{report}");
     let at_s = activations[0].as_f64().expect("log time") * 1e-9;
     assert!((1.8..2.5).contains(&at_s), "Activate at {at_s} s: {report}");
-}
-
-/// Pids of the processes of node `node` of run `run_id` (both controllers during a swap).
-fn node_pids(run_id: &str, node: &str) -> Vec<u32> {
-    let config = std::env::temp_dir()
-        .join("kennel-runs")
-        .join(run_id)
-        .join(format!("{node}.toml"));
-    let marker = format!("KENNEL_NODE_CONFIG={}", config.display());
-    let Ok(entries) = std::fs::read_dir("/proc") else {
-        return Vec::new();
-    };
-    entries
-        .flatten()
-        .filter_map(|entry| {
-            let pid = entry.file_name().to_str()?.parse::<u32>().ok()?;
-            let environ = std::fs::read(entry.path().join("environ")).ok()?;
-            String::from_utf8_lossy(&environ)
-                .split('\0')
-                .any(|v| v == marker)
-                .then_some(pid)
-        })
-        .filter(|&pid| kennel_tests::pid_alive(pid))
-        .collect()
 }
 
 /// The new controller dying in its shadow fails the swap, not the run: the request is answered

@@ -167,18 +167,7 @@ mod tests {
             truth.push(g);
             diagnostics.push(d);
         }
-        RunData {
-            path: "run.mcap".into(),
-            graph_source: None,
-            seed: None,
-            duration_s: None,
-            graph_text: None,
-            ended_early: false,
-            truth,
-            estimates: Vec::new(),
-            terrain: Vec::new(),
-            diagnostics,
-        }
+        RunData::of_samples(truth, diagnostics)
     }
 
     /// A robot pushed over read 0.54 m/s, above its commanded 0.5, from its tumble.

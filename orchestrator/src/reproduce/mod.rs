@@ -461,16 +461,8 @@ mod tests {
 
     fn recorded(source: Option<&str>) -> series::RunData {
         series::RunData {
-            path: "run.mcap".into(),
             graph_source: source.map(str::to_string),
-            seed: None,
-            duration_s: None,
-            graph_text: None,
-            ended_early: false,
-            truth: Vec::new(),
-            estimates: Vec::new(),
-            terrain: Vec::new(),
-            diagnostics: Vec::new(),
+            ..series::RunData::of_samples(Vec::new(), Vec::new())
         }
     }
 

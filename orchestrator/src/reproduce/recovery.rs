@@ -269,18 +269,7 @@ mod tests {
                 g
             })
             .collect();
-        RunData {
-            path: "run.mcap".into(),
-            graph_source: None,
-            seed: None,
-            duration_s: None,
-            graph_text: None,
-            ended_early: false,
-            truth,
-            estimates: Vec::new(),
-            terrain: Vec::new(),
-            diagnostics: Vec::new(),
-        }
+        RunData::of_samples(truth, Vec::new())
     }
 
     #[test]

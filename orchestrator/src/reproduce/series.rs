@@ -98,6 +98,26 @@ impl RunData {
     }
 }
 
+#[cfg(test)]
+impl RunData {
+    /// A run of these samples alone (no estimates, no terrain, no metadata), for the
+    /// analyses' tests.
+    pub fn of_samples(truth: Vec<GroundTruth>, diagnostics: Vec<ControllerDiagnostics>) -> Self {
+        Self {
+            path: "run.mcap".into(),
+            graph_source: None,
+            seed: None,
+            duration_s: None,
+            graph_text: None,
+            ended_early: false,
+            truth,
+            estimates: Vec::new(),
+            terrain: Vec::new(),
+            diagnostics,
+        }
+    }
+}
+
 impl RunData {
     /// Whether and when the robot fell, and how far it got (`sim_plant::walk_log`'s rule, the
     /// one the plant logs at the end of a run).

@@ -164,30 +164,13 @@ pub const KENNEL_SAMPLES: [(&str, &str); shared_types::topics::ALL.len()] = [
     ("MotionCommand", MOTION_COMMAND),
 ];
 
-/// Each kennel sample's full layout version ([`shared_types::WireLayout::LAYOUT_HASH`]: its
-/// fields and what its coded fields mean), in [`KENNEL_SAMPLES`]' order.
-pub const KENNEL_LAYOUTS: [u64; shared_types::topics::ALL.len()] = {
-    use shared_types::*;
-    [
-        SensorSample::LAYOUT_HASH,
-        GroundTruth::LAYOUT_HASH,
-        Estimate::LAYOUT_HASH,
-        TerrainAssessment::LAYOUT_HASH,
-        JointCommand::LAYOUT_HASH,
-        ControllerDiagnostics::LAYOUT_HASH,
-        NodeStatus::LAYOUT_HASH,
-        Control::LAYOUT_HASH,
-        MotionCommand::LAYOUT_HASH,
-    ]
-};
-
 /// The full schema text of the kennel sample `index` of [`KENNEL_SAMPLES`]: a comment with its
 /// layout version, its fields, then the header they depend on. The fields alone do not say
 /// what a coded field means (a renumbered `NodeState`), the version does; a reader comparing
 /// the whole text so refuses a recording of either change.
 pub fn kennel_schema(index: usize) -> String {
     let fields = KENNEL_SAMPLES[index].1;
-    let layout = KENNEL_LAYOUTS[index];
+    let layout = shared_types::topics::LAYOUTS[index];
     format!(
         "# kennel layout {layout:016x}\n{fields}{DELIMITER}\nMSG: kennel_msgs/Header\n{KENNEL_HEADER}"
     )
