@@ -424,7 +424,8 @@ impl Reproduction for PaperB {
                 .map_or("no".into(), |t| format!("at {t:.1} s"));
             let [a, b, c] = r.orientation_std_deg;
             let [pa, pb, pc] = r.paper_orientation_std_deg;
-            let recovery = |t: Option<f64>| r.push.describe(t, r.fall.fell_at_s);
+            let fell_in_window = r.push.fell_in_window(r.fall.fell_at_s);
+            let recovery = |t: Option<f64>| r.push.describe(t, fell_in_window);
             let _ = writeln!(
                 md,
                 "| {} | {fell} | {a:.3} | {b:.3} | {c:.3} | {} | {} | {} | {:.4} | {:+.4} | {pa:.3} | {pb:.3} | {pc:.3} | {:.3} |",

@@ -59,12 +59,12 @@ impl PushRecovery {
     }
 
     /// What a table or a legend says for a recovery time `t` of this push: the time, or why
-    /// there is none (not within the window, the fall at `fell_at_s`, or the run's end).
-    pub fn describe(&self, t: Option<f64>, fell_at_s: Option<f64>) -> String {
+    /// there is none (not within the window, a fall within it, or the run's end).
+    pub fn describe(&self, t: Option<f64>, fell_in_window: bool) -> String {
         match t {
             Some(t) => format!("{t:.3}"),
             None if self.window_observed => format!("not within {RECOVERY_WINDOW_S} s"),
-            None if self.fell_in_window(fell_at_s) => "fell".into(),
+            None if fell_in_window => "fell".into(),
             None => "the run ended first".into(),
         }
     }

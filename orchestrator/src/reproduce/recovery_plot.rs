@@ -49,13 +49,12 @@ pub fn write(path: &Path, title: &str, push_s: f64, runs: &[Recovered]) -> Resul
             lines: runs
                 .iter()
                 .map(|r| {
-                    let time = recovery(&r.recovery);
-                    let mut label = match time {
+                    let mut label = match recovery(&r.recovery) {
                         Some(t) => format!("{}: {t:.3} s", r.variant),
-                        None if r.trace.cut_by_fall && !r.recovery.window_observed => {
-                            format!("{}: fell", r.variant)
+                        None => {
+                            let why = r.recovery.describe(None, r.trace.cut_by_fall);
+                            format!("{}: {why}", r.variant)
                         }
-                        None => format!("{}: {}", r.variant, r.recovery.describe(None, None)),
                     };
                     // An overshoot out of the band: when the return first came back into it.
                     if let Some(back) = first_return(&r.recovery)
